@@ -1,0 +1,289 @@
+//! Integration of a model along a gait, segment by segment.
+//!
+//! The problem (a [`Dynamics`] and a [`Gait`]) is kept apart from the method
+//! (DOP853 in [`crate::dop853`]; `docs/design.md` says why it is not a
+//! crate's). The driver stops exactly at every gait switch, lets the model apply
+//! its jump condition there, and restarts the method; after every accepted
+//! step it hands an [`Observer`] the step and its dense interpolant. Output
+//! sampling, statistics and event location are observers, so they never
+//! change the steps the integrator takes: the trajectory is the same whatever
+//! is recorded from it.
+
+use crate::dop853::{Attempt, Dop853, StepError};
+use crate::error::SimError;
+use crate::gait::{Gait, JointState, Shape};
+
+/// A model that can be integrated along a gait.
+pub trait Dynamics<const N: usize>: Sync {
+    /// Time derivative of the state with the joint in `joint`.
+    fn rhs(&self, state: &[f64; N], joint: &JointState) -> [f64; N];
+
+    /// The state right after the joint rate jumps at a gait switch.
+    fn on_switch(&self, state: &[f64; N], before: &JointState, after: &JointState) -> [f64; N];
+
+    /// Absolute tolerances per component for relative tolerance `rtol`,
+    /// from the problem's natural scales (so that scaling the robot scales
+    /// the error control with it).
+    fn absolute_tolerance(&self, rtol: f64, scales: &Scales) -> [f64; N];
+}
+
+/// Natural scales of a problem, used for absolute tolerances.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scales {
+    /// A length (m): `L1 + L2`.
+    pub length: f64,
+    /// A rate (1/s): the largest `|amplitude omega|` of the gait, or 1.
+    pub rate: f64,
+    /// A mass (kg): `M1 + M2`.
+    pub mass: f64,
+}
+
+impl Scales {
+    pub fn new(robot: &crate::params::Robot, gait: &Gait) -> Self {
+        let rate = gait
+            .segments()
+            .iter()
+            .map(|s| match s.shape {
+                Shape::Sinusoid {
+                    amplitude, omega, ..
+                } => (amplitude * omega).abs(),
+                Shape::Hold { .. } => 0.0,
+            })
+            .fold(0.0, f64::max);
+        Self {
+            length: robot.l1 + robot.l2,
+            rate: if rate > 0.0 { rate } else { 1.0 },
+            mass: robot.total_mass(),
+        }
+    }
+}
+
+/// Error-control settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerance {
+    /// Relative tolerance, honoured down to 1e-13.
+    pub rtol: f64,
+    /// Steps allowed per gait segment before giving up.
+    pub max_steps: usize,
+}
+
+impl Tolerance {
+    pub fn new(rtol: f64) -> Result<Self, SimError> {
+        if !rtol.is_finite() || !(1e-14..=1e-2).contains(&rtol) {
+            return Err(SimError::Tolerance(format!(
+                "rtol = {rtol} is outside [1e-14, 1e-2]; use e.g. 1e-8 for sweeps, 1e-10 for reference runs"
+            )));
+        }
+        Ok(Self {
+            rtol,
+            max_steps: 5_000_000,
+        })
+    }
+}
+
+/// What an observer wants after a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Flow {
+    Continue,
+    /// End the integration at this time (inside the step just taken).
+    StopAt(f64),
+}
+
+/// Dense output of the step just taken.
+pub trait Dense<const N: usize> {
+    /// The state at `t` in `[t_prev, t]` of the current step.
+    fn at(&mut self, t: f64) -> [f64; N];
+}
+
+/// One accepted step.
+pub struct Step<'a, const N: usize> {
+    /// Index of the gait segment in force.
+    pub segment: usize,
+    pub t_prev: f64,
+    pub t: f64,
+    pub state: [f64; N],
+    pub dense: &'a mut dyn Dense<N>,
+}
+
+/// Receives the trajectory as it is computed.
+pub trait Observer<const N: usize> {
+    /// At the start and after every switch, with the post-jump state. The
+    /// joint is that of segment `segment` at `t`.
+    fn segment_start(&mut self, _t: f64, _state: &[f64; N], _segment: usize) -> Flow {
+        Flow::Continue
+    }
+
+    /// After every accepted step.
+    fn step(&mut self, step: &mut Step<'_, N>) -> Flow;
+}
+
+/// An observer that records nothing.
+pub struct NoObserver;
+
+impl<const N: usize> Observer<N> for NoObserver {
+    fn step(&mut self, _step: &mut Step<'_, N>) -> Flow {
+        Flow::Continue
+    }
+}
+
+/// Work done by the integrator.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Stats {
+    pub accepted: usize,
+    pub rejected: usize,
+    pub evaluations: usize,
+}
+
+/// Where the integration ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Integrated<const N: usize> {
+    pub t: f64,
+    pub state: [f64; N],
+    /// True when an observer asked to stop before `t_end`.
+    pub stopped: bool,
+    pub stats: Stats,
+}
+
+struct MethodDense<'a, const N: usize> {
+    method: &'a Dop853<N>,
+}
+
+impl<const N: usize> Dense<N> for MethodDense<'_, N> {
+    #[inline]
+    fn at(&mut self, t: f64) -> [f64; N] {
+        self.method
+            .dense(t.clamp(self.method.t_prev(), self.method.t()))
+    }
+}
+
+/// Integrates `model` along `gait` from `(t0, y0)` to `t_end`.
+pub fn integrate<const N: usize, D: Dynamics<N>, O: Observer<N>>(
+    model: &D,
+    gait: &Gait,
+    t0: f64,
+    t_end: f64,
+    y0: [f64; N],
+    atol: [f64; N],
+    tol: Tolerance,
+    observer: &mut O,
+) -> Result<Integrated<N>, SimError> {
+    if !(t_end > t0) || !t_end.is_finite() {
+        return Err(SimError::BadEnd(t_end));
+    }
+    let mut stats = Stats::default();
+    let mut k = gait.segment_index(t0);
+    let mut t = t0;
+    let mut y = y0;
+    if let Flow::StopAt(ts) = observer.segment_start(t, &y, k) {
+        return Ok(Integrated {
+            t: ts,
+            state: y,
+            stopped: true,
+            stats,
+        });
+    }
+    loop {
+        let seg_end = gait.segment_end(k).min(t_end);
+        let shape = gait.segments()[k].shape;
+        let rhs = |t: f64, y: &[f64; N]| model.rhs(y, &shape.eval(t));
+        match integrate_segment(&rhs, t, seg_end, y, atol, tol, k, observer, &mut stats)? {
+            SegmentEnd::Reached(yy) => y = yy,
+            SegmentEnd::Stopped(ts, yy) => {
+                return Ok(Integrated {
+                    t: ts,
+                    state: yy,
+                    stopped: true,
+                    stats,
+                })
+            }
+        }
+        t = seg_end;
+        if t >= t_end {
+            break;
+        }
+        let before = shape.eval(t);
+        let after = gait.segments()[k + 1].shape.eval(t);
+        y = model.on_switch(&y, &before, &after);
+        k += 1;
+        if let Flow::StopAt(ts) = observer.segment_start(t, &y, k) {
+            return Ok(Integrated {
+                t: ts,
+                state: y,
+                stopped: true,
+                stats,
+            });
+        }
+    }
+    Ok(Integrated {
+        t: t_end,
+        state: y,
+        stopped: false,
+        stats,
+    })
+}
+
+enum SegmentEnd<const N: usize> {
+    Reached([f64; N]),
+    Stopped(f64, [f64; N]),
+}
+
+#[allow(clippy::too_many_arguments)]
+fn integrate_segment<const N: usize, O: Observer<N>>(
+    rhs: &impl Fn(f64, &[f64; N]) -> [f64; N],
+    t0: f64,
+    t1: f64,
+    y0: [f64; N],
+    atol: [f64; N],
+    tol: Tolerance,
+    segment: usize,
+    observer: &mut O,
+    stats: &mut Stats,
+) -> Result<SegmentEnd<N>, SimError> {
+    if t1 <= t0 {
+        return Ok(SegmentEnd::Reached(y0));
+    }
+    let mut method = Dop853::new(rhs, t0, y0, t1, tol.rtol, atol, tol.max_steps);
+    let result = loop {
+        if method.t() >= t1 {
+            break Ok(SegmentEnd::Reached(*method.y()));
+        }
+        match method.step(rhs, t1) {
+            Err(e) => break Err(describe(e)),
+            Ok(Attempt::Rejected) => continue,
+            Ok(Attempt::Accepted) => {}
+        }
+        let (t_prev, t_now, y_now) = (method.t_prev(), method.t(), *method.y());
+        let mut dense = MethodDense { method: &method };
+        let mut step = Step {
+            segment,
+            t_prev,
+            t: t_now,
+            state: y_now,
+            dense: &mut dense,
+        };
+        if let Flow::StopAt(ts) = observer.step(&mut step) {
+            break Ok(SegmentEnd::Stopped(ts, step.dense.at(ts)));
+        }
+    };
+    stats.accepted += method.accepted;
+    stats.rejected += method.rejected;
+    stats.evaluations += method.evaluations;
+    result
+}
+
+fn describe(e: StepError) -> SimError {
+    match e {
+        StepError::TooManySteps { t } => SimError::Integration {
+            t,
+            reason: "too many steps; loosen rtol or shorten the run".into(),
+        },
+        StepError::StepSizeTooSmall { t } => SimError::Integration {
+            t,
+            reason: "the step size collapsed (are the links close to folding?)".into(),
+        },
+        StepError::NonFinite { t } => SimError::Domain {
+            t,
+            reason: "the state became non-finite".into(),
+        },
+    }
+}

@@ -1,0 +1,420 @@
+//! Partition of the parameter space by the sign of `rho_dot` (section 3):
+//! Lemmas 1-3, the Momentum Transition Inequality, and the critical gait
+//! amplitude.
+//!
+//! From eq. 24, `rho_dot = 2 L1 L2 G(phi) phi_dot^2 / D^(3/2)` with
+//!
+//! `G(phi) = L1 L2 (M2 - M1) cos 2phi + L2^2 M2 - L1^2 M1`,
+//!
+//! so the sign of `rho_dot` is the sign of `G`. `G` is linear in `cos 2phi`,
+//! hence monotone in `|phi|` on `[0, pi/2)`, and its two ends factor:
+//!
+//! * `G(0)    = (L1 + L2)(M2 L2 - M1 L1)`: the sign near `phi = 0`,
+//! * `G(pi/2) = (L2 - L1)(M2 L2 + M1 L1)`: the sign near `|phi| = pi/2`.
+//!
+//! The region boundaries are therefore exactly `L2/L1 = 1` and
+//! `M2 L2 = M1 L1`, the lines of Lemmas 1-3. The printed lemmas are this
+//! partition (see the tests). The analysis assumes the paper's inertias
+//! `J_i = M_i L_i^2`; for other inertias the signs are taken from the
+//! numerically derived `K(phi)` instead, and `Lambda` is not defined.
+
+use std::f64::consts::{FRAC_PI_2, PI};
+use std::fmt;
+use std::str::FromStr;
+
+use crate::momentum::Momentum;
+use crate::params::Robot;
+use crate::roots::brent;
+
+/// The five behaviours of the scaled momentum.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Region {
+    /// `rho_dot > 0` for every gait (Lemma 1).
+    Increasing,
+    /// `rho_dot < 0` for every gait (Lemma 2).
+    Decreasing,
+    /// `+` near `phi = 0`, `-` near `|phi| = pi/2` (Lemma 3; Table 1 row 3).
+    GaitDependentPlus,
+    /// `-` near `phi = 0`, `+` near `|phi| = pi/2` (Lemma 3; Table 1 row 4).
+    GaitDependentMinus,
+    /// `rho_dot = 0` identically (`M1 = M2` and `L1 = L2`).
+    Neutral,
+}
+
+impl Region {
+    pub const ALL: [Region; 5] = [
+        Region::Increasing,
+        Region::Decreasing,
+        Region::GaitDependentPlus,
+        Region::GaitDependentMinus,
+        Region::Neutral,
+    ];
+
+    /// The label used in every output.
+    pub fn label(&self) -> &'static str {
+        match self {
+            Region::Increasing => "increasing",
+            Region::Decreasing => "decreasing",
+            Region::GaitDependentPlus => "gait_dependent_plus",
+            Region::GaitDependentMinus => "gait_dependent_minus",
+            Region::Neutral => "neutral",
+        }
+    }
+
+    /// Classifies from the signs of `rho_dot` at the small-`|phi|` and the
+    /// large-`|phi|` end of a range. A zero at one end (a boundary line)
+    /// takes the sign of the other end: `rho_dot` then touches zero but
+    /// never changes sign.
+    pub fn from_end_signs(low: i8, high: i8) -> Region {
+        match (low.signum(), high.signum()) {
+            (0, 0) => Region::Neutral,
+            (1, 1) | (1, 0) | (0, 1) => Region::Increasing,
+            (-1, -1) | (-1, 0) | (0, -1) => Region::Decreasing,
+            (1, -1) => Region::GaitDependentPlus,
+            _ => Region::GaitDependentMinus,
+        }
+    }
+
+    /// True for the two regions where the gait decides.
+    pub fn is_gait_dependent(&self) -> bool {
+        matches!(self, Region::GaitDependentPlus | Region::GaitDependentMinus)
+    }
+}
+
+impl fmt::Display for Region {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.label())
+    }
+}
+
+impl FromStr for Region {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Region::ALL
+            .into_iter()
+            .find(|r| r.label() == s)
+            .ok_or_else(|| format!("unknown region label \"{s}\""))
+    }
+}
+
+/// The partition analysis of one robot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Partition {
+    robot: Robot,
+    momentum: Momentum,
+    paper_inertia: bool,
+}
+
+/// Exact sign with a relative dead band for rounding.
+fn sign_of(value: f64, scale: f64) -> i8 {
+    if value.abs() <= 1e-13 * scale {
+        0
+    } else if value > 0.0 {
+        1
+    } else {
+        -1
+    }
+}
+
+impl Partition {
+    pub fn new(robot: &Robot) -> Self {
+        Self {
+            robot: *robot,
+            momentum: Momentum::new(robot),
+            paper_inertia: robot.has_paper_inertia(),
+        }
+    }
+
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// `Lambda = (L1^2 M1 - L2^2 M2) / (L1 L2 (M2 - M1))`; `None` when
+    /// `M1 = M2` (then `G` does not depend on `phi`) or for non-paper
+    /// inertias.
+    pub fn lambda(&self) -> Option<f64> {
+        let r = &self.robot;
+        let den = r.l1 * r.l2 * (r.m2 - r.m1);
+        if !self.paper_inertia || den == 0.0 {
+            return None;
+        }
+        Some((r.l1 * r.l1 * r.m1 - r.l2 * r.l2 * r.m2) / den)
+    }
+
+    /// `G(phi)`, whose sign is that of `rho_dot` (paper inertias).
+    pub fn g(&self, phi: f64) -> f64 {
+        let r = &self.robot;
+        r.l1 * r.l2 * (r.m2 - r.m1) * (2.0 * phi).cos() + r.l2 * r.l2 * r.m2
+            - r.l1 * r.l1 * r.m1
+    }
+
+    fn g_scale(&self) -> f64 {
+        let r = &self.robot;
+        r.l1 * r.l2 * (r.m1 + r.m2) + r.l1 * r.l1 * r.m1 + r.l2 * r.l2 * r.m2
+    }
+
+    /// `K(phi)` with `rho_dot = K phi_dot^2`.
+    pub fn rho_dot_coefficient(&self, phi: f64) -> f64 {
+        if self.paper_inertia {
+            self.momentum.paper_rho_dot_coefficient(phi)
+        } else {
+            self.momentum.rho_dot_coefficient(phi)
+        }
+    }
+
+    /// The sign of `rho_dot` (for `phi_dot != 0`) at `|phi|`.
+    pub fn sign_at(&self, phi: f64) -> i8 {
+        let r = &self.robot;
+        if self.paper_inertia {
+            let a = phi.abs();
+            // The two ends factor exactly; use that so boundary lines are exact.
+            if a == 0.0 {
+                return sign_of(r.m2 * r.l2 - r.m1 * r.l1, r.m2 * r.l2 + r.m1 * r.l1);
+            }
+            if a >= FRAC_PI_2 {
+                return sign_of(r.l2 - r.l1, r.l2 + r.l1);
+            }
+            sign_of(self.g(phi), self.g_scale())
+        } else {
+            let k = self.rho_dot_coefficient(phi);
+            let scale = self.rho_dot_coefficient(0.0).abs() + self.rho_dot_coefficient(1.5).abs();
+            sign_of(k, scale)
+        }
+    }
+
+    /// The region of the whole parameter point (Lemmas 1-3).
+    pub fn region(&self) -> Region {
+        self.region_in_range(0.0, FRAC_PI_2)
+    }
+
+    /// The region as seen by gaits whose `|phi|` stays in `[low, high]`.
+    /// `G` is monotone in `|phi|`, so its sign at the two ends decides.
+    pub fn region_in_range(&self, low: f64, high: f64) -> Region {
+        Region::from_end_signs(self.sign_at(low), self.sign_at(high))
+    }
+
+    /// The MTI angle `phi* in (0, pi/2)` with `cos 2phi* = Lambda`, where
+    /// `rho_dot` changes sign; `None` unless `-1 < Lambda < 1`.
+    pub fn mti_angle(&self) -> Option<f64> {
+        let l = self.lambda()?;
+        if l > -1.0 && l < 1.0 {
+            Some(0.5 * l.acos())
+        } else {
+            None
+        }
+    }
+
+    /// Whether the Momentum Transition Inequality `cos 2phi < Lambda`
+    /// (eq. 25) holds at `phi`.
+    pub fn mti_holds(&self, phi: f64) -> Option<bool> {
+        self.lambda().map(|l| (2.0 * phi).cos() < l)
+    }
+
+    /// Net change of `rho` over one period of `phi = a sin(omega t)`,
+    /// divided by `a^2 omega`: `F(a) = int_0^{2pi} K(a sin s) cos^2 s ds`.
+    /// Its sign does not depend on `omega`. Computed with the periodic
+    /// trapezoidal rule, which converges geometrically for this analytic
+    /// integrand; the node count doubles until two estimates agree to
+    /// 1e-14 relative.
+    pub fn cycle_rho_change_per_a2_omega(&self, a: f64) -> f64 {
+        let mut n = 64usize;
+        let mut prev = self.trapezoid(a, n);
+        loop {
+            n *= 2;
+            let next = self.trapezoid(a, n);
+            let scale = next.abs().max(self.rho_dot_coefficient(0.0).abs() * 1e-3);
+            if (next - prev).abs() <= 1e-14 * scale || n >= 1 << 18 {
+                return next;
+            }
+            prev = next;
+        }
+    }
+
+    fn trapezoid(&self, a: f64, n: usize) -> f64 {
+        let h = 2.0 * PI / n as f64;
+        let sum: f64 = (0..n)
+            .map(|i| {
+                let (s, c) = (i as f64 * h).sin_cos();
+                self.rho_dot_coefficient(a * s) * c * c
+            })
+            .sum();
+        sum * h
+    }
+
+    /// Net change of `rho` over one period of `a sin(omega t)`.
+    pub fn cycle_rho_change(&self, a: f64, omega: f64) -> f64 {
+        a * a * omega * self.cycle_rho_change_per_a2_omega(a)
+    }
+
+    /// The critical amplitude `a*` in `(0, pi/2)`: the smallest amplitude of
+    /// `phi = a sin(omega t)` at which the net change of `rho` over a cycle
+    /// changes sign. `None` where it keeps its sign up to folding (always
+    /// outside the gait-dependent regions, and in parts of them).
+    pub fn critical_amplitude(&self) -> Option<f64> {
+        if !self.region().is_gait_dependent() {
+            return None;
+        }
+        let f = |a: f64| self.cycle_rho_change_per_a2_omega(a);
+        // The sign for small amplitude is that of K(0); scan upwards for the
+        // first change and refine it.
+        let a_max = FRAC_PI_2 * (1.0 - 1e-9);
+        let n = 400;
+        let mut a_prev = 1e-6;
+        let mut f_prev = f(a_prev);
+        for i in 1..=n {
+            let a = a_max * i as f64 / n as f64;
+            let fa = f(a);
+            if fa == 0.0 {
+                return Some(a);
+            }
+            if fa.signum() != f_prev.signum() {
+                return brent(f, a_prev, a, 1e-13);
+            }
+            a_prev = a;
+            f_prev = fa;
+        }
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn part(mu: f64, ell: f64) -> Partition {
+        Partition::new(&Robot::paper(mu, ell).unwrap())
+    }
+
+    /// The lemmas exactly as printed in section 3.
+    fn printed_lemmas(mu: f64, ell: f64) -> Option<Region> {
+        let inv = 1.0 / ell; // L1/L2
+        if (mu > 1.0 && ell > 1.0) || (mu < 1.0 && mu > inv) {
+            Some(Region::Increasing)
+        } else if (mu < 1.0 && ell < 1.0) || (mu > 1.0 && mu < inv) {
+            Some(Region::Decreasing)
+        } else if (mu > 1.0 && mu > inv && ell < 1.0) || (mu < 1.0 && mu < inv && ell > 1.0) {
+            None // Lemma 3: gait dependent
+        } else {
+            Some(Region::Neutral)
+        }
+    }
+
+    #[test]
+    fn table1_regions() {
+        assert_eq!(part(2.0, 2.0).region(), Region::Increasing);
+        assert_eq!(part(1.0, 0.5).region(), Region::Decreasing);
+        assert_eq!(part(2.1, 0.5).region(), Region::GaitDependentPlus);
+        assert_eq!(part(0.48, 2.0).region(), Region::GaitDependentMinus);
+        assert_eq!(part(1.0, 1.0).region(), Region::Neutral);
+    }
+
+    #[test]
+    fn lemmas_on_random_samples() {
+        // A fixed LCG keeps the test deterministic.
+        let mut state = 0x2545F4914F6CDD1Du64;
+        let mut uniform = move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..5000 {
+            let mu = 10f64.powf(-1.0 + 2.0 * uniform());
+            let ell = 10f64.powf(-1.0 + 2.0 * uniform());
+            let p = part(mu, ell);
+            let region = p.region();
+            match printed_lemmas(mu, ell) {
+                Some(r) => assert_eq!(region, r, "mu {mu} ell {ell}"),
+                None => assert!(region.is_gait_dependent(), "mu {mu} ell {ell}"),
+            }
+            // The label's meaning: the sign of K near 0 and near pi/2.
+            let k0 = p.rho_dot_coefficient(1e-4).signum();
+            let k1 = p.rho_dot_coefficient(FRAC_PI_2 - 1e-4).signum();
+            let expect = Region::from_end_signs(k0 as i8, k1 as i8);
+            assert_eq!(region, expect, "mu {mu} ell {ell}");
+            if let Some(phi) = p.mti_angle() {
+                assert!(region.is_gait_dependent());
+                assert!(p.g(phi).abs() < 1e-12 * p.g_scale());
+                // The MTI is what flips the sign.
+                let holds = p.mti_holds(phi + 1e-3).unwrap();
+                let sign = p.sign_at(phi + 1e-3);
+                let m2_gt_m1 = mu > 1.0;
+                // rho_dot > 0 iff cos 2phi > Lambda (M2 > M1), or < (M2 < M1).
+                assert_eq!(sign > 0, m2_gt_m1 != holds, "mu {mu} ell {ell}");
+            } else {
+                assert!(!region.is_gait_dependent());
+            }
+        }
+    }
+
+    #[test]
+    fn exact_boundaries() {
+        // L2 = L1, M2 != M1: rho_dot has one sign, touching zero at pi/2.
+        assert_eq!(part(2.0, 1.0).region(), Region::Increasing);
+        assert_eq!(part(0.5, 1.0).region(), Region::Decreasing);
+        // M2 L2 = M1 L1: touching zero at phi = 0.
+        assert_eq!(part(2.0, 0.5).region(), Region::Decreasing);
+        assert_eq!(part(0.5, 2.0).region(), Region::Increasing);
+        assert_eq!(part(0.25, 4.0).region(), Region::Increasing);
+        // Both: neutral, and rho_dot vanishes identically.
+        let p = part(1.0, 1.0);
+        assert_eq!(p.lambda(), None);
+        for i in 0..20 {
+            assert_eq!(p.rho_dot_coefficient(0.07 * i as f64), 0.0);
+        }
+        // Lambda = +-1 exactly on the lines.
+        assert!((part(2.0, 0.5).lambda().unwrap() - 1.0).abs() < 1e-15);
+        assert!((part(3.0, 1.0).lambda().unwrap() + 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn in_range_classification() {
+        let p = part(2.1, 0.5);
+        let phi_star = p.mti_angle().unwrap();
+        assert_eq!(p.region_in_range(0.0, phi_star * 0.9), Region::Increasing);
+        assert_eq!(p.region_in_range(0.0, phi_star * 1.1), Region::GaitDependentPlus);
+        assert_eq!(p.region_in_range(phi_star * 1.1, 1.4), Region::Decreasing);
+    }
+
+    #[test]
+    fn critical_amplitude_against_direct_quadrature() {
+        for (mu, ell) in [(2.1, 0.5), (0.48, 2.0), (5.0, 0.3), (0.2, 6.0)] {
+            let p = part(mu, ell);
+            let Some(a) = p.critical_amplitude() else {
+                continue;
+            };
+            // Independent: composite Simpson over one period in time of the
+            // quantity rho_dot itself, at two omegas.
+            for omega in [1.0, 9.2] {
+                let net = |amp: f64| {
+                    let period = 2.0 * PI / omega;
+                    let n = 20000;
+                    let h = period / n as f64;
+                    let f = |t: f64| {
+                        let phi = amp * (omega * t).sin();
+                        let pd = amp * omega * (omega * t).cos();
+                        p.rho_dot_coefficient(phi) * pd * pd
+                    };
+                    let mut s = f(0.0) + f(period);
+                    for i in 1..n {
+                        s += f(i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };
+                    }
+                    s * h / 3.0
+                };
+                let (lo, hi) = (net(a - 1e-6), net(a + 1e-6));
+                assert!(lo.signum() != hi.signum(), "mu {mu} ell {ell}: {lo} {hi}");
+                for amp in [0.5 * a, 0.9 * a, (1.1 * a).min(1.5)] {
+                    let direct = net(amp);
+                    let fast = p.cycle_rho_change(amp, omega);
+                    assert!((fast - direct).abs() < 1e-9 * direct.abs(), "{fast} vs {direct}");
+                }
+            }
+            // a* lies beyond the MTI angle: the cycle average needs |phi| past phi*.
+            assert!(a > p.mti_angle().unwrap());
+        }
+    }
+
+    #[test]
+    fn no_critical_amplitude_outside_gait_dependent_regions() {
+        assert_eq!(part(2.0, 2.0).critical_amplitude(), None);
+        assert_eq!(part(1.0, 0.5).critical_amplitude(), None);
+    }
+}

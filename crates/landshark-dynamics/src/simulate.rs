@@ -1,0 +1,400 @@
+//! A whole simulation: robot, gait, model choice and output grid, producing
+//! one [`Sample`] per output instant.
+//!
+//! Output instants are `t = k output_dt` (computed as `k * dt`, never by
+//! accumulation) and a final row at exactly `t_end`. Samples are read off
+//! the integrator's dense output, so the output grid never changes the
+//! trajectory. At a gait switch the sample shows the state just after the
+//! switch (right-continuous), like the gait itself.
+
+use std::fmt;
+use std::str::FromStr;
+
+use crate::error::SimError;
+use crate::full::{FullModel, FULL_DIM};
+use crate::gait::{Gait, JointState};
+use crate::integrate::{integrate, Dynamics, Flow, Observer, Scales, Stats, Step, Tolerance};
+use crate::params::Robot;
+use crate::reduced::{ReducedModel, REDUCED_DIM};
+use crate::se2;
+
+/// Which equations to integrate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ModelKind {
+    /// Euler-Lagrange equations with Lagrange multipliers (6 states).
+    Full,
+    /// Reconstruction equation and scaled momentum (4 states).
+    Reduced,
+}
+
+impl ModelKind {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            ModelKind::Full => "full",
+            ModelKind::Reduced => "reduced",
+        }
+    }
+}
+
+impl fmt::Display for ModelKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl FromStr for ModelKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "full" => Ok(ModelKind::Full),
+            "reduced" => Ok(ModelKind::Reduced),
+            other => Err(format!(
+                "unknown model \"{other}\"; use \"full\" (Euler-Lagrange with multipliers) or \"reduced\" (scaled momentum)"
+            )),
+        }
+    }
+}
+
+/// Initial pose and scaled momentum. The group velocity follows from the
+/// constraints, `phi_dot(0)` and `rho`.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Initial {
+    pub x: f64,
+    pub y: f64,
+    pub theta: f64,
+    pub rho: f64,
+}
+
+/// Everything needed to run one trajectory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Simulation {
+    pub robot: Robot,
+    pub gait: Gait,
+    pub t_end: f64,
+    pub model: ModelKind,
+    pub output_dt: f64,
+    pub rtol: f64,
+    pub initial: Initial,
+}
+
+/// The output columns, in order.
+pub const SAMPLE_COLUMNS: [&str; 17] = [
+    "t",
+    "x",
+    "y",
+    "theta",
+    "phi",
+    "phi_dot",
+    "xi_x",
+    "xi_y",
+    "xi_theta",
+    "rho",
+    "rho_dot",
+    "lambda1",
+    "lambda2",
+    "tau",
+    "kinetic_energy",
+    "joint_x",
+    "joint_y",
+];
+
+/// One output row.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Sample {
+    pub t: f64,
+    pub x: f64,
+    pub y: f64,
+    pub theta: f64,
+    pub phi: f64,
+    pub phi_dot: f64,
+    /// Body velocity (eq. 17).
+    pub xi: [f64; 3],
+    pub rho: f64,
+    pub rho_dot: f64,
+    pub lambda: [f64; 2],
+    pub tau: f64,
+    pub kinetic_energy: f64,
+    /// Position of the revolute joint (the paper's "linkage point").
+    pub joint: [f64; 2],
+}
+
+impl Sample {
+    /// Values in the order of [`SAMPLE_COLUMNS`].
+    pub fn values(&self) -> [f64; 17] {
+        [
+            self.t,
+            self.x,
+            self.y,
+            self.theta,
+            self.phi,
+            self.phi_dot,
+            self.xi[0],
+            self.xi[1],
+            self.xi[2],
+            self.rho,
+            self.rho_dot,
+            self.lambda[0],
+            self.lambda[1],
+            self.tau,
+            self.kinetic_energy,
+            self.joint[0],
+            self.joint[1],
+        ]
+    }
+
+    /// Centre-of-mass velocity in the plane.
+    pub fn velocity(&self) -> [f64; 2] {
+        let v = se2::spatial_from_body(self.theta, self.xi);
+        [v[0], v[1]]
+    }
+}
+
+/// A model whose states can be started and reported as [`Sample`]s.
+pub trait Probe<const N: usize>: Dynamics<N> {
+    /// The state at rest in the fibre with the given pose and momentum.
+    fn initial_state(&self, init: &Initial, joint: &JointState) -> [f64; N];
+    /// The full report of one state.
+    fn sample(&self, t: f64, state: &[f64; N], joint: &JointState) -> Sample;
+    /// `rho` of a state (cheaper than a full sample).
+    fn rho(&self, state: &[f64; N], joint: &JointState) -> f64;
+}
+
+/// Position of the joint: `X + mu1 L1 e(alpha) - mu2 L2 e(beta)`.
+fn joint_position(c: &crate::constraints::Constraints, x: f64, y: f64, theta: f64, phi: f64) -> [f64; 2] {
+    let (sa, ca) = (theta - phi).sin_cos();
+    let (sb, cb) = (theta + phi).sin_cos();
+    [
+        x + c.mu1 * c.l1 * ca - c.mu2 * c.l2 * cb,
+        y + c.mu1 * c.l1 * sa - c.mu2 * c.l2 * sb,
+    ]
+}
+
+fn sample_from_full(
+    full: &FullModel,
+    t: f64,
+    st: &[f64; FULL_DIM],
+    joint: &JointState,
+    rho_dot_override: Option<f64>,
+) -> Sample {
+    let sol = full.solve(st, joint);
+    let v = [st[3], st[4], st[5]];
+    let (rho, rho_dot) = full.momentum.rho_and_rate_from_full(
+        st[2],
+        v,
+        sol.qdd,
+        joint.phi,
+        joint.phi_dot,
+        joint.phi_ddot,
+    );
+    Sample {
+        t,
+        x: st[0],
+        y: st[1],
+        theta: st[2],
+        phi: joint.phi,
+        phi_dot: joint.phi_dot,
+        xi: se2::body_from_spatial(st[2], v),
+        rho,
+        rho_dot: rho_dot_override.unwrap_or(rho_dot),
+        lambda: sol.lambda,
+        tau: sol.tau,
+        kinetic_energy: full.kinetic_energy(st, joint),
+        joint: joint_position(&full.constraints, st[0], st[1], st[2], joint.phi),
+    }
+}
+
+impl Probe<FULL_DIM> for FullModel {
+    fn initial_state(&self, init: &Initial, joint: &JointState) -> [f64; FULL_DIM] {
+        let xi = self.momentum.reconstruct(joint.phi, joint.phi_dot, init.rho);
+        let v = se2::spatial_from_body(init.theta, xi);
+        [init.x, init.y, init.theta, v[0], v[1], v[2]]
+    }
+
+    fn sample(&self, t: f64, st: &[f64; FULL_DIM], joint: &JointState) -> Sample {
+        sample_from_full(self, t, st, joint, None)
+    }
+
+    fn rho(&self, st: &[f64; FULL_DIM], joint: &JointState) -> f64 {
+        let xi = se2::body_from_spatial(st[2], [st[3], st[4], st[5]]);
+        self.momentum.rho(joint.phi, xi, joint.phi_dot)
+    }
+}
+
+impl ReducedModel {
+    /// The full-model state with the same configuration and velocity.
+    pub fn to_full(&self, st: &[f64; REDUCED_DIM], joint: &JointState) -> [f64; FULL_DIM] {
+        let xi = self.body_velocity(st, joint);
+        let v = se2::spatial_from_body(st[2], xi);
+        [st[0], st[1], st[2], v[0], v[1], v[2]]
+    }
+}
+
+impl Probe<REDUCED_DIM> for ReducedModel {
+    fn initial_state(&self, init: &Initial, _joint: &JointState) -> [f64; REDUCED_DIM] {
+        [init.x, init.y, init.theta, init.rho]
+    }
+
+    /// `rho` is the state itself and `rho_dot` is the reduced model's own
+    /// (eq. 24); multipliers and torque are those the full model needs to
+    /// follow the same motion.
+    fn sample(&self, t: f64, st: &[f64; REDUCED_DIM], joint: &JointState) -> Sample {
+        let full = self.to_full(st, joint);
+        let mut s = sample_from_full(&self.full, t, &full, joint, Some(self.rho_dot(joint)));
+        s.rho = st[3];
+        s
+    }
+
+    fn rho(&self, st: &[f64; REDUCED_DIM], _joint: &JointState) -> f64 {
+        st[3]
+    }
+}
+
+/// The output grid: `k dt` for `k dt < t_end` (up to a sliver), then `t_end`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutputGrid {
+    pub dt: f64,
+    pub t_end: f64,
+    /// Number of regular instants `k dt` before `t_end`.
+    regular: u64,
+}
+
+impl OutputGrid {
+    pub fn new(dt: f64, t_end: f64) -> Result<Self, SimError> {
+        if !(t_end.is_finite() && t_end > 0.0) {
+            return Err(SimError::BadEnd(t_end));
+        }
+        if !(dt.is_finite() && dt > 0.0 && dt <= t_end) {
+            return Err(SimError::BadOutputDt { dt, t_end });
+        }
+        // An instant within 1e-9 dt of t_end is t_end itself.
+        let regular = (t_end / dt - 1e-9).ceil().max(1.0) as u64;
+        Ok(Self { dt, t_end, regular })
+    }
+
+    /// Total number of rows.
+    pub fn len(&self) -> u64 {
+        self.regular + 1
+    }
+
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// The `k`-th output instant.
+    pub fn time(&self, k: u64) -> f64 {
+        if k >= self.regular {
+            self.t_end
+        } else {
+            k as f64 * self.dt
+        }
+    }
+}
+
+/// Observer that emits samples on the output grid.
+struct Sampler<'a, P, F> {
+    probe: &'a P,
+    gait: &'a Gait,
+    grid: OutputGrid,
+    next: u64,
+    segment: usize,
+    sink: F,
+}
+
+impl<const N: usize, P: Probe<N>, F: FnMut(&Sample)> Observer<N> for Sampler<'_, P, F> {
+    fn segment_start(&mut self, t: f64, state: &[f64; N], segment: usize) -> Flow {
+        self.segment = segment;
+        while self.next < self.grid.len() && self.grid.time(self.next) <= t {
+            let tk = self.grid.time(self.next);
+            let joint = self.gait.segments()[segment].shape.eval(tk);
+            (self.sink)(&self.probe.sample(tk, state, &joint));
+            self.next += 1;
+        }
+        Flow::Continue
+    }
+
+    fn step(&mut self, step: &mut Step<'_, N>) -> Flow {
+        let shape = self.gait.segments()[step.segment].shape;
+        // Strictly before the step end: an instant on the end belongs to the
+        // next step, segment start, or the final row.
+        while self.next < self.grid.len() && self.grid.time(self.next) < step.t {
+            let tk = self.grid.time(self.next);
+            let y = step.dense.at(tk);
+            (self.sink)(&self.probe.sample(tk, &y, &shape.eval(tk)));
+            self.next += 1;
+        }
+        Flow::Continue
+    }
+}
+
+/// Summary of a finished simulation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSummary {
+    pub rows: u64,
+    pub stats: Stats,
+    pub last: Sample,
+}
+
+impl Simulation {
+    /// Checks the parts that the constructors of robot and gait do not.
+    pub fn validate(&self) -> Result<OutputGrid, SimError> {
+        let grid = OutputGrid::new(self.output_dt, self.t_end)?;
+        Tolerance::new(self.rtol)?;
+        Ok(grid)
+    }
+
+    /// Runs the simulation, handing every sample to `sink` in time order.
+    pub fn run(&self, sink: impl FnMut(&Sample)) -> Result<RunSummary, SimError> {
+        match self.model {
+            ModelKind::Full => self.run_with(&FullModel::new(&self.robot), sink),
+            ModelKind::Reduced => self.run_with(&ReducedModel::new(&self.robot), sink),
+        }
+    }
+
+    /// Runs and collects all samples.
+    pub fn samples(&self) -> Result<Vec<Sample>, SimError> {
+        let mut out = Vec::new();
+        self.run(|s| out.push(*s))?;
+        Ok(out)
+    }
+
+    fn run_with<const N: usize, P: Probe<N>>(
+        &self,
+        probe: &P,
+        mut sink: impl FnMut(&Sample),
+    ) -> Result<RunSummary, SimError> {
+        let grid = self.validate()?;
+        let tol = Tolerance::new(self.rtol)?;
+        let joint0 = self.gait.eval(0.0);
+        let y0 = probe.initial_state(&self.initial, &joint0);
+        let atol = probe.absolute_tolerance(self.rtol, &Scales::new(&self.robot, &self.gait));
+        let mut rows = 0u64;
+        let mut last = Sample::default();
+        let mut counting = |s: &Sample| {
+            rows += 1;
+            last = *s;
+            sink(s);
+        };
+        let mut sampler = Sampler {
+            probe,
+            gait: &self.gait,
+            grid,
+            next: 0,
+            segment: 0,
+            sink: &mut counting,
+        };
+        let end = integrate(probe, &self.gait, 0.0, self.t_end, y0, atol, tol, &mut sampler)?;
+        // The final row(s) at t_end, from the exact end state.
+        let seg = sampler.segment;
+        while sampler.next < grid.len() {
+            let tk = grid.time(sampler.next);
+            let joint = self.gait.segments()[seg].shape.eval(tk);
+            (sampler.sink)(&probe.sample(tk, &end.state, &joint));
+            sampler.next += 1;
+        }
+        Ok(RunSummary {
+            rows,
+            stats: end.stats,
+            last,
+        })
+    }
+}
