@@ -25,7 +25,12 @@ impl ODE<f64, [f64; 2]> for Problem {
 
 struct OdeSolversProblem;
 impl ode_solvers::System<f64, ode_solvers::SVector<f64, 2>> for OdeSolversProblem {
-    fn system(&self, t: f64, y: &ode_solvers::SVector<f64, 2>, dy: &mut ode_solvers::SVector<f64, 2>) {
+    fn system(
+        &self,
+        t: f64,
+        y: &ode_solvers::SVector<f64, 2>,
+        dy: &mut ode_solvers::SVector<f64, 2>,
+    ) {
         let d = rhs(t, &[y[0], y[1]]);
         dy[0] = d[0];
         dy[1] = d[1];
@@ -116,7 +121,9 @@ fn run(tol: f64) {
         .fold(0.0f64, f64::max);
     println!("rtol = atol = {tol:e}, t in [0, {t1}]");
     println!("landshark dop853         step ends {ends_ours:.2e}  dense (quarter points) {worst_ours:.2e}");
-    println!("differential-equations   step ends {ends_de:.2e}  dense (quarter points) {worst_de:.2e}");
+    println!(
+        "differential-equations   step ends {ends_de:.2e}  dense (quarter points) {worst_de:.2e}"
+    );
     println!(
         "ode_solvers (grid 0.01)  dense on its output grid {worst_os:.2e} up to t = {:.3}; {:?}",
         os.x_out().last().copied().unwrap_or(0.0),
@@ -126,5 +133,8 @@ fn run(tol: f64) {
         "landshark dop853: {} accepted steps; differential-equations: similar step ends",
         m.accepted
     );
-    println!("ode_solvers with its default stiffness test: {:?}", default.err());
+    println!(
+        "ode_solvers with its default stiffness test: {:?}",
+        default.err()
+    );
 }

@@ -151,7 +151,9 @@ mod tests {
         let (ra, rb) = (rows_at(-h), rows_at(h));
         let got = c.rows(q[2], q[3], v, qd[3]).rows_dot_qdot;
         for j in 0..2 {
-            let fd: f64 = (0..4).map(|i| (rb[j][i] - ra[j][i]) / (2.0 * h) * qd[i]).sum();
+            let fd: f64 = (0..4)
+                .map(|i| (rb[j][i] - ra[j][i]) / (2.0 * h) * qd[i])
+                .sum();
             assert!((fd - got[j]).abs() < 1e-8, "row {j}: {fd} vs {}", got[j]);
         }
     }
@@ -166,7 +168,8 @@ mod tests {
         let full = c.residual(theta, phi, v, 0.9);
         let red = c.reduced(phi);
         for j in 0..2 {
-            let rj = red.a[j][0] * xi[0] + red.a[j][1] * xi[1] + red.a[j][2] * xi[2] + red.b[j] * 0.9;
+            let rj =
+                red.a[j][0] * xi[0] + red.a[j][1] * xi[1] + red.a[j][2] * xi[2] + red.b[j] * 0.9;
             assert!((rj - full[j]).abs() < 1e-14);
         }
     }

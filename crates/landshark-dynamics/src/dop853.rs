@@ -15,6 +15,9 @@
 //! The tableau is the published one (stage order 1..16; stage 13 is the
 //! derivative at the new point, stages 14-16 exist for the dense output).
 
+// The coefficients are kept with the digits they are published with.
+#![allow(clippy::excessive_precision, clippy::unreadable_literal)]
+
 /// Nodes `c_i`.
 const C: [f64; 16] = [
     0.0,
@@ -318,6 +321,7 @@ impl<const N: usize> Dop853<N> {
         self.atol[i] + self.rtol * y.abs()
     }
 
+    #[allow(clippy::needless_range_loop)]
     fn initial_step(&mut self, f: &impl Fn(f64, &[f64; N]) -> [f64; N], t_end: f64) -> f64 {
         let span = t_end - self.t;
         let (mut dnf, mut dny) = (0.0, 0.0);
@@ -363,6 +367,7 @@ impl<const N: usize> Dop853<N> {
     }
 
     /// Attempts one step towards `t_end`, landing on it exactly when close.
+    #[allow(clippy::needless_range_loop)]
     pub fn step(
         &mut self,
         f: &impl Fn(f64, &[f64; N]) -> [f64; N],
@@ -463,6 +468,7 @@ impl<const N: usize> Dop853<N> {
         }
     }
 
+    #[allow(clippy::needless_range_loop)]
     fn prepare_dense(
         &mut self,
         f: &impl Fn(f64, &[f64; N]) -> [f64; N],
@@ -561,7 +567,11 @@ mod tests {
             assert!((m.y()[1] - e[1]).abs() < 50.0 * rtol * 10.0);
             for (t, y) in dense {
                 let e = exact(t);
-                assert!((y[0] - e[0]).abs() < 100.0 * rtol, "dense at {t}: {}", y[0] - e[0]);
+                assert!(
+                    (y[0] - e[0]).abs() < 100.0 * rtol,
+                    "dense at {t}: {}",
+                    y[0] - e[0]
+                );
                 assert!((y[1] - e[1]).abs() < 100.0 * rtol * 10.0);
             }
         }

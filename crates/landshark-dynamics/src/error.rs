@@ -38,7 +38,9 @@ pub enum GaitError {
         until: f64,
         previous: f64,
     },
-    #[error("gait segment {segment} is not the last one, so it needs `until` (the switch time in s)")]
+    #[error(
+        "gait segment {segment} is not the last one, so it needs `until` (the switch time in s)"
+    )]
     MissingUntil { segment: usize },
     #[error(
         "the last gait segment ({segment}) has `until` = {until}; the last segment runs to the end \

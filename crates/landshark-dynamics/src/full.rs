@@ -239,7 +239,9 @@ mod tests {
         let j = joint(0.37, -0.8, 1.9);
         let st = consistent_state(&model, 0.6, &j, 0.45);
         let sol = model.solve(&st, &j);
-        let rows = model.constraints.rows(st[2], j.phi, [st[3], st[4], st[5]], j.phi_dot);
+        let rows = model
+            .constraints
+            .rows(st[2], j.phi, [st[3], st[4], st[5]], j.phi_dot);
         // Differentiated constraints hold.
         for r in 0..2 {
             let w = rows.rows[r];

@@ -346,7 +346,10 @@ mod tests {
         let j = g.eval(ts);
         assert!(j.phi.abs() < 1e-12);
         assert!((j.phi_dot - 0.92).abs() < 1e-12);
-        assert_eq!(g.switches_between(0.0, 20.0 * std::f64::consts::PI), vec![ts]);
+        assert_eq!(
+            g.switches_between(0.0, 20.0 * std::f64::consts::PI),
+            vec![ts]
+        );
     }
 
     #[test]
@@ -376,7 +379,17 @@ mod tests {
         };
         let e = Gait::new(segs).unwrap_err();
         let msg = e.to_string();
-        assert!(matches!(e, GaitError::Discontinuous { before: 1, after: 2, .. }), "{msg}");
+        assert!(
+            matches!(
+                e,
+                GaitError::Discontinuous {
+                    before: 1,
+                    after: 2,
+                    ..
+                }
+            ),
+            "{msg}"
+        );
         assert!(msg.contains("0.100000000"), "{msg}");
     }
 
@@ -397,10 +410,16 @@ mod tests {
     fn until_rules() {
         let mut segs = table1_row3();
         segs[0].until = None;
-        assert!(matches!(Gait::new(segs).unwrap_err(), GaitError::MissingUntil { segment: 1 }));
+        assert!(matches!(
+            Gait::new(segs).unwrap_err(),
+            GaitError::MissingUntil { segment: 1 }
+        ));
         let mut segs = table1_row3();
         segs[1].until = Some(100.0);
-        assert!(matches!(Gait::new(segs).unwrap_err(), GaitError::LastHasUntil { segment: 2, .. }));
+        assert!(matches!(
+            Gait::new(segs).unwrap_err(),
+            GaitError::LastHasUntil { segment: 2, .. }
+        ));
     }
 
     #[test]

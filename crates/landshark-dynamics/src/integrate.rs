@@ -60,22 +60,36 @@ impl Scales {
 
 /// Error-control settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Tolerance {
+pub struct Tolerance<const N: usize> {
     /// Relative tolerance, honoured down to 1e-13.
     pub rtol: f64,
+    /// Absolute tolerance per state component.
+    pub atol: [f64; N],
     /// Steps allowed per gait segment before giving up.
     pub max_steps: usize,
 }
 
-impl Tolerance {
-    pub fn new(rtol: f64) -> Result<Self, SimError> {
-        if !rtol.is_finite() || !(1e-14..=1e-2).contains(&rtol) {
-            return Err(SimError::Tolerance(format!(
-                "rtol = {rtol} is outside [1e-14, 1e-2]; use e.g. 1e-8 for sweeps, 1e-10 for reference runs"
-            )));
-        }
+/// Checks a relative tolerance.
+pub fn check_rtol(rtol: f64) -> Result<f64, SimError> {
+    if !rtol.is_finite() || !(1e-14..=1e-2).contains(&rtol) {
+        return Err(SimError::Tolerance(format!(
+            "rtol = {rtol} is outside [1e-14, 1e-2]; use e.g. 1e-8 for sweeps, 1e-10 for reference runs"
+        )));
+    }
+    Ok(rtol)
+}
+
+impl<const N: usize> Tolerance<N> {
+    /// `rtol` with the model's absolute tolerances for `scales`.
+    pub fn for_model<D: Dynamics<N>>(
+        model: &D,
+        rtol: f64,
+        scales: &Scales,
+    ) -> Result<Self, SimError> {
+        let rtol = check_rtol(rtol)?;
         Ok(Self {
             rtol,
+            atol: model.absolute_tolerance(rtol, scales),
             max_steps: 5_000_000,
         })
     }
@@ -160,14 +174,12 @@ impl<const N: usize> Dense<N> for MethodDense<'_, N> {
 pub fn integrate<const N: usize, D: Dynamics<N>, O: Observer<N>>(
     model: &D,
     gait: &Gait,
-    t0: f64,
+    (t0, y0): (f64, [f64; N]),
     t_end: f64,
-    y0: [f64; N],
-    atol: [f64; N],
-    tol: Tolerance,
+    tol: &Tolerance<N>,
     observer: &mut O,
 ) -> Result<Integrated<N>, SimError> {
-    if !(t_end > t0) || !t_end.is_finite() {
+    if !t_end.is_finite() || t_end <= t0 {
         return Err(SimError::BadEnd(t_end));
     }
     let mut stats = Stats::default();
@@ -186,7 +198,7 @@ pub fn integrate<const N: usize, D: Dynamics<N>, O: Observer<N>>(
         let seg_end = gait.segment_end(k).min(t_end);
         let shape = gait.segments()[k].shape;
         let rhs = |t: f64, y: &[f64; N]| model.rhs(y, &shape.eval(t));
-        match integrate_segment(&rhs, t, seg_end, y, atol, tol, k, observer, &mut stats)? {
+        match integrate_segment(&rhs, (t, y), seg_end, tol, k, observer, &mut stats)? {
             SegmentEnd::Reached(yy) => y = yy,
             SegmentEnd::Stopped(ts, yy) => {
                 return Ok(Integrated {
@@ -227,14 +239,11 @@ enum SegmentEnd<const N: usize> {
     Stopped(f64, [f64; N]),
 }
 
-#[allow(clippy::too_many_arguments)]
 fn integrate_segment<const N: usize, O: Observer<N>>(
     rhs: &impl Fn(f64, &[f64; N]) -> [f64; N],
-    t0: f64,
+    (t0, y0): (f64, [f64; N]),
     t1: f64,
-    y0: [f64; N],
-    atol: [f64; N],
-    tol: Tolerance,
+    tol: &Tolerance<N>,
     segment: usize,
     observer: &mut O,
     stats: &mut Stats,
@@ -242,7 +251,7 @@ fn integrate_segment<const N: usize, O: Observer<N>>(
     if t1 <= t0 {
         return Ok(SegmentEnd::Reached(y0));
     }
-    let mut method = Dop853::new(rhs, t0, y0, t1, tol.rtol, atol, tol.max_steps);
+    let mut method = Dop853::new(rhs, t0, y0, t1, tol.rtol, tol.atol, tol.max_steps);
     let result = loop {
         if method.t() >= t1 {
             break Ok(SegmentEnd::Reached(*method.y()));

@@ -121,7 +121,11 @@ mod tests {
         let r = Robot::paper(2.1, 0.5).unwrap();
         let inertia = Inertia::new(&r);
         let (phi, h) = (0.3, 1e-6);
-        let (a, b, k) = (inertia.shape(phi - h), inertia.shape(phi + h), inertia.shape(phi));
+        let (a, b, k) = (
+            inertia.shape(phi - h),
+            inertia.shape(phi + h),
+            inertia.shape(phi),
+        );
         assert!(((b.k11 - a.k11) / (2.0 * h) - k.dk11).abs() < 1e-8);
         assert!(((b.k22 - a.k22) / (2.0 * h) - k.dk22).abs() < 1e-8);
         assert!((b.k12 - a.k12).abs() < 1e-15);

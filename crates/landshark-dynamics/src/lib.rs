@@ -23,6 +23,9 @@
 //! centre of mass, `phi` half the inter-link angle, `alpha = theta - phi`
 //! and `beta = theta + phi` the link headings.
 
+// Index loops over small fixed-size arrays read best in the tests.
+#![cfg_attr(test, allow(clippy::needless_range_loop))]
+
 pub mod constraints;
 pub mod dop853;
 pub mod error;

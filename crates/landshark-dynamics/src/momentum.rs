@@ -240,11 +240,7 @@ impl Momentum {
 /// angular part picks up `xi_y mu_x - xi_x mu_y`.
 #[inline]
 fn ad_star(xi: [f64; 3], mu: [f64; 3]) -> [f64; 3] {
-    [
-        xi[2] * mu[1],
-        -xi[2] * mu[0],
-        xi[1] * mu[0] - xi[0] * mu[1],
-    ]
+    [xi[2] * mu[1], -xi[2] * mu[0], xi[1] * mu[0] - xi[0] * mu[1]]
 }
 
 #[inline]
@@ -293,7 +289,10 @@ mod tests {
                 let pd = -0.6;
                 let p = m.p(phi, xi, pd);
                 let printed = m.paper_p(phi, xi, pd);
-                assert!((p - printed).abs() < 1e-12 * (1.0 + p.abs()), "{p} vs {printed}");
+                assert!(
+                    (p - printed).abs() < 1e-12 * (1.0 + p.abs()),
+                    "{p} vs {printed}"
+                );
                 let f = m.integrating_factor(phi);
                 let fp = m.paper_integrating_factor(phi);
                 assert!((f - fp).abs() < 1e-14, "{f} vs {fp}");
@@ -310,7 +309,10 @@ mod tests {
                 let phi = -1.5 + 3.0 * i as f64 / 30.0;
                 let k = m.rho_dot_coefficient(phi);
                 let kp = m.paper_rho_dot_coefficient(phi);
-                assert!((k - kp).abs() < 1e-11 * (1.0 + kp.abs()), "phi {phi}: {k} vs {kp}");
+                assert!(
+                    (k - kp).abs() < 1e-11 * (1.0 + kp.abs()),
+                    "phi {phi}: {k} vs {kp}"
+                );
             }
         }
     }

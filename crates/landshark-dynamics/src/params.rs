@@ -81,14 +81,7 @@ impl Robot {
         let l1 = opts.l1.unwrap_or(1.0);
         check_positive("m1", m1)?;
         check_positive("l1", l1)?;
-        Self::new(
-            m1,
-            mass_ratio * m1,
-            l1,
-            length_ratio * l1,
-            opts.j1,
-            opts.j2,
-        )
+        Self::new(m1, mass_ratio * m1, l1, length_ratio * l1, opts.j1, opts.j2)
     }
 
     /// The paper's robot with `J_i = M_i L_i^2` and unit link 1.

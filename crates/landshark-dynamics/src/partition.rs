@@ -144,8 +144,7 @@ impl Partition {
     /// `G(phi)`, whose sign is that of `rho_dot` (paper inertias).
     pub fn g(&self, phi: f64) -> f64 {
         let r = &self.robot;
-        r.l1 * r.l2 * (r.m2 - r.m1) * (2.0 * phi).cos() + r.l2 * r.l2 * r.m2
-            - r.l1 * r.l1 * r.m1
+        r.l1 * r.l2 * (r.m2 - r.m1) * (2.0 * phi).cos() + r.l2 * r.l2 * r.m2 - r.l1 * r.l1 * r.m1
     }
 
     fn g_scale(&self) -> f64 {
@@ -313,7 +312,9 @@ mod tests {
         // A fixed LCG keeps the test deterministic.
         let mut state = 0x2545F4914F6CDD1Du64;
         let mut uniform = move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (state >> 11) as f64 / (1u64 << 53) as f64
         };
         for _ in 0..5000 {
@@ -370,7 +371,10 @@ mod tests {
         let p = part(2.1, 0.5);
         let phi_star = p.mti_angle().unwrap();
         assert_eq!(p.region_in_range(0.0, phi_star * 0.9), Region::Increasing);
-        assert_eq!(p.region_in_range(0.0, phi_star * 1.1), Region::GaitDependentPlus);
+        assert_eq!(
+            p.region_in_range(0.0, phi_star * 1.1),
+            Region::GaitDependentPlus
+        );
         assert_eq!(p.region_in_range(phi_star * 1.1, 1.4), Region::Decreasing);
     }
 
@@ -404,7 +408,10 @@ mod tests {
                 for amp in [0.5 * a, 0.9 * a, (1.1 * a).min(1.5)] {
                     let direct = net(amp);
                     let fast = p.cycle_rho_change(amp, omega);
-                    assert!((fast - direct).abs() < 1e-9 * direct.abs(), "{fast} vs {direct}");
+                    assert!(
+                        (fast - direct).abs() < 1e-9 * direct.abs(),
+                        "{fast} vs {direct}"
+                    );
                 }
             }
             // a* lies beyond the MTI angle: the cycle average needs |phi| past phi*.

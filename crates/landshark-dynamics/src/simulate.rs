@@ -13,7 +13,9 @@ use std::str::FromStr;
 use crate::error::SimError;
 use crate::full::{FullModel, FULL_DIM};
 use crate::gait::{Gait, JointState};
-use crate::integrate::{integrate, Dynamics, Flow, Observer, Scales, Stats, Step, Tolerance};
+use crate::integrate::{
+    check_rtol, integrate, Dynamics, Flow, Observer, Scales, Stats, Step, Tolerance,
+};
 use crate::params::Robot;
 use crate::reduced::{ReducedModel, REDUCED_DIM};
 use crate::se2;
@@ -160,7 +162,13 @@ pub trait Probe<const N: usize>: Dynamics<N> {
 }
 
 /// Position of the joint: `X + mu1 L1 e(alpha) - mu2 L2 e(beta)`.
-fn joint_position(c: &crate::constraints::Constraints, x: f64, y: f64, theta: f64, phi: f64) -> [f64; 2] {
+fn joint_position(
+    c: &crate::constraints::Constraints,
+    x: f64,
+    y: f64,
+    theta: f64,
+    phi: f64,
+) -> [f64; 2] {
     let (sa, ca) = (theta - phi).sin_cos();
     let (sb, cb) = (theta + phi).sin_cos();
     [
@@ -205,7 +213,9 @@ fn sample_from_full(
 
 impl Probe<FULL_DIM> for FullModel {
     fn initial_state(&self, init: &Initial, joint: &JointState) -> [f64; FULL_DIM] {
-        let xi = self.momentum.reconstruct(joint.phi, joint.phi_dot, init.rho);
+        let xi = self
+            .momentum
+            .reconstruct(joint.phi, joint.phi_dot, init.rho);
         let v = se2::spatial_from_body(init.theta, xi);
         [init.x, init.y, init.theta, v[0], v[1], v[2]]
     }
@@ -338,7 +348,7 @@ impl Simulation {
     /// Checks the parts that the constructors of robot and gait do not.
     pub fn validate(&self) -> Result<OutputGrid, SimError> {
         let grid = OutputGrid::new(self.output_dt, self.t_end)?;
-        Tolerance::new(self.rtol)?;
+        check_rtol(self.rtol)?;
         Ok(grid)
     }
 
@@ -363,10 +373,9 @@ impl Simulation {
         mut sink: impl FnMut(&Sample),
     ) -> Result<RunSummary, SimError> {
         let grid = self.validate()?;
-        let tol = Tolerance::new(self.rtol)?;
+        let tol = Tolerance::for_model(probe, self.rtol, &Scales::new(&self.robot, &self.gait))?;
         let joint0 = self.gait.eval(0.0);
         let y0 = probe.initial_state(&self.initial, &joint0);
-        let atol = probe.absolute_tolerance(self.rtol, &Scales::new(&self.robot, &self.gait));
         let mut rows = 0u64;
         let mut last = Sample::default();
         let mut counting = |s: &Sample| {
@@ -382,7 +391,7 @@ impl Simulation {
             segment: 0,
             sink: &mut counting,
         };
-        let end = integrate(probe, &self.gait, 0.0, self.t_end, y0, atol, tol, &mut sampler)?;
+        let end = integrate(probe, &self.gait, (0.0, y0), self.t_end, &tol, &mut sampler)?;
         // The final row(s) at t_end, from the exact end state.
         let seg = sampler.segment;
         while sampler.next < grid.len() {

@@ -95,13 +95,31 @@ fn reduced_and_full_models_agree() {
         for (f, r) in full.iter().zip(&red) {
             assert_eq!(f.t, r.t);
             let ctx = format!("mu {mu} ell {ell} t {}", f.t);
-            assert!((f.x - r.x).abs() <= 1e-8 * pos_scale, "x {ctx}: {} vs {}", f.x, r.x);
-            assert!((f.y - r.y).abs() <= 1e-8 * pos_scale, "y {ctx}: {} vs {}", f.y, r.y);
+            assert!(
+                (f.x - r.x).abs() <= 1e-8 * pos_scale,
+                "x {ctx}: {} vs {}",
+                f.x,
+                r.x
+            );
+            assert!(
+                (f.y - r.y).abs() <= 1e-8 * pos_scale,
+                "y {ctx}: {} vs {}",
+                f.y,
+                r.y
+            );
             assert!((f.theta - r.theta).abs() <= 1e-8 * th_scale, "theta {ctx}");
-            assert!((f.rho - r.rho).abs() <= 1e-8 * rho_scale, "rho {ctx}: {} vs {}", f.rho, r.rho);
+            assert!(
+                (f.rho - r.rho).abs() <= 1e-8 * rho_scale,
+                "rho {ctx}: {} vs {}",
+                f.rho,
+                r.rho
+            );
             // rho_dot measured from full-model accelerations equals eq. 24.
             let rd_scale = max_abs(&full, |s| s.rho_dot);
-            assert!((f.rho_dot - r.rho_dot).abs() <= 1e-7 * rd_scale, "rho_dot {ctx}");
+            assert!(
+                (f.rho_dot - r.rho_dot).abs() <= 1e-7 * rd_scale,
+                "rho_dot {ctx}"
+            );
         }
     }
 }
@@ -109,8 +127,12 @@ fn reduced_and_full_models_agree() {
 #[test]
 fn general_inertia_full_and_reduced_agree() {
     let robot = Robot::new(1.0, 1.8, 1.0, 0.6, Some(0.3), Some(2.5)).unwrap();
-    let full = sim(robot, jumping_gait(), 6.0, ModelKind::Full, 0.05, 1e-11).samples().unwrap();
-    let red = sim(robot, jumping_gait(), 6.0, ModelKind::Reduced, 0.05, 1e-11).samples().unwrap();
+    let full = sim(robot, jumping_gait(), 6.0, ModelKind::Full, 0.05, 1e-11)
+        .samples()
+        .unwrap();
+    let red = sim(robot, jumping_gait(), 6.0, ModelKind::Reduced, 0.05, 1e-11)
+        .samples()
+        .unwrap();
     let rho_scale = max_abs(&full, |s| s.rho);
     for (f, r) in full.iter().zip(&red) {
         assert!((f.x - r.x).abs() < 1e-8 && (f.y - r.y).abs() < 1e-8);
@@ -131,7 +153,11 @@ fn simpson(values: &[f64], h: f64) -> f64 {
 
 #[test]
 fn energy_balance_kinetic_energy_rate_is_joint_power() {
-    for (mu, ell, amp, omega) in [(2.0, 2.0, 0.5, 1.3), (0.3, 4.0, 1.1, 2.0), (6.0, 0.4, 0.9, 0.7)] {
+    for (mu, ell, amp, omega) in [
+        (2.0, 2.0, 0.5, 1.3),
+        (0.3, 4.0, 1.1, 2.0),
+        (6.0, 0.4, 0.9, 0.7),
+    ] {
         let robot = Robot::paper(mu, ell).unwrap();
         let dt = 1e-3;
         let t_end = 4.0;
@@ -147,7 +173,10 @@ fn energy_balance_kinetic_energy_rate_is_joint_power() {
         let work = simpson(&power, dt);
         let d_ke = body.last().unwrap().kinetic_energy - body[0].kinetic_energy;
         let scale = max_abs(&s, |x| x.kinetic_energy);
-        assert!((work - d_ke).abs() < 1e-8 * scale, "mu {mu}: work {work} vs dKE {d_ke}");
+        assert!(
+            (work - d_ke).abs() < 1e-8 * scale,
+            "mu {mu}: work {work} vs dKE {d_ke}"
+        );
         // And pointwise, d KE/dt by central differences.
         for w in body.windows(3).step_by(97) {
             let rate = (w[2].kinetic_energy - w[0].kinetic_energy) / (2.0 * dt);
@@ -160,17 +189,28 @@ fn energy_balance_kinetic_energy_rate_is_joint_power() {
 #[test]
 fn constraint_residual_stays_at_tolerance() {
     for rtol in [1e-8, 1e-11] {
-        for (mu, ell, gait) in [(2.1, 0.5, table1_switching()), (0.48, 2.0, table1_switching())] {
+        for (mu, ell, gait) in [
+            (2.1, 0.5, table1_switching()),
+            (0.48, 2.0, table1_switching()),
+        ] {
             let robot = Robot::paper(mu, ell).unwrap();
             let c = Constraints::new(&robot);
-            let s = sim(robot, gait, 20.0 * PI, ModelKind::Full, 0.01, rtol).samples().unwrap();
+            let s = sim(robot, gait, 20.0 * PI, ModelKind::Full, 0.01, rtol)
+                .samples()
+                .unwrap();
             let vscale = max_abs(&s, |x| x.xi[0].hypot(x.xi[1]).max(x.xi[2].abs() * robot.l1));
             for x in &s {
                 let red = c.reduced(x.phi);
                 for j in 0..2 {
-                    let r = red.a[j][0] * x.xi[0] + red.a[j][1] * x.xi[1] + red.a[j][2] * x.xi[2]
+                    let r = red.a[j][0] * x.xi[0]
+                        + red.a[j][1] * x.xi[1]
+                        + red.a[j][2] * x.xi[2]
                         + red.b[j] * x.phi_dot;
-                    assert!(r.abs() < 50.0 * rtol * vscale, "rtol {rtol} t {}: residual {r}", x.t);
+                    assert!(
+                        r.abs() < 50.0 * rtol * vscale,
+                        "rtol {rtol} t {}: residual {r}",
+                        x.t
+                    );
                 }
             }
         }
@@ -182,8 +222,12 @@ fn mirror_gait_mirrors_the_trajectory() {
     for (mu, ell) in [(2.1, 0.5), (0.3, 3.0)] {
         let robot = Robot::paper(mu, ell).unwrap();
         let g = jumping_gait();
-        let a = sim(robot, g.clone(), 6.0, ModelKind::Full, 0.1, 1e-11).samples().unwrap();
-        let b = sim(robot, g.mirrored(), 6.0, ModelKind::Full, 0.1, 1e-11).samples().unwrap();
+        let a = sim(robot, g.clone(), 6.0, ModelKind::Full, 0.1, 1e-11)
+            .samples()
+            .unwrap();
+        let b = sim(robot, g.mirrored(), 6.0, ModelKind::Full, 0.1, 1e-11)
+            .samples()
+            .unwrap();
         for (p, q) in a.iter().zip(&b) {
             assert!((p.x - q.x).abs() < 1e-9, "x at {}", p.t);
             assert!((p.y + q.y).abs() < 1e-9, "y at {}", p.t);
@@ -199,7 +243,11 @@ fn mass_and_length_scaling_laws() {
     let base = Robot::paper(0.48, 2.0).unwrap();
     let g = table1_switching();
     let t_end = 12.0 * PI;
-    let run = |r: Robot| sim(r, g.clone(), t_end, ModelKind::Full, 0.1, 1e-11).samples().unwrap();
+    let run = |r: Robot| {
+        sim(r, g.clone(), t_end, ModelKind::Full, 0.1, 1e-11)
+            .samples()
+            .unwrap()
+    };
     let a = run(base);
     let k = 3.7;
     let m = run(base.scale_masses(k));
@@ -242,11 +290,20 @@ fn full_model_rho_dot_sign_follows_lemmas_1_and_2() {
                 .samples()
                 .unwrap();
             let scale = max_abs(&s, |x| x.rho_dot);
-            let want = if region == Region::Increasing { 1.0 } else { -1.0 };
+            let want = if region == Region::Increasing {
+                1.0
+            } else {
+                -1.0
+            };
             for x in &s {
                 // Where phi_dot vanishes rho_dot is zero up to noise.
                 if x.rho_dot.abs() > 1e-7 * scale {
-                    assert_eq!(x.rho_dot.signum(), want, "mu {mu} ell {ell} a {amp} t {}", x.t);
+                    assert_eq!(
+                        x.rho_dot.signum(),
+                        want,
+                        "mu {mu} ell {ell} a {amp} t {}",
+                        x.t
+                    );
                 }
             }
             let net = s.last().unwrap().rho - s[0].rho;

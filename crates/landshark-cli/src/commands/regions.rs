@@ -1,0 +1,99 @@
+//! `landshark regions`: the analytic partition at one parameter point.
+
+use landshark_dynamics::{Partition, Region, Robot};
+
+use crate::exit::input;
+
+/// Classify a parameter point by the sign of rho_dot (Lemmas 1-3).
+///
+/// Prints Lambda = (L1^2 M1 - L2^2 M2) / (L1 L2 (M2 - M1)), the region,
+/// the MTI angle phi* (cos 2phi* = Lambda, the |phi| where rho_dot changes
+/// sign) and the critical amplitude a*: the amplitude of phi = a sin(wt) at
+/// which the net change of rho over one cycle changes sign (independent of
+/// w). Regions: increasing (rho_dot > 0 for every gait), decreasing (< 0),
+/// gait_dependent_plus (+ near phi = 0, - near |phi| = pi/2),
+/// gait_dependent_minus (- then +), neutral (M1 = M2 and L1 = L2).
+#[derive(clap::Args)]
+#[command(verbatim_doc_comment)]
+pub struct Args {
+    /// M2 / M1 (> 0).
+    #[arg(long, allow_negative_numbers = true)]
+    mass_ratio: f64,
+    /// L2 / L1 (> 0).
+    #[arg(long, allow_negative_numbers = true)]
+    length_ratio: f64,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+fn describe(r: Region) -> &'static str {
+    match r {
+        Region::Increasing => "rho_dot > 0 for every gait (Lemma 1): the momentum only builds up",
+        Region::Decreasing => "rho_dot < 0 for every gait (Lemma 2): the momentum only drains",
+        Region::GaitDependentPlus => {
+            "rho_dot > 0 near phi = 0, < 0 near |phi| = pi/2 (Lemma 3): small gaits accelerate, gaits violating the MTI decelerate"
+        }
+        Region::GaitDependentMinus => {
+            "rho_dot < 0 near phi = 0, > 0 near |phi| = pi/2 (Lemma 3): small gaits decelerate, large gaits accelerate"
+        }
+        Region::Neutral => "rho_dot = 0 identically (M1 = M2, L1 = L2)",
+    }
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    for (flag, v) in [
+        ("--mass-ratio", args.mass_ratio),
+        ("--length-ratio", args.length_ratio),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(input(format!("{flag} {v}: give a finite ratio > 0")));
+        }
+    }
+    let robot =
+        Robot::paper(args.mass_ratio, args.length_ratio).map_err(|e| input(e.to_string()))?;
+    let p = Partition::new(&robot);
+    let region = p.region();
+    let lambda = p.lambda();
+    let mti = p.mti_angle();
+    let a_star = p.critical_amplitude();
+    if args.json {
+        let v = serde_json::json!({
+            "mass_ratio": args.mass_ratio,
+            "length_ratio": args.length_ratio,
+            "lambda": lambda,
+            "region": region.label(),
+            "mti_angle": mti,
+            "critical_amplitude": a_star,
+            "sign_near_zero": p.sign_at(0.0),
+            "sign_near_fold": p.sign_at(std::f64::consts::FRAC_PI_2),
+        });
+        println!("{v}");
+        return Ok(());
+    }
+    println!("M2/M1 = {}, L2/L1 = {}", args.mass_ratio, args.length_ratio);
+    match lambda {
+        Some(l) => println!("Lambda = {l:.12}"),
+        None => println!("Lambda undefined (M1 = M2: the sign of rho_dot does not depend on phi)"),
+    }
+    println!("region: {} ({})", region.label(), describe(region));
+    match mti {
+        Some(phi) => println!(
+            "MTI angle phi* = {phi:.12} rad ({:.4} deg): rho_dot changes sign where cos 2phi crosses Lambda",
+            phi.to_degrees()
+        ),
+        None => println!("MTI angle: none (|Lambda| >= 1, rho_dot keeps its sign)"),
+    }
+    match a_star {
+        Some(a) => println!(
+            "critical amplitude a* = {a:.12} rad: phi = a sin(wt) with a < a* {} rho over a cycle, a > a* {} it",
+            if p.sign_at(0.0) > 0 { "increases" } else { "decreases" },
+            if p.sign_at(0.0) > 0 { "decreases" } else { "increases" }
+        ),
+        None if region.is_gait_dependent() => println!(
+            "critical amplitude: none below pi/2 (the cycle average keeps the small-amplitude sign up to folding)"
+        ),
+        None => println!("critical amplitude: none (not a gait-dependent region)"),
+    }
+    Ok(())
+}

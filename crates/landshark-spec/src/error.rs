@@ -1,0 +1,47 @@
+use thiserror::Error;
+
+/// A spec could not be read or is not valid.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SpecError {
+    /// Malformed TOML, an unknown key or a value of the wrong type.
+    #[error("{message}")]
+    Toml {
+        message: String,
+        line: Option<usize>,
+        column: Option<usize>,
+    },
+    /// A value that parsed but is not allowed.
+    #[error("`{field}`: {message}")]
+    Invalid { field: String, message: String },
+}
+
+impl SpecError {
+    pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
+        SpecError::Invalid {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+
+    pub(crate) fn from_toml(text: &str, e: &toml::de::Error) -> Self {
+        let (line, column) = match e.span() {
+            Some(span) => {
+                let before = &text[..span.start.min(text.len())];
+                let line = before.matches('\n').count() + 1;
+                let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+                (Some(line), Some(column))
+            }
+            None => (None, None),
+        };
+        let reason = e.message().trim().to_string();
+        let message = match (line, column) {
+            (Some(l), Some(c)) => format!("line {l}, column {c}: {reason}"),
+            _ => reason,
+        };
+        SpecError::Toml {
+            message,
+            line,
+            column,
+        }
+    }
+}

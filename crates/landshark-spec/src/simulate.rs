@@ -1,0 +1,359 @@
+//! The spec of `landshark simulate` (and `landshark stop`).
+//!
+//! ```toml
+//! [robot]
+//! m1 = 1.0              # kg, default 1
+//! l1 = 1.0              # m, default 1 (half the link length)
+//! mass_ratio = 2.1      # M2/M1; or m2 = ... (not both)
+//! length_ratio = 0.5    # L2/L1; or l2 = ... (not both)
+//! # j1, j2 optional: default M_i L_i^2
+//!
+//! [[gait]]              # phi(t) = offset + amplitude sin(omega t + phase), global t
+//! amplitude = 0.1
+//! omega = 9.2
+//! until = 31.41592653589793
+//!
+//! [[gait]]
+//! amplitude = 0.46
+//! omega = 2.0
+//!
+//! [sim]
+//! t_end = 62.83185307179586
+//! model = "full"        # or "reduced"
+//! output_dt = 0.01
+//! rtol = 1e-10
+//!
+//! [initial]             # optional: x, y, theta, rho (default 0)
+//! ```
+
+use serde::Deserialize;
+
+use landshark_dynamics::{
+    Gait, GaitError, Initial, ModelKind, ParamError, Robot, Segment, Shape, Simulation,
+};
+
+use crate::{from_toml, SpecError};
+
+/// Default relative tolerance of `simulate`: reference quality.
+pub const DEFAULT_RTOL: f64 = 1e-10;
+/// Default output interval (s).
+pub const DEFAULT_OUTPUT_DT: f64 = 0.01;
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSpec {
+    pub m1: Option<f64>,
+    pub l1: Option<f64>,
+    pub m2: Option<f64>,
+    pub l2: Option<f64>,
+    pub mass_ratio: Option<f64>,
+    pub length_ratio: Option<f64>,
+    pub j1: Option<f64>,
+    pub j2: Option<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SegmentSpec {
+    pub amplitude: f64,
+    pub omega: f64,
+    #[serde(default)]
+    pub phase: f64,
+    #[serde(default)]
+    pub offset: f64,
+    pub until: Option<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimSpec {
+    pub t_end: f64,
+    #[serde(default = "default_model")]
+    pub model: String,
+    pub output_dt: Option<f64>,
+    pub rtol: Option<f64>,
+}
+
+fn default_model() -> String {
+    "full".into()
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    #[serde(default)]
+    pub x: f64,
+    #[serde(default)]
+    pub y: f64,
+    #[serde(default)]
+    pub theta: f64,
+    #[serde(default)]
+    pub rho: f64,
+}
+
+/// The spec as written.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulateSpec {
+    pub robot: RobotSpec,
+    pub gait: Vec<SegmentSpec>,
+    pub sim: SimSpec,
+    #[serde(default)]
+    pub initial: InitialSpec,
+}
+
+/// Parses and validates a `simulate` spec.
+pub fn parse_simulation(text: &str) -> Result<Simulation, SpecError> {
+    let spec: SimulateSpec = from_toml(text)?;
+    spec.to_simulation()
+}
+
+fn one_of(
+    table: &str,
+    ratio_key: &str,
+    ratio: Option<f64>,
+    abs_key: &str,
+    abs: Option<f64>,
+) -> Result<(Option<f64>, Option<f64>), SpecError> {
+    match (ratio, abs) {
+        (Some(_), Some(_)) => Err(SpecError::invalid(
+            format!("[{table}] {ratio_key}"),
+            format!("give either `{ratio_key}` or `{abs_key}`, not both"),
+        )),
+        (None, None) => Err(SpecError::invalid(
+            format!("[{table}] {ratio_key}"),
+            format!("missing: give `{ratio_key}` (a ratio) or `{abs_key}` (an absolute value)"),
+        )),
+        other => Ok(other),
+    }
+}
+
+fn param_error(e: ParamError) -> SpecError {
+    let field = match &e {
+        ParamError::NotFinite { field, .. } | ParamError::NotPositive { field, .. } => *field,
+    };
+    SpecError::invalid(format!("[robot] {field}"), e.to_string())
+}
+
+fn gait_error(e: GaitError) -> SpecError {
+    let field = match &e {
+        GaitError::Empty => "[[gait]]".to_string(),
+        GaitError::NotFinite { segment, field, .. } => format!("[[gait]] #{segment} {field}"),
+        GaitError::NonPositiveOmega { segment, .. } => format!("[[gait]] #{segment} omega"),
+        GaitError::Folds { segment, .. } => format!("[[gait]] #{segment} amplitude"),
+        GaitError::UntilNotIncreasing { segment, .. }
+        | GaitError::MissingUntil { segment }
+        | GaitError::LastHasUntil { segment, .. } => format!("[[gait]] #{segment} until"),
+        GaitError::Discontinuous { after, .. } => format!("[[gait]] #{after}"),
+    };
+    SpecError::invalid(field, e.to_string())
+}
+
+impl RobotSpec {
+    pub fn to_robot(&self) -> Result<Robot, SpecError> {
+        let (mass_ratio, m2) = one_of("robot", "mass_ratio", self.mass_ratio, "m2", self.m2)?;
+        let (length_ratio, l2) = one_of("robot", "length_ratio", self.length_ratio, "l2", self.l2)?;
+        let m1 = self.m1.unwrap_or(1.0);
+        let l1 = self.l1.unwrap_or(1.0);
+        for (key, v) in [("mass_ratio", mass_ratio), ("length_ratio", length_ratio)] {
+            if let Some(v) = v {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(SpecError::invalid(
+                        format!("[robot] {key}"),
+                        format!("{v} must be a finite number > 0"),
+                    ));
+                }
+            }
+        }
+        let m2 = m2.unwrap_or_else(|| mass_ratio.expect("one is set") * m1);
+        let l2 = l2.unwrap_or_else(|| length_ratio.expect("one is set") * l1);
+        Robot::new(m1, m2, l1, l2, self.j1, self.j2).map_err(param_error)
+    }
+}
+
+impl SegmentSpec {
+    fn to_segment(&self) -> Segment {
+        Segment {
+            shape: Shape::Sinusoid {
+                offset: self.offset,
+                amplitude: self.amplitude,
+                omega: self.omega,
+                phase: self.phase,
+            },
+            until: self.until,
+        }
+    }
+}
+
+impl SimulateSpec {
+    pub fn to_gait(&self) -> Result<Gait, SpecError> {
+        Gait::new(self.gait.iter().map(SegmentSpec::to_segment).collect()).map_err(gait_error)
+    }
+
+    pub fn to_simulation(&self) -> Result<Simulation, SpecError> {
+        let robot = self.robot.to_robot()?;
+        let gait = self.to_gait()?;
+        let model: ModelKind = self
+            .sim
+            .model
+            .parse()
+            .map_err(|m: String| SpecError::invalid("[sim] model", m))?;
+        let t_end = self.sim.t_end;
+        if !(t_end.is_finite() && t_end > 0.0) {
+            return Err(SpecError::invalid(
+                "[sim] t_end",
+                format!("{t_end} must be a finite time > 0 (s)"),
+            ));
+        }
+        let output_dt = self.sim.output_dt.unwrap_or(DEFAULT_OUTPUT_DT.min(t_end));
+        if !(output_dt.is_finite() && output_dt > 0.0 && output_dt <= t_end) {
+            return Err(SpecError::invalid(
+                "[sim] output_dt",
+                format!("{output_dt} must be > 0 and <= t_end = {t_end} (s)"),
+            ));
+        }
+        let rtol = self.sim.rtol.unwrap_or(DEFAULT_RTOL);
+        if !(rtol.is_finite() && (1e-14..=1e-2).contains(&rtol)) {
+            return Err(SpecError::invalid(
+                "[sim] rtol",
+                format!("{rtol} is outside [1e-14, 1e-2]; 1e-10 is a good reference value"),
+            ));
+        }
+        let i = &self.initial;
+        for (key, v) in [("x", i.x), ("y", i.y), ("theta", i.theta), ("rho", i.rho)] {
+            if !v.is_finite() {
+                return Err(SpecError::invalid(
+                    format!("[initial] {key}"),
+                    format!("{v} is not a finite number"),
+                ));
+            }
+        }
+        Ok(Simulation {
+            robot,
+            gait,
+            t_end,
+            model,
+            output_dt,
+            rtol,
+            initial: Initial {
+                x: i.x,
+                y: i.y,
+                theta: i.theta,
+                rho: i.rho,
+            },
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str = r#"
+[robot]
+mass_ratio = 2.1
+length_ratio = 0.5
+
+[[gait]]
+amplitude = 0.1
+omega = 9.2
+until = 31.41592653589793
+
+[[gait]]
+amplitude = 0.46
+omega = 2.0
+
+[sim]
+t_end = 62.83185307179586
+model = "full"
+output_dt = 0.01
+rtol = 1e-10
+"#;
+
+    fn err(text: &str) -> String {
+        parse_simulation(text).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn parses_the_issue_example() {
+        let s = parse_simulation(GOOD).unwrap();
+        assert_eq!(s.model, ModelKind::Full);
+        assert!((s.robot.m2 - 2.1).abs() < 1e-15);
+        assert_eq!(s.gait.segments().len(), 2);
+        assert_eq!(s.rtol, 1e-10);
+    }
+
+    #[test]
+    fn unknown_keys_name_the_key_and_line() {
+        let e = err(&GOOD.replace("model = \"full\"", "modle = \"full\""));
+        assert!(e.contains("modle") && e.contains("line 17"), "{e}");
+        let e = err(&format!("{GOOD}\n[extra]\nx = 1\n"));
+        assert!(e.contains("extra"), "{e}");
+    }
+
+    #[test]
+    fn malformed_toml_gives_line_and_column() {
+        let e = parse_simulation("[robot\nmass_ratio = 1").unwrap_err();
+        match e {
+            SpecError::Toml { line, column, .. } => {
+                assert_eq!(line, Some(1));
+                assert!(column.is_some());
+            }
+            other => panic!("{other}"),
+        }
+    }
+
+    #[test]
+    fn semantic_errors_name_the_field() {
+        let cases = [
+            (
+                GOOD.replace("mass_ratio = 2.1", "mass_ratio = 2.1\nm2 = 3.0"),
+                "mass_ratio",
+            ),
+            (
+                GOOD.replace("mass_ratio = 2.1", "mass_ratio = -1.0"),
+                "mass_ratio",
+            ),
+            (
+                GOOD.replace("mass_ratio = 2.1", "mass_ratio = 2.1\nm1 = nan"),
+                "m1",
+            ),
+            (
+                GOOD.replace("length_ratio = 0.5", "length_ratio = 0.5\nj2 = 0.0"),
+                "j2",
+            ),
+            (
+                GOOD.replace("amplitude = 0.46", "amplitude = 1.6"),
+                "#2 amplitude",
+            ),
+            (
+                GOOD.replace("amplitude = 0.46", "amplitude = 0.46\noffset = 0.2"),
+                "#2",
+            ),
+            (
+                GOOD.replace("t_end = 62.83185307179586", "t_end = 0.0"),
+                "t_end",
+            ),
+            (
+                GOOD.replace("output_dt = 0.01", "output_dt = 100.0"),
+                "output_dt",
+            ),
+            (
+                GOOD.replace("output_dt = 0.01", "output_dt = -1.0"),
+                "output_dt",
+            ),
+            (
+                GOOD.replace("model = \"full\"", "model = \"fast\""),
+                "model",
+            ),
+        ];
+        for (text, field) in cases {
+            let e = err(&text);
+            assert!(e.contains(field), "expected `{field}` in: {e}");
+        }
+        assert!(
+            err(&GOOD.replace("amplitude = 0.46", "amplitude = 0.46\noffset = 0.2"))
+                .contains("continuous")
+        );
+    }
+}

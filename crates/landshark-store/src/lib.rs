@@ -1,0 +1,22 @@
+//! # landshark-store
+//!
+//! Where landshark's results go on disk:
+//!
+//! * [`atomic`]: every file is written to a temporary name beside its
+//!   destination and renamed into place when complete, so an interrupted
+//!   run never leaves a half-written result;
+//! * [`table`]: typed columnar tables to and from Parquet, one row group per
+//!   write, with key-value metadata in the footer (nothing time-dependent,
+//!   so the same input gives the same bytes);
+//! * [`trajectory`]: time series of [`landshark_dynamics::Sample`]s as
+//!   Parquet or CSV.
+
+pub mod atomic;
+mod error;
+pub mod table;
+pub mod trajectory;
+
+pub use atomic::AtomicFile;
+pub use error::StoreError;
+pub use table::{read_table, Column, ColumnKind, Field, Table, TableWriter, Values};
+pub use trajectory::{read_trajectory, Format, TrajectoryWriter};

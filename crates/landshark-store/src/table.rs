@@ -1,0 +1,410 @@
+//! Typed columnar tables and their Parquet form.
+//!
+//! A [`TableWriter`] writes one row group per [`TableWriter::write`], so the
+//! layout of a file depends only on how the caller groups rows, never on
+//! timing or thread count. Footer key-value metadata is set once, at
+//! creation.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::Path;
+use std::sync::Arc;
+
+use arrow_array::{
+    Array, ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray,
+};
+use arrow_schema::{DataType, Field as ArrowField, Schema, SchemaRef};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::arrow::ArrowWriter;
+use parquet::basic::Compression;
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::WriterProperties;
+
+use crate::atomic::AtomicFile;
+use crate::StoreError;
+
+/// Logical type of a column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ColumnKind {
+    F64,
+    /// `f64` that may be null (written as a nullable column).
+    OptF64,
+    I64,
+    Str,
+    Bool,
+}
+
+/// A column's name and type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Field {
+    pub name: &'static str,
+    pub kind: ColumnKind,
+}
+
+impl Field {
+    pub const fn new(name: &'static str, kind: ColumnKind) -> Self {
+        Self { name, kind }
+    }
+}
+
+/// The values of one column.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Values {
+    F64(Vec<f64>),
+    OptF64(Vec<Option<f64>>),
+    I64(Vec<i64>),
+    Str(Vec<String>),
+    Bool(Vec<bool>),
+}
+
+impl Values {
+    pub fn len(&self) -> usize {
+        match self {
+            Values::F64(v) => v.len(),
+            Values::OptF64(v) => v.len(),
+            Values::I64(v) => v.len(),
+            Values::Str(v) => v.len(),
+            Values::Bool(v) => v.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn kind(&self) -> ColumnKind {
+        match self {
+            Values::F64(_) => ColumnKind::F64,
+            Values::OptF64(_) => ColumnKind::OptF64,
+            Values::I64(_) => ColumnKind::I64,
+            Values::Str(_) => ColumnKind::Str,
+            Values::Bool(_) => ColumnKind::Bool,
+        }
+    }
+
+    fn to_array(&self) -> ArrayRef {
+        match self {
+            Values::F64(v) => Arc::new(Float64Array::from(v.clone())),
+            Values::OptF64(v) => Arc::new(Float64Array::from(v.clone())),
+            Values::I64(v) => Arc::new(Int64Array::from(v.clone())),
+            Values::Str(v) => Arc::new(StringArray::from_iter_values(v.iter())),
+            Values::Bool(v) => Arc::new(BooleanArray::from(v.clone())),
+        }
+    }
+
+    fn append_array(&mut self, a: &dyn Array) -> Option<()> {
+        match self {
+            Values::F64(v) => {
+                let a = a.as_any().downcast_ref::<Float64Array>()?;
+                v.extend(a.values().iter().copied());
+            }
+            Values::OptF64(v) => {
+                let a = a.as_any().downcast_ref::<Float64Array>()?;
+                v.extend(a.iter());
+            }
+            Values::I64(v) => {
+                let a = a.as_any().downcast_ref::<Int64Array>()?;
+                v.extend(a.values().iter().copied());
+            }
+            Values::Str(v) => {
+                let a = a.as_any().downcast_ref::<StringArray>()?;
+                v.extend(a.iter().map(|s| s.unwrap_or_default().to_string()));
+            }
+            Values::Bool(v) => {
+                let a = a.as_any().downcast_ref::<BooleanArray>()?;
+                v.extend(a.iter().map(|b| b.unwrap_or(false)));
+            }
+        }
+        Some(())
+    }
+
+    fn empty(kind: ColumnKind) -> Self {
+        match kind {
+            ColumnKind::F64 => Values::F64(Vec::new()),
+            ColumnKind::OptF64 => Values::OptF64(Vec::new()),
+            ColumnKind::I64 => Values::I64(Vec::new()),
+            ColumnKind::Str => Values::Str(Vec::new()),
+            ColumnKind::Bool => Values::Bool(Vec::new()),
+        }
+    }
+}
+
+fn data_type(kind: ColumnKind) -> (DataType, bool) {
+    match kind {
+        ColumnKind::F64 => (DataType::Float64, false),
+        ColumnKind::OptF64 => (DataType::Float64, true),
+        ColumnKind::I64 => (DataType::Int64, false),
+        ColumnKind::Str => (DataType::Utf8, false),
+        ColumnKind::Bool => (DataType::Boolean, false),
+    }
+}
+
+fn schema(fields: &[Field]) -> SchemaRef {
+    Arc::new(Schema::new(
+        fields
+            .iter()
+            .map(|f| {
+                let (dt, nullable) = data_type(f.kind);
+                ArrowField::new(f.name, dt, nullable)
+            })
+            .collect::<Vec<_>>(),
+    ))
+}
+
+/// One column of a table read back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Column {
+    pub name: String,
+    pub values: Values,
+}
+
+/// A whole table read back from Parquet.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    pub metadata: BTreeMap<String, String>,
+    pub columns: Vec<Column>,
+    pub row_groups: usize,
+}
+
+impl Table {
+    pub fn rows(&self) -> usize {
+        self.columns.first().map_or(0, |c| c.values.len())
+    }
+
+    pub fn column(&self, name: &str) -> Option<&Values> {
+        self.columns
+            .iter()
+            .find(|c| c.name == name)
+            .map(|c| &c.values)
+    }
+
+    pub fn f64s(&self, name: &str) -> Option<&[f64]> {
+        match self.column(name)? {
+            Values::F64(v) => Some(v),
+            _ => None,
+        }
+    }
+
+    pub fn strs(&self, name: &str) -> Option<&[String]> {
+        match self.column(name)? {
+            Values::Str(v) => Some(v),
+            _ => None,
+        }
+    }
+}
+
+/// Writes a table to Parquet, atomically.
+pub struct TableWriter {
+    fields: Vec<Field>,
+    schema: SchemaRef,
+    writer: ArrowWriter<BufWriter<File>>,
+    file: AtomicFile,
+    rows: usize,
+}
+
+impl TableWriter {
+    /// Starts `path` with the given columns and footer metadata.
+    pub fn create(
+        path: &Path,
+        fields: &[Field],
+        metadata: &[(String, String)],
+        overwrite: bool,
+    ) -> Result<Self, StoreError> {
+        let mut file = AtomicFile::create(path, overwrite)?;
+        let schema = schema(fields);
+        let kv = metadata
+            .iter()
+            .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
+            .collect();
+        let props = WriterProperties::builder()
+            .set_compression(Compression::SNAPPY)
+            .set_key_value_metadata(Some(kv))
+            .set_max_row_group_row_count(None)
+            .build();
+        let writer = ArrowWriter::try_new(file.take_writer(), schema.clone(), Some(props))
+            .map_err(|e| StoreError::parquet(path, e))?;
+        Ok(Self {
+            fields: fields.to_vec(),
+            schema,
+            writer,
+            file,
+            rows: 0,
+        })
+    }
+
+    /// Writes one row group; columns in the order of the fields.
+    pub fn write(&mut self, columns: &[Values]) -> Result<(), StoreError> {
+        let path = self.file.dest().to_path_buf();
+        if columns.len() != self.fields.len() {
+            return Err(StoreError::schema(
+                &path,
+                format!(
+                    "{} columns given, {} expected",
+                    columns.len(),
+                    self.fields.len()
+                ),
+            ));
+        }
+        for (c, f) in columns.iter().zip(&self.fields) {
+            if c.kind() != f.kind {
+                return Err(StoreError::schema(
+                    &path,
+                    format!("column {} has the wrong type", f.name),
+                ));
+            }
+        }
+        let arrays: Vec<ArrayRef> = columns.iter().map(Values::to_array).collect();
+        let batch = RecordBatch::try_new(self.schema.clone(), arrays)
+            .map_err(|e| StoreError::schema(&path, e.to_string()))?;
+        self.rows += batch.num_rows();
+        self.writer
+            .write(&batch)
+            .map_err(|e| StoreError::parquet(&path, e))?;
+        self.writer
+            .flush()
+            .map_err(|e| StoreError::parquet(&path, e))
+    }
+
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Writes the footer and moves the file into place.
+    pub fn finish(self) -> Result<(), StoreError> {
+        let path = self.file.dest().to_path_buf();
+        let inner = self
+            .writer
+            .into_inner()
+            .map_err(|e| StoreError::parquet(&path, e))?;
+        self.file.commit_writer(inner)
+    }
+}
+
+/// Reads a whole table, checking that it has (at least) the given columns.
+pub fn read_table(path: &Path, expected: &[Field]) -> Result<Table, StoreError> {
+    let file = File::open(path).map_err(|e| StoreError::io(path, e))?;
+    let builder =
+        ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| StoreError::parquet(path, e))?;
+    let meta = builder.metadata().clone();
+    let metadata = meta
+        .file_metadata()
+        .key_value_metadata()
+        .map(|kvs| {
+            kvs.iter()
+                .map(|kv| (kv.key.clone(), kv.value.clone().unwrap_or_default()))
+                .collect()
+        })
+        .unwrap_or_default();
+    let schema = builder.schema().clone();
+    let mut columns: Vec<Column> = Vec::new();
+    let mut index = Vec::new();
+    for f in expected {
+        let i = schema.index_of(f.name).map_err(|_| {
+            StoreError::schema(
+                path,
+                format!("missing column `{}`; was it written by landshark?", f.name),
+            )
+        })?;
+        index.push(i);
+        columns.push(Column {
+            name: f.name.to_string(),
+            values: Values::empty(f.kind),
+        });
+    }
+    let reader = builder
+        .with_batch_size(65536)
+        .build()
+        .map_err(|e| StoreError::parquet(path, e))?;
+    for batch in reader {
+        let batch = batch.map_err(|e| StoreError::parquet(path, e))?;
+        for (c, &i) in columns.iter_mut().zip(&index) {
+            c.values
+                .append_array(batch.column(i).as_ref())
+                .ok_or_else(|| {
+                    StoreError::schema(path, format!("column `{}` has an unexpected type", c.name))
+                })?;
+        }
+    }
+    Ok(Table {
+        metadata,
+        columns,
+        row_groups: meta.num_row_groups(),
+    })
+}
+
+/// Reads only the footer metadata.
+pub fn read_metadata(path: &Path) -> Result<BTreeMap<String, String>, StoreError> {
+    Ok(read_table(path, &[])?.metadata)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const FIELDS: [Field; 4] = [
+        Field::new("a", ColumnKind::F64),
+        Field::new("b", ColumnKind::Str),
+        Field::new("c", ColumnKind::OptF64),
+        Field::new("d", ColumnKind::I64),
+    ];
+
+    fn cols(n: usize) -> Vec<Values> {
+        vec![
+            Values::F64((0..n).map(|i| i as f64 * 0.5).collect()),
+            Values::Str((0..n).map(|i| format!("s{i}")).collect()),
+            Values::OptF64((0..n).map(|i| (i % 2 == 0).then_some(i as f64)).collect()),
+            Values::I64((0..n).map(|i| i as i64).collect()),
+        ]
+    }
+
+    #[test]
+    fn round_trip_with_metadata_and_row_groups() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("t.parquet");
+        let md = vec![("k".to_string(), "v".to_string())];
+        let mut w = TableWriter::create(&p, &FIELDS, &md, false).unwrap();
+        w.write(&cols(3)).unwrap();
+        w.write(&cols(2)).unwrap();
+        w.finish().unwrap();
+        let t = read_table(&p, &FIELDS).unwrap();
+        assert_eq!(t.rows(), 5);
+        assert_eq!(t.row_groups, 2);
+        assert_eq!(t.metadata.get("k").map(String::as_str), Some("v"));
+        assert_eq!(t.f64s("a").unwrap(), &[0.0, 0.5, 1.0, 0.0, 0.5]);
+        assert_eq!(
+            t.column("c"),
+            Some(&Values::OptF64(vec![
+                Some(0.0),
+                None,
+                Some(2.0),
+                Some(0.0),
+                None
+            ]))
+        );
+    }
+
+    #[test]
+    fn same_input_same_bytes() {
+        let dir = tempfile::tempdir().unwrap();
+        let write = |name: &str| {
+            let p = dir.path().join(name);
+            let mut w = TableWriter::create(&p, &FIELDS, &[], false).unwrap();
+            w.write(&cols(100)).unwrap();
+            w.finish().unwrap();
+            std::fs::read(p).unwrap()
+        };
+        assert_eq!(write("x.parquet"), write("y.parquet"));
+    }
+
+    #[test]
+    fn missing_columns_are_reported() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("t.parquet");
+        let mut w = TableWriter::create(&p, &FIELDS[..1], &[], false).unwrap();
+        w.write(&cols(2)[..1]).unwrap();
+        w.finish().unwrap();
+        let e = read_table(&p, &FIELDS).unwrap_err();
+        assert!(e.to_string().contains("missing column `b`"), "{e}");
+    }
+}
