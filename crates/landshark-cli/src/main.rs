@@ -33,6 +33,8 @@ struct Cli {
 enum Command {
     Simulate(commands::simulate::Args),
     Regions(commands::regions::Args),
+    Sweep(commands::sweep::Args),
+    Merge(commands::sweep::MergeArgs),
 }
 
 fn main() -> ExitCode {
@@ -40,6 +42,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Simulate(a) => commands::simulate::run(a),
         Command::Regions(a) => commands::regions::run(a),
+        Command::Sweep(a) => commands::sweep::run(a),
+        Command::Merge(a) => commands::sweep::merge(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

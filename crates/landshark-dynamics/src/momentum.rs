@@ -175,7 +175,7 @@ impl Momentum {
         let PaperCoefficients { m1, m2, l1, l2 } = self.paper;
         let c2 = (2.0 * phi).cos();
         let d = l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * c2;
-        -2.0 * l1 * l2 * (l1 * l2 * (m1 - m2) * c2 + l1 * l1 * m1 - l2 * l2 * m2) / d.powf(1.5)
+        -2.0 * l1 * l2 * (l1 * l2 * (m1 - m2) * c2 + l1 * l1 * m1 - l2 * l2 * m2) / (d * d.sqrt())
     }
 
     /// Eq. 20 as printed (for `J_i = M_i L_i^2`).

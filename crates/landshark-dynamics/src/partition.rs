@@ -213,31 +213,33 @@ impl Partition {
     /// divided by `a^2 omega`: `F(a) = int_0^{2pi} K(a sin s) cos^2 s ds`.
     /// Its sign does not depend on `omega`. Computed with the periodic
     /// trapezoidal rule, which converges geometrically for this analytic
-    /// integrand; the node count doubles until two estimates agree to
-    /// 1e-14 relative.
+    /// integrand, folded onto a quarter period (`K` is even); the node count
+    /// doubles until two estimates agree to 1e-14 of the integrand's scale.
     pub fn cycle_rho_change_per_a2_omega(&self, a: f64) -> f64 {
+        let scale = PI * self.rho_dot_coefficient(0.0).abs();
         let mut n = 64usize;
         let mut prev = self.trapezoid(a, n);
         loop {
             n *= 2;
             let next = self.trapezoid(a, n);
-            let scale = next.abs().max(self.rho_dot_coefficient(0.0).abs() * 1e-3);
-            if (next - prev).abs() <= 1e-14 * scale || n >= 1 << 18 {
+            if (next - prev).abs() <= 1e-14 * (scale + next.abs()) || n >= 1 << 16 {
                 return next;
             }
             prev = next;
         }
     }
 
+    /// Periodic trapezoidal rule with `n` nodes (a multiple of 4) over the
+    /// full period, evaluated on the quarter `[0, pi/2]` by symmetry.
     fn trapezoid(&self, a: f64, n: usize) -> f64 {
+        let q = n / 4;
         let h = 2.0 * PI / n as f64;
-        let sum: f64 = (0..n)
-            .map(|i| {
-                let (s, c) = (i as f64 * h).sin_cos();
-                self.rho_dot_coefficient(a * s) * c * c
-            })
-            .sum();
-        sum * h
+        let mut sum = 0.5 * self.rho_dot_coefficient(0.0); // s = 0 (cos^2 = 1); s = pi/2 has cos^2 = 0
+        for i in 1..q {
+            let (s, c) = (i as f64 * h).sin_cos();
+            sum += self.rho_dot_coefficient(a * s) * c * c;
+        }
+        4.0 * sum * h
     }
 
     /// Net change of `rho` over one period of `a sin(omega t)`.
@@ -255,9 +257,10 @@ impl Partition {
         }
         let f = |a: f64| self.cycle_rho_change_per_a2_omega(a);
         // The sign for small amplitude is that of K(0); scan upwards for the
-        // first change and refine it.
+        // first change (F is smooth in a: steps of pi/128 cannot hide a pair
+        // of roots in practice) and refine it.
         let a_max = FRAC_PI_2 * (1.0 - 1e-9);
-        let n = 400;
+        let n = 64;
         let mut a_prev = 1e-6;
         let mut f_prev = f(a_prev);
         for i in 1..=n {

@@ -159,6 +159,9 @@ pub trait Probe<const N: usize>: Dynamics<N> {
     fn sample(&self, t: f64, state: &[f64; N], joint: &JointState) -> Sample;
     /// `rho` of a state (cheaper than a full sample).
     fn rho(&self, state: &[f64; N], joint: &JointState) -> f64;
+    /// `(rho, rho_dot)` of a state: for the full model `rho_dot` is measured
+    /// from its accelerations, for the reduced model it is eq. 24.
+    fn rho_and_rate(&self, state: &[f64; N], joint: &JointState) -> (f64, f64);
 }
 
 /// Position of the joint: `X + mu1 L1 e(alpha) - mu2 L2 e(beta)`.
@@ -228,6 +231,18 @@ impl Probe<FULL_DIM> for FullModel {
         let xi = se2::body_from_spatial(st[2], [st[3], st[4], st[5]]);
         self.momentum.rho(joint.phi, xi, joint.phi_dot)
     }
+
+    fn rho_and_rate(&self, st: &[f64; FULL_DIM], joint: &JointState) -> (f64, f64) {
+        let qdd = self.solve(st, joint).qdd;
+        self.momentum.rho_and_rate_from_full(
+            st[2],
+            [st[3], st[4], st[5]],
+            qdd,
+            joint.phi,
+            joint.phi_dot,
+            joint.phi_ddot,
+        )
+    }
 }
 
 impl ReducedModel {
@@ -256,6 +271,10 @@ impl Probe<REDUCED_DIM> for ReducedModel {
 
     fn rho(&self, st: &[f64; REDUCED_DIM], _joint: &JointState) -> f64 {
         st[3]
+    }
+
+    fn rho_and_rate(&self, st: &[f64; REDUCED_DIM], joint: &JointState) -> (f64, f64) {
+        (st[3], self.rho_dot(joint))
     }
 }
 

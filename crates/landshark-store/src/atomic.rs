@@ -45,7 +45,14 @@ impl AtomicFile {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "out".into());
-        let tmp = dir.join(format!("{TEMP_PREFIX}{}-{name}", std::process::id()));
+        // Unique across processes and hosts sharing a file system.
+        let nonce = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos());
+        let tmp = dir.join(format!(
+            "{TEMP_PREFIX}{}-{nonce}-{name}",
+            std::process::id()
+        ));
         let file = File::create(&tmp).map_err(|e| StoreError::io(&tmp, e))?;
         Ok(Self {
             dest: dest.to_path_buf(),

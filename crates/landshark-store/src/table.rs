@@ -31,6 +31,8 @@ pub enum ColumnKind {
     /// `f64` that may be null (written as a nullable column).
     OptF64,
     I64,
+    /// `i64` that may be null.
+    OptI64,
     Str,
     Bool,
 }
@@ -54,6 +56,7 @@ pub enum Values {
     F64(Vec<f64>),
     OptF64(Vec<Option<f64>>),
     I64(Vec<i64>),
+    OptI64(Vec<Option<i64>>),
     Str(Vec<String>),
     Bool(Vec<bool>),
 }
@@ -64,6 +67,7 @@ impl Values {
             Values::F64(v) => v.len(),
             Values::OptF64(v) => v.len(),
             Values::I64(v) => v.len(),
+            Values::OptI64(v) => v.len(),
             Values::Str(v) => v.len(),
             Values::Bool(v) => v.len(),
         }
@@ -78,6 +82,7 @@ impl Values {
             Values::F64(_) => ColumnKind::F64,
             Values::OptF64(_) => ColumnKind::OptF64,
             Values::I64(_) => ColumnKind::I64,
+            Values::OptI64(_) => ColumnKind::OptI64,
             Values::Str(_) => ColumnKind::Str,
             Values::Bool(_) => ColumnKind::Bool,
         }
@@ -88,6 +93,7 @@ impl Values {
             Values::F64(v) => Arc::new(Float64Array::from(v.clone())),
             Values::OptF64(v) => Arc::new(Float64Array::from(v.clone())),
             Values::I64(v) => Arc::new(Int64Array::from(v.clone())),
+            Values::OptI64(v) => Arc::new(Int64Array::from(v.clone())),
             Values::Str(v) => Arc::new(StringArray::from_iter_values(v.iter())),
             Values::Bool(v) => Arc::new(BooleanArray::from(v.clone())),
         }
@@ -107,6 +113,10 @@ impl Values {
                 let a = a.as_any().downcast_ref::<Int64Array>()?;
                 v.extend(a.values().iter().copied());
             }
+            Values::OptI64(v) => {
+                let a = a.as_any().downcast_ref::<Int64Array>()?;
+                v.extend(a.iter());
+            }
             Values::Str(v) => {
                 let a = a.as_any().downcast_ref::<StringArray>()?;
                 v.extend(a.iter().map(|s| s.unwrap_or_default().to_string()));
@@ -124,6 +134,7 @@ impl Values {
             ColumnKind::F64 => Values::F64(Vec::new()),
             ColumnKind::OptF64 => Values::OptF64(Vec::new()),
             ColumnKind::I64 => Values::I64(Vec::new()),
+            ColumnKind::OptI64 => Values::OptI64(Vec::new()),
             ColumnKind::Str => Values::Str(Vec::new()),
             ColumnKind::Bool => Values::Bool(Vec::new()),
         }
@@ -135,6 +146,7 @@ fn data_type(kind: ColumnKind) -> (DataType, bool) {
         ColumnKind::F64 => (DataType::Float64, false),
         ColumnKind::OptF64 => (DataType::Float64, true),
         ColumnKind::I64 => (DataType::Int64, false),
+        ColumnKind::OptI64 => (DataType::Int64, true),
         ColumnKind::Str => (DataType::Utf8, false),
         ColumnKind::Bool => (DataType::Boolean, false),
     }
@@ -333,9 +345,84 @@ pub fn read_table(path: &Path, expected: &[Field]) -> Result<Table, StoreError> 
     })
 }
 
+/// Concatenates Parquet files written by [`TableWriter`] with the same
+/// columns into `output`, row group by row group (each input row group
+/// becomes one output row group), with new footer metadata. Rows are copied
+/// as read, so the result is the same bytes as writing them directly.
+pub fn concat(
+    inputs: &[std::path::PathBuf],
+    output: &Path,
+    fields: &[Field],
+    metadata: &[(String, String)],
+    overwrite: bool,
+) -> Result<usize, StoreError> {
+    let mut writer = TableWriter::create(output, fields, metadata, overwrite)?;
+    for input in inputs {
+        let file = File::open(input).map_err(|e| StoreError::io(input, e))?;
+        let builder = ParquetRecordBatchReaderBuilder::try_new(file)
+            .map_err(|e| StoreError::parquet(input, e))?;
+        if builder.schema().fields().len() != writer.schema.fields().len()
+            || fields
+                .iter()
+                .any(|f| builder.schema().index_of(f.name).is_err())
+        {
+            return Err(StoreError::schema(
+                input,
+                "its columns differ from the other inputs",
+            ));
+        }
+        let meta = builder.metadata().clone();
+        for rg in 0..meta.num_row_groups() {
+            let rows = meta.row_group(rg).num_rows().max(1) as usize;
+            let file = File::open(input).map_err(|e| StoreError::io(input, e))?;
+            let reader = ParquetRecordBatchReaderBuilder::try_new(file)
+                .map_err(|e| StoreError::parquet(input, e))?
+                .with_row_groups(vec![rg])
+                .with_batch_size(rows)
+                .build()
+                .map_err(|e| StoreError::parquet(input, e))?;
+            for batch in reader {
+                let batch = batch.map_err(|e| StoreError::parquet(input, e))?;
+                let batch = RecordBatch::try_new(writer.schema.clone(), batch.columns().to_vec())
+                    .map_err(|e| StoreError::schema(input, e.to_string()))?;
+                writer.rows += batch.num_rows();
+                writer
+                    .writer
+                    .write(&batch)
+                    .map_err(|e| StoreError::parquet(output, e))?;
+            }
+            writer
+                .writer
+                .flush()
+                .map_err(|e| StoreError::parquet(output, e))?;
+        }
+    }
+    let rows = writer.rows;
+    writer.finish()?;
+    Ok(rows)
+}
+
+/// Reads only the footer: key-value metadata and the number of rows.
+pub fn read_footer(path: &Path) -> Result<(BTreeMap<String, String>, usize), StoreError> {
+    use parquet::file::reader::FileReader;
+    let file = File::open(path).map_err(|e| StoreError::io(path, e))?;
+    let reader = parquet::file::serialized_reader::SerializedFileReader::new(file)
+        .map_err(|e| StoreError::parquet(path, e))?;
+    let fm = reader.metadata().file_metadata();
+    let kv = fm
+        .key_value_metadata()
+        .map(|kvs| {
+            kvs.iter()
+                .map(|kv| (kv.key.clone(), kv.value.clone().unwrap_or_default()))
+                .collect()
+        })
+        .unwrap_or_default();
+    Ok((kv, fm.num_rows().max(0) as usize))
+}
+
 /// Reads only the footer metadata.
 pub fn read_metadata(path: &Path) -> Result<BTreeMap<String, String>, StoreError> {
-    Ok(read_table(path, &[])?.metadata)
+    Ok(read_footer(path)?.0)
 }
 
 #[cfg(test)]
@@ -395,6 +482,32 @@ mod tests {
             std::fs::read(p).unwrap()
         };
         assert_eq!(write("x.parquet"), write("y.parquet"));
+    }
+
+    #[test]
+    fn concat_equals_direct_write() {
+        let dir = tempfile::tempdir().unwrap();
+        let part = |name: &str, n: usize| {
+            let p = dir.path().join(name);
+            let mut w = TableWriter::create(&p, &FIELDS, &[], false).unwrap();
+            w.write(&cols(n)).unwrap();
+            w.finish().unwrap();
+            p
+        };
+        let a = part("a.parquet", 7);
+        let b = part("b.parquet", 3);
+        let md = vec![("k".to_string(), "v".to_string())];
+        let joined = dir.path().join("j.parquet");
+        assert_eq!(concat(&[a, b], &joined, &FIELDS, &md, false).unwrap(), 10);
+        let direct = dir.path().join("d.parquet");
+        let mut w = TableWriter::create(&direct, &FIELDS, &md, false).unwrap();
+        w.write(&cols(7)).unwrap();
+        w.write(&cols(3)).unwrap();
+        w.finish().unwrap();
+        assert_eq!(
+            std::fs::read(joined).unwrap(),
+            std::fs::read(direct).unwrap()
+        );
     }
 
     #[test]

@@ -2,6 +2,7 @@
 
 pub mod regions;
 pub mod simulate;
+pub mod sweep;
 
 use std::path::Path;
 

@@ -1,0 +1,252 @@
+//! `landshark sweep` and `landshark merge`: parameter sweeps on all cores.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use landshark_plot::{MapAnnotation, MapPoint, RegionMap};
+use landshark_sweep::engine::PLOT_FILES;
+use landshark_sweep::tables::read_map;
+use landshark_sweep::{Outcome, Progress, RunOptions, Shard, SweepError, SweepSpec};
+
+use super::read_spec;
+use crate::exit::input;
+
+/// Sweep a grid of (M2/M1, L2/L1, gait) and map the sign of rho_dot.
+///
+/// Every grid point x gait of the family is simulated (on all cores) and
+/// aggregated into DIR/cells.parquet (one row per cell: rho_dot statistics,
+/// net displacement, analytic region, status) and DIR/map.parquet (one row
+/// per grid point: Lambda, analytic region, the analytic region for the
+/// |phi| range the family reaches, the empirical region classified from the
+/// simulated signs of rho_dot, whether they agree, the critical amplitude,
+/// mean net displacement), drawn as DIR/map.png and DIR/map.svg (the
+/// paper's Fig. 2). See sweeps/fig2.toml for the spec format.
+///
+/// Finished chunks are saved as they complete: after Ctrl-C or a kill, run
+/// the same command with --resume to finish without recomputing them.
+/// With --shard I/N the sweep computes only slice I (from 0) of N into
+/// DIR/shards/, for cluster job arrays; `landshark merge DIR` joins the
+/// slices into the same files an unsharded run writes.
+#[derive(clap::Args)]
+#[command(verbatim_doc_comment)]
+pub struct Args {
+    /// The sweep spec (TOML).
+    spec: PathBuf,
+    /// Output directory (default: [output] dir of the spec).
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+    /// Compute only slice I of N (I from 0 to N-1), into DIR/shards/.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+    /// Finish an interrupted sweep, keeping the chunks it saved.
+    #[arg(long)]
+    resume: bool,
+    /// Discard what this sweep already wrote in DIR and start over.
+    #[arg(long, conflicts_with = "resume")]
+    force: bool,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+/// Merge the shards of a sweep (DIR/shards/) into DIR/cells.parquet and
+/// DIR/map.parquet, and draw DIR/map.png and DIR/map.svg.
+///
+/// Refuses when a shard is missing, incomplete, or came from another spec.
+#[derive(clap::Args)]
+#[command(verbatim_doc_comment)]
+pub struct MergeArgs {
+    /// The sweep's output directory.
+    dir: PathBuf,
+}
+
+/// Progress on stderr; hidden when quiet or when stderr is not a terminal.
+struct Bar(ProgressBar);
+
+impl Bar {
+    fn new(quiet: bool) -> Self {
+        let target = if quiet || !std::io::stderr().is_terminal() {
+            ProgressDrawTarget::hidden()
+        } else {
+            ProgressDrawTarget::stderr()
+        };
+        let bar = ProgressBar::with_draw_target(None, target);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} cells  {per_sec}  ETA {eta}",
+            )
+            .expect("valid template"),
+        );
+        Bar(bar)
+    }
+}
+
+impl Progress for Bar {
+    fn start(&self, total: u64, done: u64) {
+        self.0.set_length(total);
+        self.0.set_position(done);
+        self.0.reset_eta();
+    }
+    fn advance(&self, cells: u64) {
+        self.0.inc(cells);
+    }
+    fn finish(&self) {
+        self.0.finish_and_clear();
+    }
+}
+
+fn sweep_error(e: SweepError) -> anyhow::Error {
+    if e.is_input_error() {
+        input(e.to_string())
+    } else {
+        anyhow::Error::new(e)
+    }
+}
+
+/// The four robots of the paper's Table 1, marked on every map.
+fn table1_annotations() -> Vec<MapAnnotation> {
+    [
+        (2.0, 2.0, "T1 row 1"),
+        (1.0, 0.5, "T1 row 2"),
+        (2.1, 0.5, "T1 row 3"),
+        (0.48, 2.0, "T1 row 4"),
+    ]
+    .into_iter()
+    .map(|(m, l, s)| MapAnnotation {
+        mass_ratio: m,
+        length_ratio: l,
+        label: s.into(),
+    })
+    .collect()
+}
+
+/// Draws DIR/map.png and DIR/map.svg from DIR/map.parquet.
+pub fn render_map(map_path: &Path, dir: &Path) -> anyhow::Result<(usize, usize)> {
+    let map = read_map(map_path)?;
+    let points: Vec<MapPoint> = (0..map.mass_ratio.len())
+        .map(|i| MapPoint {
+            mass_ratio: map.mass_ratio[i],
+            length_ratio: map.length_ratio[i],
+            region: map.region_empirical[i].clone(),
+            agree: map.agree[i],
+            mean_net_dx: map.mean_net_dx[i],
+        })
+        .collect();
+    let agree = map.agree.iter().filter(|a| **a).count();
+    let spec = map
+        .metadata
+        .get("landshark.spec")
+        .cloned()
+        .unwrap_or_default();
+    let parsed = SweepSpec::parse(&spec).ok();
+    let subtitle = match &parsed {
+        Some(s) => format!(
+            "{} model, rtol {:e}; gaits: amplitude {:?} rad, omega {:?} rad/s; {} of {} points agree with Lemmas 1-3 for the |phi| range reached; black lines: analytic boundaries",
+            s.model, s.rtol, s.family.amplitude, s.family.omega, agree, points.len()
+        ),
+        None => format!("{agree} of {} points agree with the analytic partition", points.len()),
+    };
+    let title = format!(
+        "Fig. 2, measured: sign of rho_dot over the parameter space ({})",
+        parsed.as_ref().map_or("sweep", |s| s.name.as_str())
+    );
+    let fig = RegionMap {
+        title,
+        subtitle,
+        points,
+        annotations: table1_annotations(),
+    };
+    fig.render(&dir.join(PLOT_FILES[0]), &dir.join(PLOT_FILES[1]))?;
+    Ok((agree, map.agree.len()))
+}
+
+fn report(outcome: &Outcome, dir: &Path, started: Instant) -> anyhow::Result<()> {
+    let secs = started.elapsed().as_secs_f64();
+    if outcome.complete {
+        let (agree, total) = render_map(&outcome.map, dir)?;
+        if outcome.already_complete {
+            println!(
+                "already complete: {} (plots redrawn)",
+                outcome.map.display()
+            );
+        }
+        println!(
+            "{} cells ({} failed) in {:.1} s [{} chunks computed, {} reused]\n  {}\n  {}\n  {}\n  {}\nempirical region agrees with the analytic one (for the |phi| range reached) at {agree} of {total} grid points",
+            outcome.total_cells,
+            outcome.failed_cells,
+            secs,
+            outcome.computed_chunks,
+            outcome.reused_chunks,
+            outcome.cells.display(),
+            outcome.map.display(),
+            dir.join(PLOT_FILES[0]).display(),
+            dir.join(PLOT_FILES[1]).display(),
+        );
+    } else {
+        println!(
+            "shard done: {} cells ({} failed) in {:.1} s -> {} and {}; run `landshark merge {}` when all shards are done",
+            outcome.total_cells,
+            outcome.failed_cells,
+            secs,
+            outcome.cells.display(),
+            outcome.map.display(),
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let text = read_spec(&args.spec)?;
+    let spec =
+        SweepSpec::parse(&text).with_context(|| format!("invalid spec {}", args.spec.display()))?;
+    let dir = match (&args.out, &spec.output_dir) {
+        (Some(d), _) => d.clone(),
+        (None, Some(d)) => PathBuf::from(d),
+        (None, None) => return Err(input("give --out DIR or [output] dir in the spec")),
+    };
+    let shard = match &args.shard {
+        Some(s) => s.parse::<Shard>().map_err(input)?,
+        None => Shard::WHOLE,
+    };
+    if let Some(n) = args.threads {
+        if n == 0 {
+            return Err(input("--threads 0: give at least 1"));
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .context("cannot start the worker threads")?;
+    }
+    let chunks_dir = dir.join(landshark_sweep::engine::CHUNKS_DIR);
+    ctrlc::set_handler(move || {
+        eprintln!(
+            "\ninterrupted: finished chunks are saved in {}; run the same command with --resume to finish",
+            chunks_dir.display()
+        );
+        std::process::exit(130);
+    })
+    .ok();
+    let started = Instant::now();
+    let opts = RunOptions {
+        dir: dir.clone(),
+        shard,
+        resume: args.resume,
+        force: args.force,
+    };
+    let bar = Bar::new(args.quiet);
+    let outcome = landshark_sweep::run(&spec, &opts, &bar).map_err(sweep_error)?;
+    report(&outcome, &dir, started)
+}
+
+pub fn merge(args: MergeArgs) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let outcome = landshark_sweep::merge(&args.dir).map_err(sweep_error)?;
+    report(&outcome, &args.dir, started)
+}

@@ -1,0 +1,83 @@
+//! # landshark-plot
+//!
+//! Pictures of landshark results, as PNG and SVG, written atomically:
+//!
+//! * [`region_map`]: the paper's Fig. 2 from a sweep: empirical regions in
+//!   the log-log (M2/M1, L2/L1) plane with the analytic boundaries drawn
+//!   over them and disagreements marked, beside a panel of mean net
+//!   displacement;
+//! * [`panels`]: line plots in a grid of panels (Fig. 3, Fig. 4).
+//!
+//! Text is rendered with the embedded DejaVu Sans font, so nothing depends
+//! on the fonts installed on the machine.
+
+mod error;
+pub mod panels;
+pub mod region_map;
+
+use std::path::Path;
+use std::sync::Once;
+
+pub use error::PlotError;
+pub use panels::{Line, Marker, MarkerShape, Panel, PanelFigure};
+pub use region_map::{MapAnnotation, MapPoint, RegionMap};
+
+/// The font family name used by every plot.
+pub(crate) const FONT: &str = "sans-serif";
+
+pub(crate) fn register_fonts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        use plotters::style::FontStyle;
+        // The bytes are a valid font shipped by the `dejavu` crate.
+        let _ = plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular());
+        let _ = plotters::style::register_font(FONT, FontStyle::Bold, dejavu::sans::bold());
+    });
+}
+
+/// Something that can draw itself on any plotters backend.
+pub(crate) trait Figure {
+    fn size(&self) -> (u32, u32);
+    fn draw<DB: plotters::prelude::DrawingBackend>(
+        &self,
+        root: plotters::drawing::DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String>;
+}
+
+/// Renders a figure twice, to PNG and SVG, each moved into place only when
+/// complete.
+pub(crate) fn render_both(fig: &impl Figure, png: &Path, svg: &Path) -> Result<(), PlotError> {
+    use plotters::prelude::*;
+    register_fonts();
+    let size = fig.size();
+    // PNG: rendered into a buffer, encoded, written atomically.
+    let mut buf = vec![0u8; (size.0 * size.1 * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
+        fig.draw(root)
+            .map_err(|e| PlotError::Draw(png.to_path_buf(), e))?;
+    }
+    let img = image::RgbImage::from_raw(size.0, size.1, buf)
+        .ok_or_else(|| PlotError::Draw(png.to_path_buf(), "bad buffer".into()))?;
+    let mut bytes = Vec::new();
+    img.write_to(
+        &mut std::io::Cursor::new(&mut bytes),
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| PlotError::Draw(png.to_path_buf(), e.to_string()))?;
+    landshark_store::atomic::write_bytes(png, &bytes, true)?;
+    // SVG: rendered into a string.
+    let mut text = String::new();
+    {
+        let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
+        fig.draw(root)
+            .map_err(|e| PlotError::Draw(svg.to_path_buf(), e))?;
+    }
+    landshark_store::atomic::write_bytes(svg, text.as_bytes(), true)?;
+    Ok(())
+}
+
+/// Maps any displayable drawing error to a string.
+pub(crate) fn de<E: std::fmt::Display>(e: E) -> String {
+    e.to_string()
+}

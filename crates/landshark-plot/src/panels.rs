@@ -1,0 +1,257 @@
+//! Line plots in a grid of panels (the paper's Fig. 3 and Fig. 4).
+
+use std::path::Path;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::{de, render_both, Figure, PlotError, FONT};
+
+/// A polyline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Line {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+    /// RGB.
+    pub color: (u8, u8, u8),
+}
+
+/// Marker shapes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MarkerShape {
+    Circle,
+    Square,
+    Triangle,
+    Cross,
+}
+
+/// A labelled point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Marker {
+    pub x: f64,
+    pub y: f64,
+    pub label: String,
+    pub shape: MarkerShape,
+    pub color: (u8, u8, u8),
+}
+
+/// One panel.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Panel {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub lines: Vec<Line>,
+    /// Vertical marker lines (e.g. gait switches), with a legend label.
+    pub vlines: Vec<(f64, String)>,
+    pub markers: Vec<Marker>,
+    /// Same scale on both axes (for paths in the plane).
+    pub equal_aspect: bool,
+}
+
+/// A figure of panels laid out in `cols` columns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PanelFigure {
+    pub title: String,
+    pub panels: Vec<Panel>,
+    pub cols: usize,
+    pub size: (u32, u32),
+}
+
+fn rgb(c: (u8, u8, u8)) -> RGBColor {
+    RGBColor(c.0, c.1, c.2)
+}
+
+fn bounds(panel: &Panel) -> Option<((f64, f64), (f64, f64))> {
+    let pts = panel
+        .lines
+        .iter()
+        .flat_map(|l| l.points.iter().copied())
+        .chain(panel.markers.iter().map(|m| (m.x, m.y)))
+        .filter(|p| p.0.is_finite() && p.1.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    let mut any = false;
+    for (x, y) in pts {
+        any = true;
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if !any {
+        return None;
+    }
+    let pad = |a: f64, b: f64| {
+        let d = (b - a).abs().max(1e-9 * a.abs().max(1.0));
+        (a - 0.05 * d, b + 0.05 * d)
+    };
+    Some((pad(x0, x1), pad(y0, y1)))
+}
+
+impl PanelFigure {
+    pub fn render(&self, png: &Path, svg: &Path) -> Result<(), PlotError> {
+        if self.panels.iter().all(|p| bounds(p).is_none()) {
+            return Err(PlotError::Empty("every panel is empty".into()));
+        }
+        render_both(self, png, svg)
+    }
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+) -> Result<(), String> {
+    let Some(((mut x0, mut x1), (mut y0, mut y1))) = bounds(panel) else {
+        return Ok(());
+    };
+    if panel.equal_aspect {
+        let (w, h) = area.dim_in_pixel();
+        let (w, h) = ((w as f64 - 90.0).max(1.0), (h as f64 - 90.0).max(1.0));
+        let per_px = ((x1 - x0) / w).max((y1 - y0) / h);
+        let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+        (x0, x1) = (cx - 0.5 * per_px * w, cx + 0.5 * per_px * w);
+        (y0, y1) = (cy - 0.5 * per_px * h, cy + 0.5 * per_px * h);
+    }
+    let mut chart = ChartBuilder::on(area)
+        .caption(&panel.title, (FONT, 18))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(de)?;
+    chart
+        .configure_mesh()
+        .x_desc(&panel.x_label)
+        .y_desc(&panel.y_label)
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 15))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(de)?;
+    for (x, label) in &panel.vlines {
+        let style = ShapeStyle::from(&RGBColor(120, 120, 120)).stroke_width(1);
+        chart
+            .draw_series(DashedLineSeries::new(vec![(*x, y0), (*x, y1)], 6, 4, style))
+            .map_err(de)?
+            .label(label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], style));
+    }
+    for line in &panel.lines {
+        let color = rgb(line.color);
+        let series = chart
+            .draw_series(LineSeries::new(
+                line.points.iter().copied(),
+                color.stroke_width(2),
+            ))
+            .map_err(de)?;
+        if !line.label.is_empty() {
+            series.label(line.label.clone()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2))
+            });
+        }
+    }
+    for m in &panel.markers {
+        let c = rgb(m.color);
+        let style = ShapeStyle::from(&c).filled();
+        let at = (m.x, m.y);
+        let series = match m.shape {
+            MarkerShape::Circle => chart.draw_series(std::iter::once(Circle::new(at, 6, style))),
+            MarkerShape::Cross => chart.draw_series(std::iter::once(Circle::new(at, 2, style))),
+            MarkerShape::Square => chart.draw_series(std::iter::once(
+                EmptyElement::at(at) + Rectangle::new([(-6, -6), (6, 6)], style),
+            )),
+            MarkerShape::Triangle => {
+                chart.draw_series(std::iter::once(TriangleMarker::new(at, 8, style)))
+            }
+        }
+        .map_err(de)?;
+        let shape = m.shape;
+        series
+            .label(m.label.clone())
+            .legend(move |(x, y)| match shape {
+                MarkerShape::Square => {
+                    EmptyElement::at((x + 8, y)) + Rectangle::new([(-5, -5), (5, 5)], style)
+                }
+                _ => EmptyElement::at((x + 8, y)) + Rectangle::new([(-4, -4), (4, 4)], style),
+            });
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(160, 160, 160))
+        .label_font((FONT, 13))
+        .draw()
+        .map_err(de)?;
+    Ok(())
+}
+
+impl Figure for PanelFigure {
+    fn size(&self) -> (u32, u32) {
+        self.size
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(de)?;
+        let (head, body) = root.split_vertically(50);
+        head.draw(&Text::new(
+            self.title.clone(),
+            (20, 12),
+            (FONT, 24).into_font().color(&BLACK),
+        ))
+        .map_err(de)?;
+        let cols = self.cols.max(1);
+        let rows = self.panels.len().div_ceil(cols).max(1);
+        let areas = body.split_evenly((rows, cols));
+        for (area, panel) in areas.iter().zip(&self.panels) {
+            draw_panel(area, panel)?;
+        }
+        root.present().map_err(de)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn renders_panels() {
+        let dir = tempfile::tempdir().unwrap();
+        let panel = Panel {
+            title: "p".into(),
+            x_label: "t [s]".into(),
+            y_label: "x_dot [m/s]".into(),
+            lines: vec![Line {
+                label: "sin".into(),
+                points: (0..100)
+                    .map(|i| (i as f64 * 0.1, (i as f64 * 0.1).sin()))
+                    .collect(),
+                color: (30, 90, 200),
+            }],
+            vlines: vec![(5.0, "switch".into())],
+            markers: vec![Marker {
+                x: 0.0,
+                y: 0.0,
+                label: "start".into(),
+                shape: MarkerShape::Circle,
+                color: (0, 150, 0),
+            }],
+            equal_aspect: true,
+        };
+        let fig = PanelFigure {
+            title: "f".into(),
+            panels: vec![panel.clone(), panel],
+            cols: 2,
+            size: (900, 400),
+        };
+        let (png, svg) = (dir.path().join("f.png"), dir.path().join("f.svg"));
+        fig.render(&png, &svg).unwrap();
+        assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+        assert!(std::fs::read_to_string(&svg).unwrap().contains("switch"));
+    }
+}

@@ -1,0 +1,298 @@
+//! One cell: a robot at one grid point driven by one gait of the family.
+//!
+//! `rho_dot` is sampled at `samples_per_cycle` evenly spaced instants per
+//! gait period (read off the dense output, so sampling never changes the
+//! trajectory). With the full model it is measured from full-model states
+//! and accelerations, never from eq. 24.
+//!
+//! A sample counts as positive or negative only when `|rho_dot|` exceeds a
+//! noise floor `max(1e-5, 1000 rtol) S`, where `S = K0 (a omega)^2` is the
+//! natural scale of `rho_dot` for this robot and gait (`K0 = 2 L1 L2 (L1 L2
+//! (M1 + M2) + L1^2 M1 + L2^2 M2) / (L1 + L2)^3`, eq. 24 without its
+//! cancellations). Integration noise sits at about `rtol S`, so it never
+//! flips a sign; a zero of `rho_dot` (`phi_dot = 0`, or `G(phi) = 0` on a
+//! region boundary) reads as zero.
+
+use landshark_dynamics::integrate::{integrate, Flow, Observer, Scales, Step, Tolerance};
+use landshark_dynamics::simulate::Probe;
+use landshark_dynamics::{FullModel, Gait, Initial, ModelKind, ReducedModel, Robot, SimError};
+
+use crate::grid::{CellParams, GaitParams};
+use crate::spec::SweepSpec;
+
+/// Relative noise floor of the sign classification, at least.
+pub const MIN_NOISE_FLOOR: f64 = 1e-5;
+/// The noise floor is at least this many times `rtol`.
+pub const NOISE_FLOOR_PER_RTOL: f64 = 1e3;
+
+/// What a cell measures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellResult {
+    pub params: CellParams,
+    pub t_end: f64,
+    /// `Ok` or why the cell failed (a failed cell never stops the sweep).
+    pub outcome: Result<CellMeasures, String>,
+}
+
+/// The measurements of a successful cell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellMeasures {
+    pub rho_dot_min: f64,
+    pub rho_dot_max: f64,
+    pub frac_rho_dot_positive: f64,
+    pub frac_rho_dot_negative: f64,
+    /// The noise floor below which `rho_dot` counts as zero.
+    pub rho_dot_floor: f64,
+    /// Sign of `rho_dot` at the smallest `|phi|` where it is significant,
+    /// and that `|phi|` (`None` when `rho_dot` is nowhere significant).
+    pub low: Option<(f64, i8)>,
+    /// Same at the largest `|phi|`.
+    pub high: Option<(f64, i8)>,
+    pub rho_final: f64,
+    pub delta_rho: f64,
+    pub net_dx: f64,
+    pub net_dy: f64,
+    pub net_dtheta: f64,
+    pub net_distance: f64,
+    pub final_speed: f64,
+    pub steps: u64,
+}
+
+/// The natural scale `S = K0 (a omega)^2` of `rho_dot`.
+pub fn rho_dot_scale(robot: &Robot, gait: &GaitParams) -> f64 {
+    let (l1, l2, m1, m2) = (robot.l1, robot.l2, robot.m1, robot.m2);
+    let g_abs = l1 * l2 * (m1 + m2) + l1 * l1 * m1 + l2 * l2 * m2;
+    let k0 = 2.0 * l1 * l2 * g_abs / (l1 + l2).powi(3);
+    k0 * (gait.amplitude * gait.omega).powi(2)
+}
+
+/// Evenly spaced `(|phi|, rho_dot)` samples.
+struct RhoDotSampler<'a, P> {
+    probe: &'a P,
+    gait: &'a Gait,
+    dt: f64,
+    n: usize,
+    next: usize,
+    samples: Vec<(f64, f64)>,
+    rho0: Option<f64>,
+}
+
+impl<'a, P> RhoDotSampler<'a, P> {
+    fn time(&self, k: usize) -> f64 {
+        k as f64 * self.dt
+    }
+}
+
+impl<const N: usize, P: Probe<N>> Observer<N> for RhoDotSampler<'_, P> {
+    fn segment_start(&mut self, t: f64, state: &[f64; N], _segment: usize) -> Flow {
+        let joint = self.gait.eval(t);
+        let (rho, rho_dot) = self.probe.rho_and_rate(state, &joint);
+        self.rho0.get_or_insert(rho);
+        if self.next == 0 {
+            self.samples.push((joint.phi.abs(), rho_dot));
+            self.next = 1;
+        }
+        Flow::Continue
+    }
+
+    fn step(&mut self, step: &mut Step<'_, N>) -> Flow {
+        while self.next < self.n && self.time(self.next) < step.t {
+            let t = self.time(self.next);
+            let y = step.dense.at(t);
+            let joint = self.gait.eval(t);
+            self.samples
+                .push((joint.phi.abs(), self.probe.rho_and_rate(&y, &joint).1));
+            self.next += 1;
+        }
+        Flow::Continue
+    }
+}
+
+/// Simulates one cell.
+pub fn simulate_cell(spec: &SweepSpec, params: CellParams) -> CellResult {
+    let t_end = params.gait.t_end(spec.family.duration);
+    let outcome = Robot::paper(params.mass_ratio, params.length_ratio)
+        .map_err(|e| e.to_string())
+        .and_then(|robot| {
+            let gait = Gait::single(params.gait.shape()).map_err(|e| e.to_string())?;
+            let periods = t_end * params.gait.omega / std::f64::consts::TAU;
+            let n = ((periods * spec.samples_per_cycle as f64).ceil() as usize).max(2);
+            let run = match spec.model {
+                ModelKind::Full => {
+                    measure(&FullModel::new(&robot), &robot, &gait, t_end, n, spec.rtol)
+                }
+                ModelKind::Reduced => measure(
+                    &ReducedModel::new(&robot),
+                    &robot,
+                    &gait,
+                    t_end,
+                    n,
+                    spec.rtol,
+                ),
+            };
+            let (samples, end) = run.map_err(|e| e.to_string())?;
+            let floor = rho_dot_scale(&robot, &params.gait)
+                * MIN_NOISE_FLOOR.max(NOISE_FLOOR_PER_RTOL * spec.rtol);
+            Ok(summarise(&samples, floor, end))
+        });
+    CellResult {
+        params,
+        t_end,
+        outcome,
+    }
+}
+
+/// The state of the trajectory at its end.
+struct End {
+    rho0: f64,
+    rho: f64,
+    x: f64,
+    y: f64,
+    theta: f64,
+    speed: f64,
+    steps: u64,
+}
+
+fn measure<const N: usize, P: Probe<N>>(
+    probe: &P,
+    robot: &Robot,
+    gait: &Gait,
+    t_end: f64,
+    n: usize,
+    rtol: f64,
+) -> Result<(Vec<(f64, f64)>, End), SimError> {
+    let tol = Tolerance::for_model(probe, rtol, &Scales::new(robot, gait))?;
+    let y0 = probe.initial_state(&Initial::default(), &gait.eval(0.0));
+    let mut sampler = RhoDotSampler {
+        probe,
+        gait,
+        dt: t_end / n as f64,
+        n,
+        next: 0,
+        samples: Vec::with_capacity(n + 1),
+        rho0: None,
+    };
+    let end = integrate(probe, gait, (0.0, y0), t_end, &tol, &mut sampler)?;
+    let joint = gait.eval(t_end);
+    let last = probe.sample(t_end, &end.state, &joint);
+    sampler.samples.push((joint.phi.abs(), last.rho_dot));
+    let v = last.velocity();
+    let rho0 = sampler.rho0.unwrap_or(0.0);
+    Ok((
+        sampler.samples,
+        End {
+            rho0,
+            rho: last.rho,
+            x: last.x,
+            y: last.y,
+            theta: last.theta,
+            speed: v[0].hypot(v[1]),
+            steps: end.stats.accepted as u64,
+        },
+    ))
+}
+
+fn sign(v: f64, floor: f64) -> i8 {
+    if v > floor {
+        1
+    } else if v < -floor {
+        -1
+    } else {
+        0
+    }
+}
+
+fn summarise(samples: &[(f64, f64)], floor: f64, end: End) -> CellMeasures {
+    let n = samples.len() as f64;
+    let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut pos, mut neg) = (0usize, 0usize);
+    let mut low: Option<(f64, i8)> = None;
+    let mut high: Option<(f64, i8)> = None;
+    for &(phi, rd) in samples {
+        min = min.min(rd);
+        max = max.max(rd);
+        let s = sign(rd, floor);
+        match s {
+            1 => pos += 1,
+            -1 => neg += 1,
+            _ => continue,
+        }
+        if low.is_none_or(|(p, _)| phi < p) {
+            low = Some((phi, s));
+        }
+        if high.is_none_or(|(p, _)| phi > p) {
+            high = Some((phi, s));
+        }
+    }
+    CellMeasures {
+        rho_dot_min: min,
+        rho_dot_max: max,
+        frac_rho_dot_positive: pos as f64 / n,
+        frac_rho_dot_negative: neg as f64 / n,
+        rho_dot_floor: floor,
+        low,
+        high,
+        rho_final: end.rho,
+        delta_rho: end.rho - end.rho0,
+        net_dx: end.x,
+        net_dy: end.y,
+        net_dtheta: end.theta,
+        net_distance: end.x.hypot(end.y),
+        final_speed: end.speed,
+        steps: end.steps,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::Grid;
+
+    fn spec(model: &str) -> SweepSpec {
+        SweepSpec::parse(&format!(
+            r#"
+name = "t"
+model = "{model}"
+[grid]
+mass_ratio = {{ values = [2.1] }}
+length_ratio = {{ values = [0.5] }}
+[gait]
+amplitude = [0.1, 1.0]
+omega = [2.0]
+cycles = 2
+"#
+        ))
+        .unwrap()
+    }
+
+    #[test]
+    fn gait_dependent_cell_sees_both_signs_in_order() {
+        let s = spec("full");
+        let g = Grid::new(&s);
+        let small = simulate_cell(&s, g.cell(0)).outcome.unwrap();
+        let large = simulate_cell(&s, g.cell(1)).outcome.unwrap();
+        // Small amplitude: only positive (below the MTI angle 0.264).
+        assert!(small.frac_rho_dot_negative == 0.0 && small.frac_rho_dot_positive > 0.9);
+        assert_eq!(small.low.unwrap().1, 1);
+        // Large amplitude: + near phi = 0, - near |phi| = 1.
+        assert_eq!(large.low.unwrap().1, 1);
+        assert_eq!(large.high.unwrap().1, -1);
+        assert!(large.high.unwrap().0 > 0.99);
+        assert!(large.rho_dot_min < 0.0 && large.rho_dot_max > 0.0);
+    }
+
+    #[test]
+    fn full_and_reduced_cells_agree() {
+        let (f, r) = (spec("full"), spec("reduced"));
+        let g = Grid::new(&f);
+        for c in 0..2 {
+            let a = simulate_cell(&f, g.cell(c)).outcome.unwrap();
+            let b = simulate_cell(&r, g.cell(c)).outcome.unwrap();
+            // Both at rtol 1e-8: agreement to a few rtol of the motion's scale.
+            assert!((a.delta_rho - b.delta_rho).abs() < 1e-5 * a.delta_rho.abs().max(1e-2));
+            assert!((a.net_dx - b.net_dx).abs() < 1e-6);
+            assert_eq!(a.low.map(|l| l.1), b.low.map(|l| l.1));
+            assert_eq!(a.high.map(|l| l.1), b.high.map(|l| l.1));
+        }
+    }
+}

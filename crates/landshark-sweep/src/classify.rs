@@ -1,0 +1,105 @@
+//! From the cells of one grid point to one row of the map.
+//!
+//! **Empirical region.** The region labels say what sign `rho_dot` has near
+//! `phi = 0` and near `|phi| = pi/2`. Over the gait family, the smallest and
+//! the largest `|phi|` at which `rho_dot` was significantly non-zero (see
+//! [`crate::cell`] for the noise floor) are found; the signs of `rho_dot`
+//! there are the empirical "low" and "high" signs, and
+//! [`Region::from_end_signs`] turns them into a label, exactly as the
+//! analytic classification does with the signs of `G` at the ends of the
+//! range. No significant sample at all gives `neutral`; no successful cell
+//! gives `undetermined`.
+//!
+//! **Analytic region in range.** The family reaches `|phi|` in
+//! `[lo, hi]` (from the gait parameters); `region_analytic_in_range` is the
+//! analytic label for that range. A family whose largest amplitude stays
+//! below pi/2 sees the sign near `|phi| = hi`, so near `L2 = L1` its
+//! boundary is the curve `G(hi) = 0`, not the line: that is what `agree`
+//! compares against.
+
+use landshark_dynamics::{Partition, Region, Robot};
+
+use crate::cell::CellResult;
+use crate::grid::Grid;
+
+/// One row of the map.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapRow {
+    pub point: usize,
+    pub mass_ratio: f64,
+    pub length_ratio: f64,
+    pub lambda: Option<f64>,
+    pub region_analytic: Region,
+    pub region_analytic_in_range: Region,
+    /// `None` when no cell succeeded.
+    pub region_empirical: Option<Region>,
+    pub agree: bool,
+    pub mti_angle: Option<f64>,
+    pub critical_amplitude: Option<f64>,
+    pub phi_abs_min: f64,
+    pub phi_abs_max: f64,
+    pub sign_low: i8,
+    pub sign_high: i8,
+    pub mean_net_dx: Option<f64>,
+    pub mean_net_distance: Option<f64>,
+    pub mean_delta_rho: Option<f64>,
+    pub cells_ok: u64,
+    pub cells_failed: u64,
+}
+
+/// The label written for a missing empirical region.
+pub const UNDETERMINED: &str = "undetermined";
+
+/// Aggregates the cells of grid point `point`.
+pub fn classify_point(grid: &Grid, point: usize, cells: &[CellResult]) -> MapRow {
+    let (mass_ratio, length_ratio) = grid.point(point);
+    let robot = Robot::paper(mass_ratio, length_ratio).expect("grid ratios are validated");
+    let part = Partition::new(&robot);
+    let (phi_lo, phi_hi) = grid.phi_range();
+    let ok: Vec<_> = cells
+        .iter()
+        .filter_map(|c| c.outcome.as_ref().ok())
+        .collect();
+    let mut low: Option<(f64, i8)> = None;
+    let mut high: Option<(f64, i8)> = None;
+    for m in &ok {
+        if let Some(l) = m.low {
+            if low.is_none_or(|b| l.0 < b.0) {
+                low = Some(l);
+            }
+        }
+        if let Some(h) = m.high {
+            if high.is_none_or(|b| h.0 > b.0) {
+                high = Some(h);
+            }
+        }
+    }
+    let sign_low = low.map_or(0, |l| l.1);
+    let sign_high = high.map_or(0, |h| h.1);
+    let region_empirical = (!ok.is_empty()).then(|| Region::from_end_signs(sign_low, sign_high));
+    let region_analytic_in_range = part.region_in_range(phi_lo, phi_hi);
+    let mean = |f: &dyn Fn(&&crate::cell::CellMeasures) -> f64| {
+        (!ok.is_empty()).then(|| ok.iter().map(f).sum::<f64>() / ok.len() as f64)
+    };
+    MapRow {
+        point,
+        mass_ratio,
+        length_ratio,
+        lambda: part.lambda(),
+        region_analytic: part.region(),
+        region_analytic_in_range,
+        region_empirical,
+        agree: region_empirical == Some(region_analytic_in_range),
+        mti_angle: part.mti_angle(),
+        critical_amplitude: part.critical_amplitude(),
+        phi_abs_min: phi_lo,
+        phi_abs_max: phi_hi,
+        sign_low,
+        sign_high,
+        mean_net_dx: mean(&|m| m.net_dx),
+        mean_net_distance: mean(&|m| m.net_distance),
+        mean_delta_rho: mean(&|m| m.delta_rho),
+        cells_ok: ok.len() as u64,
+        cells_failed: (cells.len() - ok.len()) as u64,
+    }
+}

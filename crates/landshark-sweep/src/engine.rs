@@ -1,0 +1,396 @@
+//! The sweep engine: chunks of whole grid points, each simulated in parallel
+//! and saved atomically; then the chunks are joined into the outputs.
+//!
+//! Layout of an output directory `DIR`:
+//!
+//! * `DIR/sweep.toml`: the canonical spec (what the outputs were made from);
+//! * `DIR/chunks/cells-NNNNNN.parquet`, `map-NNNNNN.parquet`: finished
+//!   chunks of a running or interrupted sweep;
+//! * `DIR/cells.parquet`, `DIR/map.parquet`: the results, one row group per
+//!   chunk;
+//! * `DIR/shards/shard-IIII-of-NNNN.{cells,map}.parquet`: the slice of a
+//!   `--shard I/N` run, joined by [`crate::merge`].
+//!
+//! Memory is bounded by one chunk (about [`crate::grid::TARGET_CELLS_PER_CHUNK`]
+//! cells) whatever the size of the grid. A killed run loses at most the
+//! chunk in flight: finished chunks are on disk, and `--resume` skips them.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+
+use landshark_store::atomic::{clean_temporaries, write_bytes};
+use landshark_store::{concat, read_metadata, TableWriter};
+
+use crate::cell::{simulate_cell, CellResult};
+use crate::classify::{classify_point, MapRow};
+use crate::grid::{Grid, Shard};
+use crate::spec::SweepSpec;
+use crate::tables::{
+    cell_columns, map_columns, CELLS_DESCRIPTION, CELL_FIELDS, MAP_DESCRIPTION, MAP_FIELDS,
+};
+use crate::SweepError;
+
+pub const SPEC_FILE: &str = "sweep.toml";
+pub const CELLS_FILE: &str = "cells.parquet";
+pub const MAP_FILE: &str = "map.parquet";
+pub const CHUNKS_DIR: &str = "chunks";
+pub const SHARDS_DIR: &str = "shards";
+/// Plot files that belong to a finished sweep (written by the caller).
+pub const PLOT_FILES: [&str; 2] = ["map.png", "map.svg"];
+
+const HASH_KEY: &str = "landshark.spec_sha256";
+/// Footer key of chunk and shard files: how many of their cells failed.
+const FAILED_KEY: &str = "landshark.failed_cells";
+
+/// Reports progress in cells; called from worker threads.
+pub trait Progress: Sync {
+    /// `total` cells are in this run, `done` of them were already saved.
+    fn start(&self, _total: u64, _done: u64) {}
+    fn advance(&self, _cells: u64) {}
+    fn finish(&self) {}
+}
+
+/// No progress output.
+pub struct NoProgress;
+impl Progress for NoProgress {}
+
+/// How to run a sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunOptions {
+    pub dir: PathBuf,
+    pub shard: Shard,
+    /// Finish an interrupted run, keeping its saved chunks.
+    pub resume: bool,
+    /// Discard whatever this sweep (shard) already has in `dir`.
+    pub force: bool,
+}
+
+/// What a run produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    pub cells: PathBuf,
+    pub map: PathBuf,
+    /// True for a whole sweep (or a merge): `cells`/`map` are the results.
+    pub complete: bool,
+    /// Chunks computed now and chunks reused from an earlier run.
+    pub computed_chunks: usize,
+    pub reused_chunks: usize,
+    pub total_cells: usize,
+    pub failed_cells: usize,
+    /// The run found the results already there (with `--resume`).
+    pub already_complete: bool,
+}
+
+/// Footer metadata of the final `cells`/`map` files.
+pub fn final_metadata(spec: &SweepSpec, grid: &Grid, table: &str) -> Vec<(String, String)> {
+    let description = if table == "cells" {
+        CELLS_DESCRIPTION
+    } else {
+        MAP_DESCRIPTION
+    };
+    vec![
+        ("landshark.command".into(), "sweep".into()),
+        ("landshark.version".into(), env!("CARGO_PKG_VERSION").into()),
+        ("landshark.spec".into(), spec.canonical_toml()),
+        (HASH_KEY.into(), spec.hash()),
+        ("landshark.model".into(), spec.model.to_string()),
+        ("landshark.table".into(), table.into()),
+        (
+            "landshark.grid".into(),
+            format!(
+                "{} mass ratios x {} length ratios x {} gaits = {} cells in {} chunks",
+                grid.mass_ratio.len(),
+                grid.length_ratio.len(),
+                grid.gaits.len(),
+                grid.cells(),
+                grid.chunks()
+            ),
+        ),
+        ("landshark.description".into(), description.into()),
+    ]
+}
+
+fn chunk_path(dir: &Path, table: &str, k: usize) -> PathBuf {
+    dir.join(CHUNKS_DIR).join(format!("{table}-{k:06}.parquet"))
+}
+
+/// Paths of a shard's outputs.
+pub fn shard_paths(dir: &Path, shard: Shard) -> (PathBuf, PathBuf) {
+    let d = dir.join(SHARDS_DIR);
+    (
+        d.join(format!("{}.cells.parquet", shard.stem())),
+        d.join(format!("{}.map.parquet", shard.stem())),
+    )
+}
+
+fn has_hash(path: &Path, hash: &str) -> bool {
+    read_metadata(path).is_ok_and(|m| m.get(HASH_KEY).map(String::as_str) == Some(hash))
+}
+
+fn remove_if_exists(path: &Path) -> Result<(), SweepError> {
+    match fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(SweepError::io(path, e)),
+        _ => Ok(()),
+    }
+}
+
+/// Removes every file landshark writes in `dir` (and nothing else).
+fn clear_outputs(dir: &Path) -> Result<(), SweepError> {
+    for name in [SPEC_FILE, CELLS_FILE, MAP_FILE]
+        .iter()
+        .chain(PLOT_FILES.iter())
+    {
+        remove_if_exists(&dir.join(name))?;
+    }
+    for sub in [CHUNKS_DIR, SHARDS_DIR] {
+        let d = dir.join(sub);
+        if d.is_dir() {
+            for e in fs::read_dir(&d)
+                .map_err(|e| SweepError::io(&d, e))?
+                .flatten()
+            {
+                let name = e.file_name().to_string_lossy().into_owned();
+                if name.ends_with(".parquet")
+                    || name.starts_with(landshark_store::atomic::TEMP_PREFIX)
+                {
+                    remove_if_exists(&e.path())?;
+                }
+            }
+            let _ = fs::remove_dir(&d);
+        }
+    }
+    Ok(())
+}
+
+/// Checks what `dir` holds against the spec and options; returns true when
+/// the whole sweep is already complete there.
+fn prepare_dir(spec: &SweepSpec, opts: &RunOptions) -> Result<bool, SweepError> {
+    let dir = &opts.dir;
+    fs::create_dir_all(dir).map_err(|e| SweepError::io(dir, e))?;
+    let hash = spec.hash();
+    let spec_file = dir.join(SPEC_FILE);
+    if spec_file.exists() {
+        let text = fs::read_to_string(&spec_file).map_err(|e| SweepError::io(&spec_file, e))?;
+        let same = SweepSpec::parse(&text).is_ok_and(|s| s.hash() == hash);
+        if !same {
+            if !opts.force {
+                return Err(SweepError::State(format!(
+                    "{} holds the outputs of another sweep spec (see {}); use another --out DIR, or --force to replace them",
+                    dir.display(),
+                    spec_file.display()
+                )));
+            }
+            clear_outputs(dir)?;
+        }
+    }
+    if opts.shard.is_whole() {
+        let (cells, map) = (dir.join(CELLS_FILE), dir.join(MAP_FILE));
+        if cells.exists() || map.exists() {
+            let complete = has_hash(&cells, &hash) && has_hash(&map, &hash);
+            if opts.force {
+                clear_outputs(dir)?;
+            } else if opts.resume && complete {
+                return Ok(true);
+            } else {
+                return Err(SweepError::State(format!(
+                    "{} already holds the results of this sweep; pass --force to compute them again",
+                    dir.display()
+                )));
+            }
+        }
+    }
+    write_spec_file(dir, spec)?;
+    Ok(false)
+}
+
+/// Writes `DIR/sweep.toml`: the canonical spec the outputs come from.
+pub fn write_spec_file(dir: &Path, spec: &SweepSpec) -> Result<(), SweepError> {
+    let header = format!(
+        "# The spec these outputs were made from (canonical form, sha256 {}).\n{}",
+        spec.hash(),
+        spec.canonical_toml()
+    );
+    write_bytes(&dir.join(SPEC_FILE), header.as_bytes(), true)?;
+    Ok(())
+}
+
+/// Runs a sweep (or one shard of it) into `opts.dir`.
+pub fn run(
+    spec: &SweepSpec,
+    opts: &RunOptions,
+    progress: &dyn Progress,
+) -> Result<Outcome, SweepError> {
+    let grid = Grid::new(spec);
+    let dir = &opts.dir;
+    let (cells_out, map_out) = if opts.shard.is_whole() {
+        (dir.join(CELLS_FILE), dir.join(MAP_FILE))
+    } else {
+        shard_paths(dir, opts.shard)
+    };
+    let already = prepare_dir(spec, opts)?;
+    if already {
+        return Ok(Outcome {
+            cells: cells_out,
+            map: map_out,
+            complete: true,
+            computed_chunks: 0,
+            reused_chunks: grid.chunks(),
+            total_cells: grid.cells(),
+            failed_cells: 0,
+            already_complete: true,
+        });
+    }
+    let hash = spec.hash();
+    let chunks_dir = dir.join(CHUNKS_DIR);
+    fs::create_dir_all(&chunks_dir).map_err(|e| SweepError::io(&chunks_dir, e))?;
+    // Leftovers of a killed run. Shards may share the directory with other
+    // shards still writing, so only a whole run may clean it.
+    if opts.shard.is_whole() {
+        clean_temporaries(&chunks_dir).map_err(|e| SweepError::io(&chunks_dir, e))?;
+    }
+    let range = opts.shard.chunks(grid.chunks());
+    let is_done = |k: usize| {
+        has_hash(&chunk_path(dir, "map", k), &hash) && has_hash(&chunk_path(dir, "cells", k), &hash)
+    };
+    let mut done: Vec<usize> = range.clone().filter(|&k| is_done(k)).collect();
+    if !done.is_empty() && !opts.resume {
+        if !opts.force {
+            return Err(SweepError::State(format!(
+                "{} of {} chunks of this sweep{} are already saved in {} from an interrupted run; \
+                 pass --resume to finish it, or --force to start over",
+                done.len(),
+                range.len(),
+                if opts.shard.is_whole() {
+                    String::new()
+                } else {
+                    format!(" (shard {})", opts.shard)
+                },
+                chunks_dir.display()
+            )));
+        }
+        for &k in &done {
+            remove_if_exists(&chunk_path(dir, "map", k))?;
+            remove_if_exists(&chunk_path(dir, "cells", k))?;
+        }
+        done.clear();
+    }
+    if !opts.shard.is_whole() {
+        remove_if_exists(&cells_out)?;
+        remove_if_exists(&map_out)?;
+    }
+    let cells_in = |k: usize| grid.chunk_cells(k).len() as u64;
+    let total: u64 = range.clone().map(cells_in).sum();
+    let reused: u64 = done.iter().map(|&k| cells_in(k)).sum();
+    progress.start(total, reused);
+    let mut failed = 0usize;
+    let mut computed = 0usize;
+    for k in range.clone() {
+        if done.contains(&k) {
+            continue;
+        }
+        failed += compute_chunk(spec, &grid, k, dir, progress)?;
+        computed += 1;
+    }
+    progress.finish();
+    let (cells_md, map_md) = if opts.shard.is_whole() {
+        (
+            final_metadata(spec, &grid, "cells"),
+            final_metadata(spec, &grid, "map"),
+        )
+    } else {
+        let extra = |mut md: Vec<(String, String)>| {
+            md.push(("landshark.shard".into(), opts.shard.to_string()));
+            md.push((
+                "landshark.chunks".into(),
+                format!("{}..{}", range.start, range.end),
+            ));
+            md
+        };
+        let shards_dir = dir.join(SHARDS_DIR);
+        fs::create_dir_all(&shards_dir).map_err(|e| SweepError::io(&shards_dir, e))?;
+        (
+            extra(final_metadata(spec, &grid, "cells")),
+            extra(final_metadata(spec, &grid, "map")),
+        )
+    };
+    let cell_files: Vec<PathBuf> = range.clone().map(|k| chunk_path(dir, "cells", k)).collect();
+    let map_files: Vec<PathBuf> = range.clone().map(|k| chunk_path(dir, "map", k)).collect();
+    // Failed cells of chunks saved by an earlier run, from their footers.
+    for &k in &done {
+        failed += failed_in(&chunk_path(dir, "cells", k))?;
+    }
+    let mut cells_md = cells_md;
+    if !opts.shard.is_whole() {
+        cells_md.push((FAILED_KEY.into(), failed.to_string()));
+    }
+    concat(&cell_files, &cells_out, &CELL_FIELDS, &cells_md, true)?;
+    concat(&map_files, &map_out, &MAP_FIELDS, &map_md, true)?;
+    for f in cell_files.iter().chain(&map_files) {
+        remove_if_exists(f)?;
+    }
+    if opts.shard.is_whole() {
+        let _ = fs::remove_dir(&chunks_dir);
+    }
+    Ok(Outcome {
+        cells: cells_out,
+        map: map_out,
+        complete: opts.shard.is_whole(),
+        computed_chunks: computed,
+        reused_chunks: range.len() - computed,
+        total_cells: total as usize,
+        failed_cells: failed,
+        already_complete: false,
+    })
+}
+
+/// Number of failed cells recorded in the footer of a chunk or shard file.
+pub(crate) fn failed_in(path: &Path) -> Result<usize, SweepError> {
+    let md = read_metadata(path)?;
+    Ok(md.get(FAILED_KEY).and_then(|v| v.parse().ok()).unwrap_or(0))
+}
+
+/// Simulates and saves chunk `k`; returns the number of failed cells.
+fn compute_chunk(
+    spec: &SweepSpec,
+    grid: &Grid,
+    k: usize,
+    dir: &Path,
+    progress: &dyn Progress,
+) -> Result<usize, SweepError> {
+    let cells: Vec<CellResult> = grid
+        .chunk_cells(k)
+        .into_par_iter()
+        .map(|c| {
+            let r = simulate_cell(spec, grid.cell(c));
+            progress.advance(1);
+            r
+        })
+        .collect();
+    let g = grid.gaits.len();
+    let points = grid.chunk_points(k);
+    let start = points.start;
+    let rows: Vec<MapRow> = points
+        .into_par_iter()
+        .map(|p| classify_point(grid, p, &cells[(p - start) * g..(p - start + 1) * g]))
+        .collect();
+    let failed = cells.iter().filter(|c| c.outcome.is_err()).count();
+    let mut md = final_metadata(spec, grid, "cells");
+    md.push(("landshark.chunk".into(), k.to_string()));
+    md.push((FAILED_KEY.into(), failed.to_string()));
+    let max_amp = grid
+        .gaits
+        .iter()
+        .map(|g| g.amplitude.abs())
+        .fold(0.0, f64::max);
+    let mut w = TableWriter::create(&chunk_path(dir, "cells", k), &CELL_FIELDS, &md, true)?;
+    w.write(&cell_columns(&cells))?;
+    w.finish()?;
+    let mut md = final_metadata(spec, grid, "map");
+    md.push(("landshark.chunk".into(), k.to_string()));
+    let mut w = TableWriter::create(&chunk_path(dir, "map", k), &MAP_FIELDS, &md, true)?;
+    w.write(&map_columns(&rows, max_amp))?;
+    w.finish()?;
+    Ok(failed)
+}

@@ -1,0 +1,230 @@
+//! The grid of a sweep: points, gaits, cells, chunks and shards.
+//!
+//! Cells are numbered point-major: cell `c = p G + g` for grid point `p`
+//! (mass-ratio-major: `p = i n_length + j`) and gait `g` (the cartesian
+//! product of the family lists, amplitude outermost). A chunk is a run of
+//! whole grid points of about [`TARGET_CELLS_PER_CHUNK`] cells; a shard is a
+//! contiguous run of chunks. All of this depends on the spec alone.
+
+use std::fmt;
+use std::str::FromStr;
+
+use landshark_dynamics::Shape;
+
+use crate::spec::{Duration, SweepSpec};
+
+/// About this many cells make one chunk: enough to keep every core busy
+/// between writes, few enough that a chunk's results stay small.
+pub const TARGET_CELLS_PER_CHUNK: usize = 2048;
+
+/// One gait of the family.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GaitParams {
+    pub amplitude: f64,
+    pub omega: f64,
+    pub phase: f64,
+    pub offset: f64,
+}
+
+impl GaitParams {
+    pub fn shape(&self) -> Shape {
+        Shape::Sinusoid {
+            offset: self.offset,
+            amplitude: self.amplitude,
+            omega: self.omega,
+            phase: self.phase,
+        }
+    }
+
+    /// Duration of a cell with this gait.
+    pub fn t_end(&self, d: Duration) -> f64 {
+        match d {
+            Duration::Cycles(c) => c * std::f64::consts::TAU / self.omega,
+            Duration::Seconds(t) => t,
+        }
+    }
+}
+
+/// The expanded grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grid {
+    pub mass_ratio: Vec<f64>,
+    pub length_ratio: Vec<f64>,
+    pub gaits: Vec<GaitParams>,
+    pub points_per_chunk: usize,
+}
+
+/// One cell: a grid point and a gait.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellParams {
+    pub index: usize,
+    pub point: usize,
+    pub mass_ratio: f64,
+    pub length_ratio: f64,
+    pub gait: GaitParams,
+}
+
+impl Grid {
+    pub fn new(spec: &SweepSpec) -> Self {
+        let f = &spec.family;
+        let mut gaits = Vec::new();
+        for &amplitude in &f.amplitude {
+            for &omega in &f.omega {
+                for &phase in &f.phase {
+                    for &offset in &f.offset {
+                        gaits.push(GaitParams {
+                            amplitude,
+                            omega,
+                            phase,
+                            offset,
+                        });
+                    }
+                }
+            }
+        }
+        let points_per_chunk = (TARGET_CELLS_PER_CHUNK / gaits.len()).max(1);
+        Self {
+            mass_ratio: spec.mass_ratio.values(),
+            length_ratio: spec.length_ratio.values(),
+            gaits,
+            points_per_chunk,
+        }
+    }
+
+    pub fn points(&self) -> usize {
+        self.mass_ratio.len() * self.length_ratio.len()
+    }
+
+    pub fn cells(&self) -> usize {
+        self.points() * self.gaits.len()
+    }
+
+    /// `(mass_ratio, length_ratio)` of point `p`.
+    pub fn point(&self, p: usize) -> (f64, f64) {
+        let n = self.length_ratio.len();
+        (self.mass_ratio[p / n], self.length_ratio[p % n])
+    }
+
+    pub fn cell(&self, c: usize) -> CellParams {
+        let g = self.gaits.len();
+        let point = c / g;
+        let (mass_ratio, length_ratio) = self.point(point);
+        CellParams {
+            index: c,
+            point,
+            mass_ratio,
+            length_ratio,
+            gait: self.gaits[c % g],
+        }
+    }
+
+    pub fn chunks(&self) -> usize {
+        self.points().div_ceil(self.points_per_chunk)
+    }
+
+    /// Grid points of chunk `k`.
+    pub fn chunk_points(&self, k: usize) -> std::ops::Range<usize> {
+        let start = k * self.points_per_chunk;
+        start..(start + self.points_per_chunk).min(self.points())
+    }
+
+    /// Cells of chunk `k`.
+    pub fn chunk_cells(&self, k: usize) -> std::ops::Range<usize> {
+        let p = self.chunk_points(k);
+        let g = self.gaits.len();
+        p.start * g..p.end * g
+    }
+
+    /// The `|phi|` hull reached by the family: `[min |phi|, max |phi|]`.
+    pub fn phi_range(&self) -> (f64, f64) {
+        let lo = self
+            .gaits
+            .iter()
+            .map(|g| g.shape().min_abs_phi())
+            .fold(f64::INFINITY, f64::min);
+        let hi = self
+            .gaits
+            .iter()
+            .map(|g| g.shape().max_abs_phi())
+            .fold(0.0, f64::max);
+        (lo, hi)
+    }
+}
+
+/// A slice `index` of `count` of a sweep, for job arrays.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    /// The whole sweep.
+    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
+
+    pub fn is_whole(&self) -> bool {
+        self.count == 1
+    }
+
+    /// The chunks of this shard: a contiguous, balanced range.
+    pub fn chunks(&self, total: usize) -> std::ops::Range<usize> {
+        (self.index * total / self.count)..((self.index + 1) * total / self.count)
+    }
+
+    /// File stem of this shard's outputs.
+    pub fn stem(&self) -> String {
+        format!("shard-{:04}-of-{:04}", self.index, self.count)
+    }
+}
+
+impl fmt::Display for Shard {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+impl FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let err = || {
+            format!("--shard {s}: give I/N with 0 <= I < N, e.g. 3/8 (I counts from 0, as SLURM_ARRAY_TASK_ID)")
+        };
+        let (i, n) = s.split_once('/').ok_or_else(err)?;
+        let index: usize = i.trim().parse().map_err(|_| err())?;
+        let count: usize = n.trim().parse().map_err(|_| err())?;
+        if count == 0 || index >= count {
+            return Err(err());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_tile_the_chunks() {
+        for total in [0, 1, 7, 100] {
+            for count in 1..12 {
+                let mut next = 0;
+                for index in 0..count {
+                    let r = Shard { index, count }.chunks(total);
+                    assert_eq!(r.start, next);
+                    next = r.end;
+                }
+                assert_eq!(next, total);
+            }
+        }
+    }
+
+    #[test]
+    fn shard_parsing() {
+        assert_eq!(
+            "3/8".parse::<Shard>().unwrap(),
+            Shard { index: 3, count: 8 }
+        );
+        assert!("8/8".parse::<Shard>().is_err());
+        assert!("x".parse::<Shard>().unwrap_err().contains("I/N"));
+    }
+}

@@ -1,0 +1,492 @@
+//! The sweep spec.
+//!
+//! ```toml
+//! name = "fig2"
+//! model = "full"                 # "full" | "reduced"
+//! rtol = 1e-8                    # default 1e-8
+//! samples_per_cycle = 128        # rho_dot samples per gait period, default 128
+//! [grid]
+//! mass_ratio   = { logspace = [0.1, 10.0, 65] }   # or { linspace = [lo, hi, n] } or { values = [...] }
+//! length_ratio = { logspace = [0.1, 10.0, 65] }
+//! [gait]                         # the gait family: the cartesian product of these lists
+//! amplitude = [0.05, 0.4, 0.8, 1.2, 1.45]
+//! omega = [2.0]
+//! phase = [0.0]                  # default [0.0]
+//! offset = [0.0]                 # default [0.0]
+//! cycles = 3                     # duration of each cell in periods of its gait (or t_end = seconds)
+//! [output]
+//! dir = "results/fig2"           # optional when --out is given
+//! ```
+//!
+//! The canonical form (validated values, re-serialised, without the output
+//! directory) is what gets hashed and stored in every output file: editing
+//! comments or moving the output does not make a sweep "another spec".
+
+use std::f64::consts::FRAC_PI_2;
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use landshark_dynamics::ModelKind;
+use landshark_spec::{from_toml, SpecError};
+
+/// Default relative tolerance of sweeps.
+pub const DEFAULT_RTOL: f64 = 1e-8;
+/// Default number of rho_dot samples per gait period.
+pub const DEFAULT_SAMPLES_PER_CYCLE: u32 = 128;
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct RawSpec {
+    name: String,
+    #[serde(default = "default_model")]
+    model: String,
+    rtol: Option<f64>,
+    samples_per_cycle: Option<u32>,
+    grid: RawGrid,
+    gait: RawFamily,
+    output: Option<RawOutput>,
+}
+
+fn default_model() -> String {
+    "full".into()
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct RawGrid {
+    mass_ratio: RawAxis,
+    length_ratio: RawAxis,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct RawAxis {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    logspace: Option<Vec<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    linspace: Option<Vec<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    values: Option<Vec<f64>>,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct RawFamily {
+    amplitude: Vec<f64>,
+    omega: Vec<f64>,
+    #[serde(default = "zero_list")]
+    phase: Vec<f64>,
+    #[serde(default = "zero_list")]
+    offset: Vec<f64>,
+    cycles: Option<f64>,
+    t_end: Option<f64>,
+}
+
+fn zero_list() -> Vec<f64> {
+    vec![0.0]
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct RawOutput {
+    dir: String,
+}
+
+/// How an axis of the grid is spaced.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Axis {
+    Logspace { lo: f64, hi: f64, n: usize },
+    Linspace { lo: f64, hi: f64, n: usize },
+    Values(Vec<f64>),
+}
+
+impl Axis {
+    /// The axis values, strictly increasing, endpoints exact.
+    pub fn values(&self) -> Vec<f64> {
+        match self {
+            Axis::Values(v) => v.clone(),
+            Axis::Logspace { lo, hi, n } => spaced(*lo, *hi, *n, |lo, hi, f| {
+                10f64.powf(lo.log10() + f * (hi.log10() - lo.log10()))
+            }),
+            Axis::Linspace { lo, hi, n } => spaced(*lo, *hi, *n, |lo, hi, f| lo + f * (hi - lo)),
+        }
+    }
+
+    fn to_raw(&self) -> RawAxis {
+        let none = RawAxis {
+            logspace: None,
+            linspace: None,
+            values: None,
+        };
+        match self {
+            Axis::Logspace { lo, hi, n } => RawAxis {
+                logspace: Some(vec![*lo, *hi, *n as f64]),
+                ..none
+            },
+            Axis::Linspace { lo, hi, n } => RawAxis {
+                linspace: Some(vec![*lo, *hi, *n as f64]),
+                ..none
+            },
+            Axis::Values(v) => RawAxis {
+                values: Some(v.clone()),
+                ..none
+            },
+        }
+    }
+}
+
+fn spaced(lo: f64, hi: f64, n: usize, at: impl Fn(f64, f64, f64) -> f64) -> Vec<f64> {
+    if n == 1 {
+        return vec![lo];
+    }
+    (0..n)
+        .map(|i| match i {
+            0 => lo,
+            _ if i == n - 1 => hi,
+            _ => at(lo, hi, i as f64 / (n - 1) as f64),
+        })
+        .collect()
+}
+
+/// How long each cell runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Duration {
+    /// Periods of the cell's own gait.
+    Cycles(f64),
+    /// Seconds.
+    Seconds(f64),
+}
+
+/// The gait family: every combination of these values is one gait.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Family {
+    pub amplitude: Vec<f64>,
+    pub omega: Vec<f64>,
+    pub phase: Vec<f64>,
+    pub offset: Vec<f64>,
+    pub duration: Duration,
+}
+
+/// A validated sweep spec.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepSpec {
+    pub name: String,
+    pub model: ModelKind,
+    pub rtol: f64,
+    pub samples_per_cycle: u32,
+    pub mass_ratio: Axis,
+    pub length_ratio: Axis,
+    pub family: Family,
+    /// `[output] dir`, if given.
+    pub output_dir: Option<String>,
+}
+
+fn invalid(field: &str, message: impl Into<String>) -> SpecError {
+    SpecError::invalid(field, message)
+}
+
+fn parse_axis(field: &str, raw: &RawAxis) -> Result<Axis, SpecError> {
+    let given = [
+        raw.logspace.is_some(),
+        raw.linspace.is_some(),
+        raw.values.is_some(),
+    ]
+    .iter()
+    .filter(|&&b| b)
+    .count();
+    if given != 1 {
+        return Err(invalid(
+            field,
+            "give exactly one of { logspace = [lo, hi, n] }, { linspace = [lo, hi, n] }, { values = [...] }",
+        ));
+    }
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    let range = |kind: &str, v: &[f64]| -> Result<(f64, f64, usize), SpecError> {
+        if v.len() != 3 {
+            return Err(invalid(
+                field,
+                format!("{kind} takes [lo, hi, n] (3 numbers), got {}", v.len()),
+            ));
+        }
+        let (lo, hi, n) = (v[0], v[1], v[2]);
+        if !(positive(lo) && positive(hi)) {
+            return Err(invalid(
+                field,
+                format!("{kind}: lo and hi are ratios and must be finite and > 0 (got {lo}, {hi})"),
+            ));
+        }
+        if n.fract() != 0.0 || !(1.0..=1e7).contains(&n) {
+            return Err(invalid(
+                field,
+                format!("{kind}: n = {n} must be a whole number of points >= 1"),
+            ));
+        }
+        if n > 1.0 && lo >= hi {
+            return Err(invalid(
+                field,
+                format!("{kind}: lo = {lo} must be < hi = {hi}"),
+            ));
+        }
+        Ok((lo, hi, n as usize))
+    };
+    if let Some(v) = &raw.logspace {
+        let (lo, hi, n) = range("logspace", v)?;
+        return Ok(Axis::Logspace { lo, hi, n });
+    }
+    if let Some(v) = &raw.linspace {
+        let (lo, hi, n) = range("linspace", v)?;
+        return Ok(Axis::Linspace { lo, hi, n });
+    }
+    let v = raw.values.clone().unwrap_or_default();
+    if v.is_empty() {
+        return Err(invalid(field, "values is empty; list at least one ratio"));
+    }
+    if let Some(bad) = v.iter().find(|x| !positive(**x)) {
+        return Err(invalid(
+            field,
+            format!("value {bad} is not a finite ratio > 0"),
+        ));
+    }
+    if v.windows(2).any(|w| w[0] >= w[1]) {
+        return Err(invalid(field, "values must be strictly increasing"));
+    }
+    Ok(Axis::Values(v))
+}
+
+fn check_list(field: &str, v: &[f64], positive: bool) -> Result<(), SpecError> {
+    if v.is_empty() {
+        return Err(invalid(field, "the list is empty; give at least one value"));
+    }
+    for x in v {
+        if !x.is_finite() || (positive && *x <= 0.0) {
+            let need = if positive {
+                "a finite number > 0"
+            } else {
+                "a finite number"
+            };
+            return Err(invalid(field, format!("{x} is not {need}")));
+        }
+    }
+    Ok(())
+}
+
+impl SweepSpec {
+    /// Parses and validates a sweep spec.
+    pub fn parse(text: &str) -> Result<Self, SpecError> {
+        let raw: RawSpec = from_toml(text)?;
+        Self::from_raw(&raw)
+    }
+
+    fn from_raw(raw: &RawSpec) -> Result<Self, SpecError> {
+        let name = raw.name.trim().to_string();
+        if name.is_empty() {
+            return Err(invalid("name", "give the sweep a name"));
+        }
+        let model: ModelKind = raw.model.parse().map_err(|m: String| invalid("model", m))?;
+        let rtol = raw.rtol.unwrap_or(DEFAULT_RTOL);
+        if !(rtol.is_finite() && (1e-13..=1e-3).contains(&rtol)) {
+            return Err(invalid(
+                "rtol",
+                format!("{rtol} is outside [1e-13, 1e-3]; 1e-8 is the default"),
+            ));
+        }
+        let samples_per_cycle = raw.samples_per_cycle.unwrap_or(DEFAULT_SAMPLES_PER_CYCLE);
+        if !(8..=1_000_000).contains(&samples_per_cycle) {
+            return Err(invalid(
+                "samples_per_cycle",
+                format!("{samples_per_cycle} is outside [8, 1000000]"),
+            ));
+        }
+        let mass_ratio = parse_axis("[grid] mass_ratio", &raw.grid.mass_ratio)?;
+        let length_ratio = parse_axis("[grid] length_ratio", &raw.grid.length_ratio)?;
+        let g = &raw.gait;
+        check_list("[gait] amplitude", &g.amplitude, true)?;
+        check_list("[gait] omega", &g.omega, true)?;
+        check_list("[gait] phase", &g.phase, false)?;
+        check_list("[gait] offset", &g.offset, false)?;
+        let max_a = g.amplitude.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+        let max_o = g.offset.iter().fold(0.0f64, |m, o| m.max(o.abs()));
+        if max_a + max_o >= FRAC_PI_2 {
+            return Err(invalid(
+                "[gait] amplitude",
+                format!(
+                    "largest |offset| + amplitude = {:.6} reaches pi/2, where the links fold and the model is singular; keep it below 1.5707963",
+                    max_a + max_o
+                ),
+            ));
+        }
+        let duration = match (g.cycles, g.t_end) {
+            (Some(_), Some(_)) => {
+                return Err(invalid("[gait] cycles", "give cycles or t_end, not both"))
+            }
+            (None, None) => {
+                return Err(invalid(
+                    "[gait] cycles",
+                    "missing: give cycles (periods per cell) or t_end (seconds)",
+                ))
+            }
+            (Some(c), None) if c.is_finite() && c > 0.0 && c <= 1e6 => Duration::Cycles(c),
+            (Some(c), None) => return Err(invalid("[gait] cycles", format!("{c} must be > 0"))),
+            (None, Some(t)) if t.is_finite() && t > 0.0 => Duration::Seconds(t),
+            (None, Some(t)) => return Err(invalid("[gait] t_end", format!("{t} must be > 0 (s)"))),
+        };
+        Ok(Self {
+            name,
+            model,
+            rtol,
+            samples_per_cycle,
+            mass_ratio,
+            length_ratio,
+            family: Family {
+                amplitude: g.amplitude.clone(),
+                omega: g.omega.clone(),
+                phase: g.phase.clone(),
+                offset: g.offset.clone(),
+                duration,
+            },
+            output_dir: raw.output.as_ref().map(|o| o.dir.clone()),
+        })
+    }
+
+    /// The canonical TOML of the spec (no output directory): what is hashed
+    /// and stored in the outputs.
+    pub fn canonical_toml(&self) -> String {
+        let (cycles, t_end) = match self.family.duration {
+            Duration::Cycles(c) => (Some(c), None),
+            Duration::Seconds(t) => (None, Some(t)),
+        };
+        let raw = RawSpec {
+            name: self.name.clone(),
+            model: self.model.to_string(),
+            rtol: Some(self.rtol),
+            samples_per_cycle: Some(self.samples_per_cycle),
+            grid: RawGrid {
+                mass_ratio: self.mass_ratio.to_raw(),
+                length_ratio: self.length_ratio.to_raw(),
+            },
+            gait: RawFamily {
+                amplitude: self.family.amplitude.clone(),
+                omega: self.family.omega.clone(),
+                phase: self.family.phase.clone(),
+                offset: self.family.offset.clone(),
+                cycles,
+                t_end,
+            },
+            output: None,
+        };
+        toml::to_string(&raw).expect("a spec always serialises")
+    }
+
+    /// SHA-256 of the canonical TOML, hex.
+    pub fn hash(&self) -> String {
+        let digest = Sha256::digest(self.canonical_toml().as_bytes());
+        digest.iter().map(|b| format!("{b:02x}")).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    pub const FIG2: &str = r#"
+name = "fig2"
+model = "full"
+rtol = 1e-8
+[grid]
+mass_ratio   = { logspace = [0.1, 10.0, 65] }
+length_ratio = { logspace = [0.1, 10.0, 65] }
+[gait]
+amplitude = [0.05, 0.4, 0.8, 1.2, 1.45]
+omega = [2.0]
+phase = [0.0]
+offset = [0.0]
+cycles = 3
+[output]
+dir = "results/fig2"
+"#;
+
+    #[test]
+    fn parses_the_issue_example() {
+        let s = SweepSpec::parse(FIG2).unwrap();
+        let m = s.mass_ratio.values();
+        assert_eq!(m.len(), 65);
+        assert_eq!((m[0], m[32], m[64]), (0.1, 1.0, 10.0));
+        assert_eq!(s.family.duration, Duration::Cycles(3.0));
+        assert_eq!(s.output_dir.as_deref(), Some("results/fig2"));
+    }
+
+    #[test]
+    fn canonical_form_ignores_comments_and_output_and_round_trips() {
+        let a = SweepSpec::parse(FIG2).unwrap();
+        let b = SweepSpec::parse(&FIG2.replace("[output]\ndir = \"results/fig2\"", "# a comment"))
+            .unwrap();
+        assert_eq!(a.hash(), b.hash());
+        let c = SweepSpec::parse(&a.canonical_toml()).unwrap();
+        assert_eq!(c.canonical_toml(), a.canonical_toml());
+        let d = SweepSpec::parse(&FIG2.replace("omega = [2.0]", "omega = [2.5]")).unwrap();
+        assert_ne!(a.hash(), d.hash());
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let cases = [
+            (
+                FIG2.replace("cycles = 3", "cycles = 3\nt_end = 4.0"),
+                "cycles",
+            ),
+            (FIG2.replace("cycles = 3", ""), "cycles"),
+            (
+                FIG2.replace(
+                    "amplitude = [0.05, 0.4, 0.8, 1.2, 1.45]",
+                    "amplitude = [1.6]",
+                ),
+                "amplitude",
+            ),
+            (
+                FIG2.replace("amplitude = [0.05, 0.4, 0.8, 1.2, 1.45]", "amplitude = []"),
+                "amplitude",
+            ),
+            (FIG2.replace("omega = [2.0]", "omega = [0.0]"), "omega"),
+            (
+                FIG2.replace(
+                    "{ logspace = [0.1, 10.0, 65] }\nlength",
+                    "{ logspace = [0.0, 10.0, 65] }\nlength",
+                ),
+                "mass_ratio",
+            ),
+            (
+                FIG2.replace(
+                    "{ logspace = [0.1, 10.0, 65] }\nlength",
+                    "{ logspace = [10.0, 0.1, 65] }\nlength",
+                ),
+                "mass_ratio",
+            ),
+            (
+                FIG2.replace(
+                    "length_ratio = { logspace = [0.1, 10.0, 65] }",
+                    "length_ratio = { linspace = [0.1, 10.0, 6.5] }",
+                ),
+                "length_ratio",
+            ),
+            (
+                FIG2.replace(
+                    "length_ratio = { logspace = [0.1, 10.0, 65] }",
+                    "length_ratio = { values = [2.0, 1.0] }",
+                ),
+                "increasing",
+            ),
+            (
+                FIG2.replace("model = \"full\"", "model = \"quick\""),
+                "model",
+            ),
+            (FIG2.replace("rtol = 1e-8", "rtol = 1.0"), "rtol"),
+            (FIG2.replace("rtol = 1e-8", "rtl = 1e-8"), "rtl"),
+        ];
+        for (text, needle) in cases {
+            let e = SweepSpec::parse(&text).unwrap_err().to_string();
+            assert!(e.contains(needle), "expected `{needle}` in: {e}");
+        }
+    }
+}
