@@ -118,17 +118,10 @@ pub fn simulate_cell(spec: &SweepSpec, params: CellParams) -> CellResult {
             let periods = t_end * params.gait.omega / std::f64::consts::TAU;
             let n = ((periods * spec.samples_per_cycle as f64).ceil() as usize).max(2);
             let run = match spec.model {
-                ModelKind::Full => {
-                    measure(&FullModel::new(&robot), &robot, &gait, t_end, n, spec.rtol)
+                ModelKind::Full => measure(&FullModel::new(&robot), &robot, &gait, t_end, n, spec),
+                ModelKind::Reduced => {
+                    measure(&ReducedModel::new(&robot), &robot, &gait, t_end, n, spec)
                 }
-                ModelKind::Reduced => measure(
-                    &ReducedModel::new(&robot),
-                    &robot,
-                    &gait,
-                    t_end,
-                    n,
-                    spec.rtol,
-                ),
             };
             let (samples, end) = run.map_err(|e| e.to_string())?;
             let floor = rho_dot_scale(&robot, &params.gait)
@@ -159,9 +152,10 @@ fn measure<const N: usize, P: Probe<N>>(
     gait: &Gait,
     t_end: f64,
     n: usize,
-    rtol: f64,
+    spec: &SweepSpec,
 ) -> Result<(Vec<(f64, f64)>, End), SimError> {
-    let tol = Tolerance::for_model(probe, rtol, &Scales::new(robot, gait))?;
+    let mut tol = Tolerance::for_model(probe, spec.rtol, &Scales::new(robot, gait))?;
+    tol.max_steps = spec.max_steps as usize;
     let y0 = probe.initial_state(&Initial::default(), &gait.eval(0.0));
     let mut sampler = RhoDotSampler {
         probe,

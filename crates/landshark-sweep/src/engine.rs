@@ -11,8 +11,8 @@
 //! * `DIR/shards/shard-IIII-of-NNNN.{cells,map}.parquet`: the slice of a
 //!   `--shard I/N` run, joined by [`crate::merge`].
 //!
-//! Memory is bounded by one chunk (about [`crate::grid::TARGET_CELLS_PER_CHUNK`]
-//! cells) whatever the size of the grid. A killed run loses at most the
+//! Memory is bounded by one chunk (about `chunk_cells` cells, 2048 by
+//! default) whatever the size of the grid. A killed run loses at most the
 //! chunk in flight: finished chunks are on disk, and `--resume` skips them.
 
 use std::fs;

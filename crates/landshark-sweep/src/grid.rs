@@ -3,8 +3,8 @@
 //! Cells are numbered point-major: cell `c = p G + g` for grid point `p`
 //! (mass-ratio-major: `p = i n_length + j`) and gait `g` (the cartesian
 //! product of the family lists, amplitude outermost). A chunk is a run of
-//! whole grid points of about [`TARGET_CELLS_PER_CHUNK`] cells; a shard is a
-//! contiguous run of chunks. All of this depends on the spec alone.
+//! whole grid points of about `chunk_cells` cells (a spec key); a shard is
+//! a contiguous run of chunks. All of this depends on the spec alone.
 
 use std::fmt;
 use std::str::FromStr;
@@ -12,10 +12,6 @@ use std::str::FromStr;
 use landshark_dynamics::Shape;
 
 use crate::spec::{Duration, SweepSpec};
-
-/// About this many cells make one chunk: enough to keep every core busy
-/// between writes, few enough that a chunk's results stay small.
-pub const TARGET_CELLS_PER_CHUNK: usize = 2048;
 
 /// One gait of the family.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -82,7 +78,7 @@ impl Grid {
                 }
             }
         }
-        let points_per_chunk = (TARGET_CELLS_PER_CHUNK / gaits.len()).max(1);
+        let points_per_chunk = (spec.chunk_cells as usize / gaits.len()).max(1);
         Self {
             mass_ratio: spec.mass_ratio.values(),
             length_ratio: spec.length_ratio.values(),

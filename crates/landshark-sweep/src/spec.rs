@@ -5,6 +5,8 @@
 //! model = "full"                 # "full" | "reduced"
 //! rtol = 1e-8                    # default 1e-8
 //! samples_per_cycle = 128        # rho_dot samples per gait period, default 128
+//! chunk_cells = 2048             # cells per saved chunk (resume granularity), default 2048
+//! max_steps = 1000000            # integrator steps allowed per cell before it is marked failed
 //! [grid]
 //! mass_ratio   = { logspace = [0.1, 10.0, 65] }   # or { linspace = [lo, hi, n] } or { values = [...] }
 //! length_ratio = { logspace = [0.1, 10.0, 65] }
@@ -34,6 +36,11 @@ use landshark_spec::{from_toml, SpecError};
 pub const DEFAULT_RTOL: f64 = 1e-8;
 /// Default number of rho_dot samples per gait period.
 pub const DEFAULT_SAMPLES_PER_CYCLE: u32 = 128;
+/// Default number of cells per chunk: enough to keep every core busy
+/// between writes, few enough that a chunk's results stay small.
+pub const DEFAULT_CHUNK_CELLS: u32 = 2048;
+/// Default cap on integrator steps per cell.
+pub const DEFAULT_MAX_STEPS: u64 = 1_000_000;
 
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -43,6 +50,8 @@ struct RawSpec {
     model: String,
     rtol: Option<f64>,
     samples_per_cycle: Option<u32>,
+    chunk_cells: Option<u32>,
+    max_steps: Option<u64>,
     grid: RawGrid,
     gait: RawFamily,
     output: Option<RawOutput>,
@@ -176,6 +185,10 @@ pub struct SweepSpec {
     pub model: ModelKind,
     pub rtol: f64,
     pub samples_per_cycle: u32,
+    /// About this many cells (whole grid points) make one saved chunk.
+    pub chunk_cells: u32,
+    /// Integrator steps allowed per cell; a cell that needs more fails.
+    pub max_steps: u64,
     pub mass_ratio: Axis,
     pub length_ratio: Axis,
     pub family: Family,
@@ -299,6 +312,14 @@ impl SweepSpec {
                 format!("{samples_per_cycle} is outside [8, 1000000]"),
             ));
         }
+        let chunk_cells = raw.chunk_cells.unwrap_or(DEFAULT_CHUNK_CELLS);
+        if chunk_cells == 0 {
+            return Err(invalid("chunk_cells", "must be >= 1"));
+        }
+        let max_steps = raw.max_steps.unwrap_or(DEFAULT_MAX_STEPS);
+        if max_steps < 10 {
+            return Err(invalid("max_steps", format!("{max_steps} is too few; the default is {DEFAULT_MAX_STEPS}")));
+        }
         let mass_ratio = parse_axis("[grid] mass_ratio", &raw.grid.mass_ratio)?;
         let length_ratio = parse_axis("[grid] length_ratio", &raw.grid.length_ratio)?;
         let g = &raw.gait;
@@ -337,6 +358,8 @@ impl SweepSpec {
             model,
             rtol,
             samples_per_cycle,
+            chunk_cells,
+            max_steps,
             mass_ratio,
             length_ratio,
             family: Family {
@@ -362,6 +385,8 @@ impl SweepSpec {
             model: self.model.to_string(),
             rtol: Some(self.rtol),
             samples_per_cycle: Some(self.samples_per_cycle),
+            chunk_cells: Some(self.chunk_cells),
+            max_steps: Some(self.max_steps),
             grid: RawGrid {
                 mass_ratio: self.mass_ratio.to_raw(),
                 length_ratio: self.length_ratio.to_raw(),
