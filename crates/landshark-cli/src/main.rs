@@ -35,6 +35,8 @@ enum Command {
     Regions(commands::regions::Args),
     Sweep(commands::sweep::Args),
     Merge(commands::sweep::MergeArgs),
+    Reproduce(commands::reproduce::Args),
+    Stop(commands::stop::Args),
 }
 
 fn main() -> ExitCode {
@@ -44,6 +46,8 @@ fn main() -> ExitCode {
         Command::Regions(a) => commands::regions::run(a),
         Command::Sweep(a) => commands::sweep::run(a),
         Command::Merge(a) => commands::sweep::merge(a),
+        Command::Reproduce(a) => commands::reproduce::run(a),
+        Command::Stop(a) => commands::stop::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -40,6 +40,7 @@ pub mod reduced;
 pub mod roots;
 pub mod se2;
 pub mod simulate;
+pub mod stop;
 
 pub use error::{GaitError, ParamError, SimError};
 pub use full::FullModel;

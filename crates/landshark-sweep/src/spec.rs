@@ -318,7 +318,10 @@ impl SweepSpec {
         }
         let max_steps = raw.max_steps.unwrap_or(DEFAULT_MAX_STEPS);
         if max_steps < 10 {
-            return Err(invalid("max_steps", format!("{max_steps} is too few; the default is {DEFAULT_MAX_STEPS}")));
+            return Err(invalid(
+                "max_steps",
+                format!("{max_steps} is too few; the default is {DEFAULT_MAX_STEPS}"),
+            ));
         }
         let mass_ratio = parse_axis("[grid] mass_ratio", &raw.grid.mass_ratio)?;
         let length_ratio = parse_axis("[grid] length_ratio", &raw.grid.length_ratio)?;

@@ -42,15 +42,23 @@ fn bytes(dir: &Path, name: &str) -> Vec<u8> {
 }
 
 fn with_threads<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap().install(f)
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .unwrap()
+        .install(f)
 }
 
 #[test]
 fn same_spec_same_bytes_whatever_the_thread_count() {
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let s = spec();
-    let out = with_threads(1, || run(&s, &opts(a.path(), Shard::WHOLE), &NoProgress).unwrap());
-    with_threads(2, || run(&s, &opts(b.path(), Shard::WHOLE), &NoProgress).unwrap());
+    let out = with_threads(1, || {
+        run(&s, &opts(a.path(), Shard::WHOLE), &NoProgress).unwrap()
+    });
+    with_threads(2, || {
+        run(&s, &opts(b.path(), Shard::WHOLE), &NoProgress).unwrap()
+    });
     assert!(out.complete && out.computed_chunks > 3, "{out:?}");
     assert_eq!(bytes(a.path(), CELLS_FILE), bytes(b.path(), CELLS_FILE));
     assert_eq!(bytes(a.path(), MAP_FILE), bytes(b.path(), MAP_FILE));
@@ -68,38 +76,71 @@ fn shards_merge_into_the_unsharded_bytes() {
     let s = spec();
     run(&s, &opts(whole.path(), Shard::WHOLE), &NoProgress).unwrap();
     for index in [2, 0, 1] {
-        let o = run(&s, &opts(sharded.path(), Shard { index, count: 3 }), &NoProgress).unwrap();
+        let o = run(
+            &s,
+            &opts(sharded.path(), Shard { index, count: 3 }),
+            &NoProgress,
+        )
+        .unwrap();
         assert!(!o.complete);
     }
     let m = merge(sharded.path()).unwrap();
     assert!(m.complete);
-    assert_eq!(bytes(whole.path(), CELLS_FILE), bytes(sharded.path(), CELLS_FILE));
-    assert_eq!(bytes(whole.path(), MAP_FILE), bytes(sharded.path(), MAP_FILE));
+    assert_eq!(
+        bytes(whole.path(), CELLS_FILE),
+        bytes(sharded.path(), CELLS_FILE)
+    );
+    assert_eq!(
+        bytes(whole.path(), MAP_FILE),
+        bytes(sharded.path(), MAP_FILE)
+    );
 }
 
 #[test]
 fn merge_refuses_missing_or_foreign_shards() {
     let dir = tempfile::tempdir().unwrap();
     let s = spec();
-    run(&s, &opts(dir.path(), Shard { index: 0, count: 3 }), &NoProgress).unwrap();
-    run(&s, &opts(dir.path(), Shard { index: 2, count: 3 }), &NoProgress).unwrap();
+    run(
+        &s,
+        &opts(dir.path(), Shard { index: 0, count: 3 }),
+        &NoProgress,
+    )
+    .unwrap();
+    run(
+        &s,
+        &opts(dir.path(), Shard { index: 2, count: 3 }),
+        &NoProgress,
+    )
+    .unwrap();
     let e = merge(dir.path()).unwrap_err();
     assert!(matches!(e, SweepError::Merge(_)));
     assert!(e.to_string().contains("missing shard(s) 1/3"), "{e}");
     // A shard of another spec, dropped into the same directory.
     let other = tempfile::tempdir().unwrap();
     let s2 = SweepSpec::parse(&SPEC.replace("omega = [2.0]", "omega = [3.0]")).unwrap();
-    run(&s2, &opts(other.path(), Shard { index: 1, count: 3 }), &NoProgress).unwrap();
+    run(
+        &s2,
+        &opts(other.path(), Shard { index: 1, count: 3 }),
+        &NoProgress,
+    )
+    .unwrap();
     for ext in ["cells", "map"] {
         let name = format!("shard-0001-of-0003.{ext}.parquet");
-        fs::copy(other.path().join(SHARDS_DIR).join(&name), dir.path().join(SHARDS_DIR).join(&name)).unwrap();
+        fs::copy(
+            other.path().join(SHARDS_DIR).join(&name),
+            dir.path().join(SHARDS_DIR).join(&name),
+        )
+        .unwrap();
     }
     let e = merge(dir.path()).unwrap_err();
     assert!(e.to_string().contains("another spec"), "{e}");
     assert!(!dir.path().join(CELLS_FILE).exists());
     // No shards at all.
     let empty = tempfile::tempdir().unwrap();
-    assert!(merge(empty.path()).unwrap_err().to_string().contains("no shards"));
+    assert!(merge(empty.path())
+        .unwrap_err()
+        .to_string()
+        .contains("no shards"));
 }
 
 /// Progress that aborts the run (by panicking in a worker) after `n` cells,
@@ -120,26 +161,41 @@ fn resume_finishes_an_interrupted_run_without_recomputing() {
     let s = spec();
     run(&s, &opts(full.path(), Shard::WHOLE), &NoProgress).unwrap();
     let killed = std::panic::catch_unwind(|| {
-        with_threads(1, || run(&s, &opts(cut.path(), Shard::WHOLE), &KillAfter(31, AtomicU64::new(0))))
+        with_threads(1, || {
+            run(
+                &s,
+                &opts(cut.path(), Shard::WHOLE),
+                &KillAfter(31, AtomicU64::new(0)),
+            )
+        })
     });
     assert!(killed.is_err());
     // Only whole chunks were saved; no results yet.
     assert!(!cut.path().join(CELLS_FILE).exists());
-    let saved: Vec<_> = fs::read_dir(cut.path().join(CHUNKS_DIR)).unwrap().map(|e| e.unwrap().file_name()).collect();
+    let saved: Vec<_> = fs::read_dir(cut.path().join(CHUNKS_DIR))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
     assert_eq!(saved.len(), 4, "{saved:?}"); // 2 chunks of 12 cells, cells + map files
-    // Without --resume the saved chunks are not silently discarded.
+                                             // Without --resume the saved chunks are not silently discarded.
     let e = run(&s, &opts(cut.path(), Shard::WHOLE), &NoProgress).unwrap_err();
     assert!(e.to_string().contains("--resume"), "{e}");
     let mut o = opts(cut.path(), Shard::WHOLE);
     o.resume = true;
     let out = run(&s, &o, &NoProgress).unwrap();
     assert_eq!(out.reused_chunks, 2);
-    assert_eq!(bytes(full.path(), CELLS_FILE), bytes(cut.path(), CELLS_FILE));
+    assert_eq!(
+        bytes(full.path(), CELLS_FILE),
+        bytes(cut.path(), CELLS_FILE)
+    );
     assert_eq!(bytes(full.path(), MAP_FILE), bytes(cut.path(), MAP_FILE));
     // Resuming a finished sweep reports it and changes nothing.
     let again = run(&s, &o, &NoProgress).unwrap();
     assert!(again.already_complete);
-    assert_eq!(bytes(full.path(), CELLS_FILE), bytes(cut.path(), CELLS_FILE));
+    assert_eq!(
+        bytes(full.path(), CELLS_FILE),
+        bytes(cut.path(), CELLS_FILE)
+    );
 }
 
 #[test]
@@ -149,7 +205,10 @@ fn refusals_protect_existing_outputs() {
     run(&s, &opts(dir.path(), Shard::WHOLE), &NoProgress).unwrap();
     let before = bytes(dir.path(), CELLS_FILE);
     let e = run(&s, &opts(dir.path(), Shard::WHOLE), &NoProgress).unwrap_err();
-    assert!(e.is_input_error() && e.to_string().contains("--force"), "{e}");
+    assert!(
+        e.is_input_error() && e.to_string().contains("--force"),
+        "{e}"
+    );
     let s2 = SweepSpec::parse(&SPEC.replace("cycles = 1.5", "cycles = 2")).unwrap();
     let e = run(&s2, &opts(dir.path(), Shard::WHOLE), &NoProgress).unwrap_err();
     assert!(e.to_string().contains("another sweep spec"), "{e}");
@@ -165,9 +224,14 @@ fn failed_cells_are_recorded_and_do_not_stop_the_sweep() {
     let dir = tempfile::tempdir().unwrap();
     // Near folding with L1 = L2 the velocities blow up; a small step budget
     // makes those cells fail fast.
-    let s = SweepSpec::parse(&SPEC.replace("amplitude = [0.1, 0.9]", "amplitude = [0.1, 1.5707963]")).unwrap();
+    let s =
+        SweepSpec::parse(&SPEC.replace("amplitude = [0.1, 0.9]", "amplitude = [0.1, 1.5707963]"))
+            .unwrap();
     let out = run(&s, &opts(dir.path(), Shard::WHOLE), &NoProgress).unwrap();
-    assert!(out.failed_cells > 0 && out.failed_cells < out.total_cells, "{out:?}");
+    assert!(
+        out.failed_cells > 0 && out.failed_cells < out.total_cells,
+        "{out:?}"
+    );
     let t = landshark_store::read_table(
         &dir.path().join(CELLS_FILE),
         &landshark_sweep::tables::CELL_FIELDS,
@@ -176,7 +240,11 @@ fn failed_cells_are_recorded_and_do_not_stop_the_sweep() {
     let status = t.strs("status").unwrap();
     let failed: Vec<usize> = (0..status.len()).filter(|&i| status[i] != "ok").collect();
     assert_eq!(failed.len(), out.failed_cells);
-    assert!(status[failed[0]].contains("integrator"), "{}", status[failed[0]]);
+    assert!(
+        status[failed[0]].contains("integrator"),
+        "{}",
+        status[failed[0]]
+    );
     match t.column("delta_rho").unwrap() {
         landshark_store::Values::OptF64(v) => assert!(failed.iter().all(|&i| v[i].is_none())),
         _ => unreachable!(),

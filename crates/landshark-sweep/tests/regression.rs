@@ -58,7 +58,8 @@ fn empirical_boundaries_lie_on_the_analytic_lines() {
                 }
                 if &map.region_empirical[at(ii, jj)] != here {
                     boundary_pairs += 1;
-                    let d = distance_to_boundary(m[i], l[j]).min(distance_to_boundary(m[ii], l[jj]));
+                    let d =
+                        distance_to_boundary(m[i], l[j]).min(distance_to_boundary(m[ii], l[jj]));
                     assert!(
                         d <= cell * (1.0 + 1e-9),
                         "regions change between ({}, {}) and ({}, {}), {d:.3} decades from any analytic line",
@@ -68,14 +69,28 @@ fn empirical_boundaries_lie_on_the_analytic_lines() {
             }
             // Away from the lines the empirical region is Lemmas 1-3.
             if distance_to_boundary(m[i], l[j]) > cell {
-                assert_eq!(here, &map.region_analytic[at(i, j)], "at ({}, {})", m[i], l[j]);
+                assert_eq!(
+                    here,
+                    &map.region_analytic[at(i, j)],
+                    "at ({}, {})",
+                    m[i],
+                    l[j]
+                );
             }
         }
     }
     // All four regions and both lines are really there.
     assert!(boundary_pairs > 2 * n, "{boundary_pairs}");
-    for label in ["increasing", "decreasing", "gait_dependent_plus", "gait_dependent_minus"] {
-        assert!(map.region_empirical.iter().any(|r| r == label), "{label} missing");
+    for label in [
+        "increasing",
+        "decreasing",
+        "gait_dependent_plus",
+        "gait_dependent_minus",
+    ] {
+        assert!(
+            map.region_empirical.iter().any(|r| r == label),
+            "{label} missing"
+        );
     }
     assert!(map.agree.iter().all(|a| *a));
 }
@@ -83,18 +98,23 @@ fn empirical_boundaries_lie_on_the_analytic_lines() {
 #[test]
 fn map_matches_the_golden_map() {
     let (_, map) = coarse_map();
-    let mut text = String::from("mass_ratio,length_ratio,region_empirical,region_analytic_in_range\n");
+    let mut text =
+        String::from("mass_ratio,length_ratio,region_empirical,region_analytic_in_range\n");
     for i in 0..map.mass_ratio.len() {
         text.push_str(&format!(
             "{:?},{:?},{},{}\n",
-            map.mass_ratio[i], map.length_ratio[i], map.region_empirical[i], map.region_analytic_in_range[i]
+            map.mass_ratio[i],
+            map.length_ratio[i],
+            map.region_empirical[i],
+            map.region_analytic_in_range[i]
         ));
     }
     let golden = root().join("results/golden/ci-coarse-map.csv");
     if std::env::var_os("LANDSHARK_BLESS").is_some() {
         std::fs::write(&golden, &text).unwrap();
     }
-    let want = std::fs::read_to_string(&golden).expect("golden map missing; run with LANDSHARK_BLESS=1");
+    let want =
+        std::fs::read_to_string(&golden).expect("golden map missing; run with LANDSHARK_BLESS=1");
     let (want, got): (Vec<_>, Vec<_>) = (want.lines().collect(), text.lines().collect());
     assert_eq!(want.len(), got.len(), "grid size changed");
     let diffs: Vec<String> = want
@@ -103,5 +123,10 @@ fn map_matches_the_golden_map() {
         .filter(|(a, b)| a != b)
         .map(|(a, b)| format!("golden {a} / now {b}"))
         .collect();
-    assert!(diffs.is_empty(), "{} cells differ:\n{}", diffs.len(), diffs.join("\n"));
+    assert!(
+        diffs.is_empty(),
+        "{} cells differ:\n{}",
+        diffs.len(),
+        diffs.join("\n")
+    );
 }

@@ -1,7 +1,9 @@
 //! One module per subcommand.
 
 pub mod regions;
+pub mod reproduce;
 pub mod simulate;
+pub mod stop;
 pub mod sweep;
 
 use std::path::Path;

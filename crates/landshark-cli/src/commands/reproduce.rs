@@ -1,0 +1,66 @@
+//! `landshark reproduce`: the paper's Table 1, Figs. 3 and 4, and its claims.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+
+use crate::exit::input;
+
+/// Reproduce the paper's simulations and check its claims.
+///
+/// Runs the four Table 1 robots with their gaits on the full model (global
+/// time: the two-segment gaits switch at t = 10 pi and end at 20 pi) and
+/// writes, into DIR (files there are replaced):
+///   table1-row{1,2,3,4}.parquet  the time series (simulate columns)
+///   fig3.png, fig3.svg           x_dot against t for the four robots
+///   fig4.png, fig4.svg           the x-y path of the row 3 robot's joint
+///   claims.json                  each claim: paper vs simulation, agrees
+///   report.md                    the reproduction in words and pictures
+/// Verdicts are computed from the simulated numbers; where the model
+/// disagrees with the paper the report says what gait does what the paper
+/// meant (e.g. an amplitude past the critical amplitude).
+#[derive(clap::Args)]
+#[command(verbatim_doc_comment)]
+pub struct Args {
+    /// Output directory.
+    #[arg(long, short, default_value = "results/paper")]
+    out: PathBuf,
+    /// Relative tolerance of the integrator.
+    #[arg(long, default_value_t = 1e-10)]
+    rtol: f64,
+    /// Sampling interval of the time series (s).
+    #[arg(long, default_value_t = 0.01)]
+    output_dt: f64,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if !(args.rtol.is_finite() && (1e-13..=1e-4).contains(&args.rtol)) {
+        return Err(input(format!(
+            "--rtol {}: give a value in [1e-13, 1e-4]",
+            args.rtol
+        )));
+    }
+    if !(args.output_dt.is_finite() && args.output_dt > 0.0 && args.output_dt <= 1.0) {
+        return Err(input(format!(
+            "--output-dt {}: give a value in (0, 1] s",
+            args.output_dt
+        )));
+    }
+    let repro =
+        landshark_paper::reproduce(args.rtol, args.output_dt).context("simulation failed")?;
+    let files = landshark_paper::write(&repro, &args.out, args.output_dt)?;
+    for c in &repro.claims {
+        println!(
+            "{:<18} {}  {}",
+            c.id,
+            if c.agrees { "agrees   " } else { "DISAGREES" },
+            c.simulated
+        );
+    }
+    println!(
+        "\nwrote {} files to {} (see report.md)",
+        files.len(),
+        args.out.display()
+    );
+    Ok(())
+}

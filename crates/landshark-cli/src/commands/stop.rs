@@ -1,0 +1,130 @@
+//! `landshark stop`: bring the robot to rest by halting the joint.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use landshark_dynamics::stop::{plan_stop, StopPlan};
+use landshark_dynamics::{Partition, Shape};
+use landshark_store::Format;
+
+use super::simulate::{write_trajectory, UNITS};
+use super::{base_metadata, read_spec};
+
+/// Run a simulate spec and stop the robot the way the paper's section 3.4
+/// describes.
+///
+/// At the first instant after the start at which the scaled momentum rho
+/// returns to zero (after having left zero), found by root finding on the
+/// integrator's dense output, the joint is halted (phi_dot = 0 from then on)
+/// and the robot stays at rest. Prints the stopping instant and the pose of
+/// the centre of mass there (--json: {t_stop, x, y, theta, rho, distance},
+/// distance = straight-line distance of the centre of mass from its start).
+/// With --out, writes the halted trajectory, running on past the stop to
+/// show the robot at rest. Where rho never returns to zero before t_end it
+/// says so and, in a gait-dependent region, names the critical amplitude
+/// past which the last segment's sinusoid would reverse the momentum.
+#[derive(clap::Args)]
+#[command(verbatim_doc_comment)]
+pub struct Args {
+    /// The simulation spec (TOML), as `landshark simulate` takes it.
+    spec: PathBuf,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+    /// Write the trajectory (.parquet or .csv).
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+    /// Overwrite --out if it exists.
+    #[arg(long)]
+    force: bool,
+    /// How long to keep simulating after the stop, at least (s).
+    #[arg(long, default_value_t = 5.0)]
+    rest: f64,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let text = read_spec(&args.spec)?;
+    let sim = landshark_spec::parse_simulation(&text)
+        .with_context(|| format!("invalid spec {}", args.spec.display()))?;
+    if !(args.rest.is_finite() && args.rest >= 0.0) {
+        return Err(crate::exit::input(format!(
+            "--rest {}: give a time >= 0 (s)",
+            args.rest
+        )));
+    }
+    let plan = plan_stop(&sim, args.rest).context("simulation failed")?;
+    let (x0, y0) = (sim.initial.x, sim.initial.y);
+    let mut metadata = base_metadata("stop", &text);
+    metadata.push(("landshark.model".into(), sim.model.to_string()));
+    metadata.push(("landshark.units".into(), UNITS.into()));
+    let format = |p: &PathBuf| match p.extension().and_then(|e| e.to_str()) {
+        Some("csv") => Format::Csv,
+        _ => Format::Parquet,
+    };
+    match plan {
+        StopPlan::Stops { event, halted } => {
+            let s = event.sample;
+            let distance = (s.x - x0).hypot(s.y - y0);
+            if let Some(out) = &args.out {
+                metadata.push(("landshark.t_stop".into(), format!("{:?}", event.t)));
+                write_trajectory(&halted, out, format(out), &metadata, args.force)?;
+            }
+            if args.json {
+                let v = serde_json::json!({
+                    "t_stop": event.t, "x": s.x, "y": s.y, "theta": s.theta, "rho": s.rho, "distance": distance,
+                });
+                println!("{v}");
+            } else {
+                println!(
+                    "rho returns to zero at t_stop = {:.9} s; halting the joint there leaves the robot at rest at x = {:.6} m, y = {:.6} m, theta = {:.6} rad ({:.6} m from its start)",
+                    event.t, s.x, s.y, s.theta, distance
+                );
+                if let Some(out) = &args.out {
+                    println!(
+                        "wrote the halted trajectory to {} (until t = {})",
+                        out.display(),
+                        halted.t_end
+                    );
+                }
+            }
+        }
+        StopPlan::NeverReturns { last } => {
+            let part = Partition::new(&sim.robot);
+            let region = part.region();
+            let a_star = part.critical_amplitude();
+            let last_amp = match sim.gait.segments().last().map(|s| s.shape) {
+                Some(Shape::Sinusoid { amplitude, .. }) => Some(amplitude.abs()),
+                _ => None,
+            };
+            if let Some(out) = &args.out {
+                write_trajectory(&sim, out, format(out), &metadata, args.force)?;
+            }
+            let distance = (last.x - x0).hypot(last.y - y0);
+            if args.json {
+                let v = serde_json::json!({
+                    "t_stop": null, "x": last.x, "y": last.y, "theta": last.theta, "rho": last.rho,
+                    "distance": distance, "t_end": sim.t_end, "region": region.label(),
+                    "critical_amplitude": a_star, "last_amplitude": last_amp,
+                });
+                println!("{v}");
+            } else {
+                println!(
+                    "rho never returns to zero before t_end = {} s (rho = {:.6} there; the centre of mass is {:.6} m from its start).",
+                    sim.t_end, last.rho, distance
+                );
+                match a_star {
+                    Some(a) => println!(
+                        "This robot is in region {}: a last segment a sin(wt) with amplitude a > a* = {a:.9} rad would reverse the momentum{}.",
+                        region.label(),
+                        last_amp.map_or(String::new(), |l| format!(" (the last segment has a = {l})"))
+                    ),
+                    None => println!(
+                        "This robot is in region {}: no sinusoidal gait reverses its momentum, so halting the joint cannot stop it.",
+                        region.label()
+                    ),
+                }
+            }
+        }
+    }
+    Ok(())
+}

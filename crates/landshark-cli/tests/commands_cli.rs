@@ -1,0 +1,282 @@
+//! `stop`, `reproduce`, `sweep` and `merge` as a user runs them, including a
+//! real kill -9 in the middle of a sweep.
+
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn landshark(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_landshark"))
+        .args(args)
+        .output()
+        .expect("run landshark")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn row3(second_amplitude: f64, output_dt: f64) -> String {
+    format!(
+        r#"
+[robot]
+mass_ratio = 2.1
+length_ratio = 0.5
+[[gait]]
+amplitude = 0.1
+omega = 9.2
+until = 31.41592653589793
+[[gait]]
+amplitude = {second_amplitude}
+omega = 2.0
+[sim]
+t_end = 62.83185307179586
+output_dt = {output_dt}
+rtol = 1e-10
+"#
+    )
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+#[test]
+fn stop_halts_the_robot_where_rho_returns_to_zero() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(dir.path(), "s.toml", &row3(0.8, 0.01));
+    let out = dir.path().join("stop.parquet");
+    let o = landshark(&["stop", &spec, "--json", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let t_stop = v["t_stop"].as_f64().unwrap();
+    assert!(t_stop > 10.0 * std::f64::consts::PI);
+    assert!(v["rho"].as_f64().unwrap().abs() < 1e-9);
+    for k in ["x", "y", "theta", "distance"] {
+        assert!(v[k].is_number(), "{k}");
+    }
+    let rows = landshark_store::read_trajectory(&out).unwrap();
+    let after: Vec<_> = rows.iter().filter(|s| s.t > t_stop).collect();
+    assert!(
+        after.len() > 100,
+        "the output shows the robot at rest after the stop"
+    );
+    for s in after {
+        let v = s.velocity();
+        assert!(
+            v[0].hypot(v[1]) < 1e-9 && s.xi[2].abs() < 1e-9 && s.phi_dot == 0.0,
+            "moving at {}",
+            s.t
+        );
+    }
+    // The instant does not depend on the output grid.
+    let spec2 = write(dir.path(), "s2.toml", &row3(0.8, 0.37));
+    let o2 = landshark(&["stop", &spec2, "--json"]);
+    let v2: serde_json::Value = serde_json::from_slice(&o2.stdout).unwrap();
+    assert_eq!(v2["t_stop"].as_f64().unwrap(), t_stop);
+}
+
+#[test]
+fn stop_explains_when_the_momentum_never_returns() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(dir.path(), "s.toml", &row3(0.46, 0.05));
+    let o = landshark(&["stop", &spec]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("never returns to zero") && text.contains("a* = 0.511"),
+        "{text}"
+    );
+    let o = landshark(&["stop", &spec, "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["t_stop"].is_null());
+    assert!((v["critical_amplitude"].as_f64().unwrap() - 0.5110158710).abs() < 1e-9);
+}
+
+#[test]
+fn reproduce_writes_its_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = landshark(&[
+        "reproduce",
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--output-dt",
+        "0.05",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in [
+        "claims.json",
+        "report.md",
+        "fig3.png",
+        "fig4.svg",
+        "table1-row4.parquet",
+    ] {
+        assert!(dir.path().join(f).exists(), "{f}");
+    }
+    let o = landshark(&["reproduce", "--rtol", "2"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+const SWEEP: &str = r#"
+name = "kill-test"
+model = "full"
+chunk_cells = 400
+[grid]
+mass_ratio = { logspace = [0.1, 10.0, 70] }
+length_ratio = { logspace = [0.1, 10.0, 60] }
+[gait]
+amplitude = [0.3, 1.2]
+omega = [2.0]
+cycles = 2
+"#;
+
+fn chunk_files(dir: &Path) -> usize {
+    std::fs::read_dir(dir.join("chunks"))
+        .map(|d| {
+            d.flatten()
+                .filter(|e| e.file_name().to_string_lossy().starts_with("map-"))
+                .count()
+        })
+        .unwrap_or(0)
+}
+
+#[test]
+fn a_killed_sweep_resumes_to_the_same_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(tmp.path(), "sweep.toml", SWEEP);
+    let (whole, cut) = (tmp.path().join("whole"), tmp.path().join("cut"));
+    let o = landshark(&["sweep", &spec, "--out", whole.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut child = Command::new(env!("CARGO_BIN_EXE_landshark"))
+        .args([
+            "sweep",
+            &spec,
+            "--out",
+            cut.to_str().unwrap(),
+            "--threads",
+            "1",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    while chunk_files(&cut) < 2 && started.elapsed() < Duration::from_secs(60) {
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let killed = child.try_wait().unwrap().is_none();
+    let _ = child.kill(); // SIGKILL: no handler runs
+    let _ = child.wait();
+    let saved = chunk_files(&cut);
+    // No result file, and no half-written Parquet under a final name.
+    assert!(!cut.join("cells.parquet").exists() || chunk_files(&cut) == 0);
+    for e in std::fs::read_dir(cut.join("chunks"))
+        .into_iter()
+        .flatten()
+        .flatten()
+    {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.ends_with(".parquet") && !name.starts_with(".landshark-tmp") {
+            landshark_store::read_metadata(&e.path())
+                .expect("every saved chunk is a complete file");
+        }
+    }
+    let o = landshark(&[
+        "sweep",
+        &spec,
+        "--out",
+        cut.to_str().unwrap(),
+        "--resume",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    if killed {
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            text.contains(&format!("{saved} reused")),
+            "resume recomputed saved chunks: {text}"
+        );
+        assert!(saved >= 2);
+    }
+    for f in ["cells.parquet", "map.parquet"] {
+        assert_eq!(
+            std::fs::read(whole.join(f)).unwrap(),
+            std::fs::read(cut.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    assert!(cut.join("map.png").exists() && cut.join("map.svg").exists());
+    let leftovers: Vec<_> = std::fs::read_dir(&cut)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name())
+        .collect();
+    assert!(!cut.join("chunks").exists(), "{leftovers:?}");
+}
+
+#[test]
+fn sharded_sweep_merges_and_bad_shards_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(
+        tmp.path(),
+        "sweep.toml",
+        &SWEEP.replace("70] }", "20] }").replace("60] }", "10] }"),
+    );
+    let (whole, sharded) = (tmp.path().join("whole"), tmp.path().join("sharded"));
+    assert!(
+        landshark(&["sweep", &spec, "--out", whole.to_str().unwrap(), "-q"])
+            .status
+            .success()
+    );
+    for i in 0..2 {
+        let shard = format!("{i}/2");
+        let o = landshark(&[
+            "sweep",
+            &spec,
+            "--out",
+            sharded.to_str().unwrap(),
+            "--shard",
+            &shard,
+            "-q",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(String::from_utf8_lossy(&o.stdout).contains("landshark merge"));
+    }
+    let o = landshark(&["merge", sharded.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in ["cells.parquet", "map.parquet"] {
+        assert_eq!(
+            std::fs::read(whole.join(f)).unwrap(),
+            std::fs::read(sharded.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    std::fs::remove_file(sharded.join("shards/shard-0001-of-0002.cells.parquet")).unwrap();
+    let o = landshark(&["merge", sharded.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("missing shard(s) 1/2"),
+        "{}",
+        stderr(&o)
+    );
+    let o = landshark(&["sweep", &spec, "--shard", "2/2", "--out", "x"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("I/N"));
+}
+
+#[test]
+fn help_teaches() {
+    let o = landshark(&["--help"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    for cmd in ["simulate", "regions", "sweep", "merge", "reproduce", "stop"] {
+        assert!(text.contains(cmd), "{cmd} missing from --help");
+    }
+    let o = landshark(&["sweep", "--help"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("--resume") && text.contains("--shard") && text.contains("map.parquet"));
+}

@@ -1,0 +1,31 @@
+//! # landshark-paper
+//!
+//! Reproduces the paper's simulations on the full model and checks its
+//! claims against the numbers: [`table1`] holds the four robots and gaits
+//! as printed, [`reproduce`] runs them and judges each claim, [`write`]
+//! writes the time series, Figs. 3 and 4, `claims.json` and `report.md`.
+
+mod report;
+pub mod reproduce;
+pub mod table1;
+pub mod write;
+
+use std::path::PathBuf;
+
+use thiserror::Error;
+
+pub use reproduce::{reproduce, Claim, Reproduction};
+pub use write::write;
+
+/// Reproduction failed.
+#[derive(Debug, Error)]
+pub enum PaperError {
+    #[error(transparent)]
+    Sim(#[from] landshark_dynamics::SimError),
+    #[error(transparent)]
+    Store(#[from] landshark_store::StoreError),
+    #[error(transparent)]
+    Plot(#[from] landshark_plot::PlotError),
+    #[error("{0}: {1}")]
+    Io(PathBuf, std::io::Error),
+}

@@ -1,0 +1,110 @@
+//! The claim verdicts are properties of the model, not of the numerics:
+//! they must not change between a coarse and a fine tolerance. And every
+//! output of `reproduce` must be written and non-empty.
+
+use landshark_paper::{reproduce, write};
+
+const IDS: [&str; 7] = [
+    "table1-row1",
+    "table1-row2",
+    "table1-row3-gait1",
+    "table1-row3-gait2",
+    "table1-row4-gait1",
+    "table1-row4-gait2",
+    "fig4-stop",
+];
+
+#[test]
+fn verdicts_do_not_depend_on_the_tolerance() {
+    let coarse = reproduce(1e-7, 0.05).unwrap();
+    let fine = reproduce(1e-11, 0.05).unwrap();
+    let ids: Vec<&str> = coarse.claims.iter().map(|c| c.id.as_str()).collect();
+    assert_eq!(ids, IDS);
+    for (c, f) in coarse.claims.iter().zip(&fine.claims) {
+        assert_eq!(c.agrees, f.agrees, "{}: verdict changes with rtol", c.id);
+        let (dc, df) = (c.numbers.get("delta_rho"), f.numbers.get("delta_rho"));
+        if let (Some(dc), Some(df)) = (dc, df) {
+            assert!(
+                (dc - df).abs() < 1e-4 * df.abs().max(1e-3),
+                "{}: {dc} vs {df}",
+                c.id
+            );
+        }
+    }
+    // The verdicts follow from the numbers they quote.
+    for c in &fine.claims {
+        if let Some(d) = c.numbers.get("delta_rho") {
+            let printed_positive = c.paper.starts_with("rho_dot > 0");
+            assert_eq!(c.agrees, (*d > 0.0) == printed_positive, "{}", c.id);
+        }
+    }
+    // Where a second gait disagrees, the report offers an amplitude past a*
+    // that gives the printed sign.
+    for i in &fine.intents {
+        if i.claim.ends_with("gait2") {
+            let claim = fine.claims.iter().find(|c| c.id == i.claim).unwrap();
+            let a_star = claim.numbers["critical_amplitude"];
+            assert!(i.amplitude > a_star);
+            let d = i.run.delta_rho(1);
+            assert_eq!(
+                d > 0.0,
+                claim.paper.starts_with("rho_dot > 0"),
+                "{}",
+                i.text
+            );
+        }
+        if i.claim == "fig4-stop" {
+            let s = i.stop.expect("the amended gait stops the robot");
+            assert!(
+                s.rho.abs() < 1e-8
+                    && s.t > 10.0 * std::f64::consts::PI
+                    && s.t <= 20.0 * std::f64::consts::PI
+            );
+        }
+    }
+}
+
+#[test]
+fn every_output_is_written_and_non_empty() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = reproduce(1e-9, 0.05).unwrap();
+    let files = write(&r, dir.path(), 0.05).unwrap();
+    for name in [
+        "table1-row1.parquet",
+        "table1-row2.parquet",
+        "table1-row3.parquet",
+        "table1-row4.parquet",
+        "fig3.png",
+        "fig3.svg",
+        "fig4.png",
+        "fig4.svg",
+        "claims.json",
+        "report.md",
+    ] {
+        let p = dir.path().join(name);
+        assert!(files.contains(&p), "{name} not reported");
+        let len = std::fs::metadata(&p).unwrap().len();
+        assert!(len > 500, "{name} has {len} bytes");
+    }
+    let rows = landshark_store::read_trajectory(&dir.path().join("table1-row3.parquet")).unwrap();
+    assert_eq!(rows.last().unwrap().t, 20.0 * std::f64::consts::PI);
+    let claims: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("claims.json")).unwrap())
+            .unwrap();
+    let arr = claims.as_array().unwrap();
+    assert_eq!(arr.len(), IDS.len());
+    for (c, id) in arr.iter().zip(IDS) {
+        assert_eq!(c["id"], id);
+        for key in ["claim", "paper", "simulated"] {
+            assert!(c[key].as_str().is_some_and(|s| !s.is_empty()), "{id}.{key}");
+        }
+        assert!(c["agrees"].is_boolean());
+    }
+    let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    assert!(report.contains("fig3.png") && report.contains("fig4.png"));
+    for id in IDS {
+        assert!(report.contains(id), "{id} missing from the report");
+    }
+    let svg = std::fs::read_to_string(dir.path().join("fig4.svg")).unwrap();
+    assert!(svg.contains("gait switch") && svg.contains("start"));
+}
