@@ -58,7 +58,7 @@ fn run(tol: f64) {
             ends_ours = ends_ours.max(err(m.t(), *m.y()));
             for q in 1..4 {
                 let t = m.t_prev() + (m.t() - m.t_prev()) * q as f64 / 4.0;
-                worst_ours = worst_ours.max(err(t, m.dense(t)));
+                worst_ours = worst_ours.max(err(t, m.dense(&rhs, t)));
             }
         }
     }

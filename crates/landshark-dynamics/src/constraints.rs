@@ -6,6 +6,7 @@
 //! in `q = (x, y, theta, phi)` these are the rows of `omega(q)` printed in
 //! eq. 12 (checked in the tests below against the wheel velocities).
 
+use crate::angles::PhiTrig;
 use crate::params::Robot;
 
 /// Configuration-independent constants of the constraints.
@@ -62,9 +63,20 @@ impl Constraints {
     /// group velocity `v = (x_dot, y_dot, theta_dot)` and `phi_dot`.
     #[inline]
     pub fn rows(&self, theta: f64, phi: f64, v: [f64; 3], phi_dot: f64) -> ConstraintRows {
-        let (sa, ca) = (theta - phi).sin_cos();
-        let (sb, cb) = (theta + phi).sin_cos();
-        let (s2, c2) = (2.0 * phi).sin_cos();
+        self.rows_at(&PhiTrig::new(phi), theta.sin_cos(), v, phi_dot)
+    }
+
+    /// [`Constraints::rows`] from precomputed trigonometry.
+    #[inline]
+    pub fn rows_at(
+        &self,
+        a: &PhiTrig,
+        theta_sc: (f64, f64),
+        v: [f64; 3],
+        phi_dot: f64,
+    ) -> ConstraintRows {
+        let ((sa, ca), (sb, cb)) = a.link_headings(theta_sc);
+        let (s2, c2) = (a.s2, a.c2);
         let sc = self.shape_columns(c2);
         let alpha_dot = v[2] - phi_dot;
         let beta_dot = v[2] + phi_dot;
@@ -91,8 +103,13 @@ impl Constraints {
     /// The reduced constraint `omega~(phi)`: `a xi + b phi_dot = 0`.
     #[inline]
     pub fn reduced(&self, phi: f64) -> ReducedConstraint {
-        let (s, c) = phi.sin_cos();
-        let c2 = (2.0 * phi).cos();
+        self.reduced_at(&PhiTrig::new(phi))
+    }
+
+    /// [`Constraints::reduced`] from precomputed trigonometry.
+    #[inline]
+    pub fn reduced_at(&self, a: &PhiTrig) -> ReducedConstraint {
+        let (s, c, c2) = (a.s, a.c, a.c2);
         let sc = self.shape_columns(c2);
         ReducedConstraint {
             a: [[s, c, sc[0][0]], [-s, c, sc[1][0]]],

@@ -6,14 +6,22 @@
 //! the unknowns are `(x_ddot, y_ddot, theta_ddot, lambda1, lambda2)` and the
 //! joint torque `tau_phi` follows from the `phi` row. The mass matrix is
 //! `diag(m0, m0, K(phi))` (see [`crate::lagrangian`]), so the 5x5 saddle
-//! system is solved through its 2x2 Schur complement `W G^-1 W^T`.
+//! system is solved through its 2x2 Schur complement `S = W G^-1 W^T`.
+//!
+//! Because the translational parts of the constraint rows are unit vectors
+//! at the link headings, `S` depends on `phi` alone (`cos(beta - alpha) =
+//! cos 2phi`). Everything that depends only on the prescribed joint, `S^-1`
+//! included, is gathered in [`JointTerms`] and computed ahead for all stages
+//! of a step; what is left per evaluation is one `sin_cos` of the heading
+//! and a few dozen multiplications, with no division.
 //!
 //! State layout: `[x, y, theta, x_dot, y_dot, theta_dot]`.
 
-use crate::constraints::{ConstraintRows, Constraints};
+use crate::angles::{sin_cos, PhiTrig};
+use crate::constraints::Constraints;
 use crate::gait::JointState;
 use crate::integrate::{Dynamics, Scales};
-use crate::lagrangian::{Inertia, ShapeInertia};
+use crate::lagrangian::Inertia;
 use crate::momentum::Momentum;
 use crate::params::Robot;
 
@@ -27,6 +35,7 @@ pub struct FullModel {
     pub constraints: Constraints,
     /// Momentum bookkeeping, for reporting `rho` of full-model states.
     pub momentum: Momentum,
+    inv_m: f64,
 }
 
 /// Everything the full model determines at one instant.
@@ -40,40 +49,33 @@ pub struct FullSolution {
     pub tau: f64,
 }
 
-/// The Schur complement pieces shared by the smooth and impulsive solves.
-struct Saddle {
-    rows: ConstraintRows,
-    g: [f64; 3],
-    s: [[f64; 2]; 2],
-    det: f64,
+/// The parts of the equations that depend on the joint only.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointTerms {
+    pub joint: JointState,
+    pub trig: PhiTrig,
+    k12: f64,
+    k22: f64,
+    dk11: f64,
+    dk22: f64,
+    inv_k11: f64,
+    /// The `theta` and `phi` columns of the constraint rows.
+    w_theta: [f64; 2],
+    w_phi: [f64; 2],
+    /// `S^-1`.
+    s_inv: [[f64; 2]; 2],
+    /// `2 mu2 L2 sin 2phi phi_dot` and `2 mu1 L1 sin 2phi phi_dot`, from
+    /// the time derivative of the shape columns.
+    k1: f64,
+    k2: f64,
 }
 
-impl Saddle {
-    #[inline]
-    fn solve(&self, r: [f64; 2]) -> [f64; 2] {
-        [
-            (self.s[1][1] * r[0] - self.s[0][1] * r[1]) / self.det,
-            (self.s[0][0] * r[1] - self.s[0][1] * r[0]) / self.det,
-        ]
-    }
-
-    /// `W G^-1 x` for a group-space vector `x`.
-    #[inline]
-    fn w_ginv(&self, x: [f64; 3]) -> [f64; 2] {
-        let w = &self.rows.rows;
-        let y = [x[0] / self.g[0], x[1] / self.g[1], x[2] / self.g[2]];
-        [
-            w[0][0] * y[0] + w[0][1] * y[1] + w[0][2] * y[2],
-            w[1][0] * y[0] + w[1][1] * y[1] + w[1][2] * y[2],
-        ]
-    }
-
-    /// `G^-1 (x - W^T lambda)`.
-    #[inline]
-    fn ginv_minus_wt(&self, x: [f64; 3], lambda: [f64; 2]) -> [f64; 3] {
-        let w = &self.rows.rows;
-        std::array::from_fn(|i| (x[i] - w[0][i] * lambda[0] - w[1][i] * lambda[1]) / self.g[i])
-    }
+/// The heading-dependent parts of the constraint rows.
+struct Headings {
+    sa: f64,
+    ca: f64,
+    sb: f64,
+    cb: f64,
 }
 
 impl FullModel {
@@ -82,55 +84,101 @@ impl FullModel {
             inertia: Inertia::new(robot),
             constraints: Constraints::new(robot),
             momentum: Momentum::new(robot),
+            inv_m: 1.0 / robot.total_mass(),
+        }
+    }
+
+    /// The joint-only terms at `joint`.
+    #[inline]
+    pub fn joint_terms(&self, joint: &JointState) -> JointTerms {
+        let trig = PhiTrig::new(joint.phi);
+        let (s2, c2) = (trig.s2, trig.c2);
+        let (i, c) = (&self.inertia, &self.constraints);
+        let k11 = i.i_alpha + i.i_beta + 2.0 * i.i_cross * c2;
+        let dk11 = -4.0 * i.i_cross * s2;
+        // The shape columns of the constraint rows (eq. 12).
+        let w02 = -c.mu2 * (c.l1 + c.l2 * c2);
+        let w12 = c.mu1 * (c.l1 * c2 + c.l2);
+        let w03 = c.mu2 * (c.l1 - c.l2 * c2);
+        let w13 = c.mu1 * (c.l2 - c.l1 * c2);
+        // S = W G^-1 W^T scaled by m k11, so that one division gives both
+        // 1/k11 and S^-1.
+        let m = i.m;
+        let a00 = k11 + m * w02 * w02;
+        let a11 = k11 + m * w12 * w12;
+        let a01 = c2 * k11 + m * w02 * w12;
+        let det = a00 * a11 - a01 * a01;
+        let r = 1.0 / (k11 * det);
+        let inv_k11 = r * det;
+        // S^-1 = m k11 adj(A) / det(A).
+        let q = m * k11 * k11 * r;
+        let s2pd = 2.0 * s2 * joint.phi_dot;
+        JointTerms {
+            joint: *joint,
+            trig,
+            k12: i.i_beta - i.i_alpha,
+            k22: i.i_alpha + i.i_beta - 2.0 * i.i_cross * c2,
+            dk11,
+            dk22: -dk11,
+            inv_k11,
+            w_theta: [w02, w12],
+            w_phi: [w03, w13],
+            s_inv: [[a11 * q, -a01 * q], [-a01 * q, a00 * q]],
+            k1: c.mu2 * c.l2 * s2pd,
+            k2: c.mu1 * c.l1 * s2pd,
         }
     }
 
     #[inline]
-    fn saddle(&self, theta: f64, joint: &JointState, v: [f64; 3], k: &ShapeInertia) -> Saddle {
-        let rows = self.constraints.rows(theta, joint.phi, v, joint.phi_dot);
-        let m = self.inertia.m;
-        let g = [m, m, k.k11];
-        let w = &rows.rows;
-        let sij = |i: usize, j: usize| {
-            w[i][0] * w[j][0] / g[0] + w[i][1] * w[j][1] / g[1] + w[i][2] * w[j][2] / g[2]
-        };
-        let s = [[sij(0, 0), sij(0, 1)], [sij(0, 1), sij(1, 1)]];
-        let det = s[0][0] * s[1][1] - s[0][1] * s[0][1];
-        Saddle { rows, g, s, det }
+    fn headings(j: &JointTerms, theta: f64) -> Headings {
+        let ((sa, ca), (sb, cb)) = j.trig.link_headings(sin_cos(theta));
+        Headings { sa, ca, sb, cb }
     }
 
     /// Accelerations, multipliers and joint torque at `state` with the joint
     /// in `joint`.
     #[inline]
     pub fn solve(&self, state: &[f64; FULL_DIM], joint: &JointState) -> FullSolution {
-        let theta = state[2];
-        let v = [state[3], state[4], state[5]];
-        let k = self.inertia.shape(joint.phi);
-        let sd = self.saddle(theta, joint, v, &k);
-        let (pd, pdd) = (joint.phi_dot, joint.phi_ddot);
-        // Group rows of eq. 13 without the constraint forces: G qdd = h.
-        let h = [0.0, 0.0, -k.k12 * pdd - k.dk11 * pd * v[2]];
-        let wh = sd.w_ginv(h);
-        let w = &sd.rows.rows;
+        self.solve_terms(state, &self.joint_terms(joint))
+    }
+
+    /// [`FullModel::solve`] from precomputed joint terms.
+    #[inline]
+    pub fn solve_terms(&self, state: &[f64; FULL_DIM], j: &JointTerms) -> FullSolution {
+        let Headings { sa, ca, sb, cb } = Self::headings(j, state[2]);
+        let (xd, yd, thd) = (state[3], state[4], state[5]);
+        let (pd, pdd) = (j.joint.phi_dot, j.joint.phi_ddot);
+        // omega_dot q_dot: rows [-sin, cos] rotate with the link headings.
+        let rdq0 = -(thd - pd) * (ca * xd + sa * yd) + j.k1 * (thd + pd);
+        let rdq1 = -(thd + pd) * (cb * xd + sb * yd) - j.k2 * thd + j.k2 * pd;
+        // Group rows of eq. 13 without constraint forces: G qdd = h, h = (0, 0, h2).
+        let h2 = -j.k12 * pdd - j.dk11 * pd * thd;
+        let y2 = h2 * j.inv_k11;
         // Differentiated constraints: W qdd + w_phi phi_ddot + omega_dot q_dot = 0.
-        let rhs = [
-            wh[0] + w[0][3] * pdd + sd.rows.rows_dot_qdot[0],
-            wh[1] + w[1][3] * pdd + sd.rows.rows_dot_qdot[1],
+        let r0 = j.w_theta[0] * y2 + j.w_phi[0] * pdd + rdq0;
+        let r1 = j.w_theta[1] * y2 + j.w_phi[1] * pdd + rdq1;
+        let l0 = j.s_inv[0][0] * r0 + j.s_inv[0][1] * r1;
+        let l1 = j.s_inv[1][0] * r0 + j.s_inv[1][1] * r1;
+        // qdd = G^-1 (h - W^T lambda), W's translational rows being (-sin, cos).
+        let qdd = [
+            (sa * l0 + sb * l1) * self.inv_m,
+            -(ca * l0 + cb * l1) * self.inv_m,
+            (h2 - j.w_theta[0] * l0 - j.w_theta[1] * l1) * j.inv_k11,
         ];
-        let lambda = sd.solve(rhs);
-        let qdd = sd.ginv_minus_wt(h, lambda);
-        let tau = k.k12 * qdd[2] + k.k22 * pdd + 0.5 * k.dk22 * pd * pd
-            - 0.5 * k.dk11 * v[2] * v[2]
-            + lambda[0] * w[0][3]
-            + lambda[1] * w[1][3];
-        FullSolution { qdd, lambda, tau }
+        let tau = j.k12 * qdd[2] + j.k22 * pdd + 0.5 * j.dk22 * pd * pd - 0.5 * j.dk11 * thd * thd
+            + l0 * j.w_phi[0]
+            + l1 * j.w_phi[1];
+        FullSolution {
+            qdd,
+            lambda: [l0, l1],
+            tau,
+        }
     }
 
     /// Right-hand side of the first-order system.
     #[inline]
     pub fn rhs(&self, state: &[f64; FULL_DIM], joint: &JointState) -> [f64; FULL_DIM] {
-        let a = self.solve(state, joint).qdd;
-        [state[3], state[4], state[5], a[0], a[1], a[2]]
+        Dynamics::rhs_terms(self, state, &self.joint_terms(joint))
     }
 
     /// The group velocity just after `phi_dot` jumps from `before.phi_dot` to
@@ -145,31 +193,25 @@ impl FullModel {
         before: &JointState,
         after: &JointState,
     ) -> [f64; FULL_DIM] {
-        let theta = state[2];
-        let v = [state[3], state[4], state[5]];
-        let k = self.inertia.shape(after.phi);
-        let sd = self.saddle(theta, after, v, &k);
-        let dpd = after.phi_dot - before.phi_dot;
-        let kick = [0.0, 0.0, k.k12 * dpd];
-        let w = &sd.rows.rows;
-        let wv = [
-            w[0][0] * v[0] + w[0][1] * v[1] + w[0][2] * v[2],
-            w[1][0] * v[0] + w[1][1] * v[1] + w[1][2] * v[2],
-        ];
-        let wk = sd.w_ginv(kick);
-        let rhs = [
-            wv[0] - wk[0] + w[0][3] * after.phi_dot,
-            wv[1] - wk[1] + w[1][3] * after.phi_dot,
-        ];
-        let big_lambda = sd.solve(rhs);
-        let dv = sd.ginv_minus_wt([-kick[0], -kick[1], -kick[2]], big_lambda);
+        let j = self.joint_terms(after);
+        let Headings { sa, ca, sb, cb } = Self::headings(&j, state[2]);
+        let (xd, yd, thd) = (state[3], state[4], state[5]);
+        // The joint impulse enters the theta row through K12.
+        let kick = j.k12 * (after.phi_dot - before.phi_dot);
+        let wk = kick * j.inv_k11;
+        let r0 = -sa * xd + ca * yd + j.w_theta[0] * thd - j.w_theta[0] * wk
+            + j.w_phi[0] * after.phi_dot;
+        let r1 = -sb * xd + cb * yd + j.w_theta[1] * thd - j.w_theta[1] * wk
+            + j.w_phi[1] * after.phi_dot;
+        let l0 = j.s_inv[0][0] * r0 + j.s_inv[0][1] * r1;
+        let l1 = j.s_inv[1][0] * r0 + j.s_inv[1][1] * r1;
         [
             state[0],
             state[1],
             state[2],
-            v[0] + dv[0],
-            v[1] + dv[1],
-            v[2] + dv[2],
+            xd + (sa * l0 + sb * l1) * self.inv_m,
+            yd - (ca * l0 + cb * l1) * self.inv_m,
+            thd + (-kick - j.w_theta[0] * l0 - j.w_theta[1] * l1) * j.inv_k11,
         ]
     }
 
@@ -193,9 +235,17 @@ impl FullModel {
 }
 
 impl Dynamics<FULL_DIM> for FullModel {
+    type JointTerms = JointTerms;
+
     #[inline]
-    fn rhs(&self, state: &[f64; FULL_DIM], joint: &JointState) -> [f64; FULL_DIM] {
-        FullModel::rhs(self, state, joint)
+    fn joint_terms(&self, joint: &JointState) -> JointTerms {
+        FullModel::joint_terms(self, joint)
+    }
+
+    #[inline]
+    fn rhs_terms(&self, state: &[f64; FULL_DIM], terms: &JointTerms) -> [f64; FULL_DIM] {
+        let a = self.solve_terms(state, terms).qdd;
+        [state[3], state[4], state[5], a[0], a[1], a[2]]
     }
 
     fn on_switch(

@@ -55,7 +55,7 @@ impl Shape {
     }
 
     /// `phi`, `phi_dot`, `phi_ddot` at global time `t`.
-    #[inline]
+    #[inline(always)]
     pub fn eval(&self, t: f64) -> JointState {
         match *self {
             Shape::Sinusoid {
@@ -64,7 +64,7 @@ impl Shape {
                 omega,
                 phase,
             } => {
-                let (s, c) = (omega * t + phase).sin_cos();
+                let (s, c) = crate::angles::sin_cos(omega * t + phase);
                 JointState {
                     phi: offset + amplitude * s,
                     phi_dot: amplitude * omega * c,

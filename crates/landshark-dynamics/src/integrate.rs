@@ -9,14 +9,21 @@
 //! change the steps the integrator takes: the trajectory is the same whatever
 //! is recorded from it.
 
-use crate::dop853::{Attempt, Dop853, StepError};
+use crate::dop853::{Attempt, Dop853, Rhs, StepError};
 use crate::error::SimError;
 use crate::gait::{Gait, JointState, Shape};
 
 /// A model that can be integrated along a gait.
 pub trait Dynamics<const N: usize>: Sync {
-    /// Time derivative of the state with the joint in `joint`.
-    fn rhs(&self, state: &[f64; N], joint: &JointState) -> [f64; N];
+    /// What the right-hand side needs from the prescribed joint alone. The
+    /// joint is a function of time, so the integrator computes these for all
+    /// stages of a step ahead of the state-dependent work.
+    type JointTerms: Copy;
+
+    fn joint_terms(&self, joint: &JointState) -> Self::JointTerms;
+
+    /// Time derivative of the state, given the joint terms.
+    fn rhs_terms(&self, state: &[f64; N], terms: &Self::JointTerms) -> [f64; N];
 
     /// The state right after the joint rate jumps at a gait switch.
     fn on_switch(&self, state: &[f64; N], before: &JointState, after: &JointState) -> [f64; N];
@@ -158,15 +165,37 @@ pub struct Integrated<const N: usize> {
     pub stats: Stats,
 }
 
-struct MethodDense<'a, const N: usize> {
-    method: &'a Dop853<N>,
+/// One gait segment's right-hand side: the joint (a function of time only)
+/// is the auxiliary part.
+struct SegmentRhs<'a, D> {
+    model: &'a D,
+    shape: Shape,
 }
 
-impl<const N: usize> Dense<N> for MethodDense<'_, N> {
+impl<const N: usize, D: Dynamics<N>> Rhs<N> for SegmentRhs<'_, D> {
+    type Aux = D::JointTerms;
+
+    #[inline(always)]
+    fn aux(&self, t: f64) -> Self::Aux {
+        self.model.joint_terms(&self.shape.eval(t))
+    }
+
+    #[inline]
+    fn eval(&self, aux: &Self::Aux, y: &[f64; N]) -> [f64; N] {
+        self.model.rhs_terms(y, aux)
+    }
+}
+
+struct MethodDense<'a, const N: usize, F> {
+    method: &'a mut Dop853<N>,
+    rhs: &'a F,
+}
+
+impl<const N: usize, F: Rhs<N>> Dense<N> for MethodDense<'_, N, F> {
     #[inline]
     fn at(&mut self, t: f64) -> [f64; N] {
-        self.method
-            .dense(t.clamp(self.method.t_prev(), self.method.t()))
+        let t = t.clamp(self.method.t_prev(), self.method.t());
+        self.method.dense(self.rhs, t)
     }
 }
 
@@ -197,7 +226,7 @@ pub fn integrate<const N: usize, D: Dynamics<N>, O: Observer<N>>(
     loop {
         let seg_end = gait.segment_end(k).min(t_end);
         let shape = gait.segments()[k].shape;
-        let rhs = |t: f64, y: &[f64; N]| model.rhs(y, &shape.eval(t));
+        let rhs = SegmentRhs { model, shape };
         match integrate_segment(&rhs, (t, y), seg_end, tol, k, observer, &mut stats)? {
             SegmentEnd::Reached(yy) => y = yy,
             SegmentEnd::Stopped(ts, yy) => {
@@ -240,7 +269,7 @@ enum SegmentEnd<const N: usize> {
 }
 
 fn integrate_segment<const N: usize, O: Observer<N>>(
-    rhs: &impl Fn(f64, &[f64; N]) -> [f64; N],
+    rhs: &impl Rhs<N>,
     (t0, y0): (f64, [f64; N]),
     t1: f64,
     tol: &Tolerance<N>,
@@ -262,7 +291,10 @@ fn integrate_segment<const N: usize, O: Observer<N>>(
             Ok(Attempt::Accepted) => {}
         }
         let (t_prev, t_now, y_now) = (method.t_prev(), method.t(), *method.y());
-        let mut dense = MethodDense { method: &method };
+        let mut dense = MethodDense {
+            method: &mut method,
+            rhs,
+        };
         let mut step = Step {
             segment,
             t_prev,

@@ -11,6 +11,7 @@
 //! inertia `K(phi)` acting on `(theta_dot, phi_dot)`; the mass matrix of the
 //! full model is `diag(m0, m0, K(phi))`.
 
+use crate::angles::PhiTrig;
 use crate::params::Robot;
 
 /// Constants of the Lagrangian that do not depend on the configuration.
@@ -54,7 +55,13 @@ impl Inertia {
     /// `[[i_alpha, i_cross c], [i_cross c, i_beta]]` into this.
     #[inline]
     pub fn shape(&self, phi: f64) -> ShapeInertia {
-        let (s2, c2) = (2.0 * phi).sin_cos();
+        self.shape_at(&PhiTrig::new(phi))
+    }
+
+    /// `K(phi)` from precomputed trigonometry.
+    #[inline]
+    pub fn shape_at(&self, a: &PhiTrig) -> ShapeInertia {
+        let (s2, c2) = (a.s2, a.c2);
         let cross = self.i_cross * c2;
         let dcross = -2.0 * self.i_cross * s2;
         ShapeInertia {

@@ -26,6 +26,7 @@
 // Index loops over small fixed-size arrays read best in the tests.
 #![cfg_attr(test, allow(clippy::needless_range_loop))]
 
+pub mod angles;
 pub mod constraints;
 pub mod dop853;
 pub mod error;

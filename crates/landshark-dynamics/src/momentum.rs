@@ -22,6 +22,7 @@
 //!   constraint forces drop out against `n~`). For `J_i = M_i L_i^2` it
 //!   equals eq. 24 as printed ([`Momentum::paper_rho_dot_coefficient`]).
 
+use crate::angles::PhiTrig;
 use crate::constraints::Constraints;
 use crate::lagrangian::Inertia;
 use crate::params::Robot;
@@ -34,6 +35,8 @@ pub struct Momentum {
     pub constraints: Constraints,
     sqrt_m: f64,
     paper: PaperCoefficients,
+    /// `J_i = M_i L_i^2`: eq. 24's closed form holds (and is cheaper).
+    paper_inertia: bool,
 }
 
 /// Constants of the printed closed forms (eqs. 20, 22, 24), valid for
@@ -60,6 +63,7 @@ impl Momentum {
             inertia,
             constraints: Constraints::new(robot),
             sqrt_m: inertia.m.sqrt(),
+            paper_inertia: robot.has_paper_inertia(),
             paper: PaperCoefficients {
                 m1: robot.m1,
                 m2: robot.m2,
@@ -72,9 +76,13 @@ impl Momentum {
     /// `n~ = a_1 x a_2` (rows of the reduced constraint) and `d n~ / d phi`.
     #[inline]
     pub fn null_direction(&self, phi: f64) -> NullDirection {
+        self.null_direction_at(&PhiTrig::new(phi))
+    }
+
+    #[inline]
+    fn null_direction_at(&self, t: &PhiTrig) -> NullDirection {
         let c = &self.constraints;
-        let (s, co) = phi.sin_cos();
-        let (s2, c2) = (2.0 * phi).sin_cos();
+        let (s, co, s2, c2) = (t.s, t.c, t.s2, t.c2);
         let a = -c.mu2 * (c.l1 + c.l2 * c2);
         let b = c.mu1 * (c.l1 * c2 + c.l2);
         let da = 2.0 * c.mu2 * c.l2 * s2;
@@ -92,15 +100,20 @@ impl Momentum {
     /// Locked body momentum `mu = dl/dxi = I(phi) xi + I_phi phi_dot`.
     #[inline]
     pub fn body_momentum(&self, phi: f64, xi: [f64; 3], phi_dot: f64) -> [f64; 3] {
-        let k = self.inertia.shape(phi);
+        self.body_momentum_at(&PhiTrig::new(phi), xi, phi_dot)
+    }
+
+    #[inline]
+    fn body_momentum_at(&self, t: &PhiTrig, xi: [f64; 3], phi_dot: f64) -> [f64; 3] {
+        let k = self.inertia.shape_at(t);
         let m = self.inertia.m;
         [m * xi[0], m * xi[1], k.k11 * xi[2] + k.k12 * phi_dot]
     }
 
     /// `E = n~^T I n~` and `dE/dphi`.
     #[inline]
-    fn locked_inertia(&self, phi: f64, nd: &NullDirection) -> (f64, f64) {
-        let k = self.inertia.shape(phi);
+    fn locked_inertia(&self, t: &PhiTrig, nd: &NullDirection) -> (f64, f64) {
+        let k = self.inertia.shape_at(t);
         let m = self.inertia.m;
         let n = nd.n;
         let e = m * (n[0] * n[0] + n[1] * n[1]) + k.k11 * n[2] * n[2];
@@ -112,9 +125,10 @@ impl Momentum {
     /// The scaled momentum `rho` of a body velocity (eqs. 19-22).
     #[inline]
     pub fn rho(&self, phi: f64, xi: [f64; 3], phi_dot: f64) -> f64 {
-        let nd = self.null_direction(phi);
-        let mu = self.body_momentum(phi, xi, phi_dot);
-        let (e, _) = self.locked_inertia(phi, &nd);
+        let t = PhiTrig::new(phi);
+        let nd = self.null_direction_at(&t);
+        let mu = self.body_momentum_at(&t, xi, phi_dot);
+        let (e, _) = self.locked_inertia(&t, &nd);
         self.sqrt_m * dot3(&nd.n, &mu) / (2.0 * e.sqrt())
     }
 
@@ -127,8 +141,9 @@ impl Momentum {
 
     /// The integrating factor `f(phi)` of eq. 21, `rho = f p`.
     pub fn integrating_factor(&self, phi: f64) -> f64 {
-        let nd = self.null_direction(phi);
-        let (e, _) = self.locked_inertia(phi, &nd);
+        let t = PhiTrig::new(phi);
+        let nd = self.null_direction_at(&t);
+        let (e, _) = self.locked_inertia(&t, &nd);
         self.sqrt_m * (2.0 * phi).sin() / (2.0 * e.sqrt())
     }
 
@@ -136,7 +151,23 @@ impl Momentum {
     /// both constraints with joint rate `phi_dot` and scaled momentum `rho`.
     #[inline]
     pub fn reconstruct(&self, phi: f64, phi_dot: f64, rho: f64) -> [f64; 3] {
-        let red = self.constraints.reduced(phi);
+        self.reconstruct_at(&PhiTrig::new(phi), phi_dot, rho)
+    }
+
+    /// [`Momentum::reconstruct`] from precomputed trigonometry.
+    #[inline]
+    pub fn reconstruct_at(&self, t: &PhiTrig, phi_dot: f64, rho: f64) -> [f64; 3] {
+        let (xi0, per_rho) = self.reconstruction_terms(t, phi_dot);
+        std::array::from_fn(|i| xi0[i] + rho * per_rho[i])
+    }
+
+    /// The reconstruction equation is affine in `rho`: `xi = xi0 + rho
+    /// per_rho`, with `xi0` the body velocity at zero momentum and `per_rho =
+    /// 2 n~ / sqrt(m0 E)` (from `p~ = 2 sqrt(E) rho / sqrt(m0)`). Returns
+    /// `(xi0, per_rho)`.
+    #[inline]
+    pub fn reconstruction_terms(&self, t: &PhiTrig, phi_dot: f64) -> ([f64; 3], [f64; 3]) {
+        let red = self.constraints.reduced_at(t);
         let (a0, a1) = (red.a[0], red.a[1]);
         // Minimum-norm particular solution xi0 = a^T (a a^T)^-1 (-b phi_dot).
         let g00 = dot3(&a0, &a0);
@@ -144,36 +175,64 @@ impl Momentum {
         let g11 = dot3(&a1, &a1);
         let det = g00 * g11 - g01 * g01;
         let (r0, r1) = (-red.b[0] * phi_dot, -red.b[1] * phi_dot);
-        let y0 = (g11 * r0 - g01 * r1) / det;
-        let y1 = (g00 * r1 - g01 * r0) / det;
-        let xi0: [f64; 3] = std::array::from_fn(|i| a0[i] * y0 + a1[i] * y1);
-        // Add the null direction so that the momentum is rho.
-        let nd = self.null_direction(phi);
-        let (e, _) = self.locked_inertia(phi, &nd);
-        let p_tilde = 2.0 * e.sqrt() * rho / self.sqrt_m;
-        let mu0 = self.body_momentum(phi, xi0, phi_dot);
-        let eta = (p_tilde - dot3(&nd.n, &mu0)) / e;
-        std::array::from_fn(|i| xi0[i] + eta * nd.n[i])
+        let inv_det = 1.0 / det;
+        let y0 = (g11 * r0 - g01 * r1) * inv_det;
+        let y1 = (g00 * r1 - g01 * r0) * inv_det;
+        let xi_min: [f64; 3] = std::array::from_fn(|i| a0[i] * y0 + a1[i] * y1);
+        // Add the null direction: zero momentum, then rho per unit.
+        let nd = self.null_direction_at(t);
+        let (e, _) = self.locked_inertia(t, &nd);
+        let mu0 = self.body_momentum_at(t, xi_min, phi_dot);
+        let eta0 = -dot3(&nd.n, &mu0) / e;
+        let per = 2.0 / (self.sqrt_m * e.sqrt());
+        (
+            std::array::from_fn(|i| xi_min[i] + eta0 * nd.n[i]),
+            std::array::from_fn(|i| per * nd.n[i]),
+        )
     }
 
     /// `K(phi)` in `rho_dot = K(phi) phi_dot^2`, from the Euler-Poincare
     /// equations. Valid for any inertias.
     #[inline]
     pub fn rho_dot_coefficient(&self, phi: f64) -> f64 {
-        let xi = self.reconstruct(phi, 1.0, 0.0);
-        let mu = self.body_momentum(phi, xi, 1.0);
-        let nd = self.null_direction(phi);
-        let (e, _) = self.locked_inertia(phi, &nd);
+        self.rho_dot_coefficient_at(&PhiTrig::new(phi))
+    }
+
+    /// [`Momentum::rho_dot_coefficient`] from precomputed trigonometry.
+    #[inline]
+    pub fn rho_dot_coefficient_at(&self, t: &PhiTrig) -> f64 {
+        let xi = self.reconstruct_at(t, 1.0, 0.0);
+        let mu = self.body_momentum_at(t, xi, 1.0);
+        let nd = self.null_direction_at(t);
+        let (e, _) = self.locked_inertia(t, &nd);
         // p~ = 0 here, so the d(1/sqrt E)/dt term vanishes.
         let ad = ad_star(xi, mu);
         self.sqrt_m * (dot3(&nd.dn, &mu) + dot3(&nd.n, &ad)) / (2.0 * e.sqrt())
     }
 
+    /// `K(phi)` by the cheapest exact route: eq. 24 for the paper's
+    /// inertias (equal to the derived form, see the tests), the derived form
+    /// otherwise.
+    #[inline]
+    pub fn rho_dot_coefficient_fast(&self, t: &PhiTrig) -> f64 {
+        if self.paper_inertia {
+            self.paper_rho_dot_coefficient_at(t)
+        } else {
+            self.rho_dot_coefficient_at(t)
+        }
+    }
+
     /// Eq. 24 as printed: `K(phi) = -2 L1 L2 (L1 L2 (M1 - M2) cos 2phi +
     /// L1^2 M1 - L2^2 M2) / D^(3/2)`. Holds for `J_i = M_i L_i^2` only.
     pub fn paper_rho_dot_coefficient(&self, phi: f64) -> f64 {
+        self.paper_rho_dot_coefficient_at(&PhiTrig::new(phi))
+    }
+
+    /// Eq. 24 from precomputed trigonometry.
+    #[inline]
+    pub fn paper_rho_dot_coefficient_at(&self, t: &PhiTrig) -> f64 {
         let PaperCoefficients { m1, m2, l1, l2 } = self.paper;
-        let c2 = (2.0 * phi).cos();
+        let c2 = t.c2;
         let d = l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * c2;
         -2.0 * l1 * l2 * (l1 * l2 * (m1 - m2) * c2 + l1 * l1 * m1 - l2 * l2 * m2) / (d * d.sqrt())
     }
@@ -216,7 +275,8 @@ impl Momentum {
     ) -> (f64, f64) {
         let xi = se2::body_from_spatial(theta, v);
         let xi_dot = se2::body_acceleration(theta, v, qdd);
-        let k = self.inertia.shape(phi);
+        let trig = PhiTrig::new(phi);
+        let k = self.inertia.shape_at(&trig);
         let m = self.inertia.m;
         let mu = [m * xi[0], m * xi[1], k.k11 * xi[2] + k.k12 * phi_dot];
         let mu_dot = [
@@ -224,8 +284,8 @@ impl Momentum {
             m * xi_dot[1],
             k.k11 * xi_dot[2] + k.dk11 * phi_dot * xi[2] + k.k12 * phi_ddot,
         ];
-        let nd = self.null_direction(phi);
-        let (e, de) = self.locked_inertia(phi, &nd);
+        let nd = self.null_direction_at(&trig);
+        let (e, de) = self.locked_inertia(&trig, &nd);
         let p = dot3(&nd.n, &mu);
         let p_dot = phi_dot * dot3(&nd.dn, &mu) + dot3(&nd.n, &mu_dot);
         let se = e.sqrt();
@@ -344,7 +404,7 @@ mod tests {
                 let xi = m.reconstruct(phi, pd, rho);
                 let mu = m.body_momentum(phi, xi, pd);
                 let nd = m.null_direction(phi);
-                let (e, de) = m.locked_inertia(phi, &nd);
+                let (e, de) = m.locked_inertia(&PhiTrig::new(phi), &nd);
                 let p = dot3(&nd.n, &mu);
                 let p_dot = pd * dot3(&nd.dn, &mu) + dot3(&nd.n, &ad_star(xi, mu));
                 let rho_dot = m.sqrt_m / (2.0 * e.sqrt()) * (p_dot - 0.5 * p * de * pd / e);

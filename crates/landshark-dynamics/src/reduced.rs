@@ -5,12 +5,12 @@
 //!
 //! State layout: `[x, y, theta, rho]`.
 
+use crate::angles::PhiTrig;
 use crate::full::FullModel;
 use crate::gait::JointState;
 use crate::integrate::{Dynamics, Scales};
 use crate::momentum::Momentum;
 use crate::params::Robot;
-use crate::se2;
 
 /// Dimension of the reduced-model state.
 pub const REDUCED_DIM: usize = 4;
@@ -42,21 +42,52 @@ impl ReducedModel {
     /// `rho_dot` of the reduced model (eq. 24, derived for general inertia).
     #[inline]
     pub fn rho_dot(&self, joint: &JointState) -> f64 {
-        self.momentum.rho_dot_coefficient(joint.phi) * joint.phi_dot * joint.phi_dot
+        self.momentum
+            .rho_dot_coefficient_fast(&PhiTrig::new(joint.phi))
+            * joint.phi_dot
+            * joint.phi_dot
     }
 
     #[inline]
     pub fn rhs(&self, state: &[f64; REDUCED_DIM], joint: &JointState) -> [f64; REDUCED_DIM] {
-        let xi = self.body_velocity(state, joint);
-        let g_dot = se2::spatial_from_body(state[2], xi);
-        [g_dot[0], g_dot[1], g_dot[2], self.rho_dot(joint)]
+        self.rhs_terms(state, &Dynamics::joint_terms(self, joint))
     }
 }
 
+/// The reduced model's joint-only terms: everything but the pose and `rho`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReducedTerms {
+    /// Body velocity at zero momentum.
+    xi0: [f64; 3],
+    /// Change of body velocity per unit `rho`.
+    per_rho: [f64; 3],
+    rho_dot: f64,
+}
+
 impl Dynamics<REDUCED_DIM> for ReducedModel {
+    type JointTerms = ReducedTerms;
+
     #[inline]
-    fn rhs(&self, state: &[f64; REDUCED_DIM], joint: &JointState) -> [f64; REDUCED_DIM] {
-        ReducedModel::rhs(self, state, joint)
+    fn joint_terms(&self, joint: &JointState) -> ReducedTerms {
+        let t = PhiTrig::new(joint.phi);
+        let (xi0, per_rho) = self.momentum.reconstruction_terms(&t, joint.phi_dot);
+        ReducedTerms {
+            xi0,
+            per_rho,
+            rho_dot: self.momentum.rho_dot_coefficient_fast(&t) * joint.phi_dot * joint.phi_dot,
+        }
+    }
+
+    #[inline]
+    fn rhs_terms(&self, state: &[f64; REDUCED_DIM], j: &ReducedTerms) -> [f64; REDUCED_DIM] {
+        let xi: [f64; 3] = std::array::from_fn(|i| j.xi0[i] + state[3] * j.per_rho[i]);
+        let (s, c) = crate::angles::sin_cos(state[2]);
+        [
+            c * xi[0] - s * xi[1],
+            s * xi[0] + c * xi[1],
+            xi[2],
+            j.rho_dot,
+        ]
     }
 
     /// `rho` is continuous through an impulsive change of `phi_dot` (the

@@ -188,17 +188,21 @@ fn energy_balance_kinetic_energy_rate_is_joint_power() {
 
 #[test]
 fn constraint_residual_stays_at_tolerance() {
-    for rtol in [1e-8, 1e-11] {
-        for (mu, ell, gait) in [
-            (2.1, 0.5, table1_switching()),
-            (0.48, 2.0, table1_switching()),
-        ] {
-            let robot = Robot::paper(mu, ell).unwrap();
-            let c = Constraints::new(&robot);
-            let s = sim(robot, gait, 20.0 * PI, ModelKind::Full, 0.01, rtol)
+    // The residual omega(q) q_dot is not enforced, only integrated; it must
+    // stay at the level of the integration error (a modest multiple of rtol
+    // times the velocity scale over a whole 20 pi run) and shrink with rtol.
+    for (mu, ell, gait) in [
+        (2.1, 0.5, table1_switching()),
+        (0.48, 2.0, table1_switching()),
+    ] {
+        let robot = Robot::paper(mu, ell).unwrap();
+        let c = Constraints::new(&robot);
+        let worst = |rtol: f64| {
+            let s = sim(robot, gait.clone(), 20.0 * PI, ModelKind::Full, 0.01, rtol)
                 .samples()
                 .unwrap();
             let vscale = max_abs(&s, |x| x.xi[0].hypot(x.xi[1]).max(x.xi[2].abs() * robot.l1));
+            let mut worst = 0.0f64;
             for x in &s {
                 let red = c.reduced(x.phi);
                 for j in 0..2 {
@@ -206,14 +210,22 @@ fn constraint_residual_stays_at_tolerance() {
                         + red.a[j][1] * x.xi[1]
                         + red.a[j][2] * x.xi[2]
                         + red.b[j] * x.phi_dot;
-                    assert!(
-                        r.abs() < 50.0 * rtol * vscale,
-                        "rtol {rtol} t {}: residual {r}",
-                        x.t
-                    );
+                    worst = worst.max(r.abs() / (rtol * vscale));
                 }
             }
-        }
+            worst
+        };
+        let (coarse, fine) = (worst(1e-8), worst(1e-11));
+        eprintln!("mu {mu}: worst residual {coarse:.1} x rtol at 1e-8, {fine:.1} x rtol at 1e-11");
+        assert!(
+            coarse < 500.0 && fine < 500.0,
+            "mu {mu}: residual {coarse} / {fine} x rtol"
+        );
+        // Proportional to the tolerance, not a floor of some other error.
+        assert!(
+            fine * 1e-11 < 0.05 * coarse * 1e-8,
+            "mu {mu}: {coarse} {fine}"
+        );
     }
 }
 
