@@ -4,7 +4,7 @@
 /// velocity `(x_dot, y_dot, theta_dot)` at heading `theta`.
 #[inline]
 pub fn body_from_spatial(theta: f64, v: [f64; 3]) -> [f64; 3] {
-    let (s, c) = theta.sin_cos();
+    let (s, c) = crate::angles::sin_cos(theta);
     [c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2]]
 }
 
@@ -12,7 +12,7 @@ pub fn body_from_spatial(theta: f64, v: [f64; 3]) -> [f64; 3] {
 /// `g_dot = g xi`).
 #[inline]
 pub fn spatial_from_body(theta: f64, xi: [f64; 3]) -> [f64; 3] {
-    let (s, c) = theta.sin_cos();
+    let (s, c) = crate::angles::sin_cos(theta);
     [c * xi[0] - s * xi[1], s * xi[0] + c * xi[1], xi[2]]
 }
 
@@ -20,9 +20,10 @@ pub fn spatial_from_body(theta: f64, xi: [f64; 3]) -> [f64; 3] {
 /// `d/dt (R(theta)^T v) = R^T a - theta_dot J R^T v`.
 #[inline]
 pub fn body_acceleration(theta: f64, v: [f64; 3], a: [f64; 3]) -> [f64; 3] {
-    let xi = body_from_spatial(theta, v);
-    let ab = body_from_spatial(theta, a);
-    [ab[0] + v[2] * xi[1], ab[1] - v[2] * xi[0], a[2]]
+    let (s, c) = crate::angles::sin_cos(theta);
+    let (xi0, xi1) = (c * v[0] + s * v[1], -s * v[0] + c * v[1]);
+    let (a0, a1) = (c * a[0] + s * a[1], -s * a[0] + c * a[1]);
+    [a0 + v[2] * xi1, a1 - v[2] * xi0, a[2]]
 }
 
 #[cfg(test)]

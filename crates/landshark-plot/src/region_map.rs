@@ -150,13 +150,39 @@ impl RegionMap {
         }
     }
 
-    fn cell_rect(&self, ax: &Axes, p: &MapPoint) -> ((f64, f64), (f64, f64)) {
-        let i = index_of(&ax.mass, p.mass_ratio);
-        let j = index_of(&ax.length, p.length_ratio);
-        (
-            (ax.mass_edges[i], ax.length_edges[j]),
-            (ax.mass_edges[i + 1], ax.length_edges[j + 1]),
-        )
+    /// Filled rectangles for all points, adjacent cells of one colour along
+    /// the length axis merged into one (far smaller SVGs for large maps).
+    fn runs(&self, ax: &Axes, color: impl Fn(&MapPoint) -> RGBColor) -> Vec<Rectangle<(f64, f64)>> {
+        let nl = ax.length.len();
+        let mut grid: Vec<Option<RGBColor>> = vec![None; ax.mass.len() * nl];
+        for p in &self.points {
+            let i = index_of(&ax.mass, p.mass_ratio);
+            let j = index_of(&ax.length, p.length_ratio);
+            grid[i * nl + j] = Some(color(p));
+        }
+        let mut out = Vec::new();
+        for i in 0..ax.mass.len() {
+            let mut j = 0;
+            while j < nl {
+                let Some(c) = grid[i * nl + j] else {
+                    j += 1;
+                    continue;
+                };
+                let start = j;
+                while j + 1 < nl && grid[i * nl + j + 1] == Some(c) {
+                    j += 1;
+                }
+                out.push(Rectangle::new(
+                    [
+                        (ax.mass_edges[i], ax.length_edges[start]),
+                        (ax.mass_edges[i + 1], ax.length_edges[j + 1]),
+                    ],
+                    c.filled(),
+                ));
+                j += 1;
+            }
+        }
+        out
     }
 
     fn draw_regions<DB: DrawingBackend>(
@@ -183,10 +209,7 @@ impl RegionMap {
             .draw()
             .map_err(de)?;
         chart
-            .draw_series(self.points.iter().map(|p| {
-                let (a, b) = self.cell_rect(ax, p);
-                Rectangle::new([a, b], region_color(&p.region).filled())
-            }))
+            .draw_series(self.runs(ax, |p| region_color(&p.region)))
             .map_err(de)?;
         // Legend entries for each region present.
         for (label, text, color) in REGIONS {
@@ -306,12 +329,9 @@ impl RegionMap {
         mags.sort_by(f64::total_cmp);
         let scale = mags.get(mags.len() / 2).copied().unwrap_or(1.0).max(1e-12);
         chart
-            .draw_series(self.points.iter().map(|p| {
-                let (a, b) = self.cell_rect(ax, p);
-                let c = p
-                    .mean_net_dx
-                    .map_or(RGBColor(255, 255, 255), |v| diverging(v, scale, max));
-                Rectangle::new([a, b], c.filled())
+            .draw_series(self.runs(ax, |p| {
+                p.mean_net_dx
+                    .map_or(RGBColor(255, 255, 255), |v| diverging(v, scale, max))
             }))
             .map_err(de)?;
         let line = ShapeStyle::from(&BLACK).stroke_width(1);

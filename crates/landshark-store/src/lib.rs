@@ -19,7 +19,7 @@ pub mod trajectory;
 pub use atomic::AtomicFile;
 pub use error::StoreError;
 pub use table::{
-    concat, read_footer, read_metadata, read_table, Column, ColumnKind, Field, Table, TableWriter,
-    Values,
+    concat, for_each_row_group, read_footer, read_metadata, read_table, Column, ColumnKind, Field,
+    Table, TableWriter, Values,
 };
 pub use trajectory::{read_trajectory, Format, TrajectoryWriter};

@@ -129,6 +129,18 @@ impl Values {
         Some(())
     }
 
+    fn extend(&mut self, other: Values) {
+        match (self, other) {
+            (Values::F64(a), Values::F64(b)) => a.extend(b),
+            (Values::OptF64(a), Values::OptF64(b)) => a.extend(b),
+            (Values::I64(a), Values::I64(b)) => a.extend(b),
+            (Values::OptI64(a), Values::OptI64(b)) => a.extend(b),
+            (Values::Str(a), Values::Str(b)) => a.extend(b),
+            (Values::Bool(a), Values::Bool(b)) => a.extend(b),
+            _ => unreachable!("columns of one table have one type"),
+        }
+    }
+
     fn empty(kind: ColumnKind) -> Self {
         match kind {
             ColumnKind::F64 => Values::F64(Vec::new()),
@@ -229,8 +241,12 @@ impl TableWriter {
             .iter()
             .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
             .collect();
+        // Column-chunk statistics only (no page index): readers still prune
+        // row groups, and the writer keeps less per row group in memory
+        // until the footer is written, which matters for sweeps of many chunks.
         let props = WriterProperties::builder()
             .set_compression(Compression::SNAPPY)
+            .set_statistics_enabled(parquet::file::properties::EnabledStatistics::Chunk)
             .set_key_value_metadata(Some(kv))
             .set_max_row_group_row_count(None)
             .build();
@@ -295,54 +311,98 @@ impl TableWriter {
 
 /// Reads a whole table, checking that it has (at least) the given columns.
 pub fn read_table(path: &Path, expected: &[Field]) -> Result<Table, StoreError> {
+    let mut whole: Option<Table> = None;
+    for_each_row_group(path, expected, |part| {
+        match &mut whole {
+            None => whole = Some(part),
+            Some(t) => {
+                for (c, p) in t.columns.iter_mut().zip(part.columns) {
+                    c.values.extend(p.values);
+                }
+                t.row_groups += 1;
+            }
+        }
+        Ok(())
+    })?;
+    match whole {
+        Some(t) => Ok(t),
+        None => Ok(Table {
+            metadata: read_metadata(path)?,
+            columns: expected
+                .iter()
+                .map(|f| Column {
+                    name: f.name.to_string(),
+                    values: Values::empty(f.kind),
+                })
+                .collect(),
+            row_groups: 0,
+        }),
+    }
+}
+
+/// Streams a table one row group at a time (each handed over as a small
+/// [`Table`] with the file's metadata), so that memory stays bounded by a
+/// row group whatever the size of the file.
+pub fn for_each_row_group(
+    path: &Path,
+    expected: &[Field],
+    mut f: impl FnMut(Table) -> Result<(), StoreError>,
+) -> Result<(), StoreError> {
+    let (metadata, _) = read_footer(path)?;
     let file = File::open(path).map_err(|e| StoreError::io(path, e))?;
     let builder =
         ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| StoreError::parquet(path, e))?;
-    let meta = builder.metadata().clone();
-    let metadata = meta
-        .file_metadata()
-        .key_value_metadata()
-        .map(|kvs| {
-            kvs.iter()
-                .map(|kv| (kv.key.clone(), kv.value.clone().unwrap_or_default()))
-                .collect()
-        })
-        .unwrap_or_default();
     let schema = builder.schema().clone();
-    let mut columns: Vec<Column> = Vec::new();
+    let meta = builder.metadata().clone();
     let mut index = Vec::new();
-    for f in expected {
-        let i = schema.index_of(f.name).map_err(|_| {
+    for field in expected {
+        let i = schema.index_of(field.name).map_err(|_| {
             StoreError::schema(
                 path,
-                format!("missing column `{}`; was it written by landshark?", f.name),
+                format!(
+                    "missing column `{}`; was it written by landshark?",
+                    field.name
+                ),
             )
         })?;
         index.push(i);
-        columns.push(Column {
-            name: f.name.to_string(),
-            values: Values::empty(f.kind),
-        });
     }
-    let reader = builder
-        .with_batch_size(65536)
-        .build()
-        .map_err(|e| StoreError::parquet(path, e))?;
-    for batch in reader {
-        let batch = batch.map_err(|e| StoreError::parquet(path, e))?;
-        for (c, &i) in columns.iter_mut().zip(&index) {
-            c.values
-                .append_array(batch.column(i).as_ref())
-                .ok_or_else(|| {
-                    StoreError::schema(path, format!("column `{}` has an unexpected type", c.name))
-                })?;
+    for rg in 0..meta.num_row_groups() {
+        let rows = meta.row_group(rg).num_rows().max(1) as usize;
+        let file = File::open(path).map_err(|e| StoreError::io(path, e))?;
+        let reader = ParquetRecordBatchReaderBuilder::try_new(file)
+            .map_err(|e| StoreError::parquet(path, e))?
+            .with_row_groups(vec![rg])
+            .with_batch_size(rows)
+            .build()
+            .map_err(|e| StoreError::parquet(path, e))?;
+        let mut columns: Vec<Column> = expected
+            .iter()
+            .map(|field| Column {
+                name: field.name.to_string(),
+                values: Values::empty(field.kind),
+            })
+            .collect();
+        for batch in reader {
+            let batch = batch.map_err(|e| StoreError::parquet(path, e))?;
+            for (c, &i) in columns.iter_mut().zip(&index) {
+                c.values
+                    .append_array(batch.column(i).as_ref())
+                    .ok_or_else(|| {
+                        StoreError::schema(
+                            path,
+                            format!("column `{}` has an unexpected type", c.name),
+                        )
+                    })?;
+            }
         }
+        f(Table {
+            metadata: metadata.clone(),
+            columns,
+            row_groups: 1,
+        })?;
     }
-    Ok(Table {
-        metadata,
-        columns,
-        row_groups: meta.num_row_groups(),
-    })
+    Ok(())
 }
 
 /// Concatenates Parquet files written by [`TableWriter`] with the same

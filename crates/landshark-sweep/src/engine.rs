@@ -286,13 +286,30 @@ pub fn run(
     progress.start(total, reused);
     let mut failed = 0usize;
     let mut computed = 0usize;
-    for k in range.clone() {
-        if done.contains(&k) {
-            continue;
+    // Chunks are computed in order on the rayon pool while a writer thread
+    // saves the previous one, so that writing does not leave cores idle.
+    // The channel holds one chunk: at most three are in memory at once.
+    let todo: Vec<usize> = range.clone().filter(|k| !done.contains(k)).collect();
+    std::thread::scope(|scope| -> Result<(), SweepError> {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<ComputedChunk>(1);
+        let writer = scope.spawn(|| -> Result<usize, SweepError> {
+            let mut failed = 0;
+            for chunk in rx {
+                failed += save_chunk(spec, &grid, dir, chunk)?;
+            }
+            Ok(failed)
+        });
+        for &k in &todo {
+            let chunk = compute_chunk(spec, &grid, k, progress);
+            if tx.send(chunk).is_err() {
+                break; // the writer failed; its error is reported below
+            }
+            computed += 1;
         }
-        failed += compute_chunk(spec, &grid, k, dir, progress)?;
-        computed += 1;
-    }
+        drop(tx);
+        failed += writer.join().expect("the chunk writer does not panic")?;
+        Ok(())
+    })?;
     progress.finish();
     let (cells_md, map_md) = if opts.shard.is_whole() {
         (
@@ -351,30 +368,54 @@ pub(crate) fn failed_in(path: &Path) -> Result<usize, SweepError> {
     Ok(md.get(FAILED_KEY).and_then(|v| v.parse().ok()).unwrap_or(0))
 }
 
-/// Simulates and saves chunk `k`; returns the number of failed cells.
+/// The results of one chunk, on their way to disk.
+struct ComputedChunk {
+    k: usize,
+    cells: Vec<CellResult>,
+    rows: Vec<MapRow>,
+}
+
+/// Simulates chunk `k`: each grid point (its gaits one after the other,
+/// then its map row) is one task for the pool.
 fn compute_chunk(
     spec: &SweepSpec,
     grid: &Grid,
     k: usize,
-    dir: &Path,
     progress: &dyn Progress,
-) -> Result<usize, SweepError> {
-    let cells: Vec<CellResult> = grid
-        .chunk_cells(k)
+) -> ComputedChunk {
+    let g = grid.gaits.len();
+    let per_point: Vec<(Vec<CellResult>, MapRow)> = grid
+        .chunk_points(k)
         .into_par_iter()
-        .map(|c| {
-            let r = simulate_cell(spec, grid.cell(c));
-            progress.advance(1);
-            r
+        .map(|p| {
+            let cells: Vec<CellResult> = (p * g..(p + 1) * g)
+                .map(|c| {
+                    let r = simulate_cell(spec, grid.cell(c));
+                    progress.advance(1);
+                    r
+                })
+                .collect();
+            let row = classify_point(grid, p, &cells);
+            (cells, row)
         })
         .collect();
-    let g = grid.gaits.len();
-    let points = grid.chunk_points(k);
-    let start = points.start;
-    let rows: Vec<MapRow> = points
-        .into_par_iter()
-        .map(|p| classify_point(grid, p, &cells[(p - start) * g..(p - start + 1) * g]))
-        .collect();
+    let mut cells = Vec::with_capacity(per_point.len() * g);
+    let mut rows = Vec::with_capacity(per_point.len());
+    for (c, r) in per_point {
+        cells.extend(c);
+        rows.push(r);
+    }
+    ComputedChunk { k, cells, rows }
+}
+
+/// Saves a computed chunk; returns its number of failed cells.
+fn save_chunk(
+    spec: &SweepSpec,
+    grid: &Grid,
+    dir: &Path,
+    chunk: ComputedChunk,
+) -> Result<usize, SweepError> {
+    let ComputedChunk { k, cells, rows } = chunk;
     let failed = cells.iter().filter(|c| c.outcome.is_err()).count();
     let mut md = final_metadata(spec, grid, "cells");
     md.push(("landshark.chunk".into(), k.to_string()));

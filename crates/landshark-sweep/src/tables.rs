@@ -249,3 +249,130 @@ pub fn read_map(path: &Path) -> Result<MapTable, StoreError> {
         metadata: t.metadata.clone(),
     })
 }
+
+/// The map reduced to at most `max_bins` x `max_bins` cells for drawing,
+/// read one row group at a time: memory is bounded whatever the grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapRaster {
+    /// Bin centres (geometric means of the grid values in each bin).
+    pub mass_ratio: Vec<f64>,
+    pub length_ratio: Vec<f64>,
+    /// Row-major over (mass bin, length bin).
+    pub cells: Vec<RasterCell>,
+    /// Grid points whose empirical region agrees with the analytic one.
+    pub agree: u64,
+    pub points: u64,
+    pub metadata: std::collections::BTreeMap<String, String>,
+}
+
+/// One drawn cell: the most common empirical region of its grid points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RasterCell {
+    pub region: String,
+    /// False when any of its grid points disagrees.
+    pub agree: bool,
+    pub mean_net_dx: Option<f64>,
+}
+
+const LABELS: [&str; 6] = [
+    "increasing",
+    "decreasing",
+    "gait_dependent_plus",
+    "gait_dependent_minus",
+    "neutral",
+    UNDETERMINED,
+];
+
+/// Bins a grid axis of `n` values into at most `max` bins.
+fn bin_of(i: usize, n: usize, max: usize) -> usize {
+    if n <= max {
+        i
+    } else {
+        i * max / n
+    }
+}
+
+/// Reads `map.parquet` into a raster of at most `max_bins` per axis.
+pub fn raster_map(path: &Path, max_bins: usize) -> Result<MapRaster, crate::SweepError> {
+    let meta = landshark_store::read_metadata(path)?;
+    let spec = meta.get("landshark.spec").ok_or_else(|| {
+        crate::SweepError::Merge(format!("{} carries no sweep spec", path.display()))
+    })?;
+    let spec = crate::SweepSpec::parse(spec)?;
+    let (mv, lv) = (spec.mass_ratio.values(), spec.length_ratio.values());
+    let (nb_m, nb_l) = (mv.len().min(max_bins), lv.len().min(max_bins));
+    let centres = |v: &[f64], nb: usize| -> Vec<f64> {
+        let mut sum = vec![0.0; nb];
+        let mut count = vec![0usize; nb];
+        for (i, x) in v.iter().enumerate() {
+            let b = bin_of(i, v.len(), max_bins);
+            sum[b] += x.ln();
+            count[b] += 1;
+        }
+        sum.iter()
+            .zip(&count)
+            .map(|(s, c)| (s / *c as f64).exp())
+            .collect()
+    };
+    let mut counts = vec![[0u32; 6]; nb_m * nb_l];
+    let mut agree_all = vec![true; nb_m * nb_l];
+    let mut dx = vec![(0.0f64, 0u32); nb_m * nb_l];
+    let (mut agree, mut points) = (0u64, 0u64);
+    let fields = [
+        landshark_store::Field::new("point", K::I64),
+        landshark_store::Field::new("region_empirical", K::Str),
+        landshark_store::Field::new("agree", K::Bool),
+        landshark_store::Field::new("mean_net_dx", K::OptF64),
+    ];
+    landshark_store::for_each_row_group(path, &fields, |t| {
+        let (
+            Some(Values::I64(p)),
+            Some(Values::Str(r)),
+            Some(Values::Bool(a)),
+            Some(Values::OptF64(d)),
+        ) = (
+            t.column("point"),
+            t.column("region_empirical"),
+            t.column("agree"),
+            t.column("mean_net_dx"),
+        )
+        else {
+            unreachable!("checked by for_each_row_group")
+        };
+        for k in 0..p.len() {
+            let point = p[k] as usize;
+            let (i, j) = (point / lv.len(), point % lv.len());
+            let b = bin_of(i, mv.len(), max_bins) * nb_l + bin_of(j, lv.len(), max_bins);
+            let label = LABELS.iter().position(|l| *l == r[k]).unwrap_or(5);
+            counts[b][label] += 1;
+            agree_all[b] &= a[k];
+            if let Some(v) = d[k] {
+                dx[b].0 += v;
+                dx[b].1 += 1;
+            }
+            agree += a[k] as u64;
+            points += 1;
+        }
+        Ok(())
+    })?;
+    let cells = (0..nb_m * nb_l)
+        .map(|b| {
+            let best = (0..6)
+                .max_by_key(|&l| (counts[b][l], std::cmp::Reverse(l)))
+                .unwrap_or(5);
+            RasterCell {
+                region: LABELS[best].to_string(),
+                agree: agree_all[b],
+                mean_net_dx: (dx[b].1 > 0).then(|| dx[b].0 / dx[b].1 as f64),
+            }
+        })
+        .collect();
+    Ok(MapRaster {
+        mass_ratio: centres(&mv, nb_m),
+        length_ratio: centres(&lv, nb_l),
+        cells,
+        agree,
+        points,
+        metadata: meta,
+    })
+}

@@ -8,7 +8,7 @@ use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use landshark_plot::{MapAnnotation, MapPoint, RegionMap};
 use landshark_sweep::engine::PLOT_FILES;
-use landshark_sweep::tables::read_map;
+use landshark_sweep::tables::raster_map;
 use landshark_sweep::{Outcome, Progress, RunOptions, Shard, SweepError, SweepSpec};
 
 use super::read_spec;
@@ -126,31 +126,45 @@ fn table1_annotations() -> Vec<MapAnnotation> {
     .collect()
 }
 
+/// Grid points per axis beyond which the map is drawn binned: finer grids
+/// cannot be told apart on the picture, and the bound keeps memory (and
+/// the SVG) the same size whatever the grid.
+const MAX_DRAWN_BINS: usize = 200;
+
 /// Draws DIR/map.png and DIR/map.svg from DIR/map.parquet.
-pub fn render_map(map_path: &Path, dir: &Path) -> anyhow::Result<(usize, usize)> {
-    let map = read_map(map_path)?;
-    let points: Vec<MapPoint> = (0..map.mass_ratio.len())
-        .map(|i| MapPoint {
-            mass_ratio: map.mass_ratio[i],
-            length_ratio: map.length_ratio[i],
-            region: map.region_empirical[i].clone(),
-            agree: map.agree[i],
-            mean_net_dx: map.mean_net_dx[i],
+pub fn render_map(map_path: &Path, dir: &Path) -> anyhow::Result<(u64, u64)> {
+    let raster = raster_map(map_path, MAX_DRAWN_BINS)?;
+    let nl = raster.length_ratio.len();
+    let points: Vec<MapPoint> = raster
+        .cells
+        .iter()
+        .enumerate()
+        .map(|(b, c)| MapPoint {
+            mass_ratio: raster.mass_ratio[b / nl],
+            length_ratio: raster.length_ratio[b % nl],
+            region: c.region.clone(),
+            agree: c.agree,
+            mean_net_dx: c.mean_net_dx,
         })
         .collect();
-    let agree = map.agree.iter().filter(|a| **a).count();
-    let spec = map
+    let (agree, total) = (raster.agree, raster.points);
+    let spec = raster
         .metadata
         .get("landshark.spec")
         .cloned()
         .unwrap_or_default();
     let parsed = SweepSpec::parse(&spec).ok();
+    let binned = if (points.len() as u64) < total {
+        format!(" (drawn in {} x {} bins)", raster.mass_ratio.len(), nl)
+    } else {
+        String::new()
+    };
     let subtitle = match &parsed {
         Some(s) => format!(
-            "{} model, rtol {:e}; gaits: amplitude {:?} rad, omega {:?} rad/s; {} of {} points agree with Lemmas 1-3 for the |phi| range reached; black lines: analytic boundaries",
-            s.model, s.rtol, s.family.amplitude, s.family.omega, agree, points.len()
+            "{} model, rtol {:e}; gaits: amplitude {:?} rad, omega {:?} rad/s; {agree} of {total} points agree with Lemmas 1-3 for the |phi| range reached{binned}; black lines: analytic boundaries",
+            s.model, s.rtol, s.family.amplitude, s.family.omega
         ),
-        None => format!("{agree} of {} points agree with the analytic partition", points.len()),
+        None => format!("{agree} of {total} points agree with the analytic partition{binned}"),
     };
     let title = format!(
         "Fig. 2, measured: sign of rho_dot over the parameter space ({})",
@@ -163,7 +177,7 @@ pub fn render_map(map_path: &Path, dir: &Path) -> anyhow::Result<(usize, usize)>
         annotations: table1_annotations(),
     };
     fig.render(&dir.join(PLOT_FILES[0]), &dir.join(PLOT_FILES[1]))?;
-    Ok((agree, map.agree.len()))
+    Ok((agree, total))
 }
 
 fn report(outcome: &Outcome, dir: &Path, started: Instant) -> anyhow::Result<()> {
