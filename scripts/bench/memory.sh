@@ -3,13 +3,14 @@
 # 33 x 33 and on a 513 x 513 grid (2 gaits, full model, 1 cycle), peak RSS
 # read by GNU time.
 #
-#   bash scripts/bench/memory.sh
+#   bash scripts/bench/memory.sh [N ...]    (grid sizes, default 33 513)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 cargo build --release --quiet -p landshark-cli
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-for n in 33 513; do
+sizes=("$@"); [ ${#sizes[@]} -gt 0 ] || sizes=(33 513)
+for n in "${sizes[@]}"; do
   cat > "$tmp/spec-$n.toml" <<SPEC
 name = "memory-$n"
 model = "full"

@@ -406,16 +406,21 @@ pub fn for_each_row_group(
 }
 
 /// Concatenates Parquet files written by [`TableWriter`] with the same
-/// columns into `output`, row group by row group (each input row group
-/// becomes one output row group), with new footer metadata. Rows are copied
-/// as read, so the result is the same bytes as writing them directly.
+/// columns into `output`, with new footer metadata. Every `group`
+/// consecutive input row groups (counted across all inputs) become one
+/// output row group, so the layout depends only on the sequence of input
+/// row groups, not on how they are spread over files. Rows are copied as
+/// read, so the result is the same bytes as writing them directly.
 pub fn concat(
     inputs: &[std::path::PathBuf],
     output: &Path,
     fields: &[Field],
     metadata: &[(String, String)],
     overwrite: bool,
+    group: usize,
 ) -> Result<usize, StoreError> {
+    let group = group.max(1);
+    let mut pending = 0usize;
     let mut writer = TableWriter::create(output, fields, metadata, overwrite)?;
     for input in inputs {
         let file = File::open(input).map_err(|e| StoreError::io(input, e))?;
@@ -451,11 +456,21 @@ pub fn concat(
                     .write(&batch)
                     .map_err(|e| StoreError::parquet(output, e))?;
             }
-            writer
-                .writer
-                .flush()
-                .map_err(|e| StoreError::parquet(output, e))?;
+            pending += 1;
+            if pending == group {
+                writer
+                    .writer
+                    .flush()
+                    .map_err(|e| StoreError::parquet(output, e))?;
+                pending = 0;
+            }
         }
+    }
+    if pending > 0 {
+        writer
+            .writer
+            .flush()
+            .map_err(|e| StoreError::parquet(output, e))?;
     }
     let rows = writer.rows;
     writer.finish()?;
@@ -558,7 +573,15 @@ mod tests {
         let b = part("b.parquet", 3);
         let md = vec![("k".to_string(), "v".to_string())];
         let joined = dir.path().join("j.parquet");
-        assert_eq!(concat(&[a, b], &joined, &FIELDS, &md, false).unwrap(), 10);
+        assert_eq!(
+            concat(&[a.clone(), b.clone()], &joined, &FIELDS, &md, false, 1).unwrap(),
+            10
+        );
+        // Grouped: the two inputs' row groups become one.
+        let grouped = dir.path().join("g.parquet");
+        concat(&[a, b], &grouped, &FIELDS, &md, false, 2).unwrap();
+        let t = read_table(&grouped, &FIELDS).unwrap();
+        assert_eq!((t.rows(), t.row_groups), (10, 1));
         let direct = dir.path().join("d.parquet");
         let mut w = TableWriter::create(&direct, &FIELDS, &md, false).unwrap();
         w.write(&cols(7)).unwrap();

@@ -1,17 +1,21 @@
 //! One cell: a robot at one grid point driven by one gait of the family.
 //!
 //! `rho_dot` is sampled at `samples_per_cycle` evenly spaced instants per
-//! gait period (read off the dense output, so sampling never changes the
-//! trajectory). With the full model it is measured from full-model states
+//! gait period, and just beside every turning point of the joint (read off
+//! the dense output, so sampling never changes the trajectory). With the full model it is measured from full-model states
 //! and accelerations, never from eq. 24.
 //!
-//! A sample counts as positive or negative only when `|rho_dot|` exceeds a
-//! noise floor `max(1e-5, 1000 rtol) S`, where `S = K0 (a omega)^2` is the
-//! natural scale of `rho_dot` for this robot and gait (`K0 = 2 L1 L2 (L1 L2
-//! (M1 + M2) + L1^2 M1 + L2^2 M2) / (L1 + L2)^3`, eq. 24 without its
-//! cancellations). Integration noise sits at about `rtol S`, so it never
-//! flips a sign; a zero of `rho_dot` (`phi_dot = 0`, or `G(phi) = 0` on a
-//! region boundary) reads as zero.
+//! rho_dot is measured at the sampled state moved onto the constraints (the
+//! kinetic-energy projection, [`Probe::rho_and_rate_on_constraints`]): the
+//! integrated state drifts off them at the tolerance, and that drift, not
+//! physics, would otherwise be most of the noise in rho_dot. A sample
+//! counts as positive or negative only when `|rho_dot|` exceeds the floor
+//! `1e-9 S`, where `S = K0 (a omega)^2` is the natural scale of `rho_dot`
+//! for this robot and gait (`K0 = 2 L1 L2 (L1 L2 (M1 + M2) + L1^2 M1 + L2^2
+//! M2) / (L1 + L2)^3`, eq. 24 without its cancellations). The remaining
+//! noise is rounding, about 1e-14 S, so it never flips a sign; a zero of
+//! `rho_dot` (`phi_dot = 0`, or `G(phi) = 0` on a region boundary) reads
+//! as zero.
 
 use landshark_dynamics::integrate::{integrate, Flow, Observer, Scales, Step, Tolerance};
 use landshark_dynamics::simulate::Probe;
@@ -20,10 +24,10 @@ use landshark_dynamics::{FullModel, Gait, Initial, ModelKind, ReducedModel, Robo
 use crate::grid::{CellParams, GaitParams};
 use crate::spec::SweepSpec;
 
-/// Relative noise floor of the sign classification, at least.
-pub const MIN_NOISE_FLOOR: f64 = 1e-5;
-/// The noise floor is at least this many times `rtol`.
-pub const NOISE_FLOOR_PER_RTOL: f64 = 1e3;
+/// Noise floor of the sign classification, relative to `K0 (a omega)^2`:
+/// five orders of magnitude above the rounding noise of rho_dot measured on
+/// the constraints (examples/rho_dot_noise.rs in landshark-dynamics).
+pub const NOISE_FLOOR: f64 = 1e-9;
 
 /// What a cell measures.
 #[derive(Debug, Clone, PartialEq)]
@@ -70,23 +74,54 @@ pub fn rho_dot_scale(robot: &Robot, gait: &GaitParams) -> f64 {
 struct RhoDotSampler<'a, P> {
     probe: &'a P,
     gait: &'a Gait,
-    dt: f64,
-    n: usize,
+    /// Sampling instants in `[0, t_end)`, increasing; the first is 0.
+    times: Vec<f64>,
     next: usize,
     samples: Vec<(f64, f64)>,
     rho0: Option<f64>,
 }
 
-impl<'a, P> RhoDotSampler<'a, P> {
-    fn time(&self, k: usize) -> f64 {
-        k as f64 * self.dt
+/// Offsets (in gait phase, rad) of the extra samples on either side of each
+/// turning point of the joint. rho_dot vanishes there with phi_dot, and near
+/// the largest |phi| a sign change of `G` at `phi*` shows only in a window
+/// `a cos(offset) > phi*` where `phi_dot^2 ~ offset^2` is still large enough
+/// to lift rho_dot above the noise floor: a geometric ladder of offsets puts
+/// a sample in that window for any `a - phi*` down to about 1e-5 rad, where
+/// the even grid alone misses everything above `a cos(pi / samples per
+/// cycle)`.
+const TURNING_OFFSETS: [f64; 4] = [1e-3, 4e-3, 1.6e-2, 6.4e-2];
+
+/// `n` even instants over `[0, t_end)` and the instants beside every
+/// turning point of the sinusoid `gait`.
+fn sample_times(gait: &GaitParams, t_end: f64, n: usize) -> Vec<f64> {
+    let mut times: Vec<f64> = (0..n).map(|k| k as f64 * t_end / n as f64).collect();
+    let (w, psi) = (gait.omega, gait.phase);
+    // Turning points: w t + psi = pi/2 + k pi.
+    let first = ((psi - std::f64::consts::FRAC_PI_2) / std::f64::consts::PI).floor() as i64;
+    let mut k = first;
+    loop {
+        let centre = (std::f64::consts::FRAC_PI_2 + k as f64 * std::f64::consts::PI - psi) / w;
+        if centre - TURNING_OFFSETS[3] / w >= t_end {
+            break;
+        }
+        for off in TURNING_OFFSETS {
+            for t in [centre - off / w, centre + off / w] {
+                if t > 0.0 && t < t_end {
+                    times.push(t);
+                }
+            }
+        }
+        k += 1;
     }
+    times.sort_by(f64::total_cmp);
+    times.dedup();
+    times
 }
 
 impl<const N: usize, P: Probe<N>> Observer<N> for RhoDotSampler<'_, P> {
     fn segment_start(&mut self, t: f64, state: &[f64; N], _segment: usize) -> Flow {
         let joint = self.gait.eval(t);
-        let (rho, rho_dot) = self.probe.rho_and_rate(state, &joint);
+        let (rho, rho_dot) = self.probe.rho_and_rate_on_constraints(state, &joint);
         self.rho0.get_or_insert(rho);
         if self.next == 0 {
             self.samples.push((joint.phi.abs(), rho_dot));
@@ -96,12 +131,14 @@ impl<const N: usize, P: Probe<N>> Observer<N> for RhoDotSampler<'_, P> {
     }
 
     fn step(&mut self, step: &mut Step<'_, N>) -> Flow {
-        while self.next < self.n && self.time(self.next) < step.t {
-            let t = self.time(self.next);
+        while self.next < self.times.len() && self.times[self.next] < step.t {
+            let t = self.times[self.next];
             let y = step.dense.at(t);
             let joint = self.gait.eval(t);
-            self.samples
-                .push((joint.phi.abs(), self.probe.rho_and_rate(&y, &joint).1));
+            self.samples.push((
+                joint.phi.abs(),
+                self.probe.rho_and_rate_on_constraints(&y, &joint).1,
+            ));
             self.next += 1;
         }
         Flow::Continue
@@ -117,15 +154,22 @@ pub fn simulate_cell(spec: &SweepSpec, params: CellParams) -> CellResult {
             let gait = Gait::single(params.gait.shape()).map_err(|e| e.to_string())?;
             let periods = t_end * params.gait.omega / std::f64::consts::TAU;
             let n = ((periods * spec.samples_per_cycle as f64).ceil() as usize).max(2);
+            let times = sample_times(&params.gait, t_end, n);
             let run = match spec.model {
-                ModelKind::Full => measure(&FullModel::new(&robot), &robot, &gait, t_end, n, spec),
-                ModelKind::Reduced => {
-                    measure(&ReducedModel::new(&robot), &robot, &gait, t_end, n, spec)
+                ModelKind::Full => {
+                    measure(&FullModel::new(&robot), &robot, &gait, t_end, times, spec)
                 }
+                ModelKind::Reduced => measure(
+                    &ReducedModel::new(&robot),
+                    &robot,
+                    &gait,
+                    t_end,
+                    times,
+                    spec,
+                ),
             };
             let (samples, end) = run.map_err(|e| e.to_string())?;
-            let floor = rho_dot_scale(&robot, &params.gait)
-                * MIN_NOISE_FLOOR.max(NOISE_FLOOR_PER_RTOL * spec.rtol);
+            let floor = rho_dot_scale(&robot, &params.gait) * NOISE_FLOOR;
             Ok(summarise(&samples, floor, end))
         });
     CellResult {
@@ -151,7 +195,7 @@ fn measure<const N: usize, P: Probe<N>>(
     robot: &Robot,
     gait: &Gait,
     t_end: f64,
-    n: usize,
+    times: Vec<f64>,
     spec: &SweepSpec,
 ) -> Result<(Vec<(f64, f64)>, End), SimError> {
     let mut tol = Tolerance::for_model(probe, spec.rtol, &Scales::new(robot, gait))?;
@@ -160,16 +204,16 @@ fn measure<const N: usize, P: Probe<N>>(
     let mut sampler = RhoDotSampler {
         probe,
         gait,
-        dt: t_end / n as f64,
-        n,
+        samples: Vec::with_capacity(times.len() + 1),
+        times,
         next: 0,
-        samples: Vec::with_capacity(n + 1),
         rho0: None,
     };
     let end = integrate(probe, gait, (0.0, y0), t_end, &tol, &mut sampler)?;
     let joint = gait.eval(t_end);
     let last = probe.sample(t_end, &end.state, &joint);
-    sampler.samples.push((joint.phi.abs(), last.rho_dot));
+    let (_, rho_dot_end) = probe.rho_and_rate_on_constraints(&end.state, &joint);
+    sampler.samples.push((joint.phi.abs(), rho_dot_end));
     let v = last.velocity();
     let rho0 = sampler.rho0.unwrap_or(0.0);
     Ok((
@@ -273,6 +317,31 @@ cycles = 2
         assert_eq!(large.high.unwrap().1, -1);
         assert!(large.high.unwrap().0 > 0.99);
         assert!(large.rho_dot_min < 0.0 && large.rho_dot_max > 0.0);
+    }
+
+    #[test]
+    fn samples_flank_every_turning_point() {
+        let g = GaitParams {
+            amplitude: 0.7,
+            omega: 2.0,
+            phase: 0.4,
+            offset: 0.1,
+        };
+        let t_end = g.t_end(crate::spec::Duration::Cycles(2.5));
+        let times = sample_times(&g, t_end, 320);
+        assert_eq!(times[0], 0.0);
+        assert!(times.windows(2).all(|w| w[0] < w[1]) && *times.last().unwrap() < t_end);
+        // Five turning points in 2.5 cycles, each flanked on both sides at
+        // the smallest offset.
+        let near: Vec<f64> = times
+            .iter()
+            .map(|t| (g.omega * t + g.phase).cos().abs())
+            .filter(|c| *c < 2e-3)
+            .collect();
+        assert_eq!(near.len(), 10, "{near:?}");
+        assert!(near
+            .iter()
+            .all(|c| (c - TURNING_OFFSETS[0].sin()).abs() < 1e-9));
     }
 
     #[test]

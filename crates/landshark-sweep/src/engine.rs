@@ -7,7 +7,7 @@
 //! * `DIR/chunks/cells-NNNNNN.parquet`, `map-NNNNNN.parquet`: finished
 //!   chunks of a running or interrupted sweep;
 //! * `DIR/cells.parquet`, `DIR/map.parquet`: the results, one row group per
-//!   chunk;
+//!   [`CHUNKS_PER_ROW_GROUP`] chunks;
 //! * `DIR/shards/shard-IIII-of-NNNN.{cells,map}.parquet`: the slice of a
 //!   `--shard I/N` run, joined by [`crate::merge`].
 //!
@@ -37,6 +37,12 @@ pub const CELLS_FILE: &str = "cells.parquet";
 pub const MAP_FILE: &str = "map.parquet";
 pub const CHUNKS_DIR: &str = "chunks";
 pub const SHARDS_DIR: &str = "shards";
+/// Chunks per row group of the final files: about 32k cells, a usual
+/// Parquet row-group size. Larger row groups keep the footer, which the
+/// writer holds in memory until the end, small for grids of millions of
+/// cells (measured: 21 MB of footer state for 1027 one-chunk row groups).
+pub const CHUNKS_PER_ROW_GROUP: usize = 16;
+
 /// Plot files that belong to a finished sweep (written by the caller).
 pub const PLOT_FILES: [&str; 2] = ["map.png", "map.svg"];
 
@@ -342,8 +348,22 @@ pub fn run(
     if !opts.shard.is_whole() {
         cells_md.push((FAILED_KEY.into(), failed.to_string()));
     }
-    concat(&cell_files, &cells_out, &CELL_FIELDS, &cells_md, true)?;
-    concat(&map_files, &map_out, &MAP_FIELDS, &map_md, true)?;
+    // Shard files keep one row group per chunk, so that `merge` can group
+    // them exactly as a whole run does.
+    let group = if opts.shard.is_whole() {
+        CHUNKS_PER_ROW_GROUP
+    } else {
+        1
+    };
+    concat(
+        &cell_files,
+        &cells_out,
+        &CELL_FIELDS,
+        &cells_md,
+        true,
+        group,
+    )?;
+    concat(&map_files, &map_out, &MAP_FIELDS, &map_md, true, group)?;
     for f in cell_files.iter().chain(&map_files) {
         remove_if_exists(f)?;
     }

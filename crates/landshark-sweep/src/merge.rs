@@ -13,8 +13,8 @@ use std::path::{Path, PathBuf};
 use landshark_store::{concat, read_footer, read_metadata};
 
 use crate::engine::{
-    failed_in, final_metadata, shard_paths, write_spec_file, Outcome, CELLS_FILE, MAP_FILE,
-    SHARDS_DIR, SPEC_FILE,
+    failed_in, final_metadata, shard_paths, write_spec_file, Outcome, CELLS_FILE,
+    CHUNKS_PER_ROW_GROUP, MAP_FILE, SHARDS_DIR, SPEC_FILE,
 };
 use crate::grid::{Grid, Shard};
 use crate::spec::SweepSpec;
@@ -141,6 +141,7 @@ pub fn merge(dir: &Path) -> Result<Outcome, SweepError> {
         &CELL_FIELDS,
         &final_metadata(&spec, &grid, "cells"),
         true,
+        CHUNKS_PER_ROW_GROUP,
     )?;
     concat(
         &map_files,
@@ -148,6 +149,7 @@ pub fn merge(dir: &Path) -> Result<Outcome, SweepError> {
         &MAP_FIELDS,
         &final_metadata(&spec, &grid, "map"),
         true,
+        CHUNKS_PER_ROW_GROUP,
     )?;
     if !spec_file.exists() {
         write_spec_file(dir, &spec)?;

@@ -1,0 +1,52 @@
+//! How far the full model's measured rho_dot strays from eq. 24 along a
+//! trajectory, relative to the natural scale K0 (a omega)^2: the noise the
+//! sweep's sign classification must stay above.
+//!
+//!   cargo run --release -p landshark-dynamics --example rho_dot_noise
+use landshark_dynamics::momentum::Momentum;
+use landshark_dynamics::*;
+
+fn main() {
+    for rtol in [1e-6, 1e-8, 1e-10] {
+        let mut worst: f64 = 0.0;
+        let mut worst_p: f64 = 0.0;
+        for (mu, ell) in [
+            (2.1, 0.5),
+            (0.48, 2.0),
+            (5.0, 1.05),
+            (0.2, 0.95),
+            (9.0, 9.0),
+        ] {
+            for amp in [0.05, 0.8, 1.45] {
+                let robot = Robot::paper(mu, ell).unwrap();
+                let sim = Simulation {
+                    robot,
+                    gait: Gait::single(Shape::sine(amp, 2.0)).unwrap(),
+                    t_end: 3.0 * std::f64::consts::PI,
+                    model: ModelKind::Full,
+                    output_dt: 0.01,
+                    rtol,
+                    initial: Initial::default(),
+                };
+                let m = Momentum::new(&robot);
+                let (l1, l2, m1, m2) = (robot.l1, robot.l2, robot.m1, robot.m2);
+                let k0 = 2.0 * l1 * l2 * (l1 * l2 * (m1 + m2) + l1 * l1 * m1 + l2 * l2 * m2)
+                    / (l1 + l2).powi(3);
+                let scale = k0 * (amp * 2.0f64).powi(2);
+                for s in sim.samples().unwrap() {
+                    let exact = m.paper_rho_dot_coefficient(s.phi) * s.phi_dot * s.phi_dot;
+                    worst = worst.max((s.rho_dot - exact).abs() / scale);
+                    // The same state projected onto the constraints first.
+                    let full = FullModel::new(&robot);
+                    let v = landshark_dynamics::se2::spatial_from_body(s.theta, s.xi);
+                    let st = [s.x, s.y, s.theta, v[0], v[1], v[2]];
+                    let j = sim.gait.eval(s.t);
+                    let pr = full.velocity_jump(&st, &j, &j);
+                    let (_, rd) = landshark_dynamics::simulate::Probe::rho_and_rate(&full, &pr, &j);
+                    worst_p = worst_p.max((rd - exact).abs() / scale);
+                }
+            }
+        }
+        println!("rtol {rtol:e}: worst |rho_dot(full) - eq. 24| = {worst:.2e} of K0 (a omega)^2; on the projected state {worst_p:.2e}");
+    }
+}
