@@ -235,7 +235,9 @@ const D: [[f64; 16]; 4] = [
     ],
 ];
 
-/// [`combine`] over the first `S` stages, for constant coefficient arrays.
+/// `base + h sum_{j < S} coeffs[j] k[j]`, skipping the tableau's zeros;
+/// written as axpys over whole states so that it vectorises, with `S` a
+/// constant so that unrolled calls fold the coefficients.
 #[inline(always)]
 fn combine_fixed<const N: usize, const S: usize>(
     base: &[f64; N],
@@ -249,26 +251,6 @@ fn combine_fixed<const N: usize, const S: usize>(
         if c != 0.0 {
             for i in 0..N {
                 acc[i] += c * k[j][i];
-            }
-        }
-    }
-    std::array::from_fn(|i| base[i] + h * acc[i])
-}
-
-/// `base + h sum_j coeffs[j] k[j]`, skipping the tableau's zeros; written
-/// as axpys over whole states so that it vectorises.
-#[inline(always)]
-fn combine<const N: usize>(
-    base: &[f64; N],
-    h: f64,
-    coeffs: &[f64],
-    k: &[[f64; N]; 16],
-) -> [f64; N] {
-    let mut acc = [0.0; N];
-    for (c, kj) in coeffs.iter().zip(k) {
-        if *c != 0.0 {
-            for i in 0..N {
-                acc[i] += c * kj[i];
             }
         }
     }
@@ -547,7 +529,8 @@ impl<const N: usize> Dop853<N> {
         let (t, y, h, y_new) = (self.t_prev, self.y_prev, self.h_prev, self.y);
         let k = &mut self.k;
         for s in 13..16 {
-            let ys = combine(&y, h, &A[s][..s], k);
+            // A[s] is zero beyond stage s.
+            let ys = combine_fixed::<N, 15>(&y, h, &A[s], k);
             k[s] = f.call(t + C[s] * h, &ys);
         }
         self.evaluations += 3;
@@ -561,7 +544,7 @@ impl<const N: usize> Dop853<N> {
             self.cont[3][i] = ydiff - h * k[12][i] - bspl;
         }
         for (r, d) in D.iter().enumerate() {
-            self.cont[4 + r] = combine(&[0.0; N], h, d, k);
+            self.cont[4 + r] = combine_fixed::<N, 16>(&[0.0; N], h, d, k);
         }
     }
 

@@ -129,6 +129,56 @@ struct Axes {
     length_edges: Vec<f64>,
 }
 
+impl Axes {
+    /// `(x0, x1, y0, y1)` of the plotted area.
+    fn bounds(&self) -> (f64, f64, f64, f64) {
+        let last = |v: &[f64]| *v.last().expect("axes have edges");
+        (
+            self.mass_edges[0],
+            last(&self.mass_edges),
+            self.length_edges[0],
+            last(&self.length_edges),
+        )
+    }
+
+    /// The analytic boundary `M2 L2 = M1 L1` (`L2/L1 = 1 / (M2/M1)`) across
+    /// the plotted area.
+    fn diagonal(&self) -> Vec<(f64, f64)> {
+        let (x0, x1, y0, y1) = self.bounds();
+        (0..=200)
+            .map(|k| x0 * (x1 / x0).powf(k as f64 / 200.0))
+            .map(|m| (m, 1.0 / m))
+            .filter(|&(_, l)| l >= y0 && l <= y1)
+            .collect()
+    }
+}
+
+/// A log-log chart of the (M2/M1, L2/L1) plane with its axes drawn.
+fn log_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    caption: &str,
+    ax: &Axes,
+) -> Result<ChartContext<'a, DB, Cartesian2d<LogCoord<f64>, LogCoord<f64>>>, String> {
+    let (x0, x1, y0, y1) = ax.bounds();
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, (FONT, 22))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .map_err(de)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("M2 / M1")
+        .y_desc("L2 / L1")
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 17))
+        .draw()
+        .map_err(de)?;
+    Ok(chart)
+}
+
 impl RegionMap {
     /// Writes the map to `png` and `svg`.
     pub fn render(&self, png: &Path, svg: &Path) -> Result<(), PlotError> {
@@ -190,24 +240,8 @@ impl RegionMap {
         area: &DrawingArea<DB, Shift>,
         ax: &Axes,
     ) -> Result<(), String> {
-        let (x0, x1) = (ax.mass_edges[0], *ax.mass_edges.last().expect("edges"));
-        let (y0, y1) = (ax.length_edges[0], *ax.length_edges.last().expect("edges"));
-        let mut chart = ChartBuilder::on(area)
-            .caption("Empirical sign of rho_dot (full model)", (FONT, 22))
-            .margin(12)
-            .x_label_area_size(45)
-            .y_label_area_size(60)
-            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-            .map_err(de)?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_desc("M2 / M1")
-            .y_desc("L2 / L1")
-            .label_style((FONT, 15))
-            .axis_desc_style((FONT, 17))
-            .draw()
-            .map_err(de)?;
+        let (x0, x1, y0, y1) = ax.bounds();
+        let mut chart = log_chart(area, "Empirical sign of rho_dot (full model)", ax)?;
         chart
             .draw_series(self.runs(ax, |p| region_color(&p.region)))
             .map_err(de)?;
@@ -232,12 +266,7 @@ impl RegionMap {
                 .label("analytic boundary L2/L1 = 1")
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], line));
         }
-        let n = 200;
-        let diag: Vec<(f64, f64)> = (0..=n)
-            .map(|k| x0 * (x1 / x0).powf(k as f64 / n as f64))
-            .map(|m| (m, 1.0 / m))
-            .filter(|&(_, l)| l >= y0 && l <= y1)
-            .collect();
+        let diag = ax.diagonal();
         let dashed = ShapeStyle::from(&BLACK).stroke_width(2);
         if diag.len() > 1 {
             chart
@@ -302,27 +331,8 @@ impl RegionMap {
             let (p, b) = area.split_horizontally(w.saturating_sub(110));
             (b, p)
         };
-        let (x0, x1) = (ax.mass_edges[0], *ax.mass_edges.last().expect("edges"));
-        let (y0, y1) = (ax.length_edges[0], *ax.length_edges.last().expect("edges"));
-        let mut chart = ChartBuilder::on(&plot)
-            .caption(
-                "Mean net displacement in x over the gait family",
-                (FONT, 22),
-            )
-            .margin(12)
-            .x_label_area_size(45)
-            .y_label_area_size(60)
-            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-            .map_err(de)?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_desc("M2 / M1")
-            .y_desc("L2 / L1")
-            .label_style((FONT, 15))
-            .axis_desc_style((FONT, 17))
-            .draw()
-            .map_err(de)?;
+        let (x0, x1, y0, y1) = ax.bounds();
+        let mut chart = log_chart(&plot, "Mean net displacement in x over the gait family", ax)?;
         let vals: Vec<f64> = self.points.iter().filter_map(|p| p.mean_net_dx).collect();
         let max = vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let mut mags: Vec<f64> = vals.iter().map(|v| v.abs()).filter(|v| *v > 0.0).collect();
@@ -340,11 +350,7 @@ impl RegionMap {
                 .draw_series(LineSeries::new(vec![(x0, 1.0), (x1, 1.0)], line))
                 .map_err(de)?;
         }
-        let diag: Vec<(f64, f64)> = (0..=200)
-            .map(|k| x0 * (x1 / x0).powf(k as f64 / 200.0))
-            .map(|m| (m, 1.0 / m))
-            .filter(|&(_, l)| l >= y0 && l <= y1)
-            .collect();
+        let diag = ax.diagonal();
         if diag.len() > 1 {
             chart
                 .draw_series(DashedLineSeries::new(diag, 8, 5, line))
