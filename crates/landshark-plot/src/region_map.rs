@@ -153,12 +153,15 @@ impl Axes {
     }
 }
 
+/// A chart of the log-log (M2/M1, L2/L1) plane.
+type LogChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<LogCoord<f64>, LogCoord<f64>>>;
+
 /// A log-log chart of the (M2/M1, L2/L1) plane with its axes drawn.
 fn log_chart<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
     caption: &str,
     ax: &Axes,
-) -> Result<ChartContext<'a, DB, Cartesian2d<LogCoord<f64>, LogCoord<f64>>>, String> {
+) -> Result<LogChart<'a, DB>, String> {
     let (x0, x1, y0, y1) = ax.bounds();
     let mut chart = ChartBuilder::on(area)
         .caption(caption, (FONT, 22))
