@@ -22,7 +22,18 @@ mod exit;
     version,
     about,
     long_about,
-    propagate_version = true
+    propagate_version = true,
+    after_long_help = "Examples:
+  landshark simulate sweeps/table1-row3.toml --out results/row3.parquet
+  landshark regions --mass-ratio 2.1 --length-ratio 0.5 --json
+  landshark sweep sweeps/fig2.toml                       # Fig. 2, measured, into results/fig2/
+  landshark sweep sweeps/fig2.toml --out DIR --shard 3/8 # one job of a job array
+  landshark merge DIR                                    # when all 8 shards are done
+  landshark reproduce                                    # Table 1, Figs. 3-4 -> results/paper/
+  landshark stop SPEC.toml --json                        # halt the joint where rho returns to zero
+
+Exit status: 0 on success, 2 when the input is at fault (spec, arguments, an
+existing output), 1 when the computation or the file system failed."
 )]
 struct Cli {
     #[command(subcommand)]
