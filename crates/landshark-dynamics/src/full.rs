@@ -92,37 +92,32 @@ impl FullModel {
     #[inline]
     pub fn joint_terms(&self, joint: &JointState) -> JointTerms {
         let trig = PhiTrig::new(joint.phi);
-        let (s2, c2) = (trig.s2, trig.c2);
-        let (i, c) = (&self.inertia, &self.constraints);
-        let k11 = i.i_alpha + i.i_beta + 2.0 * i.i_cross * c2;
-        let dk11 = -4.0 * i.i_cross * s2;
+        let k = self.inertia.shape_at(&trig);
+        let red = self.constraints.reduced_at(&trig);
         // The shape columns of the constraint rows (eq. 12).
-        let w02 = -c.mu2 * (c.l1 + c.l2 * c2);
-        let w12 = c.mu1 * (c.l1 * c2 + c.l2);
-        let w03 = c.mu2 * (c.l1 - c.l2 * c2);
-        let w13 = c.mu1 * (c.l2 - c.l1 * c2);
+        let (w02, w12) = (red.a[0][2], red.a[1][2]);
         // S = W G^-1 W^T scaled by m k11, so that one division gives both
         // 1/k11 and S^-1.
-        let m = i.m;
+        let (m, k11, c2) = (self.inertia.m, k.k11, trig.c2);
         let a00 = k11 + m * w02 * w02;
         let a11 = k11 + m * w12 * w12;
         let a01 = c2 * k11 + m * w02 * w12;
         let det = a00 * a11 - a01 * a01;
         let r = 1.0 / (k11 * det);
-        let inv_k11 = r * det;
         // S^-1 = m k11 adj(A) / det(A).
         let q = m * k11 * k11 * r;
-        let s2pd = 2.0 * s2 * joint.phi_dot;
+        let c = &self.constraints;
+        let s2pd = 2.0 * trig.s2 * joint.phi_dot;
         JointTerms {
             joint: *joint,
             trig,
-            k12: i.i_beta - i.i_alpha,
-            k22: i.i_alpha + i.i_beta - 2.0 * i.i_cross * c2,
-            dk11,
-            dk22: -dk11,
-            inv_k11,
+            k12: k.k12,
+            k22: k.k22,
+            dk11: k.dk11,
+            dk22: k.dk22,
+            inv_k11: r * det,
             w_theta: [w02, w12],
-            w_phi: [w03, w13],
+            w_phi: red.b,
             s_inv: [[a11 * q, -a01 * q], [-a01 * q, a00 * q]],
             k1: c.mu2 * c.l2 * s2pd,
             k2: c.mu1 * c.l1 * s2pd,
