@@ -29,7 +29,7 @@
 use serde::Deserialize;
 
 use landshark_dynamics::{
-    Gait, GaitError, Initial, ModelKind, ParamError, Robot, Segment, Shape, Simulation,
+    Gait, GaitError, Initial, ModelKind, ParamError, Robot, Segment, Shape, SimError, Simulation,
 };
 
 use crate::{from_toml, SpecError};
@@ -199,26 +199,8 @@ impl SimulateSpec {
             .parse()
             .map_err(|m: String| SpecError::invalid("[sim] model", m))?;
         let t_end = self.sim.t_end;
-        if !(t_end.is_finite() && t_end > 0.0) {
-            return Err(SpecError::invalid(
-                "[sim] t_end",
-                format!("{t_end} must be a finite time > 0 (s)"),
-            ));
-        }
         let output_dt = self.sim.output_dt.unwrap_or(DEFAULT_OUTPUT_DT.min(t_end));
-        if !(output_dt.is_finite() && output_dt > 0.0 && output_dt <= t_end) {
-            return Err(SpecError::invalid(
-                "[sim] output_dt",
-                format!("{output_dt} must be > 0 and <= t_end = {t_end} (s)"),
-            ));
-        }
         let rtol = self.sim.rtol.unwrap_or(DEFAULT_RTOL);
-        if !(rtol.is_finite() && (1e-14..=1e-2).contains(&rtol)) {
-            return Err(SpecError::invalid(
-                "[sim] rtol",
-                format!("{rtol} is outside [1e-14, 1e-2]; 1e-10 is a good reference value"),
-            ));
-        }
         let i = &self.initial;
         for (key, v) in [("x", i.x), ("y", i.y), ("theta", i.theta), ("rho", i.rho)] {
             if !v.is_finite() {
@@ -228,7 +210,7 @@ impl SimulateSpec {
                 ));
             }
         }
-        Ok(Simulation {
+        let sim = Simulation {
             robot,
             gait,
             t_end,
@@ -241,7 +223,19 @@ impl SimulateSpec {
                 theta: i.theta,
                 rho: i.rho,
             },
-        })
+        };
+        // The simulation's own checks of t_end, output_dt and rtol, with the
+        // field they concern.
+        sim.validate().map_err(|e| {
+            let field = match e {
+                SimError::BadEnd(_) => "[sim] t_end",
+                SimError::BadOutputDt { .. } => "[sim] output_dt",
+                SimError::Tolerance(_) => "[sim] rtol",
+                _ => "[sim]",
+            };
+            SpecError::invalid(field, e.to_string())
+        })?;
+        Ok(sim)
     }
 }
 
