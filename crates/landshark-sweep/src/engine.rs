@@ -317,53 +317,43 @@ pub fn run(
         Ok(())
     })?;
     progress.finish();
-    let (cells_md, map_md) = if opts.shard.is_whole() {
-        (
-            final_metadata(spec, &grid, "cells"),
-            final_metadata(spec, &grid, "map"),
-        )
-    } else {
-        let extra = |mut md: Vec<(String, String)>| {
-            md.push(("landshark.shard".into(), opts.shard.to_string()));
-            md.push((
-                "landshark.chunks".into(),
-                format!("{}..{}", range.start, range.end),
-            ));
-            md
-        };
-        let shards_dir = dir.join(SHARDS_DIR);
-        fs::create_dir_all(&shards_dir).map_err(|e| SweepError::io(&shards_dir, e))?;
-        (
-            extra(final_metadata(spec, &grid, "cells")),
-            extra(final_metadata(spec, &grid, "map")),
-        )
-    };
     let cell_files: Vec<PathBuf> = range.clone().map(|k| chunk_path(dir, "cells", k)).collect();
     let map_files: Vec<PathBuf> = range.clone().map(|k| chunk_path(dir, "map", k)).collect();
     // Failed cells of chunks saved by an earlier run, from their footers.
     for &k in &done {
         failed += failed_in(&chunk_path(dir, "cells", k))?;
     }
-    let mut cells_md = cells_md;
-    if !opts.shard.is_whole() {
-        cells_md.push((FAILED_KEY.into(), failed.to_string()));
-    }
-    // Shard files keep one row group per chunk, so that `merge` can group
-    // them exactly as a whole run does.
-    let group = if opts.shard.is_whole() {
-        CHUNKS_PER_ROW_GROUP
+    if opts.shard.is_whole() {
+        write_results(
+            spec,
+            &grid,
+            (&cell_files, &map_files),
+            (&cells_out, &map_out),
+            &[],
+            CHUNKS_PER_ROW_GROUP,
+        )?;
     } else {
-        1
-    };
-    concat(
-        &cell_files,
-        &cells_out,
-        &CELL_FIELDS,
-        &cells_md,
-        true,
-        group,
-    )?;
-    concat(&map_files, &map_out, &MAP_FIELDS, &map_md, true, group)?;
+        let shards_dir = dir.join(SHARDS_DIR);
+        fs::create_dir_all(&shards_dir).map_err(|e| SweepError::io(&shards_dir, e))?;
+        let extra = [
+            ("landshark.shard".to_string(), opts.shard.to_string()),
+            (
+                "landshark.chunks".to_string(),
+                format!("{}..{}", range.start, range.end),
+            ),
+            (FAILED_KEY.to_string(), failed.to_string()),
+        ];
+        // Shard files keep one row group per chunk, so that `merge` can
+        // group them exactly as a whole run does.
+        write_results(
+            spec,
+            &grid,
+            (&cell_files, &map_files),
+            (&cells_out, &map_out),
+            &extra,
+            1,
+        )?;
+    }
     for f in cell_files.iter().chain(&map_files) {
         remove_if_exists(f)?;
     }
@@ -380,6 +370,27 @@ pub fn run(
         failed_cells: failed,
         already_complete: false,
     })
+}
+
+/// Joins chunk (or shard) files into `cells` and `map` outputs with the
+/// final footer metadata plus `extra`, `group` input row groups to one.
+pub(crate) fn write_results(
+    spec: &SweepSpec,
+    grid: &Grid,
+    (cell_files, map_files): (&[PathBuf], &[PathBuf]),
+    (cells_out, map_out): (&Path, &Path),
+    extra: &[(String, String)],
+    group: usize,
+) -> Result<(), SweepError> {
+    for (files, out, fields, table) in [
+        (cell_files, cells_out, &CELL_FIELDS[..], "cells"),
+        (map_files, map_out, &MAP_FIELDS[..], "map"),
+    ] {
+        let mut md = final_metadata(spec, grid, table);
+        md.extend_from_slice(extra);
+        concat(files, out, fields, &md, true, group)?;
+    }
+    Ok(())
 }
 
 /// Number of failed cells recorded in the footer of a chunk or shard file.

@@ -10,15 +10,14 @@ use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use landshark_store::{concat, read_footer, read_metadata};
+use landshark_store::{read_footer, read_metadata};
 
 use crate::engine::{
-    failed_in, final_metadata, shard_paths, write_spec_file, Outcome, CELLS_FILE,
+    failed_in, shard_paths, write_results, write_spec_file, Outcome, CELLS_FILE,
     CHUNKS_PER_ROW_GROUP, MAP_FILE, SHARDS_DIR, SPEC_FILE,
 };
 use crate::grid::{Grid, Shard};
 use crate::spec::SweepSpec;
-use crate::tables::{CELL_FIELDS, MAP_FIELDS};
 use crate::SweepError;
 
 fn parse_stem(name: &str) -> Option<Shard> {
@@ -135,20 +134,12 @@ pub fn merge(dir: &Path) -> Result<Outcome, SweepError> {
         map_files.push(map);
     }
     let (cells_out, map_out) = (dir.join(CELLS_FILE), dir.join(MAP_FILE));
-    concat(
-        &cell_files,
-        &cells_out,
-        &CELL_FIELDS,
-        &final_metadata(&spec, &grid, "cells"),
-        true,
-        CHUNKS_PER_ROW_GROUP,
-    )?;
-    concat(
-        &map_files,
-        &map_out,
-        &MAP_FIELDS,
-        &final_metadata(&spec, &grid, "map"),
-        true,
+    write_results(
+        &spec,
+        &grid,
+        (&cell_files, &map_files),
+        (&cells_out, &map_out),
+        &[],
         CHUNKS_PER_ROW_GROUP,
     )?;
     if !spec_file.exists() {
