@@ -47,18 +47,25 @@ rho [kg m^2/s]: scaled nonholonomic momentum (eqs. 21-22); rho_dot: its rate; \
 lambda1, lambda2 [N]: wheel constraint multipliers (eq. 13 sign convention); tau [N m]: joint torque; \
 kinetic_energy [J]; joint_x, joint_y [m]: the revolute joint (linkage point)";
 
+/// The format named by the extension of `out` (`.csv`, `.parquet`, `.pq`).
+pub fn format_from_extension(out: &std::path::Path) -> Option<Format> {
+    match out.extension().and_then(|e| e.to_str()) {
+        Some("csv") => Some(Format::Csv),
+        Some("parquet") | Some("pq") => Some(Format::Parquet),
+        _ => None,
+    }
+}
+
 fn format_of(args: &Args) -> anyhow::Result<Format> {
     if let Some(f) = &args.format {
         return f.parse().map_err(input);
     }
-    match args.out.extension().and_then(|e| e.to_str()) {
-        Some("csv") => Ok(Format::Csv),
-        Some("parquet") | Some("pq") => Ok(Format::Parquet),
-        _ => Err(input(format!(
+    format_from_extension(&args.out).ok_or_else(|| {
+        input(format!(
             "cannot tell the format of {}; name it .parquet or .csv, or pass --format",
             args.out.display()
-        ))),
-    }
+        ))
+    })
 }
 
 /// Runs `sim`, streaming its samples to `out`.

@@ -7,7 +7,7 @@ use landshark_dynamics::stop::{plan_stop, StopPlan};
 use landshark_dynamics::{Partition, Shape};
 use landshark_store::Format;
 
-use super::simulate::{write_trajectory, UNITS};
+use super::simulate::{format_from_extension, write_trajectory, UNITS};
 use super::{base_metadata, read_spec};
 
 /// Run a simulate spec and stop the robot the way the paper's section 3.4
@@ -57,10 +57,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut metadata = base_metadata("stop", &text);
     metadata.push(("landshark.model".into(), sim.model.to_string()));
     metadata.push(("landshark.units".into(), UNITS.into()));
-    let format = |p: &PathBuf| match p.extension().and_then(|e| e.to_str()) {
-        Some("csv") => Format::Csv,
-        _ => Format::Parquet,
-    };
+    // Parquet unless the name says .csv.
+    let format = |p: &PathBuf| format_from_extension(p).unwrap_or(Format::Parquet);
     match plan {
         StopPlan::Stops { event, halted } => {
             let s = event.sample;
