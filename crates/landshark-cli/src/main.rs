@@ -29,6 +29,9 @@ mod exit;
   landshark sweep sweeps/fig2.toml                       # Fig. 2, measured, into results/fig2/
   landshark sweep sweeps/fig2.toml --out DIR --shard 3/8 # one job of a job array
   landshark merge DIR                                    # when all 8 shards are done
+  landshark plan sweeps/fig2.toml --shards 8             # cells, cost estimate, shard shares
+  landshark slurm sweeps/fig2.toml --tasks 8 --out DIR   # job array + merge job on Slurm
+  landshark status DIR                                   # complete / running / missing shards
   landshark reproduce                                    # Table 1, Figs. 3-4 -> results/paper/
   landshark stop SPEC.toml --json                        # halt the joint where rho returns to zero
 
@@ -46,6 +49,9 @@ enum Command {
     Regions(commands::regions::Args),
     Sweep(commands::sweep::Args),
     Merge(commands::sweep::MergeArgs),
+    Plan(commands::plan::Args),
+    Slurm(commands::slurm::Args),
+    Status(commands::status::Args),
     Reproduce(commands::reproduce::Args),
     Stop(commands::stop::Args),
 }
@@ -57,6 +63,12 @@ fn main() -> ExitCode {
         Command::Regions(a) => commands::regions::run(a),
         Command::Sweep(a) => commands::sweep::run(a),
         Command::Merge(a) => commands::sweep::merge(a),
+        Command::Plan(a) => commands::plan::run(a),
+        Command::Slurm(a) => commands::slurm::run(a),
+        Command::Status(a) => match commands::status::run(a) {
+            Ok(code) => return code,
+            Err(e) => Err(e),
+        },
         Command::Reproduce(a) => commands::reproduce::run(a),
         Command::Stop(a) => commands::stop::run(a),
     };

@@ -118,7 +118,7 @@ pub fn final_metadata(spec: &SweepSpec, grid: &Grid, table: &str) -> Vec<(String
     ]
 }
 
-fn chunk_path(dir: &Path, table: &str, k: usize) -> PathBuf {
+pub(crate) fn chunk_path(dir: &Path, table: &str, k: usize) -> PathBuf {
     dir.join(CHUNKS_DIR).join(format!("{table}-{k:06}.parquet"))
 }
 
@@ -131,7 +131,7 @@ pub fn shard_paths(dir: &Path, shard: Shard) -> (PathBuf, PathBuf) {
     )
 }
 
-fn has_hash(path: &Path, hash: &str) -> bool {
+pub(crate) fn has_hash(path: &Path, hash: &str) -> bool {
     read_metadata(path).is_ok_and(|m| m.get(HASH_KEY).map(String::as_str) == Some(hash))
 }
 

@@ -167,6 +167,14 @@ impl Shard {
         (self.index * total / self.count)..((self.index + 1) * total / self.count)
     }
 
+    /// The cells of this shard, a contiguous range of the sweep's cells.
+    pub fn cells(&self, grid: &Grid) -> std::ops::Range<usize> {
+        let chunks = self.chunks(grid.chunks());
+        let points = grid.points();
+        let at = |k: usize| (k * grid.points_per_chunk).min(points) * grid.gaits.len();
+        at(chunks.start)..at(chunks.end)
+    }
+
     /// File stem of this shard's outputs.
     pub fn stem(&self) -> String {
         format!("shard-{:04}-of-{:04}", self.index, self.count)

@@ -18,7 +18,9 @@ pub mod engine;
 mod error;
 pub mod grid;
 pub mod merge;
+pub mod plan;
 pub mod spec;
+pub mod status;
 pub mod tables;
 
 pub use engine::{run, Outcome, Progress, RunOptions};

@@ -1,8 +1,11 @@
 //! One module per subcommand.
 
+pub mod plan;
 pub mod regions;
 pub mod reproduce;
 pub mod simulate;
+pub mod slurm;
+pub mod status;
 pub mod stop;
 pub mod sweep;
 

@@ -38,8 +38,10 @@ pub struct Args {
     /// Output directory (default: [output] dir of the spec).
     #[arg(long, short)]
     out: Option<PathBuf>,
-    /// Compute only slice I of N (I from 0 to N-1), into DIR/shards/.
-    #[arg(long, value_name = "I/N")]
+    /// Compute only slice I of N (I from 0 to N-1), into DIR/shards/;
+    /// `auto`: the slice of this Slurm job-array task (SLURM_ARRAY_TASK_ID
+    /// of SLURM_ARRAY_TASK_COUNT, checked against DIR/slurm/plan.json).
+    #[arg(long, value_name = "I/N|auto")]
     shard: Option<String>,
     /// Finish an interrupted sweep, keeping the chunks it saved.
     #[arg(long)]
@@ -101,7 +103,7 @@ impl Progress for Bar {
     }
 }
 
-fn sweep_error(e: SweepError) -> anyhow::Error {
+pub fn sweep_error(e: SweepError) -> anyhow::Error {
     if e.is_input_error() {
         input(e.to_string())
     } else {
@@ -225,7 +227,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (None, Some(d)) => PathBuf::from(d),
         (None, None) => return Err(input("give --out DIR or [output] dir in the spec")),
     };
-    let shard = match &args.shard {
+    let shard = match args.shard.as_deref() {
+        Some("auto") => {
+            let recorded = super::slurm::RecordedPlan::read(&dir)?.map(|p| p.tasks);
+            super::slurm::auto_shard(&|k| std::env::var(k).ok(), recorded).map_err(input)?
+        }
         Some(s) => s.parse::<Shard>().map_err(input)?,
         None => Shard::WHOLE,
     };

@@ -1,0 +1,342 @@
+//! `landshark status`: how far a sweep in DIR is, and `--resubmit-missing`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+use landshark_sweep::status::{dir_status, shard_counts, DirStatus, FinalState, ShardState};
+use landshark_sweep::{Grid, SweepSpec};
+use serde_json::json;
+
+use super::slurm::{
+    array_list, on_path, print_submitted, shell_quote, submit, JobOptions, Layout, RecordedPlan,
+    ARRAY_SCRIPT, RESUBMIT_ENV,
+};
+use super::sweep::sweep_error;
+use crate::exit::input;
+
+/// Exit status of `status` when the sweep is not complete yet.
+pub const NOT_COMPLETE: u8 = 3;
+
+/// Show what is done and what is missing in a sweep's output directory.
+///
+/// Lists the shards that are complete, running (or pending) in Slurm,
+/// in progress (chunks saved; running or interrupted) and missing; the
+/// failed cells with the first reasons; and whether DIR/cells.parquet and
+/// DIR/map.parquet exist and match DIR/sweep.toml. For a `landshark slurm`
+/// run the missing shards are also given as an --array= list, and squeue
+/// is asked about the recorded jobs.
+///
+/// Exit status: 0 when the sweep is complete (final files match the spec),
+/// 3 when it is not complete yet, 2 when DIR holds no sweep.
+#[derive(clap::Args)]
+#[command(verbatim_doc_comment)]
+pub struct Args {
+    /// The sweep's output directory.
+    dir: PathBuf,
+    /// Machine-readable output.
+    #[arg(long)]
+    json: bool,
+}
+
+/// True when DIR has shard files or saved chunks: work a new split would lose.
+pub fn has_shards(dir: &Path) -> bool {
+    !shard_counts(dir).is_empty()
+        || std::fs::read_dir(dir.join(landshark_sweep::engine::CHUNKS_DIR))
+            .is_ok_and(|mut d| d.next().is_some())
+}
+
+/// Array task id -> Slurm state (PENDING, RUNNING, ...) of the recorded
+/// array jobs that squeue still knows; empty without squeue.
+fn queued_tasks(plan: Option<&RecordedPlan>) -> BTreeMap<usize, String> {
+    let mut out = BTreeMap::new();
+    let Some(plan) = plan else { return out };
+    if plan.array_jobs.is_empty() || !on_path("squeue") {
+        return out;
+    }
+    let Ok(o) = Command::new("squeue")
+        .args(["-h", "-r", "-o", "%i %T", "-j", &plan.array_jobs.join(",")])
+        .output()
+    else {
+        return out;
+    };
+    for line in String::from_utf8_lossy(&o.stdout).lines() {
+        let mut it = line.split_whitespace();
+        let (Some(id), Some(state)) = (it.next(), it.next()) else {
+            continue;
+        };
+        // "123_4" is task 4 of array job 123.
+        let Some(task) = id.split_once('_').and_then(|(_, t)| t.parse().ok()) else {
+            continue;
+        };
+        if !matches!(
+            state,
+            "COMPLETED"
+                | "CANCELLED"
+                | "FAILED"
+                | "TIMEOUT"
+                | "PREEMPTED"
+                | "NODE_FAIL"
+                | "OUT_OF_MEMORY"
+                | "BOOT_FAIL"
+                | "DEADLINE"
+        ) {
+            out.insert(task, state.to_string());
+        }
+    }
+    out
+}
+
+/// The status of DIR, with the plan recorded there (if any) deciding the split.
+pub fn read(dir: &Path) -> anyhow::Result<(DirStatus, Option<RecordedPlan>)> {
+    let plan = RecordedPlan::read(dir)?;
+    let status = dir_status(dir, plan.as_ref().map(|p| p.tasks)).map_err(sweep_error)?;
+    Ok((status, plan))
+}
+
+fn state_name(s: &ShardState, queued: Option<&String>) -> String {
+    match (s, queued) {
+        (ShardState::Complete { .. }, _) => "complete".into(),
+        (_, Some(q)) => q.to_lowercase(),
+        (ShardState::InProgress { .. }, None) => "in_progress".into(),
+        (ShardState::Missing, None) => "missing".into(),
+        (ShardState::Invalid(_), None) => "invalid".into(),
+    }
+}
+
+pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    let (st, plan) = read(&args.dir)?;
+    let queued = queued_tasks(plan.as_ref());
+    let mut groups: BTreeMap<String, Vec<usize>> = BTreeMap::new();
+    for (shard, state) in &st.shards {
+        groups
+            .entry(state_name(state, queued.get(&shard.index)))
+            .or_default()
+            .push(shard.index);
+    }
+    // Missing = nothing will produce it without a new submission.
+    let missing: Vec<usize> = st
+        .incomplete()
+        .into_iter()
+        .filter(|i| !queued.contains_key(i))
+        .collect();
+    let dir = args.dir.display().to_string();
+    if args.json {
+        let finals = match &st.finals {
+            FinalState::Absent => json!({"present": false, "matches_spec": false}),
+            FinalState::Matches { .. } => json!({"present": true, "matches_spec": true}),
+            FinalState::Mismatch(r) => json!({"present": true, "matches_spec": false, "reason": r}),
+        };
+        let v = json!({
+            "dir": dir,
+            "name": st.spec.name,
+            "spec_sha256": st.spec.hash(),
+            "complete": st.complete(),
+            "shards": st.count,
+            "slurm": plan.as_ref().map(|p| json!({"array_jobs": p.array_jobs, "merge_jobs": p.merge_jobs})),
+            "by_state": groups,
+            "missing": missing,
+            "missing_array": (!missing.is_empty()).then(|| array_list(&missing)),
+            "invalid": st.shards.iter().filter_map(|(s, x)| match x {
+                ShardState::Invalid(r) => Some(json!({"shard": s.index, "reason": r})),
+                _ => None,
+            }).collect::<Vec<_>>(),
+            "failed_cells": st.failed_cells,
+            "first_failures": st.first_failures.iter().map(|f| json!({"cell": f.cell, "reason": f.reason})).collect::<Vec<_>>(),
+            "final_files": finals,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        print_text(&st, plan.as_ref(), &groups, &missing, &dir);
+    }
+    Ok(if st.complete() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(NOT_COMPLETE)
+    })
+}
+
+fn print_text(
+    st: &DirStatus,
+    plan: Option<&RecordedPlan>,
+    groups: &BTreeMap<String, Vec<usize>>,
+    missing: &[usize],
+    dir: &str,
+) {
+    let grid = Grid::new(&st.spec);
+    println!(
+        "sweep {} in {dir}: {} cells, {}",
+        st.spec.name,
+        grid.cells(),
+        if st.count == 1 {
+            "unsharded".to_string()
+        } else {
+            format!("{} shards", st.count)
+        }
+    );
+    if st.count > 1 {
+        for (name, ids) in groups {
+            println!("  {name}: {} ({})", ids.len(), array_list(ids));
+        }
+        for (s, x) in &st.shards {
+            match x {
+                ShardState::Invalid(r) => println!("  shard {} cannot be trusted: {r}", s.index),
+                ShardState::InProgress {
+                    saved_chunks,
+                    chunks,
+                } => {
+                    println!(
+                        "  shard {}: {saved_chunks} of {chunks} chunks saved",
+                        s.index
+                    )
+                }
+                _ => {}
+            }
+        }
+    } else if let Some((
+        _,
+        ShardState::InProgress {
+            saved_chunks,
+            chunks,
+        },
+    )) = st.shards.first()
+    {
+        println!("  in progress: {saved_chunks} of {chunks} chunks saved; finish with `landshark sweep SPEC --out {dir} --resume`");
+    }
+    if st.failed_cells > 0 {
+        println!("  failed cells: {} so far; first:", st.failed_cells);
+        for f in &st.first_failures {
+            println!("    cell {}: {}", f.cell, f.reason);
+        }
+    } else {
+        println!("  failed cells: 0");
+    }
+    match &st.finals {
+        FinalState::Absent => println!("  final files: not written yet"),
+        FinalState::Matches { .. } => {
+            println!("  final files: {dir}/cells.parquet and map.parquet, match the spec")
+        }
+        FinalState::Mismatch(r) => {
+            println!("  final files: present but do NOT match the spec: {r}")
+        }
+    }
+    if st.complete() {
+        println!("complete");
+        return;
+    }
+    if st.count > 1 && st.incomplete().is_empty() {
+        println!(
+            "all {} shards are done: run `landshark merge {dir}`",
+            st.count
+        );
+    } else if !missing.is_empty() {
+        println!(
+            "missing shards: {}",
+            missing
+                .iter()
+                .map(|i| i.to_string())
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+        if let Some(p) = plan {
+            println!(
+                "  as a job array: --array={}\n  resubmit them (and a new merge) with: landshark slurm {dir}/sweep.toml --tasks {} --out {dir} --resubmit-missing",
+                array_list(missing),
+                p.tasks
+            );
+        } else if st.count > 1 {
+            println!("  run `landshark sweep {dir}/sweep.toml --out {dir} --shard I/{} --resume` for each", st.count);
+        }
+    }
+    println!("not complete");
+}
+
+/// `landshark slurm SPEC --tasks N --resubmit-missing`.
+pub fn resubmit_missing(
+    spec: &SweepSpec,
+    layout: &Layout,
+    _opts: &JobOptions,
+    tasks: usize,
+    plan: Option<RecordedPlan>,
+    dry_run: bool,
+) -> anyhow::Result<()> {
+    let dir = &layout.dir;
+    let Some(mut plan) = plan else {
+        return Err(input(format!(
+            "--resubmit-missing: {} has no recorded Slurm plan ({}); submit the sweep first with `landshark slurm SPEC --tasks {tasks} --out {}`",
+            dir.display(),
+            RecordedPlan::path(dir).display(),
+            dir.display()
+        )));
+    };
+    if plan.spec_sha256 != spec.hash() {
+        return Err(input(format!(
+            "--resubmit-missing: the plan in {} was made for another spec; give the spec in {}/sweep.toml",
+            RecordedPlan::path(dir).display(),
+            dir.display()
+        )));
+    }
+    let st = dir_status(dir, Some(plan.tasks)).map_err(sweep_error)?;
+    if st.complete() {
+        return Err(input(format!(
+            "--resubmit-missing: the sweep in {} is complete (cells.parquet and map.parquet match the spec); nothing to resubmit. \
+             To compute it again, use another --out DIR",
+            dir.display()
+        )));
+    }
+    let queued = queued_tasks(Some(&plan));
+    let missing: Vec<usize> = st
+        .incomplete()
+        .into_iter()
+        .filter(|i| !queued.contains_key(i))
+        .collect();
+    let array = layout.slurm_dir().join(ARRAY_SCRIPT);
+    if missing.is_empty() && queued.is_empty() {
+        return Err(input(format!(
+            "--resubmit-missing: all {} shards of {} are done, only the merge is missing; run `landshark merge {}` \
+             (or `sbatch {}`)",
+            plan.tasks,
+            dir.display(),
+            dir.display(),
+            layout.slurm_dir().join(super::slurm::MERGE_SCRIPT).display()
+        )));
+    }
+    if missing.is_empty() {
+        return Err(input(format!(
+            "--resubmit-missing: no shard is missing; tasks {} are still queued or running in Slurm. Wait for them (`landshark status {}`)",
+            array_list(&queued.keys().copied().collect::<Vec<_>>()),
+            dir.display()
+        )));
+    }
+    let list = array_list(&missing);
+    let array_args = vec![
+        format!("--array={list}"),
+        format!("--export=ALL,{RESUBMIT_ENV}=1"),
+        array.to_string_lossy().into_owned(),
+    ];
+    // The new merge also waits for tasks of earlier arrays still running.
+    let still: Vec<String> = plan
+        .array_jobs
+        .iter()
+        .filter(|_| !queued.is_empty())
+        .cloned()
+        .collect();
+    if dry_run {
+        println!(
+            "dry run: would resubmit shards {list} of {}:\n  sbatch --parsable {}",
+            plan.tasks,
+            array_args
+                .iter()
+                .map(|a| shell_quote(a))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+        return Ok(());
+    }
+    let (array_id, merge_id) = submit(layout, &array_args, &still)?;
+    plan.array_jobs.push(array_id.clone());
+    plan.merge_jobs.push(merge_id.clone());
+    plan.write(dir)?;
+    print_submitted(layout, &array_id, &merge_id, &list);
+    Ok(())
+}

@@ -1,0 +1,393 @@
+//! `plan`, `slurm`, `status` and `--shard auto` as a user runs them. The
+//! job-array scripts are run here by bash with the environment Slurm gives
+//! a task, so that the whole path is exercised without a cluster (CI also
+//! runs it on a real one: .ci/slurm-test.sh).
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn landshark(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_landshark"))
+        .args(args)
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .env_remove("SLURM_ARRAY_TASK_COUNT")
+        .output()
+        .expect("run landshark")
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "status {:?}\nstdout:\n{}\nstderr:\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// 4 x 3 points x 2 gaits = 24 cells, chunks of 2 points.
+const SPEC: &str = r#"
+name = "cluster-test"
+model = "full"
+chunk_cells = 4
+max_steps = 5000
+[grid]
+mass_ratio = { logspace = [0.3, 3.0, 4] }
+length_ratio = { values = [0.5, 1.0, 2.0] }
+[gait]
+amplitude = [0.2, 1.0]
+omega = [2.0]
+cycles = 1
+"#;
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+/// Runs a `landshark slurm` script as Slurm would run task `task` of `count`.
+fn run_task(script: &Path, task: Option<(usize, usize)>) -> Output {
+    let mut c = Command::new("bash");
+    c.arg(script)
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .env_remove("SLURM_ARRAY_TASK_COUNT")
+        .env("SLURM_CPUS_PER_TASK", "1");
+    if let Some((i, n)) = task {
+        c.env("SLURM_ARRAY_TASK_ID", i.to_string())
+            .env("SLURM_ARRAY_TASK_COUNT", n.to_string())
+            .env("SLURM_ARRAY_TASK_MIN", "0")
+            .env("SLURM_ARRAY_TASK_MAX", (n - 1).to_string())
+            .env("SLURM_ARRAY_JOB_ID", "77");
+    }
+    c.output().unwrap()
+}
+
+fn json(o: &Output) -> serde_json::Value {
+    serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}: {}", text(o)))
+}
+
+#[test]
+fn plan_counts_splits_and_estimates_without_writing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("never");
+    let spec = write(
+        tmp.path(),
+        "s.toml",
+        &format!("{SPEC}[output]\ndir = \"{}\"\n", out.display()),
+    );
+    let o = landshark(&["plan", &spec, "--shards", "5", "--json"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let v = json(&o);
+    assert_eq!(v["cells"], 24);
+    assert_eq!(v["grid_points"], 12);
+    assert_eq!(v["chunks"], 6);
+    assert_eq!(v["estimate"]["is_estimate"], true);
+    assert!(v["estimate"]["seconds_per_cell"].as_f64().unwrap() > 0.0);
+    let shards = v["shards"].as_array().unwrap();
+    assert_eq!(shards.len(), 5);
+    let mut next = 0;
+    for s in shards {
+        assert_eq!(s["first_cell"], next);
+        next += s["cells"].as_u64().unwrap();
+    }
+    assert_eq!(next, 24);
+    assert!(!out.exists(), "plan wrote {}", out.display());
+    let o = landshark(&["plan", &spec, "--shards", "3"]);
+    let t = text(&o);
+    assert!(
+        t.contains("ESTIMATE") && t.contains("24 cells") && t.contains("shard    2"),
+        "{t}"
+    );
+    for bad in ["0", "25"] {
+        let o = landshark(&["plan", &spec, "--shards", bad, "--calibrate", "0"]);
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+        assert!(text(&o).contains("--shards"), "{}", text(&o));
+    }
+}
+
+#[test]
+fn a_job_array_run_by_its_scripts_gives_the_single_machine_bytes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(tmp.path(), "s.toml", SPEC);
+    let (whole, dir) = (tmp.path().join("whole"), tmp.path().join("array"));
+    let o = landshark(&["sweep", &spec, "--out", whole.to_str().unwrap(), "-q"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let d = dir.to_str().unwrap();
+    let o = landshark(&[
+        "slurm",
+        &spec,
+        "--tasks",
+        "4",
+        "--out",
+        d,
+        "--cpus-per-task",
+        "2",
+        "--time",
+        "10:00",
+        "--partition",
+        "debug",
+        "--sbatch-arg=--qos=short",
+        "--dry-run",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let printed = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        printed.contains("nothing submitted") && printed.contains("#SBATCH --array=0-3"),
+        "{printed}"
+    );
+    let array = dir.join("slurm/array.sbatch");
+    let merge = dir.join("slurm/merge.sbatch");
+    let a = std::fs::read_to_string(&array).unwrap();
+    for want in [
+        "#SBATCH --cpus-per-task=2",
+        "#SBATCH --time=10:00",
+        "#SBATCH --partition=debug",
+        "#SBATCH --qos=short",
+        &format!("#SBATCH --output={d}/slurm/logs/array-%A_%a.out"),
+        &format!(
+            "{} sweep {d}/sweep.toml --out {d} --shard auto --resume",
+            env!("CARGO_BIN_EXE_landshark")
+        ),
+    ] {
+        assert!(a.contains(want), "{want} not in\n{a}");
+    }
+    assert!(dir.join("slurm/logs").is_dir() && dir.join("sweep.toml").is_file());
+    // Tasks in any order, as the scheduler pleases; status follows them.
+    for (done, i) in [3, 0, 2, 1].into_iter().enumerate() {
+        let o = landshark(&["status", d, "--json"]);
+        assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+        assert_eq!(json(&o)["missing"].as_array().unwrap().len(), 4 - done);
+        let o = run_task(&array, Some((i, 4)));
+        assert!(o.status.success(), "task {i}: {}", text(&o));
+    }
+    let o = landshark(&["status", d]);
+    assert_eq!(o.status.code(), Some(3));
+    assert!(text(&o).contains("landshark merge"), "{}", text(&o));
+    let o = run_task(&merge, None);
+    assert!(o.status.success(), "{}", text(&o));
+    for f in ["cells.parquet", "map.parquet"] {
+        assert_eq!(
+            std::fs::read(whole.join(f)).unwrap(),
+            std::fs::read(dir.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let o = landshark(&["status", d, "--json"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let v = json(&o);
+    assert_eq!(v["complete"], true);
+    assert_eq!(v["final_files"]["matches_spec"], true);
+    // Nothing to resubmit on a complete sweep, and it stays complete.
+    let o = landshark(&[
+        "slurm",
+        &spec,
+        "--tasks",
+        "4",
+        "--out",
+        d,
+        "--resubmit-missing",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("complete") && text(&o).contains("nothing to resubmit"),
+        "{}",
+        text(&o)
+    );
+    assert_eq!(
+        std::fs::read(whole.join("cells.parquet")).unwrap(),
+        std::fs::read(dir.join("cells.parquet")).unwrap()
+    );
+}
+
+#[test]
+fn missing_shards_are_named_and_resubmitted_alone() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(tmp.path(), "s.toml", SPEC);
+    let dir = tmp.path().join("array");
+    let d = dir.to_str().unwrap();
+    let o = landshark(&["slurm", &spec, "--tasks", "4", "--out", d, "--dry-run"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let array = dir.join("slurm/array.sbatch");
+    for i in [0, 2] {
+        assert!(run_task(&array, Some((i, 4))).status.success());
+    }
+    let o = landshark(&["status", d, "--json"]);
+    assert_eq!(o.status.code(), Some(3));
+    let v = json(&o);
+    assert_eq!(v["missing"], serde_json::json!([1, 3]));
+    assert_eq!(v["missing_array"], "1,3");
+    let o = landshark(&["status", d]);
+    assert!(
+        text(&o).contains("--array=1,3") && text(&o).contains("--resubmit-missing"),
+        "{}",
+        text(&o)
+    );
+    let o = landshark(&["merge", d]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o).contains("1/4") && text(&o).contains("3/4"),
+        "{}",
+        text(&o)
+    );
+    // --resubmit-missing --dry-run names just those tasks.
+    let o = landshark(&[
+        "slurm",
+        &spec,
+        "--tasks",
+        "4",
+        "--out",
+        d,
+        "--resubmit-missing",
+        "--dry-run",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("--array=1,3") && text(&o).contains("LANDSHARK_RESUBMIT=1"),
+        "{}",
+        text(&o)
+    );
+    // Without sbatch on PATH: a clear error, and nothing computed is lost.
+    let before = std::fs::read(dir.join("shards/shard-0000-of-0004.cells.parquet")).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_landshark"))
+        .args([
+            "slurm",
+            &spec,
+            "--tasks",
+            "4",
+            "--out",
+            d,
+            "--resubmit-missing",
+        ])
+        .env("PATH", "/nonexistent")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("sbatch is not on PATH"), "{}", text(&o));
+    assert_eq!(
+        before,
+        std::fs::read(dir.join("shards/shard-0000-of-0004.cells.parquet")).unwrap()
+    );
+    // A resubmitted task of a partial array takes its count from the plan.
+    let mut c = Command::new("bash");
+    let o = c
+        .arg(&array)
+        .env("SLURM_ARRAY_TASK_ID", "3")
+        .env("SLURM_ARRAY_TASK_COUNT", "2")
+        .env("SLURM_ARRAY_TASK_MIN", "1")
+        .env("SLURM_ARRAY_TASK_MAX", "3")
+        .env("LANDSHARK_RESUBMIT", "1")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let o = landshark(&["status", d, "--json"]);
+    assert_eq!(json(&o)["missing"], serde_json::json!([1]));
+    // The same partial array without the resubmission mark is refused.
+    let o = Command::new("bash")
+        .arg(&array)
+        .env("SLURM_ARRAY_TASK_ID", "1")
+        .env("SLURM_ARRAY_TASK_COUNT", "2")
+        .env("SLURM_ARRAY_TASK_MIN", "1")
+        .env("SLURM_ARRAY_TASK_MAX", "3")
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(text(&o).contains("starts at 1"), "{}", text(&o));
+}
+
+#[test]
+fn bad_cluster_input_is_refused_with_the_fix() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(tmp.path(), "s.toml", SPEC);
+    let d = tmp.path().join("out");
+    let d = d.to_str().unwrap();
+    let refused = |args: &[&str], want: &[&str]| {
+        let o = landshark(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
+        for w in want {
+            assert!(text(&o).contains(w), "{args:?}: {w:?} not in {}", text(&o));
+        }
+    };
+    refused(
+        &["slurm", &spec, "--tasks", "0", "--out", d, "--dry-run"],
+        &["--tasks 0", "at least 1"],
+    );
+    refused(
+        &["slurm", &spec, "--tasks", "25", "--out", d, "--dry-run"],
+        &["only 24 cells", "at most 24"],
+    );
+    refused(
+        &[
+            "slurm",
+            &spec,
+            "--tasks",
+            "2",
+            "--out",
+            d,
+            "--time",
+            "2h",
+            "--dry-run",
+        ],
+        &["--time"],
+    );
+    // An unwritable DIR (under a file: even root cannot create it).
+    let file = write(tmp.path(), "plain", "x");
+    refused(
+        &[
+            "slurm",
+            &spec,
+            "--tasks",
+            "2",
+            "--out",
+            &format!("{file}/sub"),
+            "--dry-run",
+        ],
+        &["cannot create", "give --out a directory you can write"],
+    );
+    // --shard auto outside a job array.
+    refused(
+        &["sweep", &spec, "--out", d, "--shard", "auto"],
+        &["SLURM_ARRAY_TASK_ID", "--shard I/N"],
+    );
+    // A spec that differs from the one in DIR; what DIR holds is kept.
+    let o = landshark(&["slurm", &spec, "--tasks", "2", "--out", d, "--dry-run"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = landshark(&["sweep", &spec, "--out", d, "--shard", "0/2", "-q"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let shard = Path::new(d).join("shards/shard-0000-of-0002.cells.parquet");
+    let before = std::fs::read(&shard).unwrap();
+    let other = write(
+        tmp.path(),
+        "o.toml",
+        &SPEC.replace("cycles = 1", "cycles = 2"),
+    );
+    refused(
+        &["slurm", &other, "--tasks", "2", "--out", d, "--dry-run"],
+        &["another sweep spec", "another --out"],
+    );
+    // Another split of a directory that has shards.
+    refused(
+        &["slurm", &spec, "--tasks", "3", "--out", d, "--dry-run"],
+        &["2-task split", "--tasks 2"],
+    );
+    // An array that disagrees with the recorded plan.
+    let o = Command::new("bash")
+        .arg(Path::new(d).join("slurm/array.sbatch"))
+        .env("SLURM_ARRAY_TASK_ID", "0")
+        .env("SLURM_ARRAY_TASK_COUNT", "3")
+        .env("SLURM_ARRAY_TASK_MIN", "0")
+        .env("SLURM_ARRAY_TASK_MAX", "2")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("plan recorded") && text(&o).contains("--array=0-1"),
+        "{}",
+        text(&o)
+    );
+    assert_eq!(std::fs::read(&shard).unwrap(), before);
+    // Not a sweep directory at all.
+    refused(
+        &["status", tmp.path().to_str().unwrap()],
+        &["holds no sweep"],
+    );
+}

@@ -1,0 +1,295 @@
+//! What a sweep will cost before it runs: its size, how it splits into
+//! shards, and an estimate of time and output size calibrated on a few
+//! of its own cells.
+//!
+//! The estimate is only that: cells near folding or with many cycles take
+//! longer than others, so a sample of a few cells can be off by a factor.
+//! The sample is spread over the grid and cycles through the gaits so that
+//! it sees both cheap and expensive cells.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use landshark_store::TableWriter;
+
+use crate::cell::{simulate_cell, CellResult};
+use crate::classify::classify_point;
+use crate::engine::final_metadata;
+use crate::grid::{Grid, Shard};
+use crate::spec::SweepSpec;
+use crate::tables::{cell_columns, map_columns, CELL_FIELDS, MAP_FIELDS};
+use crate::SweepError;
+
+/// Largest calibration sample.
+pub const MAX_CALIBRATION_CELLS: usize = 10_000;
+/// Calibration stops after this long (having simulated at least one cell):
+/// planning must stay a matter of seconds even when cells are slow.
+pub const CALIBRATION_BUDGET_SECONDS: f64 = 3.0;
+
+/// One shard's part of the sweep.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ShardShare {
+    pub shard: Shard,
+    /// Cells it writes.
+    pub cells: std::ops::Range<usize>,
+}
+
+/// How a sweep splits into `count` shards. Refuses a count of zero or
+/// above the number of cells (some shard would be empty).
+pub fn shares(grid: &Grid, count: usize) -> Result<Vec<ShardShare>, SweepError> {
+    let cells = grid.cells();
+    if count == 0 {
+        return Err(SweepError::State(
+            "0 shards: give at least 1 (one per job-array task)".into(),
+        ));
+    }
+    if count > cells {
+        return Err(SweepError::State(format!(
+            "{count} shards for a sweep of {cells} cells: some shards would have nothing to do; give at most {cells}"
+        )));
+    }
+    Ok((0..count)
+        .map(|index| {
+            let shard = Shard { index, count };
+            ShardShare {
+                shard,
+                cells: shard.cells(grid),
+            }
+        })
+        .collect())
+}
+
+/// The calibration sample: `n` cells spread evenly over the grid points,
+/// cycling through the gaits.
+pub fn calibration_cells(grid: &Grid, n: usize) -> Vec<usize> {
+    let (points, gaits) = (grid.points(), grid.gaits.len());
+    let n = n.min(grid.cells());
+    let mut cells: Vec<usize> = (0..n)
+        .map(|i| (i * points / n.max(1)) * gaits + i % gaits)
+        .collect();
+    cells.sort_unstable();
+    cells.dedup();
+    cells
+}
+
+/// What the calibration run measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Calibration {
+    /// Cells simulated (one after the other, on one thread).
+    pub cells: usize,
+    /// Of which failed (the integrator gave up).
+    pub failed: usize,
+    /// Wall time of the sample on one thread.
+    pub seconds: f64,
+    /// Parquet bytes per row of `cells.parquet` and `map.parquet`, and the
+    /// size of their footers (schema and metadata), from the sample.
+    pub cell_row_bytes: f64,
+    pub map_row_bytes: f64,
+    pub cells_footer_bytes: u64,
+    pub map_footer_bytes: u64,
+}
+
+impl Calibration {
+    /// Mean seconds per cell on one core.
+    pub fn seconds_per_cell(&self) -> f64 {
+        self.seconds / self.cells.max(1) as f64
+    }
+
+    /// Approximate sizes of `cells.parquet` and `map.parquet` for `grid`.
+    pub fn output_bytes(&self, grid: &Grid) -> (u64, u64) {
+        (
+            self.cells_footer_bytes + (self.cell_row_bytes * grid.cells() as f64) as u64,
+            self.map_footer_bytes + (self.map_row_bytes * grid.points() as f64) as u64,
+        )
+    }
+}
+
+/// The order in which the sample is simulated: any prefix (what fits in
+/// the time budget) is itself spread over the grid.
+fn spread_order(n: usize) -> Vec<usize> {
+    // A stride near n / golden ratio, coprime to n, visits every index once.
+    let mut stride = ((n as f64 * 0.618_034) as usize).max(1);
+    while n > 1 && gcd(stride, n) != 1 {
+        stride += 1;
+    }
+    (0..n).map(|i| i * stride % n.max(1)).collect()
+}
+
+fn gcd(a: usize, b: usize) -> usize {
+    if b == 0 {
+        a
+    } else {
+        gcd(b, a % b)
+    }
+}
+
+/// Simulates up to `n` cells of the sweep (at most
+/// [`MAX_CALIBRATION_CELLS`], and no longer than
+/// [`CALIBRATION_BUDGET_SECONDS`]) on the calling thread, classifies their
+/// grid points, and measures the time and the Parquet size of the
+/// results. Scratch files go to `scratch` (created, then removed).
+pub fn calibrate(
+    spec: &SweepSpec,
+    grid: &Grid,
+    n: usize,
+    scratch: &Path,
+) -> Result<Calibration, SweepError> {
+    let sample = calibration_cells(grid, n.clamp(1, MAX_CALIBRATION_CELLS));
+    let started = Instant::now();
+    let mut results: Vec<CellResult> = Vec::with_capacity(sample.len());
+    for i in spread_order(sample.len()) {
+        results.push(simulate_cell(spec, grid.cell(sample[i])));
+        if started.elapsed().as_secs_f64() > CALIBRATION_BUDGET_SECONDS {
+            break;
+        }
+    }
+    results.sort_by_key(|r| r.params.index);
+    // One map row per sampled point, from the cells sampled there: the
+    // classification (critical amplitude included) is part of the cost.
+    let mut rows = Vec::new();
+    for group in results.chunk_by(|a, b| a.params.point == b.params.point) {
+        rows.push(classify_point(grid, group[0].params.point, group));
+    }
+    let seconds = started.elapsed().as_secs_f64();
+    let failed = results.iter().filter(|r| r.outcome.is_err()).count();
+    fs::create_dir_all(scratch).map_err(|e| SweepError::io(scratch, e))?;
+    let measured = measure_sizes(spec, grid, scratch, &results, &rows);
+    let _ = fs::remove_dir_all(scratch);
+    let (cells_sizes, map_sizes) = measured?;
+    let per_row = |(empty, full): (u64, u64), rows: usize| {
+        full.saturating_sub(empty) as f64 / rows.max(1) as f64
+    };
+    Ok(Calibration {
+        cells: results.len(),
+        failed,
+        seconds,
+        cell_row_bytes: per_row(cells_sizes, results.len()),
+        map_row_bytes: per_row(map_sizes, rows.len()),
+        cells_footer_bytes: cells_sizes.0,
+        map_footer_bytes: map_sizes.0,
+    })
+}
+
+/// Bytes of a table written without rows and with the sample's rows.
+type Sizes = (u64, u64);
+
+/// Sizes of the sample tables written empty and full: the difference is
+/// what the rows take, the empty size is the footer.
+fn measure_sizes(
+    spec: &SweepSpec,
+    grid: &Grid,
+    scratch: &Path,
+    cells: &[CellResult],
+    rows: &[crate::classify::MapRow],
+) -> Result<(Sizes, Sizes), SweepError> {
+    let max_amp = grid
+        .gaits
+        .iter()
+        .map(|g| g.amplitude.abs())
+        .fold(0.0, f64::max);
+    let write = |name: &str,
+                 table: &str,
+                 fields: &[landshark_store::Field],
+                 columns: Option<Vec<landshark_store::Values>>|
+     -> Result<u64, SweepError> {
+        let path: PathBuf = scratch.join(name);
+        let mut w = TableWriter::create(&path, fields, &final_metadata(spec, grid, table), true)?;
+        if let Some(c) = columns {
+            w.write(&c)?;
+        }
+        w.finish()?;
+        let len = fs::metadata(&path)
+            .map_err(|e| SweepError::io(&path, e))?
+            .len();
+        Ok(len)
+    };
+    let cells_sizes = (
+        write("cells-empty.parquet", "cells", &CELL_FIELDS, None)?,
+        write(
+            "cells.parquet",
+            "cells",
+            &CELL_FIELDS,
+            Some(cell_columns(cells)),
+        )?,
+    );
+    let map_sizes = (
+        write("map-empty.parquet", "map", &MAP_FIELDS, None)?,
+        write(
+            "map.parquet",
+            "map",
+            &MAP_FIELDS,
+            Some(map_columns(rows, max_amp)),
+        )?,
+    );
+    Ok((cells_sizes, map_sizes))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid(points: (usize, usize), gaits: usize, chunk_cells: u32) -> Grid {
+        let amps: Vec<String> = (0..gaits)
+            .map(|i| format!("{}", 0.1 + 0.1 * i as f64))
+            .collect();
+        let text = format!(
+            "name = \"t\"\nchunk_cells = {chunk_cells}\n[grid]\nmass_ratio = {{ logspace = [0.2, 5.0, {}] }}\nlength_ratio = {{ logspace = [0.2, 5.0, {}] }}\n[gait]\namplitude = [{}]\nomega = [2.0]\ncycles = 1\n",
+            points.0,
+            points.1,
+            amps.join(", ")
+        );
+        Grid::new(&SweepSpec::parse(&text).unwrap())
+    }
+
+    #[test]
+    fn shares_tile_the_cells_and_refuse_impossible_counts() {
+        let g = grid((5, 4), 3, 6);
+        for n in 1..=g.cells() {
+            let s = shares(&g, n).unwrap();
+            assert_eq!(s.len(), n);
+            let mut next = 0;
+            for share in &s {
+                assert_eq!(share.cells.start, next);
+                next = share.cells.end;
+            }
+            assert_eq!(next, g.cells());
+        }
+        assert!(shares(&g, 0)
+            .unwrap_err()
+            .to_string()
+            .contains("at least 1"));
+        let e = shares(&g, g.cells() + 1).unwrap_err().to_string();
+        assert!(e.contains(&format!("at most {}", g.cells())), "{e}");
+    }
+
+    #[test]
+    fn the_spread_order_visits_every_sample_once() {
+        for n in [1, 2, 7, 12, 100, 1000] {
+            let mut o = spread_order(n);
+            // The first few already span the sample.
+            if n >= 10 {
+                let head: Vec<usize> = o[..4].to_vec();
+                assert!(
+                    head.iter().any(|&i| i < n / 2) && head.iter().any(|&i| i >= n / 2),
+                    "{head:?}"
+                );
+            }
+            o.sort_unstable();
+            assert_eq!(o, (0..n).collect::<Vec<_>>());
+        }
+    }
+
+    #[test]
+    fn the_calibration_sample_spans_the_grid_and_the_gaits() {
+        let g = grid((10, 10), 4, 2048);
+        let s = calibration_cells(&g, 12);
+        assert_eq!(s.len(), 12);
+        let gaits: std::collections::BTreeSet<usize> = s.iter().map(|c| c % 4).collect();
+        assert_eq!(gaits.len(), 4);
+        assert!(s[0] < g.cells() / 10 && *s.last().unwrap() > g.cells() * 8 / 10);
+        assert!(s.iter().all(|&c| c < g.cells()));
+        // Never more cells than the sweep has.
+        assert_eq!(calibration_cells(&grid((1, 1), 2, 10), 50).len(), 2);
+    }
+}

@@ -1,0 +1,314 @@
+//! What an output directory holds: which shards of a sweep are complete,
+//! in progress or missing, how many cells failed and why, and whether the
+//! final files are there and belong to the spec.
+//!
+//! The files are judged by [`read_shard`] and [`read_final`], the only
+//! functions here that look inside them.
+
+use std::path::Path;
+
+use landshark_store::{for_each_row_group, read_footer, ColumnKind, Field, Values};
+
+use crate::engine::{
+    chunk_path, failed_in, has_hash, shard_paths, CELLS_FILE, MAP_FILE, SHARDS_DIR, SPEC_FILE,
+};
+use crate::grid::{Grid, Shard};
+use crate::spec::SweepSpec;
+use crate::SweepError;
+
+/// How many failure reasons a status shows.
+pub const FIRST_FAILURES: usize = 5;
+
+/// The state of one shard (or of the whole sweep, for an unsharded run).
+#[derive(Debug, Clone, PartialEq)]
+pub enum ShardState {
+    /// Its files are there and belong to the spec.
+    Complete { failed_cells: usize },
+    /// Some of its chunks are saved: running, or interrupted.
+    InProgress { saved_chunks: usize, chunks: usize },
+    /// Nothing of it is saved.
+    Missing,
+    /// Files are there but cannot be trusted (the reason says why).
+    Invalid(String),
+}
+
+/// The final `cells.parquet` / `map.parquet`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FinalState {
+    Absent,
+    /// Present and from this spec, with the expected rows.
+    Matches {
+        failed_cells: usize,
+    },
+    /// Present but not the results of this spec (the reason says why).
+    Mismatch(String),
+}
+
+/// A failed cell and the reason it gave.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Failure {
+    pub cell: u64,
+    pub reason: String,
+}
+
+/// What [`dir_status`] found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DirStatus {
+    pub spec: SweepSpec,
+    /// Shards the sweep is split into (1: unsharded).
+    pub count: usize,
+    pub shards: Vec<(Shard, ShardState)>,
+    pub finals: FinalState,
+    /// Failed cells among the complete shards (or the final files).
+    pub failed_cells: usize,
+    pub first_failures: Vec<Failure>,
+}
+
+impl DirStatus {
+    /// The sweep is done: the final files are there and match the spec.
+    pub fn complete(&self) -> bool {
+        matches!(self.finals, FinalState::Matches { .. })
+    }
+
+    /// Shards that are neither complete nor in progress.
+    pub fn missing(&self) -> Vec<usize> {
+        self.shards
+            .iter()
+            .filter(|(_, s)| matches!(s, ShardState::Missing | ShardState::Invalid(_)))
+            .map(|(sh, _)| sh.index)
+            .collect()
+    }
+
+    /// Shards not complete (missing, invalid or in progress).
+    pub fn incomplete(&self) -> Vec<usize> {
+        self.shards
+            .iter()
+            .filter(|(_, s)| !matches!(s, ShardState::Complete { .. }))
+            .map(|(sh, _)| sh.index)
+            .collect()
+    }
+}
+
+/// The shard counts of the shard files in `dir/shards`.
+pub fn shard_counts(dir: &Path) -> std::collections::BTreeSet<usize> {
+    let mut counts = std::collections::BTreeSet::new();
+    if let Ok(entries) = std::fs::read_dir(dir.join(SHARDS_DIR)) {
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if let Some(n) = name
+                .strip_prefix("shard-")
+                .and_then(|r| r.split_once("-of-"))
+                .and_then(|(_, r)| r.split_once('.'))
+                .and_then(|(n, _)| n.parse().ok())
+            {
+                counts.insert(n);
+            }
+        }
+    }
+    counts
+}
+
+/// Reads the state of `dir`: the spec from `dir/sweep.toml`, split into
+/// `count` shards (`None`: as the shard files there say, or unsharded).
+pub fn dir_status(dir: &Path, count: Option<usize>) -> Result<DirStatus, SweepError> {
+    let spec_file = dir.join(SPEC_FILE);
+    let text = std::fs::read_to_string(&spec_file).map_err(|_| {
+        SweepError::State(format!(
+            "{} holds no sweep ({} is missing); give the --out DIR of a `landshark sweep` or `landshark slurm`",
+            dir.display(),
+            spec_file.display()
+        ))
+    })?;
+    let spec = SweepSpec::parse(&text)?;
+    let grid = Grid::new(&spec);
+    let count = match count {
+        Some(n) => n,
+        None => {
+            let counts = shard_counts(dir);
+            match counts.len() {
+                0 => 1,
+                1 => *counts.iter().next().unwrap_or(&1),
+                _ => {
+                    return Err(SweepError::State(format!(
+                        "{} holds shards of different splits (N = {counts:?}); keep the shards of one split only",
+                        dir.join(SHARDS_DIR).display()
+                    )))
+                }
+            }
+        }
+    };
+    let finals = read_final(dir, &spec, &grid);
+    let mut shards = Vec::with_capacity(count);
+    for index in 0..count {
+        let shard = Shard { index, count };
+        let state = if count == 1 {
+            match &finals {
+                FinalState::Matches { failed_cells } => ShardState::Complete {
+                    failed_cells: *failed_cells,
+                },
+                _ => chunk_progress(dir, &spec, &grid, shard),
+            }
+        } else {
+            read_shard(dir, &spec, &grid, shard)
+        };
+        shards.push((shard, state));
+    }
+    // Failures: from the final cells when they are there, else from the
+    // complete shards, in cell order.
+    let mut failed_cells = 0;
+    let mut first_failures = Vec::new();
+    if let FinalState::Matches { failed_cells: f } = finals {
+        failed_cells = f;
+        if f > 0 {
+            first_failures = failures(&dir.join(CELLS_FILE), FIRST_FAILURES)?;
+        }
+    } else if count > 1 {
+        for (shard, state) in &shards {
+            if let ShardState::Complete { failed_cells: f } = state {
+                failed_cells += f;
+                if *f > 0 && first_failures.len() < FIRST_FAILURES {
+                    let more = failures(
+                        &shard_paths(dir, *shard).0,
+                        FIRST_FAILURES - first_failures.len(),
+                    )?;
+                    first_failures.extend(more);
+                }
+            }
+        }
+    }
+    Ok(DirStatus {
+        spec,
+        count,
+        shards,
+        finals,
+        failed_cells,
+        first_failures,
+    })
+}
+
+/// Judges the final files of `dir` against the spec.
+pub fn read_final(dir: &Path, spec: &SweepSpec, grid: &Grid) -> FinalState {
+    let (cells, map) = (dir.join(CELLS_FILE), dir.join(MAP_FILE));
+    if !cells.exists() && !map.exists() {
+        return FinalState::Absent;
+    }
+    let hash = spec.hash();
+    for (path, rows) in [(&cells, grid.cells()), (&map, grid.points())] {
+        match read_footer(path) {
+            Err(e) => return FinalState::Mismatch(format!("{}: {e}", path.display())),
+            Ok((md, n)) => {
+                if md.get("landshark.spec_sha256") != Some(&hash) {
+                    return FinalState::Mismatch(format!(
+                        "{} was made from another spec than {}",
+                        path.display(),
+                        dir.join(SPEC_FILE).display()
+                    ));
+                }
+                if n != rows {
+                    return FinalState::Mismatch(format!(
+                        "{} has {n} rows, {rows} expected",
+                        path.display()
+                    ));
+                }
+            }
+        }
+    }
+    match failed_cells_in(&map) {
+        Ok(failed_cells) => FinalState::Matches { failed_cells },
+        Err(e) => FinalState::Mismatch(e.to_string()),
+    }
+}
+
+/// Judges the files of one shard.
+pub fn read_shard(dir: &Path, spec: &SweepSpec, grid: &Grid, shard: Shard) -> ShardState {
+    let (cells, map) = shard_paths(dir, shard);
+    if !cells.exists() && !map.exists() {
+        return chunk_progress(dir, spec, grid, shard);
+    }
+    let hash = spec.hash();
+    let expected = shard.cells(grid).len();
+    for path in [&cells, &map] {
+        if !path.exists() {
+            return ShardState::Invalid(format!("{} is missing", path.display()));
+        }
+        if !has_hash(path, &hash) {
+            return ShardState::Invalid(format!(
+                "{} is unreadable or from another spec",
+                path.display()
+            ));
+        }
+    }
+    match read_footer(&cells) {
+        Ok((_, rows)) if rows == expected => match failed_in(&cells) {
+            Ok(failed_cells) => ShardState::Complete { failed_cells },
+            Err(e) => ShardState::Invalid(e.to_string()),
+        },
+        Ok((_, rows)) => ShardState::Invalid(format!(
+            "{} has {rows} cells, {expected} expected",
+            cells.display()
+        )),
+        Err(e) => ShardState::Invalid(e.to_string()),
+    }
+}
+
+/// A shard without its files: how many of its chunks are saved.
+fn chunk_progress(dir: &Path, spec: &SweepSpec, grid: &Grid, shard: Shard) -> ShardState {
+    let hash = spec.hash();
+    let range = shard.chunks(grid.chunks());
+    let chunks = range.len();
+    let saved_chunks = range
+        .filter(|&k| {
+            has_hash(&chunk_path(dir, "map", k), &hash)
+                && has_hash(&chunk_path(dir, "cells", k), &hash)
+        })
+        .count();
+    if saved_chunks == 0 {
+        ShardState::Missing
+    } else {
+        ShardState::InProgress {
+            saved_chunks,
+            chunks,
+        }
+    }
+}
+
+/// Failed cells of a final sweep: the sum of the map's `cells_failed`
+/// (one row per grid point, so much less to read than the cells).
+fn failed_cells_in(map: &Path) -> Result<usize, SweepError> {
+    let fields = [Field::new("cells_failed", ColumnKind::I64)];
+    let mut failed = 0;
+    for_each_row_group(map, &fields, |t| {
+        if let Some(Values::I64(v)) = t.column("cells_failed") {
+            failed += v.iter().sum::<i64>() as usize;
+        }
+        Ok(())
+    })?;
+    Ok(failed)
+}
+
+/// The first `n` failed cells of a cells file, with their reasons.
+fn failures(cells: &Path, n: usize) -> Result<Vec<Failure>, SweepError> {
+    let fields = [
+        Field::new("cell", ColumnKind::I64),
+        Field::new("status", ColumnKind::Str),
+    ];
+    let mut out = Vec::new();
+    for_each_row_group(cells, &fields, |t| {
+        if out.len() >= n {
+            return Ok(());
+        }
+        if let (Some(Values::I64(c)), Some(Values::Str(s))) = (t.column("cell"), t.column("status"))
+        {
+            for (cell, reason) in c.iter().zip(s) {
+                if reason != "ok" && out.len() < n {
+                    out.push(Failure {
+                        cell: *cell as u64,
+                        reason: reason.clone(),
+                    });
+                }
+            }
+        }
+        Ok(())
+    })?;
+    Ok(out)
+}
