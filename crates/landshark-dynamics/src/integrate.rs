@@ -68,7 +68,7 @@ impl Scales {
 /// Error-control settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tolerance<const N: usize> {
-    /// Relative tolerance, honoured down to 1e-13.
+    /// Relative tolerance, within [`RTOL_RANGE`].
     pub rtol: f64,
     /// Absolute tolerance per state component.
     pub atol: [f64; N],
@@ -76,11 +76,18 @@ pub struct Tolerance<const N: usize> {
     pub max_steps: usize,
 }
 
-/// Checks a relative tolerance.
+/// The relative tolerances the integrator honours, the one range every spec
+/// accepts (the simulate spec, the sweep spec and [`Tolerance::for_model`]).
+/// The lower end keeps the tolerance a few hundred units of f64 roundoff
+/// (2.2e-16) away, where DOP853's error estimate is still meaningful.
+pub const RTOL_RANGE: (f64, f64) = (1e-13, 1e-2);
+
+/// Checks a relative tolerance against [`RTOL_RANGE`].
 pub fn check_rtol(rtol: f64) -> Result<f64, SimError> {
-    if !rtol.is_finite() || !(1e-14..=1e-2).contains(&rtol) {
+    let (lo, hi) = RTOL_RANGE;
+    if !rtol.is_finite() || !(lo..=hi).contains(&rtol) {
         return Err(SimError::Tolerance(format!(
-            "rtol = {rtol} is outside [1e-14, 1e-2]; use e.g. 1e-8 for sweeps, 1e-10 for reference runs"
+            "rtol = {rtol} is outside [{lo:e}, {hi:e}]; use e.g. 1e-8 for sweeps, 1e-10 for reference runs"
         )));
     }
     Ok(rtol)

@@ -1,15 +1,25 @@
 //! # landshark-spec
 //!
-//! The `simulate` spec (robot, gait, sim, initial) as TOML: parsing with
-//! unknown keys rejected, and validation into a
-//! [`landshark_dynamics::Simulation`]. Every error names the table and key
-//! (or the line and column) and says what to do.
+//! Every landshark spec, as TOML: the [`simulate`] spec (robot, gait, sim,
+//! initial), validated into a [`landshark_dynamics::Simulation`], and the
+//! [`sweep`] spec (grid, gait family, tolerances), validated into a
+//! [`SweepSpec`]. Unknown keys are rejected; every error names the table and
+//! key (or the line and column) and says what to do. Both accept the one
+//! tolerance range of the integrator,
+//! [`landshark_dynamics::integrate::RTOL_RANGE`].
 
 mod error;
-mod simulate;
+pub mod simulate;
+pub mod sweep;
 
 pub use error::SpecError;
 pub use simulate::{parse_simulation, SimulateSpec};
+pub use sweep::SweepSpec;
+
+/// The model both spec formats use when `model` is not given.
+pub(crate) fn default_model() -> String {
+    landshark_dynamics::ModelKind::Full.to_string()
+}
 
 /// Parses TOML into `T`, turning the parser's error into a [`SpecError`]
 /// that carries the line and column.

@@ -32,7 +32,7 @@ use landshark_dynamics::{
     Gait, GaitError, Initial, ModelKind, ParamError, Robot, Segment, Shape, SimError, Simulation,
 };
 
-use crate::{from_toml, SpecError};
+use crate::{default_model, from_toml, SpecError};
 
 /// Default relative tolerance of `simulate`: reference quality.
 pub const DEFAULT_RTOL: f64 = 1e-10;
@@ -72,10 +72,6 @@ pub struct SimSpec {
     pub model: String,
     pub output_dt: Option<f64>,
     pub rtol: Option<f64>,
-}
-
-fn default_model() -> String {
-    "full".into()
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]

@@ -1,6 +1,7 @@
 //! # landshark-sweep
 //!
-//! Sweeps of the Land-shark's parameter space: a TOML [`spec`] names a grid
+//! Sweeps of the Land-shark's parameter space: a TOML [`spec`] (defined in
+//! `landshark-spec`) names a grid
 //! of (M2/M1, L2/L1) points and a family of sinusoidal gaits; every grid
 //! point x gait is a *cell*, simulated by [`cell`]; the cells of a grid point
 //! are aggregated by [`classify`] into one row of the map (the empirical
@@ -18,8 +19,10 @@ pub mod engine;
 mod error;
 pub mod grid;
 pub mod merge;
-pub mod spec;
 pub mod tables;
+
+/// The sweep spec, defined with every other spec in `landshark-spec`.
+pub use landshark_spec::sweep as spec;
 
 pub use engine::{run, Outcome, Progress, RunOptions};
 pub use error::SweepError;

@@ -29,8 +29,10 @@ use std::f64::consts::FRAC_PI_2;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
+use landshark_dynamics::integrate::check_rtol;
 use landshark_dynamics::ModelKind;
-use landshark_spec::{from_toml, SpecError};
+
+use crate::{default_model, from_toml, SpecError};
 
 /// Default relative tolerance of sweeps.
 pub const DEFAULT_RTOL: f64 = 1e-8;
@@ -55,10 +57,6 @@ struct RawSpec {
     grid: RawGrid,
     gait: RawFamily,
     output: Option<RawOutput>,
-}
-
-fn default_model() -> String {
-    "full".into()
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
@@ -298,13 +296,8 @@ impl SweepSpec {
             return Err(invalid("name", "give the sweep a name"));
         }
         let model: ModelKind = raw.model.parse().map_err(|m: String| invalid("model", m))?;
-        let rtol = raw.rtol.unwrap_or(DEFAULT_RTOL);
-        if !(rtol.is_finite() && (1e-13..=1e-3).contains(&rtol)) {
-            return Err(invalid(
-                "rtol",
-                format!("{rtol} is outside [1e-13, 1e-3]; 1e-8 is the default"),
-            ));
-        }
+        let rtol = check_rtol(raw.rtol.unwrap_or(DEFAULT_RTOL))
+            .map_err(|e| invalid("rtol", e.to_string()))?;
         let samples_per_cycle = raw.samples_per_cycle.unwrap_or(DEFAULT_SAMPLES_PER_CYCLE);
         if !(8..=1_000_000).contains(&samples_per_cycle) {
             return Err(invalid(
