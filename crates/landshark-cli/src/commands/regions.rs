@@ -41,6 +41,34 @@ fn describe(r: Region) -> &'static str {
     }
 }
 
+/// The Lambda and MTI-angle lines, saying once why there is no MTI angle
+/// when there is none.
+fn lambda_and_mti(p: &Partition) -> Vec<String> {
+    let Some(l) = p.lambda() else {
+        // M1 = M2: G(phi) = (L2^2 - L1^2) M1 has no phi in it, so its sign
+        // (that of L2 - L1) holds for every phi and there is nothing to cross.
+        let sign = match p.sign_at(0.0) {
+            0 => "rho_dot = 0 for every phi, as L2 = L1",
+            1 => "rho_dot > 0 for every phi, as L2 > L1",
+            _ => "rho_dot < 0 for every phi, as L2 < L1",
+        };
+        return vec![format!(
+            "Lambda undefined (M1 = M2), so no MTI angle: {sign}"
+        )];
+    };
+    let mti = match p.mti_angle() {
+        Some(phi) => format!(
+            "MTI angle phi* = {phi:.12} rad ({:.4} deg): rho_dot changes sign where cos 2phi crosses Lambda",
+            phi.to_degrees()
+        ),
+        None => format!(
+            "MTI angle: none (|Lambda| = {:.6} >= 1, so cos 2phi never crosses Lambda and rho_dot keeps its sign)",
+            l.abs()
+        ),
+    };
+    vec![format!("Lambda = {l:.12}"), mti]
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     for (flag, v) in [
         ("--mass-ratio", args.mass_ratio),
@@ -72,18 +100,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return Ok(());
     }
     println!("M2/M1 = {}, L2/L1 = {}", args.mass_ratio, args.length_ratio);
-    match lambda {
-        Some(l) => println!("Lambda = {l:.12}"),
-        None => println!("Lambda undefined (M1 = M2: the sign of rho_dot does not depend on phi)"),
+    for line in lambda_and_mti(&p) {
+        println!("{line}");
     }
     println!("region: {} ({})", region.label(), describe(region));
-    match mti {
-        Some(phi) => println!(
-            "MTI angle phi* = {phi:.12} rad ({:.4} deg): rho_dot changes sign where cos 2phi crosses Lambda",
-            phi.to_degrees()
-        ),
-        None => println!("MTI angle: none (|Lambda| >= 1, rho_dot keeps its sign)"),
-    }
     match a_star {
         Some(a) => println!(
             "critical amplitude a* = {a:.12} rad: phi = a sin(wt) with a < a* {} rho over a cycle, a > a* {} it",
