@@ -1,16 +1,15 @@
 //! `landshark sweep` and `landshark merge`: parameter sweeps on all cores.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use landshark_plot::{MapAnnotation, MapPoint, RegionMap};
 use landshark_sweep::engine::PLOT_FILES;
 use landshark_sweep::tables::raster_map;
-use landshark_sweep::{Outcome, Progress, RunOptions, Shard, SweepError, SweepSpec};
+use landshark_sweep::{Outcome, RunOptions, Shard, SweepError, SweepSpec};
 
+use super::progress::Bar;
 use super::read_spec;
 use crate::exit::input;
 
@@ -64,41 +63,6 @@ pub struct Args {
 pub struct MergeArgs {
     /// The sweep's output directory.
     dir: PathBuf,
-}
-
-/// Progress on stderr; hidden when quiet or when stderr is not a terminal.
-struct Bar(ProgressBar);
-
-impl Bar {
-    fn new(quiet: bool) -> Self {
-        let target = if quiet || !std::io::stderr().is_terminal() {
-            ProgressDrawTarget::hidden()
-        } else {
-            ProgressDrawTarget::stderr()
-        };
-        let bar = ProgressBar::with_draw_target(None, target);
-        bar.set_style(
-            ProgressStyle::with_template(
-                "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} cells  {per_sec}  ETA {eta}",
-            )
-            .expect("valid template"),
-        );
-        Bar(bar)
-    }
-}
-
-impl Progress for Bar {
-    fn start(&self, total: u64, done: u64) {
-        self.0.set_length(total);
-        self.0.set_position(done);
-        self.0.reset_eta();
-    }
-    fn advance(&self, cells: u64) {
-        self.0.inc(cells);
-    }
-    fn finish(&self) {
-        self.0.finish_and_clear();
-    }
 }
 
 fn sweep_error(e: SweepError) -> anyhow::Error {
