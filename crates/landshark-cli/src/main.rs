@@ -2,7 +2,7 @@
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 
 mod commands;
 mod exit;
@@ -31,6 +31,8 @@ mod exit;
   landshark merge DIR                                    # when all 8 shards are done
   landshark reproduce                                    # Table 1, Figs. 3-4 -> results/paper/
   landshark stop SPEC.toml --json                        # halt the joint where rho returns to zero
+  landshark completions bash > ~/.local/share/bash-completion/completions/landshark
+  landshark man | man -l -                               # this help as a manual page
 
 Exit status: 0 on success, 2 when the input is at fault (spec, arguments, an
 existing output), 1 when the computation or the file system failed."
@@ -48,6 +50,8 @@ enum Command {
     Merge(commands::sweep::MergeArgs),
     Reproduce(commands::reproduce::Args),
     Stop(commands::stop::Args),
+    Completions(commands::completions::Args),
+    Man(commands::man::Args),
 }
 
 fn main() -> ExitCode {
@@ -59,6 +63,8 @@ fn main() -> ExitCode {
         Command::Merge(a) => commands::sweep::merge(a),
         Command::Reproduce(a) => commands::reproduce::run(a),
         Command::Stop(a) => commands::stop::run(a),
+        Command::Completions(a) => commands::completions::run(a, Cli::command()),
+        Command::Man(a) => commands::man::run(a, Cli::command()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,5 +1,8 @@
 //! One module per subcommand.
 
+pub mod completions;
+pub mod man;
+mod progress;
 pub mod regions;
 pub mod reproduce;
 pub mod simulate;

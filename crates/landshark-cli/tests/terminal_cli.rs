@@ -1,0 +1,169 @@
+//! The terminal: shell completions and manual pages, as a user installs
+//! them, and the MTI wording of `regions` at M1 = M2.
+
+use std::process::{Command, Output};
+
+fn landshark(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_landshark"))
+        .args(args)
+        .output()
+        .expect("run landshark")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+const COMMANDS: [&str; 8] = [
+    "simulate",
+    "regions",
+    "sweep",
+    "merge",
+    "reproduce",
+    "stop",
+    "completions",
+    "man",
+];
+
+#[test]
+fn completions_for_every_shell_name_every_command() {
+    for shell in ["bash", "zsh", "fish", "elvish", "powershell"] {
+        let o = landshark(&["completions", shell]);
+        assert!(
+            o.status.success(),
+            "{shell}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let text = stdout(&o);
+        for c in COMMANDS {
+            assert!(text.contains(c), "{shell} script lacks {c}");
+        }
+        // Long flags, without the dashes (fish writes `-l mass-ratio`).
+        for flag in ["mass-ratio", "shard", "resume"] {
+            assert!(text.contains(flag), "{shell} script lacks {flag}");
+        }
+    }
+    let o = landshark(&["completions", "tcsh"]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "an unknown shell is a usage error"
+    );
+}
+
+/// The bash script, sourced in a real bash, completes commands and flags.
+#[test]
+fn bash_completion_completes() {
+    if Command::new("bash").arg("--version").output().is_err() {
+        eprintln!("no bash on this machine: skipped");
+        return;
+    }
+    let script = stdout(&landshark(&["completions", "bash"]));
+    let complete = |words: &str, cword: usize| {
+        let prog = format!(
+            "{script}\nCOMP_WORDS=({words}); COMP_CWORD={cword}; \
+             _landshark landshark \"${{COMP_WORDS[$COMP_CWORD]}}\" \"${{COMP_WORDS[$COMP_CWORD-1]}}\"; \
+             printf '%s\\n' \"${{COMPREPLY[@]}}\""
+        );
+        let o = Command::new("bash").arg("-c").arg(prog).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        stdout(&o)
+    };
+    let words: Vec<String> = complete("landshark sw", 1)
+        .lines()
+        .map(String::from)
+        .collect();
+    assert_eq!(words, ["sweep"]);
+    let flags = complete("landshark sweep --re", 2);
+    assert!(flags.lines().any(|l| l == "--resume"), "{flags}");
+    let shells = complete("landshark completions f", 2);
+    assert_eq!(shells.trim(), "fish");
+}
+
+#[test]
+fn man_page_on_stdout_and_one_page_per_command() {
+    let o = landshark(&["man"]);
+    assert!(o.status.success());
+    let page = stdout(&o);
+    assert!(page.contains(".TH landshark 1"), "{page}");
+    for c in COMMANDS {
+        assert!(
+            page.contains(&format!("landshark\\-{c}")),
+            "landshark(1) does not list {c}"
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let o = landshark(&["man", "--dir", dir.path().to_str().unwrap()]);
+    assert!(o.status.success());
+    let mut names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    let mut want: Vec<String> = COMMANDS
+        .iter()
+        .map(|c| format!("landshark-{c}.1"))
+        .collect();
+    want.push("landshark.1".into());
+    want.sort();
+    assert_eq!(
+        names, want,
+        "one page per command and nothing else (no temporaries)"
+    );
+    // Each page documents its own command's options.
+    let sweep = std::fs::read_to_string(dir.path().join("landshark-sweep.1")).unwrap();
+    assert!(sweep.contains(".TH landshark\\-sweep 1") || sweep.contains(".TH landshark-sweep 1"));
+    for flag in ["resume", "shard", "threads"] {
+        assert!(sweep.contains(flag), "landshark-sweep(1) lacks --{flag}");
+    }
+    let regions = std::fs::read_to_string(dir.path().join("landshark-regions.1")).unwrap();
+    assert!(regions.contains("mass\\-ratio") && !regions.contains("resume"));
+    // The stdout page is the file's.
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("landshark.1")).unwrap(),
+        page
+    );
+    // A file where the directory should be: an input error, said plainly.
+    let file = dir.path().join("landshark.1");
+    let o = landshark(&["man", "--dir", file.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("give a directory"));
+}
+
+/// At M1 = M2 Lambda is undefined; regions says so once, with the reason
+/// there is no MTI angle, and the reason matches the region.
+#[test]
+fn regions_explains_once_why_there_is_no_mti_angle() {
+    for (ell, sign, region) in [
+        ("1", "rho_dot = 0 for every phi, as L2 = L1", "neutral"),
+        ("0.5", "rho_dot < 0 for every phi, as L2 < L1", "decreasing"),
+        ("2", "rho_dot > 0 for every phi, as L2 > L1", "increasing"),
+    ] {
+        let o = landshark(&["regions", "--mass-ratio", "1", "--length-ratio", ell]);
+        assert!(o.status.success());
+        let text = stdout(&o);
+        assert_eq!(text.matches("MTI").count(), 1, "{text}");
+        assert_eq!(text.matches("Lambda").count(), 1, "{text}");
+        assert!(
+            text.contains(&format!(
+                "Lambda undefined (M1 = M2), so no MTI angle: {sign}"
+            )),
+            "{text}"
+        );
+        assert!(!text.contains(">= 1"), "{text}");
+        assert!(text.contains(&format!("region: {region}")), "{text}");
+    }
+    // |Lambda| >= 1: the MTI line gives the value that rules the angle out.
+    let text = stdout(&landshark(&[
+        "regions",
+        "--mass-ratio",
+        "2",
+        "--length-ratio",
+        "2",
+    ]));
+    assert_eq!(text.matches("MTI").count(), 1, "{text}");
+    assert!(
+        text.contains("Lambda = -") && text.contains("never crosses Lambda"),
+        "{text}"
+    );
+}
