@@ -46,7 +46,7 @@ def derive(M1, M2, L1, L2, J1, J2):
     P = (n.T * mu)[0]
     # Reconstruction: the constraints and the momentum definition (linear in xi).
     sol = sp.solve(list(A * xi + B * phd) + [P - p], [xx, xy, xt], dict=True)[0]
-    # Euler-Poincare: mu_dot = ad*_xi mu - a^T lambda; n annihilates a^T lambda.
+    # Euler-Poincare: mu_dot = ad*_xi mu - a^T multipliers; n annihilates a^T multipliers.
     adstar = sp.Matrix([xt * mu[1], -xt * mu[0], xy * mu[0] - xx * mu[1]])
     pdot = sp.expand(((sp.diff(n, ph) * phd).T * mu + n.T * adstar)[0].subs(sol))
     s2 = sp.sin(2 * ph)

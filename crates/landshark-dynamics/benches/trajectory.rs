@@ -13,7 +13,7 @@ use differential_equations::solout::DefaultSolout;
 
 use landshark_dynamics::integrate::{integrate, Dynamics, NoObserver, Scales, Tolerance};
 use landshark_dynamics::simulate::Probe;
-use landshark_dynamics::{FullModel, Gait, Initial, ReducedModel, Robot, Shape};
+use landshark_dynamics::{FullModel, Gait, Initial, ReducedModel, Robot, Waveform};
 
 const T_END: f64 = std::f64::consts::TAU;
 
@@ -29,19 +29,19 @@ fn setup<const N: usize, P: Probe<N>>(
 /// The full model as a differential-equations ODE.
 struct Peer<'a> {
     model: &'a FullModel,
-    shape: Shape,
+    waveform: Waveform,
 }
 
 impl ODE<f64, [f64; 6]> for Peer<'_> {
     fn diff(&self, t: f64, y: &[f64; 6], dydt: &mut [f64; 6]) {
-        *dydt = self.model.rhs(y, &self.shape.eval(t));
+        *dydt = self.model.rhs(y, &self.waveform.eval(t));
     }
 }
 
 fn bench(c: &mut Criterion) {
     let robot = Robot::paper(2.1, 0.5).unwrap();
-    let shape = Shape::sine(0.46, 2.0);
-    let gait = Gait::single(shape).unwrap();
+    let waveform = Waveform::sine(0.46, 2.0);
+    let gait = Gait::single(waveform).unwrap();
     let full = FullModel::new(&robot);
     let reduced = ReducedModel::new(&robot);
     let mut g = c.benchmark_group("two-cycle trajectory, rtol 1e-8");
@@ -63,7 +63,7 @@ fn bench(c: &mut Criterion) {
     });
     let peer = Peer {
         model: &full,
-        shape,
+        waveform,
     };
     let atol = Dynamics::absolute_tolerance(&full, 1e-8, &Scales::new(&robot, &gait));
     g.bench_function("differential-equations DOP853, same full model", |b| {

@@ -21,7 +21,7 @@ fn main() {
                 let robot = Robot::paper(mu, ell).unwrap();
                 let sim = Simulation {
                     robot,
-                    gait: Gait::single(Shape::sine(amp, 2.0)).unwrap(),
+                    gait: Gait::single(Waveform::sine(amp, 2.0)).unwrap(),
                     t_end: 3.0 * std::f64::consts::PI,
                     model: ModelKind::Full,
                     output_dt: 0.01,

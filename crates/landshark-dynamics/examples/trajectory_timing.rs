@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use landshark_dynamics::integrate::{integrate, Dynamics, NoObserver, Scales, Tolerance};
 use landshark_dynamics::simulate::Probe;
-use landshark_dynamics::{FullModel, Gait, Initial, ReducedModel, Robot, Shape};
+use landshark_dynamics::{FullModel, Gait, Initial, ReducedModel, Robot, Waveform};
 
 const ROBOTS: [(f64, f64); 4] = [(2.0, 2.0), (1.0, 0.5), (2.1, 0.5), (0.48, 2.0)];
 
@@ -38,7 +38,7 @@ fn time_one<const N: usize, P: Probe<N> + Dynamics<N>>(
 
 fn main() {
     let json = std::env::args().any(|a| a == "--json");
-    let gait = Gait::single(Shape::sine(0.46, 2.0)).unwrap();
+    let gait = Gait::single(Waveform::sine(0.46, 2.0)).unwrap();
     let (mut full_t, mut red_t) = (Vec::new(), Vec::new());
     let mut finals = Vec::new();
     for (mu, ell) in ROBOTS {

@@ -2,10 +2,10 @@
 //! constraints and their Lagrange multipliers (eqs. 8-14).
 //!
 //! With the sign convention of eq. 13 the constraint forces are
-//! `-omega(q)^T lambda`. The joint is a kinematic input, so at each instant
-//! the unknowns are `(x_ddot, y_ddot, theta_ddot, lambda1, lambda2)` and the
+//! `-omega(q)^T multipliers`. The joint is a kinematic input, so at each instant
+//! the unknowns are `(x_ddot, y_ddot, theta_ddot, multiplier1, multiplier2)` and the
 //! joint torque `tau_phi` follows from the `phi` row. The mass matrix is
-//! `diag(m0, m0, K(phi))` (see [`crate::lagrangian`]), so the 5x5 saddle
+//! `diag(m0, m0, S(phi))` (see [`crate::lagrangian`]), so the 5x5 saddle
 //! system is solved through its 2x2 Schur complement `S = W G^-1 W^T`.
 //!
 //! Because the translational parts of the constraint rows are unit vectors
@@ -43,8 +43,8 @@ pub struct FullModel {
 pub struct FullSolution {
     /// `(x_ddot, y_ddot, theta_ddot)`.
     pub qdd: [f64; 3],
-    /// The Lagrange multipliers `(lambda1, lambda2)` of eq. 13.
-    pub lambda: [f64; 2],
+    /// The Lagrange multipliers `(multiplier1, multiplier2)` of eq. 13.
+    pub multipliers: [f64; 2],
     /// The joint torque `tau_phi` that realises the prescribed `phi_ddot`.
     pub tau: f64,
 }
@@ -54,10 +54,10 @@ pub struct FullSolution {
 pub struct JointTerms {
     pub joint: JointState,
     pub trig: PhiTrig,
-    k12: f64,
-    k22: f64,
-    dk11: f64,
-    dk22: f64,
+    s12: f64,
+    s22: f64,
+    ds11: f64,
+    ds22: f64,
     inv_k11: f64,
     /// The `theta` and `phi` columns of the constraint rows.
     w_theta: [f64; 2],
@@ -96,25 +96,25 @@ impl FullModel {
         let red = self.constraints.reduced_at(&trig);
         // The shape columns of the constraint rows (eq. 12).
         let (w02, w12) = (red.a[0][2], red.a[1][2]);
-        // S = W G^-1 W^T scaled by m k11, so that one division gives both
-        // 1/k11 and S^-1.
-        let (m, k11, c2) = (self.inertia.m, k.k11, trig.c2);
-        let a00 = k11 + m * w02 * w02;
-        let a11 = k11 + m * w12 * w12;
-        let a01 = c2 * k11 + m * w02 * w12;
+        // S = W G^-1 W^T scaled by m s11, so that one division gives both
+        // 1/s11 and S^-1.
+        let (m, s11, c2) = (self.inertia.m, k.s11, trig.c2);
+        let a00 = s11 + m * w02 * w02;
+        let a11 = s11 + m * w12 * w12;
+        let a01 = c2 * s11 + m * w02 * w12;
         let det = a00 * a11 - a01 * a01;
-        let r = 1.0 / (k11 * det);
-        // S^-1 = m k11 adj(A) / det(A).
-        let q = m * k11 * k11 * r;
+        let r = 1.0 / (s11 * det);
+        // S^-1 = m s11 adj(A) / det(A).
+        let q = m * s11 * s11 * r;
         let c = &self.constraints;
         let s2pd = 2.0 * trig.s2 * joint.phi_dot;
         JointTerms {
             joint: *joint,
             trig,
-            k12: k.k12,
-            k22: k.k22,
-            dk11: k.dk11,
-            dk22: k.dk22,
+            s12: k.s12,
+            s22: k.s22,
+            ds11: k.ds11,
+            ds22: k.ds22,
             inv_k11: r * det,
             w_theta: [w02, w12],
             w_phi: red.b,
@@ -147,25 +147,25 @@ impl FullModel {
         let rdq0 = -(thd - pd) * (ca * xd + sa * yd) + j.k1 * (thd + pd);
         let rdq1 = -(thd + pd) * (cb * xd + sb * yd) - j.k2 * thd + j.k2 * pd;
         // Group rows of eq. 13 without constraint forces: G qdd = h, h = (0, 0, h2).
-        let h2 = -j.k12 * pdd - j.dk11 * pd * thd;
+        let h2 = -j.s12 * pdd - j.ds11 * pd * thd;
         let y2 = h2 * j.inv_k11;
         // Differentiated constraints: W qdd + w_phi phi_ddot + omega_dot q_dot = 0.
         let r0 = j.w_theta[0] * y2 + j.w_phi[0] * pdd + rdq0;
         let r1 = j.w_theta[1] * y2 + j.w_phi[1] * pdd + rdq1;
         let l0 = j.s_inv[0][0] * r0 + j.s_inv[0][1] * r1;
         let l1 = j.s_inv[1][0] * r0 + j.s_inv[1][1] * r1;
-        // qdd = G^-1 (h - W^T lambda), W's translational rows being (-sin, cos).
+        // qdd = G^-1 (h - W^T multipliers), W's translational rows being (-sin, cos).
         let qdd = [
             (sa * l0 + sb * l1) * self.inv_m,
             -(ca * l0 + cb * l1) * self.inv_m,
             (h2 - j.w_theta[0] * l0 - j.w_theta[1] * l1) * j.inv_k11,
         ];
-        let tau = j.k12 * qdd[2] + j.k22 * pdd + 0.5 * j.dk22 * pd * pd - 0.5 * j.dk11 * thd * thd
+        let tau = j.s12 * qdd[2] + j.s22 * pdd + 0.5 * j.ds22 * pd * pd - 0.5 * j.ds11 * thd * thd
             + l0 * j.w_phi[0]
             + l1 * j.w_phi[1];
         FullSolution {
             qdd,
-            lambda: [l0, l1],
+            multipliers: [l0, l1],
             tau,
         }
     }
@@ -191,8 +191,8 @@ impl FullModel {
         let j = self.joint_terms(after);
         let Headings { sa, ca, sb, cb } = Self::headings(&j, state[2]);
         let (xd, yd, thd) = (state[3], state[4], state[5]);
-        // The joint impulse enters the theta row through K12.
-        let kick = j.k12 * (after.phi_dot - before.phi_dot);
+        // The joint impulse enters the theta row through S12.
+        let kick = j.s12 * (after.phi_dot - before.phi_dot);
         let wk = kick * j.inv_k11;
         let r0 = -sa * xd + ca * yd + j.w_theta[0] * thd - j.w_theta[0] * wk
             + j.w_phi[0] * after.phi_dot;
@@ -296,10 +296,12 @@ mod tests {
         // Generalised momentum rows, against finite differences of dL/dq_dot.
         let k = model.inertia.shape(j.phi);
         let m = model.inertia.m;
-        let force = |i: usize| -(rows.rows[0][i] * sol.lambda[0] + rows.rows[1][i] * sol.lambda[1]);
+        let force = |i: usize| {
+            -(rows.rows[0][i] * sol.multipliers[0] + rows.rows[1][i] * sol.multipliers[1])
+        };
         assert!((m * sol.qdd[0] - force(0)).abs() < 1e-12);
         assert!((m * sol.qdd[1] - force(1)).abs() < 1e-12);
-        let th_row = k.k11 * sol.qdd[2] + k.k12 * j.phi_ddot + k.dk11 * j.phi_dot * st[5];
+        let th_row = k.s11 * sol.qdd[2] + k.s12 * j.phi_ddot + k.ds11 * j.phi_dot * st[5];
         assert!((th_row - force(2)).abs() < 1e-12);
     }
 

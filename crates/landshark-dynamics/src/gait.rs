@@ -6,8 +6,8 @@
 //! a switch; `phi_dot` may jump, which the full model answers with impulsive
 //! constraint forces.
 //!
-//! New shapes are added as variants of [`Shape`]; everything downstream only
-//! calls [`Shape::eval`] and [`Shape::max_abs_phi`].
+//! New waveforms are added as variants of [`Waveform`]; everything downstream only
+//! calls [`Waveform::eval`] and [`Waveform::max_abs_phi`].
 
 use std::f64::consts::FRAC_PI_2;
 
@@ -29,9 +29,9 @@ pub struct JointState {
     pub phi_ddot: f64,
 }
 
-/// The shape of one gait segment.
+/// The waveform of one gait segment.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Shape {
+pub enum Waveform {
     /// `phi(t) = offset + amplitude sin(omega t + phase)`, `t` global time.
     Sinusoid {
         offset: f64,
@@ -43,10 +43,10 @@ pub enum Shape {
     Hold { phi: f64 },
 }
 
-impl Shape {
+impl Waveform {
     /// A zero-offset, zero-phase sinusoid `amplitude sin(omega t)`.
     pub fn sine(amplitude: f64, omega: f64) -> Self {
-        Shape::Sinusoid {
+        Waveform::Sinusoid {
             offset: 0.0,
             amplitude,
             omega,
@@ -58,7 +58,7 @@ impl Shape {
     #[inline(always)]
     pub fn eval(&self, t: f64) -> JointState {
         match *self {
-            Shape::Sinusoid {
+            Waveform::Sinusoid {
                 offset,
                 amplitude,
                 omega,
@@ -71,7 +71,7 @@ impl Shape {
                     phi_ddot: -amplitude * omega * omega * s,
                 }
             }
-            Shape::Hold { phi } => JointState {
+            Waveform::Hold { phi } => JointState {
                 phi,
                 phi_dot: 0.0,
                 phi_ddot: 0.0,
@@ -82,10 +82,10 @@ impl Shape {
     /// Upper bound of `|phi|` over all time.
     pub fn max_abs_phi(&self) -> f64 {
         match *self {
-            Shape::Sinusoid {
+            Waveform::Sinusoid {
                 offset, amplitude, ..
             } => offset.abs() + amplitude.abs(),
-            Shape::Hold { phi } => phi.abs(),
+            Waveform::Hold { phi } => phi.abs(),
         }
     }
 
@@ -93,17 +93,17 @@ impl Shape {
     /// crosses zero).
     pub fn min_abs_phi(&self) -> f64 {
         match *self {
-            Shape::Sinusoid {
+            Waveform::Sinusoid {
                 offset, amplitude, ..
             } => (offset.abs() - amplitude.abs()).max(0.0),
-            Shape::Hold { phi } => phi.abs(),
+            Waveform::Hold { phi } => phi.abs(),
         }
     }
 
-    /// Period in seconds, if the shape is periodic and moving.
+    /// Period in seconds, if the waveform is periodic and moving.
     pub fn period(&self) -> Option<f64> {
         match *self {
-            Shape::Sinusoid {
+            Waveform::Sinusoid {
                 omega, amplitude, ..
             } if omega > 0.0 && amplitude != 0.0 => Some(std::f64::consts::TAU / omega),
             _ => None,
@@ -123,7 +123,7 @@ impl Shape {
             }
         };
         match *self {
-            Shape::Sinusoid {
+            Waveform::Sinusoid {
                 offset,
                 amplitude,
                 omega,
@@ -140,7 +140,7 @@ impl Shape {
                     });
                 }
             }
-            Shape::Hold { phi } => finite("phi", phi)?,
+            Waveform::Hold { phi } => finite("phi", phi)?,
         }
         let reach = self.max_abs_phi();
         if reach >= FRAC_PI_2 {
@@ -150,11 +150,11 @@ impl Shape {
     }
 }
 
-/// One segment of a schedule: `shape` holds until `until` (exclusive), the
+/// One segment of a schedule: `waveform` holds until `until` (exclusive), the
 /// last segment has no end.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Segment {
-    pub shape: Shape,
+    pub waveform: Waveform,
     pub until: Option<f64>,
 }
 
@@ -175,7 +175,7 @@ impl Gait {
         let mut previous = f64::NEG_INFINITY;
         for (i, seg) in segments.iter().enumerate() {
             let number = i + 1;
-            seg.shape.validate(number)?;
+            seg.waveform.validate(number)?;
             match (i == last, seg.until) {
                 (false, None) => return Err(GaitError::MissingUntil { segment: number }),
                 (true, Some(until)) => {
@@ -206,8 +206,8 @@ impl Gait {
         }
         for (i, pair) in segments.windows(2).enumerate() {
             let t = pair[0].until.expect("checked above");
-            let before = pair[0].shape.eval(t).phi;
-            let after = pair[1].shape.eval(t).phi;
+            let before = pair[0].waveform.eval(t).phi;
+            let after = pair[1].waveform.eval(t).phi;
             if (before - after).abs() > CONTINUITY_TOLERANCE {
                 return Err(GaitError::Discontinuous {
                     t,
@@ -221,9 +221,12 @@ impl Gait {
         Ok(Self { segments })
     }
 
-    /// A single shape for all time.
-    pub fn single(shape: Shape) -> Result<Self, GaitError> {
-        Self::new(vec![Segment { shape, until: None }])
+    /// A single waveform for all time.
+    pub fn single(waveform: Waveform) -> Result<Self, GaitError> {
+        Self::new(vec![Segment {
+            waveform,
+            until: None,
+        }])
     }
 
     pub fn segments(&self) -> &[Segment] {
@@ -255,7 +258,7 @@ impl Gait {
 
     /// The joint state at `t` (right-continuous at switches).
     pub fn eval(&self, t: f64) -> JointState {
-        self.segments[self.segment_index(t)].shape.eval(t)
+        self.segments[self.segment_index(t)].waveform.eval(t)
     }
 
     /// Switch times strictly inside `(t0, t1)`.
@@ -271,7 +274,7 @@ impl Gait {
     pub fn max_abs_phi(&self) -> f64 {
         self.segments
             .iter()
-            .map(|s| s.shape.max_abs_phi())
+            .map(|s| s.waveform.max_abs_phi())
             .fold(0.0, f64::max)
     }
 
@@ -281,19 +284,19 @@ impl Gait {
             .segments
             .iter()
             .map(|s| Segment {
-                shape: match s.shape {
-                    Shape::Sinusoid {
+                waveform: match s.waveform {
+                    Waveform::Sinusoid {
                         offset,
                         amplitude,
                         omega,
                         phase,
-                    } => Shape::Sinusoid {
+                    } => Waveform::Sinusoid {
                         offset: -offset,
                         amplitude: -amplitude,
                         omega,
                         phase,
                     },
-                    Shape::Hold { phi } => Shape::Hold { phi: -phi },
+                    Waveform::Hold { phi } => Waveform::Hold { phi: -phi },
                 },
                 until: s.until,
             })
@@ -305,11 +308,11 @@ impl Gait {
     /// Continuous by construction; `phi_dot` drops to zero at `t_hold`.
     pub fn halted_at(&self, t_hold: f64) -> Self {
         let k = self.segment_index(t_hold);
-        let phi = self.segments[k].shape.eval(t_hold).phi;
+        let phi = self.segments[k].waveform.eval(t_hold).phi;
         let mut segments: Vec<Segment> = self.segments[..=k].to_vec();
         segments[k].until = Some(t_hold);
         segments.push(Segment {
-            shape: Shape::Hold { phi },
+            waveform: Waveform::Hold { phi },
             until: None,
         });
         // A hold at a time that coincides with an earlier switch would leave
@@ -327,11 +330,11 @@ mod tests {
         let ts = 10.0 * std::f64::consts::PI;
         vec![
             Segment {
-                shape: Shape::sine(0.1, 9.2),
+                waveform: Waveform::sine(0.1, 9.2),
                 until: Some(ts),
             },
             Segment {
-                shape: Shape::sine(0.46, 2.0),
+                waveform: Waveform::sine(0.46, 2.0),
                 until: None,
             },
         ]
@@ -354,7 +357,7 @@ mod tests {
 
     #[test]
     fn derivatives_match_finite_differences() {
-        let s = Shape::Sinusoid {
+        let s = Waveform::Sinusoid {
             offset: 0.2,
             amplitude: 0.3,
             omega: 2.5,
@@ -371,7 +374,7 @@ mod tests {
     #[test]
     fn discontinuity_names_segments_and_values() {
         let mut segs = table1_row3();
-        segs[1].shape = Shape::Sinusoid {
+        segs[1].waveform = Waveform::Sinusoid {
             offset: 0.1,
             amplitude: 0.46,
             omega: 2.0,
@@ -395,7 +398,7 @@ mod tests {
 
     #[test]
     fn folding_gaits_are_rejected() {
-        let e = Gait::single(Shape::Sinusoid {
+        let e = Gait::single(Waveform::Sinusoid {
             offset: 0.6,
             amplitude: 1.0,
             omega: 1.0,
@@ -403,7 +406,7 @@ mod tests {
         })
         .unwrap_err();
         assert!(matches!(e, GaitError::Folds { segment: 1, .. }));
-        assert!(Gait::single(Shape::sine(1.57, 1.0)).is_ok());
+        assert!(Gait::single(Waveform::sine(1.57, 1.0)).is_ok());
     }
 
     #[test]

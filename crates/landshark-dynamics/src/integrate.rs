@@ -11,7 +11,7 @@
 
 use crate::dop853::{Attempt, Dop853, Rhs, StepError};
 use crate::error::SimError;
-use crate::gait::{Gait, JointState, Shape};
+use crate::gait::{Gait, JointState, Waveform};
 
 /// A model that can be integrated along a gait.
 pub trait Dynamics<const N: usize>: Sync {
@@ -50,11 +50,11 @@ impl Scales {
         let rate = gait
             .segments()
             .iter()
-            .map(|s| match s.shape {
-                Shape::Sinusoid {
+            .map(|s| match s.waveform {
+                Waveform::Sinusoid {
                     amplitude, omega, ..
                 } => (amplitude * omega).abs(),
-                Shape::Hold { .. } => 0.0,
+                Waveform::Hold { .. } => 0.0,
             })
             .fold(0.0, f64::max);
         Self {
@@ -176,7 +176,7 @@ pub struct Integrated<const N: usize> {
 /// is the auxiliary part.
 struct SegmentRhs<'a, D> {
     model: &'a D,
-    shape: Shape,
+    waveform: Waveform,
 }
 
 impl<const N: usize, D: Dynamics<N>> Rhs<N> for SegmentRhs<'_, D> {
@@ -184,7 +184,7 @@ impl<const N: usize, D: Dynamics<N>> Rhs<N> for SegmentRhs<'_, D> {
 
     #[inline(always)]
     fn aux(&self, t: f64) -> Self::Aux {
-        self.model.joint_terms(&self.shape.eval(t))
+        self.model.joint_terms(&self.waveform.eval(t))
     }
 
     #[inline]
@@ -232,8 +232,8 @@ pub fn integrate<const N: usize, D: Dynamics<N>, O: Observer<N>>(
     }
     loop {
         let seg_end = gait.segment_end(k).min(t_end);
-        let shape = gait.segments()[k].shape;
-        let rhs = SegmentRhs { model, shape };
+        let waveform = gait.segments()[k].waveform;
+        let rhs = SegmentRhs { model, waveform };
         match integrate_segment(&rhs, (t, y), seg_end, tol, k, observer, &mut stats)? {
             SegmentEnd::Reached(yy) => y = yy,
             SegmentEnd::Stopped(ts, yy) => {
@@ -249,8 +249,8 @@ pub fn integrate<const N: usize, D: Dynamics<N>, O: Observer<N>>(
         if t >= t_end {
             break;
         }
-        let before = shape.eval(t);
-        let after = gait.segments()[k + 1].shape.eval(t);
+        let before = waveform.eval(t);
+        let after = gait.segments()[k + 1].waveform.eval(t);
         y = model.on_switch(&y, &before, &after);
         k += 1;
         if let Flow::StopAt(ts) = observer.segment_start(t, &y, k) {

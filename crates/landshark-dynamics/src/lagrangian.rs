@@ -8,8 +8,8 @@
 //! `T = m0/2 |v|^2 + mr/2 |d_dot|^2 + J1/2 alpha_dot^2 + J2/2 beta_dot^2`.
 //!
 //! With `alpha = theta - phi`, `beta = theta + phi` the shape part is a 2x2
-//! inertia `K(phi)` acting on `(theta_dot, phi_dot)`; the mass matrix of the
-//! full model is `diag(m0, m0, K(phi))`.
+//! inertia `S(phi)` acting on `(theta_dot, phi_dot)`; the mass matrix of the
+//! full model is `diag(m0, m0, S(phi))`.
 
 use crate::angles::PhiTrig;
 use crate::params::Robot;
@@ -27,16 +27,16 @@ pub struct Inertia {
     pub i_cross: f64,
 }
 
-/// The shape inertia `K(phi)` on `(theta_dot, phi_dot)` and its derivative.
+/// The shape inertia `S(phi)` on `(theta_dot, phi_dot)` and its derivative.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ShapeInertia {
-    pub k11: f64,
-    pub k12: f64,
-    pub k22: f64,
-    /// `d k11 / d phi` (`d k12 / d phi` is zero).
-    pub dk11: f64,
-    /// `d k22 / d phi`.
-    pub dk22: f64,
+    pub s11: f64,
+    pub s12: f64,
+    pub s22: f64,
+    /// `d s11 / d phi` (`d s12 / d phi` is zero).
+    pub ds11: f64,
+    /// `d s22 / d phi`.
+    pub ds22: f64,
 }
 
 impl Inertia {
@@ -50,7 +50,7 @@ impl Inertia {
         }
     }
 
-    /// `K(phi)`. `alpha_dot = theta_dot - phi_dot`, `beta_dot = theta_dot +
+    /// `S(phi)`. `alpha_dot = theta_dot - phi_dot`, `beta_dot = theta_dot +
     /// phi_dot` turn the `(alpha, beta)` inertia
     /// `[[i_alpha, i_cross c], [i_cross c, i_beta]]` into this.
     #[inline]
@@ -58,18 +58,18 @@ impl Inertia {
         self.shape_at(&PhiTrig::new(phi))
     }
 
-    /// `K(phi)` from precomputed trigonometry.
+    /// `S(phi)` from precomputed trigonometry.
     #[inline]
     pub fn shape_at(&self, a: &PhiTrig) -> ShapeInertia {
         let (s2, c2) = (a.s2, a.c2);
         let cross = self.i_cross * c2;
         let dcross = -2.0 * self.i_cross * s2;
         ShapeInertia {
-            k11: self.i_alpha + self.i_beta + 2.0 * cross,
-            k12: self.i_beta - self.i_alpha,
-            k22: self.i_alpha + self.i_beta - 2.0 * cross,
-            dk11: 2.0 * dcross,
-            dk22: -2.0 * dcross,
+            s11: self.i_alpha + self.i_beta + 2.0 * cross,
+            s12: self.i_beta - self.i_alpha,
+            s22: self.i_alpha + self.i_beta - 2.0 * cross,
+            ds11: 2.0 * dcross,
+            ds22: -2.0 * dcross,
         }
     }
 
@@ -79,7 +79,7 @@ impl Inertia {
     pub fn kinetic_energy(&self, phi: f64, v: [f64; 3], phi_dot: f64) -> f64 {
         let k = self.shape(phi);
         0.5 * self.m * (v[0] * v[0] + v[1] * v[1])
-            + 0.5 * (k.k11 * v[2] * v[2] + 2.0 * k.k12 * v[2] * phi_dot + k.k22 * phi_dot * phi_dot)
+            + 0.5 * (k.s11 * v[2] * v[2] + 2.0 * k.s12 * v[2] * phi_dot + k.s22 * phi_dot * phi_dot)
     }
 }
 
@@ -133,8 +133,8 @@ mod tests {
             inertia.shape(phi + h),
             inertia.shape(phi),
         );
-        assert!(((b.k11 - a.k11) / (2.0 * h) - k.dk11).abs() < 1e-8);
-        assert!(((b.k22 - a.k22) / (2.0 * h) - k.dk22).abs() < 1e-8);
-        assert!((b.k12 - a.k12).abs() < 1e-15);
+        assert!(((b.s11 - a.s11) / (2.0 * h) - k.ds11).abs() < 1e-8);
+        assert!(((b.s22 - a.s22) / (2.0 * h) - k.ds22).abs() < 1e-8);
+        assert!((b.s12 - a.s12).abs() < 1e-15);
     }
 }

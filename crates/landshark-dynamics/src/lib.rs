@@ -45,7 +45,7 @@ pub mod stop;
 
 pub use error::{GaitError, ParamError, SimError};
 pub use full::FullModel;
-pub use gait::{Gait, JointState, Segment, Shape};
+pub use gait::{Gait, JointState, Segment, Waveform};
 pub use params::{RatioOptions, Robot};
 pub use partition::{Partition, Region};
 pub use reduced::ReducedModel;

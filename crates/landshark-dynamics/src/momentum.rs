@@ -18,7 +18,7 @@
 //!   eq. 22 exactly. Hence `rho = sqrt(m0) p~ / (2 sqrt E)` with
 //!   `p~ = n~ . dl/dxi`, which is regular at `phi = 0`.
 //! * `rho_dot = K(phi) phi_dot^2`, with `K` computed here from the
-//!   Euler-Poincare equations `mu_dot = ad*_xi mu - a^T lambda` (the
+//!   Euler-Poincare equations `mu_dot = ad*_xi mu - a^T multipliers` (the
 //!   constraint forces drop out against `n~`). For `J_i = M_i L_i^2` it
 //!   equals eq. 24 as printed ([`Momentum::paper_rho_dot_coefficient`]).
 
@@ -107,7 +107,7 @@ impl Momentum {
     fn body_momentum_at(&self, t: &PhiTrig, xi: [f64; 3], phi_dot: f64) -> [f64; 3] {
         let k = self.inertia.shape_at(t);
         let m = self.inertia.m;
-        [m * xi[0], m * xi[1], k.k11 * xi[2] + k.k12 * phi_dot]
+        [m * xi[0], m * xi[1], k.s11 * xi[2] + k.s12 * phi_dot]
     }
 
     /// `E = n~^T I n~` and `dE/dphi`.
@@ -116,9 +116,9 @@ impl Momentum {
         let k = self.inertia.shape_at(t);
         let m = self.inertia.m;
         let n = nd.n;
-        let e = m * (n[0] * n[0] + n[1] * n[1]) + k.k11 * n[2] * n[2];
-        let de = 2.0 * (m * (n[0] * nd.dn[0] + n[1] * nd.dn[1]) + k.k11 * n[2] * nd.dn[2])
-            + k.dk11 * n[2] * n[2];
+        let e = m * (n[0] * n[0] + n[1] * n[1]) + k.s11 * n[2] * n[2];
+        let de = 2.0 * (m * (n[0] * nd.dn[0] + n[1] * nd.dn[1]) + k.s11 * n[2] * nd.dn[2])
+            + k.ds11 * n[2] * n[2];
         (e, de)
     }
 
@@ -278,11 +278,11 @@ impl Momentum {
         let trig = PhiTrig::new(phi);
         let k = self.inertia.shape_at(&trig);
         let m = self.inertia.m;
-        let mu = [m * xi[0], m * xi[1], k.k11 * xi[2] + k.k12 * phi_dot];
+        let mu = [m * xi[0], m * xi[1], k.s11 * xi[2] + k.s12 * phi_dot];
         let mu_dot = [
             m * xi_dot[0],
             m * xi_dot[1],
-            k.k11 * xi_dot[2] + k.dk11 * phi_dot * xi[2] + k.k12 * phi_ddot,
+            k.s11 * xi_dot[2] + k.ds11 * phi_dot * xi[2] + k.s12 * phi_ddot,
         ];
         let nd = self.null_direction_at(&trig);
         let (e, de) = self.locked_inertia(&trig, &nd);

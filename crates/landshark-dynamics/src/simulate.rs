@@ -92,8 +92,8 @@ pub const SAMPLE_COLUMNS: [&str; 17] = [
     "xi_theta",
     "rho",
     "rho_dot",
-    "lambda1",
-    "lambda2",
+    "multiplier1",
+    "multiplier2",
     "tau",
     "kinetic_energy",
     "joint_x",
@@ -113,7 +113,7 @@ pub struct Sample {
     pub xi: [f64; 3],
     pub rho: f64,
     pub rho_dot: f64,
-    pub lambda: [f64; 2],
+    pub multipliers: [f64; 2],
     pub tau: f64,
     pub kinetic_energy: f64,
     /// Position of the revolute joint (the paper's "linkage point").
@@ -135,8 +135,8 @@ impl Sample {
             self.xi[2],
             self.rho,
             self.rho_dot,
-            self.lambda[0],
-            self.lambda[1],
+            self.multipliers[0],
+            self.multipliers[1],
             self.tau,
             self.kinetic_energy,
             self.joint[0],
@@ -217,7 +217,7 @@ fn sample_from_full(
         xi: se2::body_from_spatial(st[2], v),
         rho,
         rho_dot: rho_dot_override.unwrap_or(rho_dot),
-        lambda: sol.lambda,
+        multipliers: sol.multipliers,
         tau: sol.tau,
         kinetic_energy: full.kinetic_energy(st, joint),
         joint: joint_position(&full.constraints, st[0], st[1], st[2], joint.phi),
@@ -350,7 +350,7 @@ impl<const N: usize, P: Probe<N>, F: FnMut(&Sample)> Observer<N> for Sampler<'_,
         self.segment = segment;
         while self.next < self.grid.len() && self.grid.time(self.next) <= t {
             let tk = self.grid.time(self.next);
-            let joint = self.gait.segments()[segment].shape.eval(tk);
+            let joint = self.gait.segments()[segment].waveform.eval(tk);
             (self.sink)(&self.probe.sample(tk, state, &joint));
             self.next += 1;
         }
@@ -358,13 +358,13 @@ impl<const N: usize, P: Probe<N>, F: FnMut(&Sample)> Observer<N> for Sampler<'_,
     }
 
     fn step(&mut self, step: &mut Step<'_, N>) -> Flow {
-        let shape = self.gait.segments()[step.segment].shape;
+        let waveform = self.gait.segments()[step.segment].waveform;
         // Strictly before the step end: an instant on the end belongs to the
         // next step, segment start, or the final row.
         while self.next < self.grid.len() && self.grid.time(self.next) < step.t {
             let tk = self.grid.time(self.next);
             let y = step.dense.at(tk);
-            (self.sink)(&self.probe.sample(tk, &y, &shape.eval(tk)));
+            (self.sink)(&self.probe.sample(tk, &y, &waveform.eval(tk)));
             self.next += 1;
         }
         Flow::Continue
@@ -431,7 +431,7 @@ impl Simulation {
         let seg = sampler.segment;
         while sampler.next < grid.len() {
             let tk = grid.time(sampler.next);
-            let joint = self.gait.segments()[seg].shape.eval(tk);
+            let joint = self.gait.segments()[seg].waveform.eval(tk);
             (sampler.sink)(&probe.sample(tk, &end.state, &joint));
             sampler.next += 1;
         }

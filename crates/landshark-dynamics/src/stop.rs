@@ -58,7 +58,7 @@ impl<const N: usize, P: Probe<N>> Observer<N> for ZeroReturn<'_, P> {
     fn segment_start(&mut self, t: f64, state: &[f64; N], segment: usize) -> Flow {
         let rho = self
             .probe
-            .rho(state, &self.gait.segments()[segment].shape.eval(t));
+            .rho(state, &self.gait.segments()[segment].waveform.eval(t));
         if self.sign.is_none() && rho.abs() > self.eps {
             self.sign = Some(rho.signum());
         }
@@ -67,18 +67,18 @@ impl<const N: usize, P: Probe<N>> Observer<N> for ZeroReturn<'_, P> {
     }
 
     fn step(&mut self, step: &mut Step<'_, N>) -> Flow {
-        let shape = self.gait.segments()[step.segment].shape;
+        let waveform = self.gait.segments()[step.segment].waveform;
         let (t0, t1) = (step.t_prev, step.t);
         for i in 1..=PROBES_PER_STEP {
             let t = t0 + (t1 - t0) * i as f64 / PROBES_PER_STEP as f64;
-            let rho = self.probe.rho(&step.dense.at(t), &shape.eval(t));
+            let rho = self.probe.rho(&step.dense.at(t), &waveform.eval(t));
             match self.sign {
                 None if rho.abs() > self.eps => self.sign = Some(rho.signum()),
                 Some(s) if rho * s <= 0.0 => {
                     let (ta, _) = self.last;
                     let dense = &mut step.dense;
                     let probe = self.probe;
-                    let f = |tt: f64| probe.rho(&dense.at(tt), &shape.eval(tt));
+                    let f = |tt: f64| probe.rho(&dense.at(tt), &waveform.eval(tt));
                     if let Some(root) = brent(f, ta, t, 1e-12) {
                         return Flow::StopAt(root);
                     }
@@ -121,7 +121,7 @@ fn plan_with<const N: usize, P: Probe<N>>(
     };
     let end = integrate(probe, &sim.gait, (0.0, y0), sim.t_end, &tol, &mut obs)?;
     let seg = sim.gait.segment_index(end.t.min(sim.t_end));
-    let joint = sim.gait.segments()[seg].shape.eval(end.t);
+    let joint = sim.gait.segments()[seg].waveform.eval(end.t);
     let sample = probe.sample(end.t, &end.state, &joint);
     if !end.stopped {
         return Ok(StopPlan::NeverReturns { last: sample });
@@ -139,7 +139,7 @@ fn plan_with<const N: usize, P: Probe<N>>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gait::{Segment, Shape};
+    use crate::gait::{Segment, Waveform};
     use crate::params::Robot;
     use crate::simulate::Initial;
 
@@ -150,11 +150,11 @@ mod tests {
             robot: Robot::paper(2.1, 0.5).unwrap(),
             gait: Gait::new(vec![
                 Segment {
-                    shape: Shape::sine(0.1, 9.2),
+                    waveform: Waveform::sine(0.1, 9.2),
                     until: Some(ts),
                 },
                 Segment {
-                    shape: Shape::sine(0.8, 2.0),
+                    waveform: Waveform::sine(0.8, 2.0),
                     until: None,
                 },
             ])

@@ -2,7 +2,7 @@
 
 use landshark_dynamics::constraints::Constraints;
 use landshark_dynamics::{
-    Gait, Initial, ModelKind, Partition, Region, Robot, Sample, Segment, Shape, Simulation,
+    Gait, Initial, ModelKind, Partition, Region, Robot, Sample, Segment, Simulation, Waveform,
 };
 use std::f64::consts::PI;
 
@@ -19,18 +19,18 @@ fn sim(robot: Robot, gait: Gait, t_end: f64, model: ModelKind, dt: f64, rtol: f6
 }
 
 fn sine(amplitude: f64, omega: f64) -> Gait {
-    Gait::single(Shape::sine(amplitude, omega)).unwrap()
+    Gait::single(Waveform::sine(amplitude, omega)).unwrap()
 }
 
 /// The paper's two-segment gait of Table 1 rows 3-4, switching at 10 pi.
 fn table1_switching() -> Gait {
     Gait::new(vec![
         Segment {
-            shape: Shape::sine(0.1, 9.2),
+            waveform: Waveform::sine(0.1, 9.2),
             until: Some(10.0 * PI),
         },
         Segment {
-            shape: Shape::sine(0.46, 2.0),
+            waveform: Waveform::sine(0.46, 2.0),
             until: None,
         },
     ])
@@ -48,11 +48,11 @@ fn jumping_gait() -> Gait {
     let phase = (phi_s / a2).asin() - omega2 * ts;
     Gait::new(vec![
         Segment {
-            shape: Shape::sine(a1, 1.7),
+            waveform: Waveform::sine(a1, 1.7),
             until: Some(ts),
         },
         Segment {
-            shape: Shape::Sinusoid {
+            waveform: Waveform::Sinusoid {
                 offset: 0.0,
                 amplitude: a2,
                 omega: omega2,
@@ -245,7 +245,9 @@ fn mirror_gait_mirrors_the_trajectory() {
             assert!((p.y + q.y).abs() < 1e-9, "y at {}", p.t);
             assert!((p.theta + q.theta).abs() < 1e-9, "theta at {}", p.t);
             assert!((p.rho - q.rho).abs() < 1e-9 * (1.0 + p.rho.abs()));
-            assert!((p.lambda[0] + q.lambda[0]).abs() < 1e-7 * (1.0 + p.lambda[0].abs()));
+            assert!(
+                (p.multipliers[0] + q.multipliers[0]).abs() < 1e-7 * (1.0 + p.multipliers[0].abs())
+            );
         }
     }
 }
@@ -264,14 +266,14 @@ fn mass_and_length_scaling_laws() {
     let k = 3.7;
     let m = run(base.scale_masses(k));
     let ke = max_abs(&a, |s| s.kinetic_energy);
-    let lam = max_abs(&a, |s| s.lambda[0].abs().max(s.lambda[1].abs()));
+    let lam = max_abs(&a, |s| s.multipliers[0].abs().max(s.multipliers[1].abs()));
     let tau = max_abs(&a, |s| s.tau);
     for (p, q) in a.iter().zip(&m) {
         assert!((p.x - q.x).abs() < 1e-9 && (p.y - q.y).abs() < 1e-9);
         assert!((p.theta - q.theta).abs() < 1e-9);
         assert!((k * p.kinetic_energy - q.kinetic_energy).abs() < 1e-8 * k * ke);
-        assert!((k * p.lambda[0] - q.lambda[0]).abs() < 1e-8 * k * lam);
-        assert!((k * p.lambda[1] - q.lambda[1]).abs() < 1e-8 * k * lam);
+        assert!((k * p.multipliers[0] - q.multipliers[0]).abs() < 1e-8 * k * lam);
+        assert!((k * p.multipliers[1] - q.multipliers[1]).abs() < 1e-8 * k * lam);
         assert!((k * p.tau - q.tau).abs() < 1e-8 * k * tau);
     }
     let l = run(base.scale_lengths(k));

@@ -3,7 +3,7 @@
 //! not the momentum definition the stop search uses.
 
 use landshark_dynamics::stop::{plan_stop, StopPlan};
-use landshark_dynamics::{Gait, Initial, ModelKind, Robot, Shape, Simulation};
+use landshark_dynamics::{Gait, Initial, ModelKind, Robot, Simulation, Waveform};
 use std::f64::consts::PI;
 
 /// A robot coasting with momentum `rho0` and a gait that drains it (one
@@ -12,7 +12,7 @@ use std::f64::consts::PI;
 fn sim(robot: Robot, a: f64, rho0: f64, dt: f64, t_end: f64) -> Simulation {
     Simulation {
         robot,
-        gait: Gait::single(Shape::sine(a, 2.0)).unwrap(),
+        gait: Gait::single(Waveform::sine(a, 2.0)).unwrap(),
         t_end,
         model: ModelKind::Full,
         output_dt: dt,

@@ -4,7 +4,7 @@
 
 use std::f64::consts::PI;
 
-use landshark_dynamics::{Gait, Initial, ModelKind, Region, Robot, Segment, Shape, Simulation};
+use landshark_dynamics::{Gait, Initial, ModelKind, Region, Robot, Segment, Simulation, Waveform};
 
 /// The switch time of the two-segment gaits.
 pub const SWITCH: f64 = 10.0 * PI;
@@ -46,7 +46,7 @@ impl Row {
             .iter()
             .enumerate()
             .map(|(i, s)| Segment {
-                shape: Shape::sine(
+                waveform: Waveform::sine(
                     if i == 1 {
                         second_amplitude.unwrap_or(s.amplitude)
                     } else {

@@ -29,7 +29,7 @@
 use serde::Deserialize;
 
 use landshark_dynamics::{
-    Gait, GaitError, Initial, ModelKind, ParamError, Robot, Segment, Shape, SimError, Simulation,
+    Gait, GaitError, Initial, ModelKind, ParamError, Robot, Segment, SimError, Simulation, Waveform,
 };
 
 use crate::{default_model, from_toml, SpecError};
@@ -170,7 +170,7 @@ impl RobotSpec {
 impl SegmentSpec {
     fn to_segment(&self) -> Segment {
         Segment {
-            shape: Shape::Sinusoid {
+            waveform: Waveform::Sinusoid {
                 offset: self.offset,
                 amplitude: self.amplitude,
                 omega: self.omega,

@@ -154,7 +154,7 @@ pub fn read_trajectory(path: &Path) -> Result<Vec<Sample>, StoreError> {
                 xi: [v(6), v(7), v(8)],
                 rho: v(9),
                 rho_dot: v(10),
-                lambda: [v(11), v(12)],
+                multipliers: [v(11), v(12)],
                 tau: v(13),
                 kinetic_energy: v(14),
                 joint: [v(15), v(16)],

@@ -52,7 +52,6 @@ pub struct CellMeasures {
     pub low: Option<(f64, i8)>,
     /// Same at the largest `|phi|`.
     pub high: Option<(f64, i8)>,
-    pub rho_final: f64,
     pub delta_rho: f64,
     pub net_dx: f64,
     pub net_dy: f64,
@@ -151,7 +150,7 @@ pub fn simulate_cell(spec: &SweepSpec, params: CellParams) -> CellResult {
     let outcome = Robot::paper(params.mass_ratio, params.length_ratio)
         .map_err(|e| e.to_string())
         .and_then(|robot| {
-            let gait = Gait::single(params.gait.shape()).map_err(|e| e.to_string())?;
+            let gait = Gait::single(params.gait.waveform()).map_err(|e| e.to_string())?;
             let periods = t_end * params.gait.omega / std::f64::consts::TAU;
             let n = ((periods * spec.samples_per_cycle as f64).ceil() as usize).max(2);
             let times = sample_times(&params.gait, t_end, n);
@@ -270,7 +269,6 @@ fn summarise(samples: &[(f64, f64)], floor: f64, end: End) -> CellMeasures {
         rho_dot_floor: floor,
         low,
         high,
-        rho_final: end.rho,
         delta_rho: end.rho - end.rho0,
         net_dx: end.x,
         net_dy: end.y,

@@ -38,8 +38,8 @@ pub struct MapRow {
     pub critical_amplitude: Option<f64>,
     pub phi_abs_min: f64,
     pub phi_abs_max: f64,
-    pub sign_low: i8,
-    pub sign_high: i8,
+    pub rho_dot_sign_low: i8,
+    pub rho_dot_sign_high: i8,
     pub mean_net_dx: Option<f64>,
     pub mean_net_distance: Option<f64>,
     pub mean_delta_rho: Option<f64>,
@@ -74,9 +74,10 @@ pub fn classify_point(grid: &Grid, point: usize, cells: &[CellResult]) -> MapRow
             }
         }
     }
-    let sign_low = low.map_or(0, |l| l.1);
-    let sign_high = high.map_or(0, |h| h.1);
-    let region_empirical = (!ok.is_empty()).then(|| Region::from_end_signs(sign_low, sign_high));
+    let rho_dot_sign_low = low.map_or(0, |l| l.1);
+    let rho_dot_sign_high = high.map_or(0, |h| h.1);
+    let region_empirical =
+        (!ok.is_empty()).then(|| Region::from_end_signs(rho_dot_sign_low, rho_dot_sign_high));
     let region_analytic_in_range = part.region_in_range(phi_lo, phi_hi);
     let mean = |f: &dyn Fn(&&crate::cell::CellMeasures) -> f64| {
         (!ok.is_empty()).then(|| ok.iter().map(f).sum::<f64>() / ok.len() as f64)
@@ -94,8 +95,8 @@ pub fn classify_point(grid: &Grid, point: usize, cells: &[CellResult]) -> MapRow
         critical_amplitude: part.critical_amplitude(),
         phi_abs_min: phi_lo,
         phi_abs_max: phi_hi,
-        sign_low,
-        sign_high,
+        rho_dot_sign_low,
+        rho_dot_sign_high,
         mean_net_dx: mean(&|m| m.net_dx),
         mean_net_distance: mean(&|m| m.net_distance),
         mean_delta_rho: mean(&|m| m.delta_rho),

@@ -9,7 +9,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-use landshark_dynamics::Shape;
+use landshark_dynamics::Waveform;
 
 use crate::spec::{Duration, SweepSpec};
 
@@ -23,8 +23,8 @@ pub struct GaitParams {
 }
 
 impl GaitParams {
-    pub fn shape(&self) -> Shape {
-        Shape::Sinusoid {
+    pub fn waveform(&self) -> Waveform {
+        Waveform::Sinusoid {
             offset: self.offset,
             amplitude: self.amplitude,
             omega: self.omega,
@@ -136,12 +136,12 @@ impl Grid {
         let lo = self
             .gaits
             .iter()
-            .map(|g| g.shape().min_abs_phi())
+            .map(|g| g.waveform().min_abs_phi())
             .fold(f64::INFINITY, f64::min);
         let hi = self
             .gaits
             .iter()
-            .map(|g| g.shape().max_abs_phi())
+            .map(|g| g.waveform().max_abs_phi())
             .fold(0.0, f64::max);
         (lo, hi)
     }

@@ -9,7 +9,7 @@ use crate::cell::CellResult;
 use crate::classify::{MapRow, UNDETERMINED};
 
 /// Columns of `cells.parquet`, one row per grid point x gait.
-pub const CELL_FIELDS: [Field; 30] = [
+pub const CELL_FIELDS: [Field; 29] = [
     Field::new("cell", K::I64),
     Field::new("point", K::I64),
     Field::new("mass_ratio", K::F64),
@@ -28,7 +28,6 @@ pub const CELL_FIELDS: [Field; 30] = [
     Field::new("phi_abs_low", K::OptF64),
     Field::new("rho_dot_sign_high", K::OptI64),
     Field::new("phi_abs_high", K::OptF64),
-    Field::new("rho_final", K::OptF64),
     Field::new("delta_rho", K::OptF64),
     Field::new("net_dx", K::OptF64),
     Field::new("net_dy", K::OptF64),
@@ -37,7 +36,7 @@ pub const CELL_FIELDS: [Field; 30] = [
     Field::new("final_speed", K::OptF64),
     Field::new("steps", K::OptI64),
     Field::new("region_analytic", K::Str),
-    Field::new("region_analytic_gait", K::Str),
+    Field::new("region_analytic_in_range", K::Str),
     Field::new("lambda", K::OptF64),
     Field::new("status", K::Str),
 ];
@@ -56,8 +55,8 @@ pub const MAP_FIELDS: [Field; 21] = [
     Field::new("critical_amplitude", K::OptF64),
     Field::new("phi_abs_min", K::F64),
     Field::new("phi_abs_max", K::F64),
-    Field::new("sign_low", K::I64),
-    Field::new("sign_high", K::I64),
+    Field::new("rho_dot_sign_low", K::I64),
+    Field::new("rho_dot_sign_high", K::I64),
     Field::new("mean_net_dx", K::OptF64),
     Field::new("mean_net_distance", K::OptF64),
     Field::new("mean_delta_rho", K::OptF64),
@@ -72,11 +71,11 @@ pub const CELLS_DESCRIPTION: &str = "One row per grid point x gait. rho_dot_* ar
 (from full-model states and accelerations when model = full); a sample is positive or negative only beyond \
 rho_dot_floor. rho_dot_sign_low/high: sign of rho_dot at the smallest/largest |phi| where it is significant \
 (phi_abs_low/high). net_*: change of x, y, theta over the cell; final_speed: centre-of-mass speed at t_end. \
-region_analytic: the label of the grid point; region_analytic_gait: the label for this gait's |phi| range. \
+region_analytic: the label of the grid point; region_analytic_in_range: the label for this gait's |phi| range. \
 status: ok or the failure reason.";
 
 pub const MAP_DESCRIPTION: &str = "One row per grid point (M2/M1, L2/L1). region_empirical is classified from \
-the simulated signs of rho_dot across the gait family (sign_low at the smallest significant |phi|, sign_high \
+the simulated signs of rho_dot across the gait family (rho_dot_sign_low at the smallest significant |phi|, rho_dot_sign_high \
 at the largest); region_analytic_in_range is Lemmas 1-3 restricted to the |phi| range [phi_abs_min, \
 phi_abs_max] the family reaches; agree compares the two. critical_amplitude: amplitude of a sin(wt) at which \
 the net change of rho per cycle changes sign.";
@@ -115,7 +114,7 @@ pub fn cell_columns(cells: &[CellResult]) -> Vec<Values> {
             let robot =
                 Robot::paper(c.params.mass_ratio, c.params.length_ratio).expect("validated");
             let part = Partition::new(&robot);
-            let s = c.params.gait.shape();
+            let s = c.params.gait.waveform();
             (
                 part.region().label().to_string(),
                 part.region_in_range(s.min_abs_phi(), s.max_abs_phi())
@@ -154,7 +153,6 @@ pub fn cell_columns(cells: &[CellResult]) -> Vec<Values> {
                 .map(|c| c.outcome.as_ref().ok().and_then(|x| x.high.map(|h| h.0)))
                 .collect(),
         ),
-        m(&|x| x.rho_final),
         m(&|x| x.delta_rho),
         m(&|x| x.net_dx),
         m(&|x| x.net_dy),
@@ -199,8 +197,8 @@ pub fn map_columns(rows: &[MapRow], max_amplitude: f64) -> Vec<Values> {
         o(&|r| r.critical_amplitude),
         f(&|r| r.phi_abs_min),
         f(&|r| r.phi_abs_max),
-        i(&|r| r.sign_low as i64),
-        i(&|r| r.sign_high as i64),
+        i(&|r| r.rho_dot_sign_low as i64),
+        i(&|r| r.rho_dot_sign_high as i64),
         o(&|r| r.mean_net_dx),
         o(&|r| r.mean_net_distance),
         o(&|r| r.mean_delta_rho),

@@ -20,9 +20,9 @@ use crate::exit::input;
 ///
 /// The output has one row per output instant and a final row at t_end,
 /// with f64 columns t, x, y, theta, phi, phi_dot, xi_x, xi_y, xi_theta,
-/// rho, rho_dot, lambda1, lambda2, tau, kinetic_energy, joint_x, joint_y.
+/// rho, rho_dot, multiplier1, multiplier2, tau, kinetic_energy, joint_x, joint_y.
 /// (x, y) is the centre of mass, xi the body velocity, rho the scaled
-/// nonholonomic momentum, lambda the wheel constraint forces, tau the joint
+/// nonholonomic momentum, multiplier1, multiplier2 the wheel constraint forces, tau the joint
 /// torque, joint the position of the revolute joint.
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
@@ -44,7 +44,7 @@ pub struct Args {
 pub const UNITS: &str = "t [s]; x, y [m]: centre of mass; theta [rad]: heading (bisector of the links); \
 phi [rad]: half the inter-link angle; phi_dot [rad/s]; xi_x, xi_y [m/s], xi_theta [rad/s]: body velocity; \
 rho [kg m^2/s]: scaled nonholonomic momentum (eqs. 21-22); rho_dot: its rate; \
-lambda1, lambda2 [N]: wheel constraint multipliers (eq. 13 sign convention); tau [N m]: joint torque; \
+multiplier1, multiplier2 [N]: wheel constraint multipliers (eq. 13 sign convention); tau [N m]: joint torque; \
 kinetic_energy [J]; joint_x, joint_y [m]: the revolute joint (linkage point)";
 
 /// The format named by the extension of `out` (`.csv`, `.parquet`, `.pq`).

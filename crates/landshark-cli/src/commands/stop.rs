@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use landshark_dynamics::stop::{plan_stop, StopPlan};
-use landshark_dynamics::{Partition, Shape};
+use landshark_dynamics::{Partition, Waveform};
 use landshark_store::Format;
 
 use super::simulate::{format_from_extension, write_trajectory, UNITS};
@@ -90,8 +90,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let part = Partition::new(&sim.robot);
             let region = part.region();
             let a_star = part.critical_amplitude();
-            let last_amp = match sim.gait.segments().last().map(|s| s.shape) {
-                Some(Shape::Sinusoid { amplitude, .. }) => Some(amplitude.abs()),
+            let last_amp = match sim.gait.segments().last().map(|s| s.waveform) {
+                Some(Waveform::Sinusoid { amplitude, .. }) => Some(amplitude.abs()),
                 _ => None,
             };
             if let Some(out) = &args.out {
