@@ -1,6 +1,9 @@
 //! One module per subcommand.
 
+pub mod completions;
+pub mod man;
 pub mod plan;
+mod progress;
 pub mod regions;
 pub mod reproduce;
 pub mod simulate;
