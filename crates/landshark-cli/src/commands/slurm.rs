@@ -613,26 +613,28 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
         return Ok(());
     }
-    let (array_id, merge_id) = submit(&layout, &array_args, &[])?;
+    let (array_id, merge_id) = submit(&layout, &array_args, &[], args.tasks > 1)?;
     plan.array_jobs.push(array_id.clone());
-    plan.merge_jobs.push(merge_id.clone());
+    plan.merge_jobs.extend(merge_id.clone());
     plan.write(&dir)?;
     print_submitted(
         &layout,
         &array_id,
-        &merge_id,
+        merge_id.as_deref(),
         &format!("0-{}", args.tasks - 1),
     );
     Ok(())
 }
 
-/// Submits the array (with `array_args`) and a merge job after it (and
-/// after `also_after`, jobs of an earlier array still running).
+/// Submits the array (with `array_args`) and, with `merge`, a merge job
+/// after it (and after `also_after`, jobs of an earlier array still
+/// running). A single task writes the final files itself: no merge then.
 pub fn submit(
     layout: &Layout,
     array_args: &[String],
     also_after: &[String],
-) -> anyhow::Result<(String, String)> {
+    merge: bool,
+) -> anyhow::Result<(String, Option<String>)> {
     if !on_path("sbatch") {
         return Err(input(
             "sbatch is not on PATH: run `landshark slurm` on a Slurm login node (or load its module), \
@@ -640,6 +642,9 @@ pub fn submit(
         ));
     }
     let array_id = sbatch(array_args)?;
+    if !merge {
+        return Ok((array_id, None));
+    }
     let mut dep = format!("afterok:{array_id}");
     for j in also_after {
         dep.push_str(&format!(",afterany:{j}"));
@@ -647,11 +652,19 @@ pub fn submit(
     let merge = layout.slurm_dir().join(MERGE_SCRIPT);
     let merge_id = sbatch(&[format!("--dependency={dep}"), merge.to_string_lossy().into_owned()])
         .with_context(|| format!("the array job {array_id} was submitted, but its merge job was not; cancel it with `scancel {array_id}` or merge by hand with `landshark merge {}` when it is done", layout.dir.display()))?;
-    Ok((array_id, merge_id))
+    Ok((array_id, Some(merge_id)))
 }
 
-pub fn print_submitted(layout: &Layout, array_id: &str, merge_id: &str, tasks: &str) {
+pub fn print_submitted(layout: &Layout, array_id: &str, merge_id: Option<&str>, tasks: &str) {
     let dir = shell_quote(&layout.dir.to_string_lossy());
+    let Some(merge_id) = merge_id else {
+        println!(
+            "submitted job {array_id} (one task: it writes {dir}/cells.parquet and map.parquet itself, no merge job)\n\
+             follow it with:\n  squeue -j {array_id}\n  landshark status {dir}\n  tail -f {logs}/array-{array_id}_0.out",
+            logs = layout.logs().display(),
+        );
+        return;
+    };
     println!(
         "submitted array job {array_id} (tasks {tasks}) and merge job {merge_id} (after all of them succeed)\n\
          follow them with:\n  \

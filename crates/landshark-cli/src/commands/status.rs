@@ -333,10 +333,10 @@ pub fn resubmit_missing(
         );
         return Ok(());
     }
-    let (array_id, merge_id) = submit(layout, &array_args, &still)?;
+    let (array_id, merge_id) = submit(layout, &array_args, &still, plan.tasks > 1)?;
     plan.array_jobs.push(array_id.clone());
-    plan.merge_jobs.push(merge_id.clone());
+    plan.merge_jobs.extend(merge_id.clone());
     plan.write(dir)?;
-    print_submitted(layout, &array_id, &merge_id, &list);
+    print_submitted(layout, &array_id, merge_id.as_deref(), &list);
     Ok(())
 }
