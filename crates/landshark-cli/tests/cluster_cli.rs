@@ -229,7 +229,8 @@ fn missing_shards_are_named_and_resubmitted_alone() {
         "{}",
         text(&o)
     );
-    // --resubmit-missing --dry-run names just those tasks.
+    // --resubmit-missing --dry-run names just those tasks; options given
+    // now (a longer time limit) override the script's.
     let o = landshark(&[
         "slurm",
         &spec,
@@ -238,14 +239,19 @@ fn missing_shards_are_named_and_resubmitted_alone() {
         "--out",
         d,
         "--resubmit-missing",
+        "--time",
+        "30:00",
         "--dry-run",
     ]);
     assert!(o.status.success(), "{}", text(&o));
+    let t = text(&o);
     assert!(
-        text(&o).contains("--array=1,3") && text(&o).contains("LANDSHARK_RESUBMIT=1"),
-        "{}",
-        text(&o)
+        t.contains("--array=1,3")
+            && t.contains("LANDSHARK_RESUBMIT=1")
+            && t.contains("--time=30:00"),
+        "{t}"
     );
+    assert!(!t.contains("--cpus-per-task"), "{t}");
     // Without sbatch on PATH: a clear error, and nothing computed is lost.
     let before = std::fs::read(dir.join("shards/shard-0000-of-0004.cells.parquet")).unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_landshark"))

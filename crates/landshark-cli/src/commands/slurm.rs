@@ -56,9 +56,10 @@ pub struct Args {
     /// Time limit of each task (sbatch --time, e.g. 30, 2:00:00 or 1-12).
     #[arg(long)]
     time: Option<String>,
-    /// Cores per task; the task's worker threads (sbatch --cpus-per-task).
-    #[arg(long, default_value_t = 1)]
-    cpus_per_task: usize,
+    /// Cores per task, the task's worker threads (sbatch --cpus-per-task;
+    /// default 1).
+    #[arg(long)]
+    cpus_per_task: Option<usize>,
     /// Memory per task (sbatch --mem, e.g. 2G).
     #[arg(long)]
     mem: Option<String>,
@@ -157,6 +158,28 @@ impl JobOptions {
             }
         }
         Ok(())
+    }
+
+    /// The options given on this command line, for a resubmission: on the
+    /// sbatch command line they override the script's `#SBATCH` lines (a
+    /// longer --time for tasks that timed out, another partition, ...).
+    pub fn given(args: &Args) -> Vec<String> {
+        let mut d = Vec::new();
+        if let Some(c) = args.cpus_per_task {
+            d.push(format!("--cpus-per-task={c}"));
+        }
+        for (name, v) in [
+            ("partition", &args.partition),
+            ("time", &args.time),
+            ("mem", &args.mem),
+            ("account", &args.account),
+        ] {
+            if let Some(v) = v {
+                d.push(format!("--{name}={v}"));
+            }
+        }
+        d.extend(args.sbatch_args.iter().cloned());
+        d
     }
 
     fn directives(&self, cpus: usize) -> Vec<String> {
@@ -528,7 +551,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let opts = JobOptions {
         partition: args.partition.clone(),
         time: args.time.clone(),
-        cpus_per_task: args.cpus_per_task,
+        cpus_per_task: args.cpus_per_task.unwrap_or(1),
         mem: args.mem.clone(),
         account: args.account.clone(),
         extra: args.sbatch_args.clone(),
@@ -576,7 +599,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return super::status::resubmit_missing(
             &spec,
             &layout,
-            &opts,
+            &JobOptions::given(&args),
             args.tasks,
             recorded,
             args.dry_run,

@@ -9,8 +9,8 @@ use landshark_sweep::{Grid, SweepSpec};
 use serde_json::json;
 
 use super::slurm::{
-    array_list, on_path, print_submitted, shell_quote, submit, JobOptions, Layout, RecordedPlan,
-    ARRAY_SCRIPT, RESUBMIT_ENV,
+    array_list, on_path, print_submitted, shell_quote, submit, Layout, RecordedPlan, ARRAY_SCRIPT,
+    RESUBMIT_ENV,
 };
 use super::sweep::sweep_error;
 use crate::exit::input;
@@ -255,7 +255,7 @@ fn print_text(
 pub fn resubmit_missing(
     spec: &SweepSpec,
     layout: &Layout,
-    _opts: &JobOptions,
+    overrides: &[String],
     tasks: usize,
     plan: Option<RecordedPlan>,
     dry_run: bool,
@@ -309,11 +309,12 @@ pub fn resubmit_missing(
         )));
     }
     let list = array_list(&missing);
-    let array_args = vec![
+    let mut array_args = vec![
         format!("--array={list}"),
         format!("--export=ALL,{RESUBMIT_ENV}=1"),
-        array.to_string_lossy().into_owned(),
     ];
+    array_args.extend(overrides.iter().cloned());
+    array_args.push(array.to_string_lossy().into_owned());
     // The new merge also waits for tasks of earlier arrays still running.
     let still: Vec<String> = plan
         .array_jobs
