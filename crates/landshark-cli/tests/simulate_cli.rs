@@ -91,7 +91,10 @@ fn csv_output_matches_parquet() {
         .split(',')
         .map(|v| v.parse().unwrap())
         .collect();
-    assert_eq!(last, rows.last().unwrap().values().to_vec());
+    assert_eq!(
+        last,
+        landshark_store::trajectory::trajectory_row(rows.last().unwrap())
+    );
 }
 
 #[test]

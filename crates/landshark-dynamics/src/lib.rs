@@ -49,4 +49,4 @@ pub use gait::{Gait, JointState, Segment, Waveform};
 pub use params::{RatioOptions, Robot};
 pub use partition::{Partition, Region};
 pub use reduced::ReducedModel;
-pub use simulate::{Initial, ModelKind, Sample, Simulation, SAMPLE_COLUMNS};
+pub use simulate::{Initial, ModelKind, Sample, Simulation};

@@ -75,6 +75,17 @@ impl Region {
         }
     }
 
+    /// The lemma of section 3 that names this region (1, 2 or 3); `None`
+    /// for the neutral point, which no lemma covers.
+    pub fn lemma(&self) -> Option<u8> {
+        match self {
+            Region::Increasing => Some(1),
+            Region::Decreasing => Some(2),
+            Region::GaitDependentPlus | Region::GaitDependentMinus => Some(3),
+            Region::Neutral => None,
+        }
+    }
+
     /// True for the two regions where the gait decides.
     pub fn is_gait_dependent(&self) -> bool {
         matches!(self, Region::GaitDependentPlus | Region::GaitDependentMinus)
@@ -150,6 +161,18 @@ impl Partition {
     fn g_scale(&self) -> f64 {
         let r = &self.robot;
         r.l1 * r.l2 * (r.m1 + r.m2) + r.l1 * r.l1 * r.m1 + r.l2 * r.l2 * r.m2
+    }
+
+    /// The natural scale `K0 (a omega)^2` of `rho_dot` for a joint
+    /// oscillation of amplitude `a` and frequency `omega`, with `K0 = 2 L1
+    /// L2 (L1 L2 (M1 + M2) + L1^2 M1 + L2^2 M2) / (L1 + L2)^3`: eq. 24 with
+    /// `G` replaced by the sum of its terms' magnitudes (no cancellations)
+    /// and `D` by its value at `phi = 0`. Sweeps measure the noise floor of
+    /// `rho_dot` against it.
+    pub fn rho_dot_scale(&self, amplitude: f64, omega: f64) -> f64 {
+        let r = &self.robot;
+        let k0 = 2.0 * r.l1 * r.l2 * self.g_scale() / (r.l1 + r.l2).powi(3);
+        k0 * (amplitude * omega).powi(2)
     }
 
     /// `K(phi)` with `rho_dot = K phi_dot^2`.

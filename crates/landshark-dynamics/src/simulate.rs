@@ -79,28 +79,7 @@ pub struct Simulation {
     pub initial: Initial,
 }
 
-/// The output columns, in order.
-pub const SAMPLE_COLUMNS: [&str; 17] = [
-    "t",
-    "x",
-    "y",
-    "theta",
-    "phi",
-    "phi_dot",
-    "xi_x",
-    "xi_y",
-    "xi_theta",
-    "rho",
-    "rho_dot",
-    "multiplier1",
-    "multiplier2",
-    "tau",
-    "kinetic_energy",
-    "joint_x",
-    "joint_y",
-];
-
-/// One output row.
+/// One output row (its columns: `landshark_store::trajectory::TRAJECTORY`).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Sample {
     pub t: f64,
@@ -121,29 +100,6 @@ pub struct Sample {
 }
 
 impl Sample {
-    /// Values in the order of [`SAMPLE_COLUMNS`].
-    pub fn values(&self) -> [f64; 17] {
-        [
-            self.t,
-            self.x,
-            self.y,
-            self.theta,
-            self.phi,
-            self.phi_dot,
-            self.xi[0],
-            self.xi[1],
-            self.xi[2],
-            self.rho,
-            self.rho_dot,
-            self.multipliers[0],
-            self.multipliers[1],
-            self.tau,
-            self.kinetic_energy,
-            self.joint[0],
-            self.joint[1],
-        ]
-    }
-
     /// Centre-of-mass velocity in the plane.
     pub fn velocity(&self) -> [f64; 2] {
         let v = se2::spatial_from_body(self.theta, self.xi);

@@ -31,9 +31,15 @@ pub struct Claim {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Analysis {
     pub lambda: Option<f64>,
-    pub region: String,
+    /// Written as its label in JSON.
+    #[serde(serialize_with = "region_label")]
+    pub region: Region,
     pub mti_angle: Option<f64>,
     pub critical_amplitude: Option<f64>,
+}
+
+fn region_label<S: serde::Serializer>(region: &Region, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(region.label())
 }
 
 impl Analysis {
@@ -41,7 +47,7 @@ impl Analysis {
         let p = Partition::new(&row.robot());
         Self {
             lambda: p.lambda(),
-            region: p.region().label().into(),
+            region: p.region(),
             mti_angle: p.mti_angle(),
             critical_amplitude: p.critical_amplitude(),
         }

@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use landshark_dynamics::Region;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -12,8 +13,8 @@ use crate::{de, render_both, Figure, PlotError, FONT};
 pub struct MapPoint {
     pub mass_ratio: f64,
     pub length_ratio: f64,
-    /// Empirical region label (`increasing`, ..., or `undetermined`).
-    pub region: String,
+    /// Empirical region; `None` when undetermined (no cell succeeded).
+    pub region: Option<Region>,
     /// Whether it matches the analytic label for the family's range.
     pub agree: bool,
     pub mean_net_dx: Option<f64>,
@@ -36,39 +37,39 @@ pub struct RegionMap {
     pub annotations: Vec<MapAnnotation>,
 }
 
-const REGIONS: [(&str, &str, RGBColor); 6] = [
+const REGIONS: [(Option<Region>, &str, RGBColor); 6] = [
     (
-        "increasing",
+        Some(Region::Increasing),
         "increasing (+,+)  Lemma 1",
         RGBColor(102, 187, 106),
     ),
     (
-        "decreasing",
+        Some(Region::Decreasing),
         "decreasing (-,-)  Lemma 2",
         RGBColor(239, 83, 80),
     ),
     (
-        "gait_dependent_plus",
+        Some(Region::GaitDependentPlus),
         "gait dependent (+,-)  Lemma 3",
         RGBColor(66, 135, 245),
     ),
     (
-        "gait_dependent_minus",
+        Some(Region::GaitDependentMinus),
         "gait dependent (-,+)  Lemma 3",
         RGBColor(255, 167, 38),
     ),
-    ("neutral", "neutral (rho_dot = 0)", RGBColor(189, 189, 189)),
     (
-        "undetermined",
-        "undetermined (failed)",
-        RGBColor(255, 255, 255),
+        Some(Region::Neutral),
+        "neutral (rho_dot = 0)",
+        RGBColor(189, 189, 189),
     ),
+    (None, "undetermined (failed)", RGBColor(255, 255, 255)),
 ];
 
-fn region_color(label: &str) -> RGBColor {
+fn region_color(region: Option<Region>) -> RGBColor {
     REGIONS
         .iter()
-        .find(|r| r.0 == label)
+        .find(|r| r.0 == region)
         .map_or(RGBColor(0, 0, 0), |r| r.2)
 }
 
@@ -246,11 +247,11 @@ impl RegionMap {
         let (x0, x1, y0, y1) = ax.bounds();
         let mut chart = log_chart(area, "Empirical sign of rho_dot (full model)", ax)?;
         chart
-            .draw_series(self.runs(ax, |p| region_color(&p.region)))
+            .draw_series(self.runs(ax, |p| region_color(p.region)))
             .map_err(de)?;
         // Legend entries for each region present.
-        for (label, text, color) in REGIONS {
-            if self.points.iter().any(|p| p.region == label) {
+        for (region, text, color) in REGIONS {
+            if self.points.iter().any(|p| p.region == region) {
                 chart
                     .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
                     .map_err(de)?
@@ -453,7 +454,11 @@ mod tests {
                 points.push(MapPoint {
                     mass_ratio: m,
                     length_ratio: l,
-                    region: if l > 1.0 { "increasing" } else { "decreasing" }.into(),
+                    region: Some(if l > 1.0 {
+                        Region::Increasing
+                    } else {
+                        Region::Decreasing
+                    }),
                     agree: i != 2,
                     mean_net_dx: Some(m - l),
                 });

@@ -8,16 +8,21 @@
 //! * [`table`]: typed columnar tables to and from Parquet, one row group per
 //!   write, with key-value metadata in the footer (nothing time-dependent,
 //!   so the same input gives the same bytes);
+//! * [`schema`]: one definition per table (name, type, unit, meaning and
+//!   value of every column), from which the fields, the row groups, the
+//!   footer description and docs/SCHEMA.md are generated;
 //! * [`trajectory`]: time series of [`landshark_dynamics::Sample`]s as
 //!   Parquet or CSV.
 
 pub mod atomic;
 mod error;
+pub mod schema;
 pub mod table;
 pub mod trajectory;
 
 pub use atomic::AtomicFile;
 pub use error::StoreError;
+pub use schema::{ColumnDef, Extract, TableDef};
 pub use table::{
     concat, for_each_row_group, read_footer, read_metadata, read_table, Column, ColumnKind, Field,
     Table, TableWriter, Values,

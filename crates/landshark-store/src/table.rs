@@ -37,16 +37,38 @@ pub enum ColumnKind {
     Bool,
 }
 
-/// A column's name and type.
+/// A column's name and type, and (for the Arrow schema's field metadata)
+/// its unit and meaning.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Field {
     pub name: &'static str,
     pub kind: ColumnKind,
+    /// Physical unit; empty when dimensionless or unknown.
+    pub unit: &'static str,
+    /// What the column means; empty when not given.
+    pub description: &'static str,
 }
 
 impl Field {
+    /// A field without unit or description (enough to read a column).
     pub const fn new(name: &'static str, kind: ColumnKind) -> Self {
-        Self { name, kind }
+        Self::described(name, kind, "", "")
+    }
+
+    /// A field with its unit and meaning, written into the Arrow schema as
+    /// the field metadata keys `unit` and `description`.
+    pub const fn described(
+        name: &'static str,
+        kind: ColumnKind,
+        unit: &'static str,
+        description: &'static str,
+    ) -> Self {
+        Self {
+            name,
+            kind,
+            unit,
+            description,
+        }
     }
 }
 
@@ -170,7 +192,13 @@ fn schema(fields: &[Field]) -> SchemaRef {
             .iter()
             .map(|f| {
                 let (dt, nullable) = data_type(f.kind);
-                ArrowField::new(f.name, dt, nullable)
+                let metadata: BTreeMap<String, String> =
+                    [("unit", f.unit), ("description", f.description)]
+                        .into_iter()
+                        .filter(|(_, v)| !v.is_empty())
+                        .map(|(k, v)| (k.to_string(), v.to_string()))
+                        .collect();
+                ArrowField::new(f.name, dt, nullable).with_metadata(metadata)
             })
             .collect::<Vec<_>>(),
     ))

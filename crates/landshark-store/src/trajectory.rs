@@ -1,13 +1,15 @@
-//! Time series of samples, as Parquet (one f64 column per quantity) or CSV.
+//! Time series of samples, as Parquet (one f64 column per quantity) or CSV,
+//! laid out by the one definition [`TRAJECTORY`].
 
 use std::io::Write;
 use std::path::Path;
 use std::str::FromStr;
 
-use landshark_dynamics::{Sample, SAMPLE_COLUMNS};
+use landshark_dynamics::Sample;
 
 use crate::atomic::AtomicFile;
-use crate::table::{read_table, ColumnKind, Field, TableWriter, Values};
+use crate::schema::{ColumnDef, Extract, TableDef};
+use crate::table::{read_table, Field, TableWriter};
 use crate::StoreError;
 
 /// Rows per Parquet row group.
@@ -31,18 +33,126 @@ impl FromStr for Format {
     }
 }
 
+const fn col(
+    name: &'static str,
+    unit: &'static str,
+    description: &'static str,
+    value: fn(&Sample) -> f64,
+) -> ColumnDef<Sample> {
+    ColumnDef {
+        name,
+        unit,
+        description,
+        value: Extract::F64(value),
+    }
+}
+
+/// The output of `landshark simulate` and `landshark stop` (Parquet or CSV):
+/// every column, its unit and meaning, and how it is read off a [`Sample`].
+pub const TRAJECTORY: TableDef<Sample> = TableDef {
+    file: "simulate output (Parquet or CSV)",
+    row: "output instant: every `output_dt` seconds from 0, and a last row at `t_end`",
+    notes: "All columns are float64 and never null. `(x, y)` is the centre of mass of the two \
+links; `alpha = theta - phi` and `beta = theta + phi` are the headings of link 1 and link 2. \
+The CSV file has the same columns in the same order, with a header line and no metadata; the \
+Parquet footer holds the spec (`landshark.spec`) and this description (`landshark.description`).",
+    columns: &[
+        col("t", "s", "time", |s| s.t),
+        col("x", "m", "x of the centre of mass", |s| s.x),
+        col("y", "m", "y of the centre of mass", |s| s.y),
+        col(
+            "theta",
+            "rad",
+            "heading of the bisector of the links (`(alpha + beta) / 2`)",
+            |s| s.theta,
+        ),
+        col(
+            "phi",
+            "rad",
+            "joint angle: half the angle between the links, prescribed by the gait",
+            |s| s.phi,
+        ),
+        col("phi_dot", "rad/s", "joint rate `d phi / dt`", |s| s.phi_dot),
+        col(
+            "xi_x",
+            "m/s",
+            "body velocity along the bisector (eq. 17: the centre-of-mass velocity turned by `-theta`)",
+            |s| s.xi[0],
+        ),
+        col(
+            "xi_y",
+            "m/s",
+            "body velocity across the bisector (eq. 17)",
+            |s| s.xi[1],
+        ),
+        col("xi_theta", "rad/s", "turning rate `d theta / dt`", |s| {
+            s.xi[2]
+        }),
+        col(
+            "rho",
+            "kg m/s",
+            "scaled nonholonomic momentum (eqs. 19-22); with the full model computed from its state",
+            |s| s.rho,
+        ),
+        col(
+            "rho_dot",
+            "kg m/s^2",
+            "`d rho / dt`: with the full model measured from its accelerations, with the reduced model eq. 24",
+            |s| s.rho_dot,
+        ),
+        col(
+            "multiplier1",
+            "N",
+            "Lagrange multiplier of the no-sideslip constraint of wheel pair 1 (the lateral wheel force, eq. 13 sign convention); with the reduced model, the multiplier the full model needs to follow the same motion",
+            |s| s.multipliers[0],
+        ),
+        col(
+            "multiplier2",
+            "N",
+            "Lagrange multiplier of the no-sideslip constraint of wheel pair 2 (as multiplier1)",
+            |s| s.multipliers[1],
+        ),
+        col(
+            "tau",
+            "N m",
+            "joint torque that makes the joint follow the gait (eq. 14); with the reduced model, the torque the full model needs for the same motion",
+            |s| s.tau,
+        ),
+        col("kinetic_energy", "J", "kinetic energy (eq. 8)", |s| {
+            s.kinetic_energy
+        }),
+        col(
+            "joint_x",
+            "m",
+            "x of the revolute joint (the paper's linkage point)",
+            |s| s.joint[0],
+        ),
+        col("joint_y", "m", "y of the revolute joint", |s| s.joint[1]),
+    ],
+};
+
 /// The fields of a trajectory table.
 pub fn trajectory_fields() -> Vec<Field> {
-    SAMPLE_COLUMNS
+    TRAJECTORY.fields()
+}
+
+/// One sample's values, in the order of [`TRAJECTORY`].
+pub fn trajectory_row(s: &Sample) -> Vec<f64> {
+    TRAJECTORY
+        .columns
         .iter()
-        .map(|&n| Field::new(n, ColumnKind::F64))
+        .map(|c| match c.value {
+            Extract::F64(f) => f(s),
+            // Every trajectory column is defined by `col`, as F64.
+            _ => f64::NAN,
+        })
         .collect()
 }
 
 enum Sink {
     Parquet {
         writer: Box<TableWriter>,
-        buffer: Vec<[f64; 17]>,
+        buffer: Vec<Sample>,
     },
     Csv {
         file: AtomicFile,
@@ -68,14 +178,14 @@ impl TrajectoryWriter {
                 writer: Box::new(TableWriter::create(
                     path,
                     &trajectory_fields(),
-                    metadata,
+                    &with_description(metadata),
                     overwrite,
                 )?),
                 buffer: Vec::with_capacity(ROWS_PER_GROUP),
             },
             Format::Csv => {
                 let mut file = AtomicFile::create(path, overwrite)?;
-                let header = SAMPLE_COLUMNS.join(",");
+                let header = TRAJECTORY.names().join(",");
                 writeln!(file.writer(), "{header}").map_err(|e| StoreError::io(path, e))?;
                 Sink::Csv { file }
             }
@@ -87,15 +197,14 @@ impl TrajectoryWriter {
         self.rows += 1;
         match &mut self.sink {
             Sink::Parquet { writer, buffer } => {
-                buffer.push(s.values());
+                buffer.push(*s);
                 if buffer.len() == ROWS_PER_GROUP {
                     flush(writer, buffer)?;
                 }
                 Ok(())
             }
             Sink::Csv { file } => {
-                let line = s
-                    .values()
+                let line = trajectory_row(s)
                     .iter()
                     .map(|v| format!("{v:?}"))
                     .collect::<Vec<_>>()
@@ -126,10 +235,20 @@ impl TrajectoryWriter {
     }
 }
 
-fn flush(writer: &mut TableWriter, buffer: &mut Vec<[f64; 17]>) -> Result<(), StoreError> {
-    let columns: Vec<Values> = (0..17)
-        .map(|j| Values::F64(buffer.iter().map(|r| r[j]).collect()))
-        .collect();
+/// `metadata` with the table's description appended (unless given).
+fn with_description(metadata: &[(String, String)]) -> Vec<(String, String)> {
+    let mut md = metadata.to_vec();
+    if !md.iter().any(|(k, _)| k == "landshark.description") {
+        md.push((
+            "landshark.description".into(),
+            TRAJECTORY.footer_description(),
+        ));
+    }
+    md
+}
+
+fn flush(writer: &mut TableWriter, buffer: &mut Vec<Sample>) -> Result<(), StoreError> {
+    let columns = TRAJECTORY.columns(buffer);
     buffer.clear();
     writer.write(&columns)
 }
@@ -137,28 +256,50 @@ fn flush(writer: &mut TableWriter, buffer: &mut Vec<[f64; 17]>) -> Result<(), St
 /// Reads a trajectory written by [`TrajectoryWriter`] (Parquet).
 pub fn read_trajectory(path: &Path) -> Result<Vec<Sample>, StoreError> {
     let t = read_table(path, &trajectory_fields())?;
-    let cols: Vec<&[f64]> = SAMPLE_COLUMNS
-        .iter()
-        .map(|n| t.f64s(n).expect("checked by read_table"))
-        .collect();
+    let col = |name: &str| -> Result<&[f64], StoreError> {
+        t.f64s(name).ok_or_else(|| {
+            StoreError::schema(path, format!("column `{name}` is missing or not float64"))
+        })
+    };
+    let [t_, x, y, theta, phi, phi_dot, xi_x, xi_y, xi_theta, rho, rho_dot, m1, m2, tau, ke, jx, jy] =
+        [
+            "t",
+            "x",
+            "y",
+            "theta",
+            "phi",
+            "phi_dot",
+            "xi_x",
+            "xi_y",
+            "xi_theta",
+            "rho",
+            "rho_dot",
+            "multiplier1",
+            "multiplier2",
+            "tau",
+            "kinetic_energy",
+            "joint_x",
+            "joint_y",
+        ]
+        .map(col);
+    let (t_, x, y, theta, phi, phi_dot) = (t_?, x?, y?, theta?, phi?, phi_dot?);
+    let (xi_x, xi_y, xi_theta, rho, rho_dot) = (xi_x?, xi_y?, xi_theta?, rho?, rho_dot?);
+    let (m1, m2, tau, ke, jx, jy) = (m1?, m2?, tau?, ke?, jx?, jy?);
     Ok((0..t.rows())
-        .map(|i| {
-            let v = |j: usize| cols[j][i];
-            Sample {
-                t: v(0),
-                x: v(1),
-                y: v(2),
-                theta: v(3),
-                phi: v(4),
-                phi_dot: v(5),
-                xi: [v(6), v(7), v(8)],
-                rho: v(9),
-                rho_dot: v(10),
-                multipliers: [v(11), v(12)],
-                tau: v(13),
-                kinetic_energy: v(14),
-                joint: [v(15), v(16)],
-            }
+        .map(|i| Sample {
+            t: t_[i],
+            x: x[i],
+            y: y[i],
+            theta: theta[i],
+            phi: phi[i],
+            phi_dot: phi_dot[i],
+            xi: [xi_x[i], xi_y[i], xi_theta[i]],
+            rho: rho[i],
+            rho_dot: rho_dot[i],
+            multipliers: [m1[i], m2[i]],
+            tau: tau[i],
+            kinetic_energy: ke[i],
+            joint: [jx[i], jy[i]],
         })
         .collect())
 }
@@ -167,13 +308,24 @@ pub fn read_trajectory(path: &Path) -> Result<Vec<Sample>, StoreError> {
 mod tests {
     use super::*;
 
+    /// A sample whose every field differs from every other, so that a
+    /// column written or read under another column's name shows.
     fn sample(i: usize) -> Sample {
+        let v = |k: usize| (i * 17 + k) as f64 + 0.5;
         Sample {
-            t: i as f64 * 0.1,
-            x: i as f64,
-            rho: -(i as f64),
-            joint: [1.0, 2.0],
-            ..Default::default()
+            t: v(0),
+            x: v(1),
+            y: v(2),
+            theta: v(3),
+            phi: v(4),
+            phi_dot: v(5),
+            xi: [v(6), v(7), v(8)],
+            rho: v(9),
+            rho_dot: v(10),
+            multipliers: [v(11), v(12)],
+            tau: v(13),
+            kinetic_energy: v(14),
+            joint: [v(15), v(16)],
         }
     }
 
@@ -200,10 +352,7 @@ mod tests {
         w.finish().unwrap();
         let text = std::fs::read_to_string(p).unwrap();
         let mut lines = text.lines();
-        assert_eq!(lines.next().unwrap(), SAMPLE_COLUMNS.join(","));
-        assert!(lines
-            .next()
-            .unwrap()
-            .starts_with("0.30000000000000004,3.0,"));
+        assert_eq!(lines.next().unwrap(), TRAJECTORY.names().join(","));
+        assert!(lines.next().unwrap().starts_with("51.5,52.5,53.5,"));
     }
 }

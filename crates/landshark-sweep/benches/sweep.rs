@@ -51,7 +51,10 @@ fn bench(c: &mut Criterion) {
     g.bench_function("bare loop, 1 thread", |b| {
         b.iter(|| {
             (0..grid.cells())
-                .map(|i| simulate_cell(&spec, grid.cell(i)))
+                .map(|i| {
+                    let point = grid.partition(grid.cell(i).point).unwrap();
+                    simulate_cell(&spec, &point, grid.cell(i))
+                })
                 .collect::<Vec<_>>()
         })
     });

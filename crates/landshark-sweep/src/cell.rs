@@ -10,16 +10,18 @@
 //! integrated state drifts off them at the tolerance, and that drift, not
 //! physics, would otherwise be most of the noise in rho_dot. A sample
 //! counts as positive or negative only when `|rho_dot|` exceeds the floor
-//! `1e-9 S`, where `S = K0 (a omega)^2` is the natural scale of `rho_dot`
-//! for this robot and gait (`K0 = 2 L1 L2 (L1 L2 (M1 + M2) + L1^2 M1 + L2^2
-//! M2) / (L1 + L2)^3`, eq. 24 without its cancellations). The remaining
-//! noise is rounding, about 1e-14 S, so it never flips a sign; a zero of
+//! `1e-9 K0 (a omega)^2`, where `K0 (a omega)^2` is the natural scale of
+//! `rho_dot` for this robot and gait ([`Partition::rho_dot_scale`]). The
+//! remaining noise is rounding, about 1e-14 of that scale, so it never flips
+//! a sign; a zero of
 //! `rho_dot` (`phi_dot = 0`, or `G(phi) = 0` on a region boundary) reads
 //! as zero.
 
 use landshark_dynamics::integrate::{integrate, Flow, Observer, Scales, Step, Tolerance};
 use landshark_dynamics::simulate::Probe;
-use landshark_dynamics::{FullModel, Gait, Initial, ModelKind, ReducedModel, Robot, SimError};
+use landshark_dynamics::{
+    FullModel, Gait, Initial, ModelKind, Partition, ReducedModel, Region, Robot, SimError,
+};
 
 use crate::grid::{CellParams, GaitParams};
 use crate::spec::SweepSpec;
@@ -29,11 +31,17 @@ use crate::spec::SweepSpec;
 /// the constraints (examples/rho_dot_noise.rs in landshark-dynamics).
 pub const NOISE_FLOOR: f64 = 1e-9;
 
-/// What a cell measures.
+/// What a cell measures, beside what Lemmas 1-3 predict for it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CellResult {
     pub params: CellParams,
     pub t_end: f64,
+    /// The analytic region of the grid point (Lemmas 1-3).
+    pub region_analytic: Region,
+    /// The analytic region for the `|phi|` range this cell's gait reaches.
+    pub region_analytic_in_range: Region,
+    /// The paper's Lambda of the grid point (`None` when `M1 = M2`).
+    pub lambda: Option<f64>,
     /// `Ok` or why the cell failed (a failed cell never stops the sweep).
     pub outcome: Result<CellMeasures, String>,
 }
@@ -59,14 +67,6 @@ pub struct CellMeasures {
     pub net_distance: f64,
     pub final_speed: f64,
     pub steps: u64,
-}
-
-/// The natural scale `S = K0 (a omega)^2` of `rho_dot`.
-pub fn rho_dot_scale(robot: &Robot, gait: &GaitParams) -> f64 {
-    let (l1, l2, m1, m2) = (robot.l1, robot.l2, robot.m1, robot.m2);
-    let g_abs = l1 * l2 * (m1 + m2) + l1 * l1 * m1 + l2 * l2 * m2;
-    let k0 = 2.0 * l1 * l2 * g_abs / (l1 + l2).powi(3);
-    k0 * (gait.amplitude * gait.omega).powi(2)
 }
 
 /// Evenly spaced `(|phi|, rho_dot)` samples.
@@ -144,13 +144,15 @@ impl<const N: usize, P: Probe<N>> Observer<N> for RhoDotSampler<'_, P> {
     }
 }
 
-/// Simulates one cell.
-pub fn simulate_cell(spec: &SweepSpec, params: CellParams) -> CellResult {
+/// Simulates one cell of the grid point whose analysis is `point` (from
+/// [`crate::Grid::partition`]).
+pub fn simulate_cell(spec: &SweepSpec, point: &Partition, params: CellParams) -> CellResult {
     let t_end = params.gait.t_end(spec.family.duration);
-    let outcome = Robot::paper(params.mass_ratio, params.length_ratio)
+    let robot = *point.robot();
+    let waveform = params.gait.waveform();
+    let outcome = Gait::single(waveform)
         .map_err(|e| e.to_string())
-        .and_then(|robot| {
-            let gait = Gait::single(params.gait.waveform()).map_err(|e| e.to_string())?;
+        .and_then(|gait| {
             let periods = t_end * params.gait.omega / std::f64::consts::TAU;
             let n = ((periods * spec.samples_per_cycle as f64).ceil() as usize).max(2);
             let times = sample_times(&params.gait, t_end, n);
@@ -168,12 +170,16 @@ pub fn simulate_cell(spec: &SweepSpec, params: CellParams) -> CellResult {
                 ),
             };
             let (samples, end) = run.map_err(|e| e.to_string())?;
-            let floor = rho_dot_scale(&robot, &params.gait) * NOISE_FLOOR;
+            let floor = point.rho_dot_scale(params.gait.amplitude, params.gait.omega) * NOISE_FLOOR;
             Ok(summarise(&samples, floor, end))
         });
     CellResult {
         params,
         t_end,
+        region_analytic: point.region(),
+        region_analytic_in_range: point
+            .region_in_range(waveform.min_abs_phi(), waveform.max_abs_phi()),
+        lambda: point.lambda(),
         outcome,
     }
 }
@@ -305,8 +311,12 @@ cycles = 2
     fn gait_dependent_cell_sees_both_signs_in_order() {
         let s = spec("full");
         let g = Grid::new(&s);
-        let small = simulate_cell(&s, g.cell(0)).outcome.unwrap();
-        let large = simulate_cell(&s, g.cell(1)).outcome.unwrap();
+        let small = simulate_cell(&s, &g.partition(0).unwrap(), g.cell(0))
+            .outcome
+            .unwrap();
+        let large = simulate_cell(&s, &g.partition(0).unwrap(), g.cell(1))
+            .outcome
+            .unwrap();
         // Small amplitude: only positive (below the MTI angle 0.264).
         assert!(small.frac_rho_dot_negative == 0.0 && small.frac_rho_dot_positive > 0.9);
         assert_eq!(small.low.unwrap().1, 1);
@@ -347,8 +357,12 @@ cycles = 2
         let (f, r) = (spec("full"), spec("reduced"));
         let g = Grid::new(&f);
         for c in 0..2 {
-            let a = simulate_cell(&f, g.cell(c)).outcome.unwrap();
-            let b = simulate_cell(&r, g.cell(c)).outcome.unwrap();
+            let a = simulate_cell(&f, &g.partition(0).unwrap(), g.cell(c))
+                .outcome
+                .unwrap();
+            let b = simulate_cell(&r, &g.partition(0).unwrap(), g.cell(c))
+                .outcome
+                .unwrap();
             // Both at rtol 1e-8: agreement to a few rtol of the motion's scale.
             assert!((a.delta_rho - b.delta_rho).abs() < 1e-5 * a.delta_rho.abs().max(1e-2));
             assert!((a.net_dx - b.net_dx).abs() < 1e-6);

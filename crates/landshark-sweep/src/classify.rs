@@ -17,7 +17,7 @@
 //! boundary is the curve `G(hi) = 0`, not the line: that is what `agree`
 //! compares against.
 
-use landshark_dynamics::{Partition, Region, Robot};
+use landshark_dynamics::{Partition, Region};
 
 use crate::cell::CellResult;
 use crate::grid::Grid;
@@ -36,6 +36,8 @@ pub struct MapRow {
     pub agree: bool,
     pub mti_angle: Option<f64>,
     pub critical_amplitude: Option<f64>,
+    /// The critical amplitude exists and the family reaches it.
+    pub critical_amplitude_in_family: bool,
     pub phi_abs_min: f64,
     pub phi_abs_max: f64,
     pub rho_dot_sign_low: i8,
@@ -47,14 +49,10 @@ pub struct MapRow {
     pub cells_failed: u64,
 }
 
-/// The label written for a missing empirical region.
-pub const UNDETERMINED: &str = "undetermined";
-
-/// Aggregates the cells of grid point `point`.
-pub fn classify_point(grid: &Grid, point: usize, cells: &[CellResult]) -> MapRow {
+/// Aggregates the cells of grid point `point`, whose analysis is `part`
+/// (from [`Grid::partition`]).
+pub fn classify_point(grid: &Grid, point: usize, part: &Partition, cells: &[CellResult]) -> MapRow {
     let (mass_ratio, length_ratio) = grid.point(point);
-    let robot = Robot::paper(mass_ratio, length_ratio).expect("grid ratios are validated");
-    let part = Partition::new(&robot);
     let (phi_lo, phi_hi) = grid.phi_range();
     let ok: Vec<_> = cells
         .iter()
@@ -82,6 +80,7 @@ pub fn classify_point(grid: &Grid, point: usize, cells: &[CellResult]) -> MapRow
     let mean = |f: &dyn Fn(&&crate::cell::CellMeasures) -> f64| {
         (!ok.is_empty()).then(|| ok.iter().map(f).sum::<f64>() / ok.len() as f64)
     };
+    let critical_amplitude = part.critical_amplitude();
     MapRow {
         point,
         mass_ratio,
@@ -92,7 +91,8 @@ pub fn classify_point(grid: &Grid, point: usize, cells: &[CellResult]) -> MapRow
         region_empirical,
         agree: region_empirical == Some(region_analytic_in_range),
         mti_angle: part.mti_angle(),
-        critical_amplitude: part.critical_amplitude(),
+        critical_amplitude,
+        critical_amplitude_in_family: critical_amplitude.is_some_and(|a| a <= grid.max_amplitude()),
         phi_abs_min: phi_lo,
         phi_abs_max: phi_hi,
         rho_dot_sign_low,

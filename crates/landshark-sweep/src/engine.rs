@@ -27,9 +27,7 @@ use crate::cell::{simulate_cell, CellResult};
 use crate::classify::{classify_point, MapRow};
 use crate::grid::{Grid, Shard};
 use crate::spec::SweepSpec;
-use crate::tables::{
-    cell_columns, map_columns, CELLS_DESCRIPTION, CELL_FIELDS, MAP_DESCRIPTION, MAP_FIELDS,
-};
+use crate::tables::{CELLS, MAP};
 use crate::SweepError;
 
 pub const SPEC_FILE: &str = "sweep.toml";
@@ -92,9 +90,9 @@ pub struct Outcome {
 /// Footer metadata of the final `cells`/`map` files.
 pub fn final_metadata(spec: &SweepSpec, grid: &Grid, table: &str) -> Vec<(String, String)> {
     let description = if table == "cells" {
-        CELLS_DESCRIPTION
+        CELLS.footer_description()
     } else {
-        MAP_DESCRIPTION
+        MAP.footer_description()
     };
     vec![
         ("landshark.command".into(), "sweep".into()),
@@ -114,7 +112,7 @@ pub fn final_metadata(spec: &SweepSpec, grid: &Grid, table: &str) -> Vec<(String
                 grid.chunks()
             ),
         ),
-        ("landshark.description".into(), description.into()),
+        ("landshark.description".into(), description),
     ]
 }
 
@@ -306,7 +304,7 @@ pub fn run(
             Ok(failed)
         });
         for &k in &todo {
-            let chunk = compute_chunk(spec, &grid, k, progress);
+            let chunk = compute_chunk(spec, &grid, k, progress)?;
             if tx.send(chunk).is_err() {
                 break; // the writer failed; its error is reported below
             }
@@ -383,12 +381,12 @@ pub(crate) fn write_results(
     group: usize,
 ) -> Result<(), SweepError> {
     for (files, out, fields, table) in [
-        (cell_files, cells_out, &CELL_FIELDS[..], "cells"),
-        (map_files, map_out, &MAP_FIELDS[..], "map"),
+        (cell_files, cells_out, CELLS.fields(), "cells"),
+        (map_files, map_out, MAP.fields(), "map"),
     ] {
         let mut md = final_metadata(spec, grid, table);
         md.extend_from_slice(extra);
-        concat(files, out, fields, &md, true, group)?;
+        concat(files, out, &fields, &md, true, group)?;
     }
     Ok(())
 }
@@ -413,30 +411,32 @@ fn compute_chunk(
     grid: &Grid,
     k: usize,
     progress: &dyn Progress,
-) -> ComputedChunk {
+) -> Result<ComputedChunk, SweepError> {
     let g = grid.gaits.len();
     let per_point: Vec<(Vec<CellResult>, MapRow)> = grid
         .chunk_points(k)
         .into_par_iter()
         .map(|p| {
+            // The analysis of the point, once for its cells and its row.
+            let part = grid.partition(p)?;
             let cells: Vec<CellResult> = (p * g..(p + 1) * g)
                 .map(|c| {
-                    let r = simulate_cell(spec, grid.cell(c));
+                    let r = simulate_cell(spec, &part, grid.cell(c));
                     progress.advance(1);
                     r
                 })
                 .collect();
-            let row = classify_point(grid, p, &cells);
-            (cells, row)
+            let row = classify_point(grid, p, &part, &cells);
+            Ok((cells, row))
         })
-        .collect();
+        .collect::<Result<_, SweepError>>()?;
     let mut cells = Vec::with_capacity(per_point.len() * g);
     let mut rows = Vec::with_capacity(per_point.len());
     for (c, r) in per_point {
         cells.extend(c);
         rows.push(r);
     }
-    ComputedChunk { k, cells, rows }
+    Ok(ComputedChunk { k, cells, rows })
 }
 
 /// Saves a computed chunk; returns its number of failed cells.
@@ -451,18 +451,13 @@ fn save_chunk(
     let mut md = final_metadata(spec, grid, "cells");
     md.push(("landshark.chunk".into(), k.to_string()));
     md.push((FAILED_KEY.into(), failed.to_string()));
-    let max_amp = grid
-        .gaits
-        .iter()
-        .map(|g| g.amplitude.abs())
-        .fold(0.0, f64::max);
-    let mut w = TableWriter::create(&chunk_path(dir, "cells", k), &CELL_FIELDS, &md, true)?;
-    w.write(&cell_columns(&cells))?;
+    let mut w = TableWriter::create(&chunk_path(dir, "cells", k), &CELLS.fields(), &md, true)?;
+    w.write(&CELLS.columns(&cells))?;
     w.finish()?;
     let mut md = final_metadata(spec, grid, "map");
     md.push(("landshark.chunk".into(), k.to_string()));
-    let mut w = TableWriter::create(&chunk_path(dir, "map", k), &MAP_FIELDS, &md, true)?;
-    w.write(&map_columns(&rows, max_amp))?;
+    let mut w = TableWriter::create(&chunk_path(dir, "map", k), &MAP.fields(), &md, true)?;
+    w.write(&MAP.columns(&rows))?;
     w.finish()?;
     Ok(failed)
 }

@@ -15,6 +15,22 @@ pub enum SweepError {
         #[source]
         source: std::io::Error,
     },
+    /// A grid point is not a valid robot (the spec's ratio bounds make this
+    /// unreachable for a validated spec).
+    #[error("grid point M2/M1 = {mass_ratio}, L2/L1 = {length_ratio}: {source}")]
+    Point {
+        mass_ratio: f64,
+        length_ratio: f64,
+        #[source]
+        source: landshark_dynamics::ParamError,
+    },
+    /// A column of a sweep output holds a value no sweep writes.
+    #[error("{path}: column `{column}` holds \"{value}\", which is not a region label; was it written by landshark sweep?")]
+    Label {
+        path: PathBuf,
+        column: &'static str,
+        value: String,
+    },
     /// The output directory is in a state that the options do not allow.
     #[error("{0}")]
     State(String),

@@ -9,9 +9,10 @@
 use std::fmt;
 use std::str::FromStr;
 
-use landshark_dynamics::Waveform;
+use landshark_dynamics::{Partition, Robot, Waveform};
 
 use crate::spec::{Duration, SweepSpec};
+use crate::SweepError;
 
 /// One gait of the family.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -129,6 +130,27 @@ impl Grid {
         let p = self.chunk_points(k);
         let g = self.gaits.len();
         p.start * g..p.end * g
+    }
+
+    /// The analysis of grid point `p` (Lemmas 1-3, Lambda, the rho_dot
+    /// scale), computed once per point by the sweep and shared by its cells
+    /// and its map row.
+    pub fn partition(&self, p: usize) -> Result<Partition, SweepError> {
+        let (mass_ratio, length_ratio) = self.point(p);
+        let robot = Robot::paper(mass_ratio, length_ratio).map_err(|source| SweepError::Point {
+            mass_ratio,
+            length_ratio,
+            source,
+        })?;
+        Ok(Partition::new(&robot))
+    }
+
+    /// The largest amplitude of the family (rad).
+    pub fn max_amplitude(&self) -> f64 {
+        self.gaits
+            .iter()
+            .map(|g| g.amplitude.abs())
+            .fold(0.0, f64::max)
     }
 
     /// The `|phi|` hull reached by the family: `[min |phi|, max |phi|]`.

@@ -1,216 +1,406 @@
-//! The columns of `cells.parquet` and `map.parquet`, and conversions.
+//! The layout of `cells.parquet` and `map.parquet`, each defined once
+//! ([`CELLS`], [`MAP`]: every column's name, type, unit, meaning and value
+//! together), and the readers that turn them back into typed values.
+//!
+//! Nothing here computes physics: every value is read off a [`CellResult`]
+//! or a [`MapRow`], which the sweep computed. Regions are a
+//! [`Region`] everywhere but in the files, where they are labels
+//! ([`region_label`], [`parse_region`]).
 
 use std::path::Path;
 
-use landshark_dynamics::{Partition, Region, Robot};
-use landshark_store::{read_table, ColumnKind as K, Field, StoreError, Table, Values};
+use landshark_dynamics::Region;
+use landshark_store::{read_table, ColumnDef, Extract, TableDef, Values};
 
-use crate::cell::CellResult;
-use crate::classify::{MapRow, UNDETERMINED};
+use crate::cell::{CellMeasures, CellResult};
+use crate::classify::MapRow;
+use crate::SweepError;
 
-/// Columns of `cells.parquet`, one row per grid point x gait.
-pub const CELL_FIELDS: [Field; 29] = [
-    Field::new("cell", K::I64),
-    Field::new("point", K::I64),
-    Field::new("mass_ratio", K::F64),
-    Field::new("length_ratio", K::F64),
-    Field::new("amplitude", K::F64),
-    Field::new("omega", K::F64),
-    Field::new("phase", K::F64),
-    Field::new("offset", K::F64),
-    Field::new("t_end", K::F64),
-    Field::new("rho_dot_min", K::OptF64),
-    Field::new("rho_dot_max", K::OptF64),
-    Field::new("frac_rho_dot_positive", K::OptF64),
-    Field::new("frac_rho_dot_negative", K::OptF64),
-    Field::new("rho_dot_floor", K::OptF64),
-    Field::new("rho_dot_sign_low", K::OptI64),
-    Field::new("phi_abs_low", K::OptF64),
-    Field::new("rho_dot_sign_high", K::OptI64),
-    Field::new("phi_abs_high", K::OptF64),
-    Field::new("delta_rho", K::OptF64),
-    Field::new("net_dx", K::OptF64),
-    Field::new("net_dy", K::OptF64),
-    Field::new("net_dtheta", K::OptF64),
-    Field::new("net_distance", K::OptF64),
-    Field::new("final_speed", K::OptF64),
-    Field::new("steps", K::OptI64),
-    Field::new("region_analytic", K::Str),
-    Field::new("region_analytic_in_range", K::Str),
-    Field::new("lambda", K::OptF64),
-    Field::new("status", K::Str),
-];
+/// The label written for a grid point without an empirical region (none of
+/// its cells succeeded).
+pub const UNDETERMINED: &str = "undetermined";
 
-/// Columns of `map.parquet`, one row per grid point.
-pub const MAP_FIELDS: [Field; 21] = [
-    Field::new("point", K::I64),
-    Field::new("mass_ratio", K::F64),
-    Field::new("length_ratio", K::F64),
-    Field::new("lambda", K::OptF64),
-    Field::new("region_analytic", K::Str),
-    Field::new("region_analytic_in_range", K::Str),
-    Field::new("region_empirical", K::Str),
-    Field::new("agree", K::Bool),
-    Field::new("mti_angle", K::OptF64),
-    Field::new("critical_amplitude", K::OptF64),
-    Field::new("phi_abs_min", K::F64),
-    Field::new("phi_abs_max", K::F64),
-    Field::new("rho_dot_sign_low", K::I64),
-    Field::new("rho_dot_sign_high", K::I64),
-    Field::new("mean_net_dx", K::OptF64),
-    Field::new("mean_net_distance", K::OptF64),
-    Field::new("mean_delta_rho", K::OptF64),
-    Field::new("cells_ok", K::I64),
-    Field::new("cells_failed", K::I64),
-    Field::new("analytic_lemma", K::Str),
-    Field::new("critical_amplitude_in_family", K::Bool),
-];
+/// The label of an empirical region in the files: the region's own label,
+/// or [`UNDETERMINED`].
+pub fn region_label(region: Option<Region>) -> &'static str {
+    region.map_or(UNDETERMINED, |r| r.label())
+}
 
-/// What the columns mean, for the footer.
-pub const CELLS_DESCRIPTION: &str = "One row per grid point x gait. rho_dot_* are sampled along the trajectory \
-(from full-model states and accelerations when model = full); a sample is positive or negative only beyond \
-rho_dot_floor. rho_dot_sign_low/high: sign of rho_dot at the smallest/largest |phi| where it is significant \
-(phi_abs_low/high). net_*: change of x, y, theta over the cell; final_speed: centre-of-mass speed at t_end. \
-region_analytic: the label of the grid point; region_analytic_in_range: the label for this gait's |phi| range. \
-status: ok or the failure reason.";
+/// The inverse of [`region_label`]: `Ok(None)` for [`UNDETERMINED`], an
+/// error for a label no sweep writes.
+pub fn parse_region(label: &str) -> Result<Option<Region>, String> {
+    if label == UNDETERMINED {
+        return Ok(None);
+    }
+    label.parse().map(Some)
+}
 
-pub const MAP_DESCRIPTION: &str = "One row per grid point (M2/M1, L2/L1). region_empirical is classified from \
-the simulated signs of rho_dot across the gait family (rho_dot_sign_low at the smallest significant |phi|, rho_dot_sign_high \
-at the largest); region_analytic_in_range is Lemmas 1-3 restricted to the |phi| range [phi_abs_min, \
-phi_abs_max] the family reaches; agree compares the two. critical_amplitude: amplitude of a sin(wt) at which \
-the net change of rho per cycle changes sign.";
-
-fn lemma(region: Region) -> &'static str {
-    match region {
-        Region::Increasing => "lemma1",
-        Region::Decreasing => "lemma2",
-        Region::GaitDependentPlus | Region::GaitDependentMinus => "lemma3",
-        Region::Neutral => "none",
+const fn column<R>(
+    name: &'static str,
+    unit: &'static str,
+    description: &'static str,
+    value: Extract<R>,
+) -> ColumnDef<R> {
+    ColumnDef {
+        name,
+        unit,
+        description,
+        value,
     }
 }
 
-/// Cells as columns, in [`CELL_FIELDS`] order.
-pub fn cell_columns(cells: &[CellResult]) -> Vec<Values> {
-    let m = |f: &dyn Fn(&crate::cell::CellMeasures) -> f64| {
-        Values::OptF64(
-            cells
-                .iter()
-                .map(|c| c.outcome.as_ref().ok().map(f))
-                .collect(),
-        )
-    };
-    let mi = |f: &dyn Fn(&crate::cell::CellMeasures) -> Option<i64>| {
-        Values::OptI64(
-            cells
-                .iter()
-                .map(|c| c.outcome.as_ref().ok().and_then(f))
-                .collect(),
-        )
-    };
-    let p = |f: &dyn Fn(&CellResult) -> f64| Values::F64(cells.iter().map(f).collect());
-    let labels: Vec<(String, String, Option<f64>)> = cells
-        .iter()
-        .map(|c| {
-            let robot =
-                Robot::paper(c.params.mass_ratio, c.params.length_ratio).expect("validated");
-            let part = Partition::new(&robot);
-            let s = c.params.gait.waveform();
-            (
-                part.region().label().to_string(),
-                part.region_in_range(s.min_abs_phi(), s.max_abs_phi())
-                    .label()
-                    .to_string(),
-                part.lambda(),
-            )
-        })
-        .collect();
-    vec![
-        Values::I64(cells.iter().map(|c| c.params.index as i64).collect()),
-        Values::I64(cells.iter().map(|c| c.params.point as i64).collect()),
-        p(&|c| c.params.mass_ratio),
-        p(&|c| c.params.length_ratio),
-        p(&|c| c.params.gait.amplitude),
-        p(&|c| c.params.gait.omega),
-        p(&|c| c.params.gait.phase),
-        p(&|c| c.params.gait.offset),
-        p(&|c| c.t_end),
-        m(&|x| x.rho_dot_min),
-        m(&|x| x.rho_dot_max),
-        m(&|x| x.frac_rho_dot_positive),
-        m(&|x| x.frac_rho_dot_negative),
-        m(&|x| x.rho_dot_floor),
-        mi(&|x| x.low.map(|l| l.1 as i64)),
-        Values::OptF64(
-            cells
-                .iter()
-                .map(|c| c.outcome.as_ref().ok().and_then(|x| x.low.map(|l| l.0)))
-                .collect(),
-        ),
-        mi(&|x| x.high.map(|h| h.1 as i64)),
-        Values::OptF64(
-            cells
-                .iter()
-                .map(|c| c.outcome.as_ref().ok().and_then(|x| x.high.map(|h| h.0)))
-                .collect(),
-        ),
-        m(&|x| x.delta_rho),
-        m(&|x| x.net_dx),
-        m(&|x| x.net_dy),
-        m(&|x| x.net_dtheta),
-        m(&|x| x.net_distance),
-        m(&|x| x.final_speed),
-        mi(&|x| Some(x.steps as i64)),
-        Values::Str(labels.iter().map(|l| l.0.clone()).collect()),
-        Values::Str(labels.iter().map(|l| l.1.clone()).collect()),
-        Values::OptF64(labels.iter().map(|l| l.2).collect()),
-        Values::Str(
-            cells
-                .iter()
-                .map(|c| match &c.outcome {
-                    Ok(_) => "ok".to_string(),
-                    Err(e) => e.clone(),
-                })
-                .collect(),
-        ),
-    ]
+fn measured(c: &CellResult) -> Option<&CellMeasures> {
+    c.outcome.as_ref().ok()
 }
 
-/// Map rows as columns, in [`MAP_FIELDS`] order.
-pub fn map_columns(rows: &[MapRow], max_amplitude: f64) -> Vec<Values> {
-    let f = |g: &dyn Fn(&MapRow) -> f64| Values::F64(rows.iter().map(g).collect());
-    let o = |g: &dyn Fn(&MapRow) -> Option<f64>| Values::OptF64(rows.iter().map(g).collect());
-    let s = |g: &dyn Fn(&MapRow) -> String| Values::Str(rows.iter().map(g).collect());
-    let i = |g: &dyn Fn(&MapRow) -> i64| Values::I64(rows.iter().map(g).collect());
-    vec![
-        i(&|r| r.point as i64),
-        f(&|r| r.mass_ratio),
-        f(&|r| r.length_ratio),
-        o(&|r| r.lambda),
-        s(&|r| r.region_analytic.label().into()),
-        s(&|r| r.region_analytic_in_range.label().into()),
-        s(&|r| {
-            r.region_empirical
-                .map_or(UNDETERMINED.into(), |x| x.label().into())
-        }),
-        Values::Bool(rows.iter().map(|r| r.agree).collect()),
-        o(&|r| r.mti_angle),
-        o(&|r| r.critical_amplitude),
-        f(&|r| r.phi_abs_min),
-        f(&|r| r.phi_abs_max),
-        i(&|r| r.rho_dot_sign_low as i64),
-        i(&|r| r.rho_dot_sign_high as i64),
-        o(&|r| r.mean_net_dx),
-        o(&|r| r.mean_net_distance),
-        o(&|r| r.mean_delta_rho),
-        i(&|r| r.cells_ok as i64),
-        i(&|r| r.cells_failed as i64),
-        s(&|r| lemma(r.region_analytic).into()),
-        Values::Bool(
-            rows.iter()
-                .map(|r| r.critical_amplitude.is_some_and(|a| a <= max_amplitude))
-                .collect(),
+/// `cells.parquet`: one row per cell (grid point x gait).
+pub const CELLS: TableDef<CellResult> = TableDef {
+    file: "cells.parquet",
+    row: "cell: one grid point (M2/M1, L2/L1) driven by one gait of the family, \
+numbered point-major (`cell = point * gaits + gait`, the gait index running over the \
+family's cartesian product with amplitude outermost)",
+    notes: CELLS_NOTES,
+    columns: &[
+        column("cell", "", "cell number (point-major, see above)", Extract::I64(|c| c.params.index as i64)),
+        column(
+            "point",
+            "",
+            "grid point number, mass-ratio-major: `point = i * n_length_ratio + j` for the i-th mass ratio and the j-th length ratio",
+            Extract::I64(|c| c.params.point as i64),
         ),
-    ]
+        column("mass_ratio", "", "M2/M1 (the robot has M1 = 1 kg, L1 = 1 m and J_i = M_i L_i^2)", Extract::F64(|c| c.params.mass_ratio)),
+        column("length_ratio", "", "L2/L1 (L_i is half the length of link i: the distance from the joint to its wheel pair)", Extract::F64(|c| c.params.length_ratio)),
+        column("amplitude", "rad", "gait amplitude: phi(t) = offset + amplitude sin(omega t + phase)", Extract::F64(|c| c.params.gait.amplitude)),
+        column("omega", "rad/s", "gait frequency", Extract::F64(|c| c.params.gait.omega)),
+        column("phase", "rad", "gait phase at t = 0", Extract::F64(|c| c.params.gait.phase)),
+        column("offset", "rad", "gait offset (mean joint angle)", Extract::F64(|c| c.params.gait.offset)),
+        column("t_end", "s", "duration of the cell (`[gait] cycles` periods of its gait, or `[gait] t_end`)", Extract::F64(|c| c.t_end)),
+        column(
+            "rho_dot_min",
+            "kg m/s^2",
+            "smallest sampled rho_dot (null when the cell failed)",
+            Extract::OptF64(|c| measured(c).map(|m| m.rho_dot_min)),
+        ),
+        column(
+            "rho_dot_max",
+            "kg m/s^2",
+            "largest sampled rho_dot (null when the cell failed)",
+            Extract::OptF64(|c| measured(c).map(|m| m.rho_dot_max)),
+        ),
+        column(
+            "frac_rho_dot_positive",
+            "",
+            "fraction of the rho_dot samples with rho_dot > rho_dot_floor (see the notes for why it and frac_rho_dot_negative do not sum to 1)",
+            Extract::OptF64(|c| measured(c).map(|m| m.frac_rho_dot_positive)),
+        ),
+        column(
+            "frac_rho_dot_negative",
+            "",
+            "fraction of the rho_dot samples with rho_dot < -rho_dot_floor",
+            Extract::OptF64(|c| measured(c).map(|m| m.frac_rho_dot_negative)),
+        ),
+        column(
+            "rho_dot_floor",
+            "kg m/s^2",
+            "noise floor of the sign classification: 1e-9 K0 (amplitude omega)^2, with K0 = 2 L1 L2 (L1 L2 (M1 + M2) + L1^2 M1 + L2^2 M2) / (L1 + L2)^3 the natural scale of K(phi) in rho_dot = K(phi) phi_dot^2",
+            Extract::OptF64(|c| measured(c).map(|m| m.rho_dot_floor)),
+        ),
+        column(
+            "rho_dot_sign_low",
+            "",
+            "sign of rho_dot (+1 or -1) at the smallest |phi| where a sample is significant (beyond rho_dot_floor); null when no sample is significant or the cell failed",
+            Extract::OptI64(|c| measured(c).and_then(|m| m.low).map(|l| i64::from(l.1))),
+        ),
+        column(
+            "phi_abs_low",
+            "rad",
+            "that smallest significant |phi|",
+            Extract::OptF64(|c| measured(c).and_then(|m| m.low).map(|l| l.0)),
+        ),
+        column(
+            "rho_dot_sign_high",
+            "",
+            "sign of rho_dot (+1 or -1) at the largest |phi| where a sample is significant; null as rho_dot_sign_low",
+            Extract::OptI64(|c| measured(c).and_then(|m| m.high).map(|h| i64::from(h.1))),
+        ),
+        column(
+            "phi_abs_high",
+            "rad",
+            "that largest significant |phi|",
+            Extract::OptF64(|c| measured(c).and_then(|m| m.high).map(|h| h.0)),
+        ),
+        column(
+            "delta_rho",
+            "kg m/s",
+            "change of the scaled momentum over the cell, rho(t_end) - rho(0); every cell starts at rest (rho(0) = 0), so this is also rho at t_end",
+            Extract::OptF64(|c| measured(c).map(|m| m.delta_rho)),
+        ),
+        column(
+            "net_dx",
+            "m",
+            "x of the centre of mass at t_end; every cell starts at the origin with theta = 0, so this is the net displacement along the initial heading",
+            Extract::OptF64(|c| measured(c).map(|m| m.net_dx)),
+        ),
+        column(
+            "net_dy",
+            "m",
+            "y of the centre of mass at t_end (the net sideways displacement)",
+            Extract::OptF64(|c| measured(c).map(|m| m.net_dy)),
+        ),
+        column(
+            "net_dtheta",
+            "rad",
+            "theta at t_end (the net turn; theta is not wrapped)",
+            Extract::OptF64(|c| measured(c).map(|m| m.net_dtheta)),
+        ),
+        column(
+            "net_distance",
+            "m",
+            "straight-line distance of the centre of mass from its start at t_end, hypot(net_dx, net_dy)",
+            Extract::OptF64(|c| measured(c).map(|m| m.net_distance)),
+        ),
+        column(
+            "final_speed",
+            "m/s",
+            "speed of the centre of mass at t_end",
+            Extract::OptF64(|c| measured(c).map(|m| m.final_speed)),
+        ),
+        column(
+            "steps",
+            "",
+            "accepted integrator steps (null when the cell failed)",
+            Extract::OptI64(|c| measured(c).map(|m| m.steps as i64)),
+        ),
+        column(
+            "region_analytic",
+            "",
+            "region of the grid point by Lemmas 1-3 (a region label, see the notes)",
+            Extract::Str(|c| c.region_analytic.label().to_string()),
+        ),
+        column(
+            "region_analytic_in_range",
+            "",
+            "region by Lemmas 1-3 restricted to the |phi| range this cell's gait reaches, [|offset| - amplitude clipped at 0, |offset| + amplitude]: what the cell can show",
+            Extract::Str(|c| c.region_analytic_in_range.label().to_string()),
+        ),
+        column(
+            "lambda",
+            "",
+            "the paper's Lambda = (L1^2 M1 - L2^2 M2) / (L1 L2 (M2 - M1)) at the grid point; null when M1 = M2",
+            Extract::OptF64(|c| c.lambda),
+        ),
+        column(
+            "status",
+            "",
+            "`ok`, or why the cell failed (the integrator's message); a failed cell has nulls in every measured column",
+            Extract::Str(|c| match &c.outcome {
+                Ok(_) => "ok".to_string(),
+                Err(e) => e.clone(),
+            }),
+        ),
+    ],
+};
+
+const CELLS_NOTES: &str = "\
+`rho_dot` is sampled `samples_per_cycle` times per gait period at evenly spaced instants, \
+plus 8 samples beside every turning point of the joint (at gait phase offsets of 1e-3, 4e-3, \
+1.6e-2 and 6.4e-2 rad on either side) and one at `t_end`. With `model = \"full\"` it is \
+measured from full-model states (moved onto the constraints) and accelerations, never from \
+eq. 24. A sample counts as positive or negative only when `|rho_dot|` exceeds `rho_dot_floor`.
+
+**Why `frac_rho_dot_positive + frac_rho_dot_negative` is less than 1.** Both count \
+samples beyond the floor, out of all samples; the rest have `|rho_dot| <= rho_dot_floor`. \
+Since `rho_dot = K(phi) phi_dot^2`, those are samples at a turning point of the joint \
+(`phi_dot = 0`: with `phase = 0` and `samples_per_cycle` a multiple of 4, two of the evenly \
+spaced instants of every period fall on one, e.g. 4 of the 289 samples of a 2-cycle cell at \
+128 samples per cycle, 1.4%), samples where `K(phi)` is nearly zero (near the MTI angle, and \
+near `phi = 0` or `|phi| = pi/2` on the region boundary lines, where `rho_dot` touches zero), \
+and every sample of the neutral point `M1 = M2, L1 = L2`, where `rho_dot` vanishes \
+identically (there the sum is 0).";
+
+/// `map.parquet`: one row per grid point.
+pub const MAP: TableDef<MapRow> = TableDef {
+    file: "map.parquet",
+    row: "grid point (M2/M1, L2/L1), numbered mass-ratio-major as in cells.parquet; it aggregates the point's cells",
+    notes: MAP_NOTES,
+    columns: &[
+        column("point", "", "grid point number (as in cells.parquet)", Extract::I64(|r| r.point as i64)),
+        column("mass_ratio", "", "M2/M1", Extract::F64(|r| r.mass_ratio)),
+        column("length_ratio", "", "L2/L1", Extract::F64(|r| r.length_ratio)),
+        column(
+            "lambda",
+            "",
+            "the paper's Lambda = (L1^2 M1 - L2^2 M2) / (L1 L2 (M2 - M1)); null when M1 = M2",
+            Extract::OptF64(|r| r.lambda),
+        ),
+        column("region_analytic", "", "region by Lemmas 1-3 (a region label)", Extract::Str(|r| r.region_analytic.label().to_string())),
+        column(
+            "region_analytic_in_range",
+            "",
+            "region by Lemmas 1-3 restricted to the |phi| range [phi_abs_min, phi_abs_max] the gait family reaches",
+            Extract::Str(|r| r.region_analytic_in_range.label().to_string()),
+        ),
+        column(
+            "region_empirical",
+            "",
+            "region read off the simulations: rho_dot_sign_low and rho_dot_sign_high turned into a label by the rule of the notes; `neutral` when no sample of any cell is significant, `undetermined` when no cell succeeded",
+            Extract::Str(|r| region_label(r.region_empirical).to_string()),
+        ),
+        column(
+            "agree",
+            "",
+            "region_empirical equals region_analytic_in_range",
+            Extract::Bool(|r| r.agree),
+        ),
+        column(
+            "mti_angle",
+            "rad",
+            "the MTI angle phi* in (0, pi/2) with cos 2phi* = Lambda, where rho_dot changes sign; null unless -1 < Lambda < 1",
+            Extract::OptF64(|r| r.mti_angle),
+        ),
+        column(
+            "critical_amplitude",
+            "rad",
+            "smallest amplitude a of phi = a sin(omega t) at which the net change of rho over a cycle changes sign (independent of omega); null where it keeps its sign up to pi/2",
+            Extract::OptF64(|r| r.critical_amplitude),
+        ),
+        column(
+            "phi_abs_min",
+            "rad",
+            "smallest |phi| any gait of the family reaches",
+            Extract::F64(|r| r.phi_abs_min),
+        ),
+        column(
+            "phi_abs_max",
+            "rad",
+            "largest |phi| any gait of the family reaches",
+            Extract::F64(|r| r.phi_abs_max),
+        ),
+        column(
+            "rho_dot_sign_low",
+            "",
+            "over the point's successful cells, the sign of rho_dot (+1, -1) at the smallest significant |phi| (the cells' phi_abs_low); 0 when no sample is significant",
+            Extract::I64(|r| i64::from(r.rho_dot_sign_low)),
+        ),
+        column(
+            "rho_dot_sign_high",
+            "",
+            "the same at the largest significant |phi| (the cells' phi_abs_high)",
+            Extract::I64(|r| i64::from(r.rho_dot_sign_high)),
+        ),
+        column(
+            "mean_net_dx",
+            "m",
+            "mean of net_dx over the point's successful cells; null when none succeeded",
+            Extract::OptF64(|r| r.mean_net_dx),
+        ),
+        column(
+            "mean_net_distance",
+            "m",
+            "mean of net_distance over the point's successful cells",
+            Extract::OptF64(|r| r.mean_net_distance),
+        ),
+        column(
+            "mean_delta_rho",
+            "kg m/s",
+            "mean of delta_rho over the point's successful cells",
+            Extract::OptF64(|r| r.mean_delta_rho),
+        ),
+        column("cells_ok", "", "cells of the point that succeeded", Extract::I64(|r| r.cells_ok as i64)),
+        column("cells_failed", "", "cells of the point that failed", Extract::I64(|r| r.cells_failed as i64)),
+        column(
+            "analytic_lemma",
+            "",
+            "the lemma that names region_analytic: `lemma1`, `lemma2`, `lemma3`, or `none` (the neutral point)",
+            Extract::Str(|r| r.region_analytic.lemma().map_or("none".to_string(), |n| format!("lemma{n}"))),
+        ),
+        column(
+            "critical_amplitude_in_family",
+            "",
+            "critical_amplitude exists and is at most the family's largest amplitude",
+            Extract::Bool(|r| r.critical_amplitude_in_family),
+        ),
+    ],
+};
+
+const MAP_NOTES: &str = "\
+**From signs to a region.** The sign of `rho_dot` is the sign of `G(phi)`, which is monotone \
+in `|phi|`, so the signs at the smallest and the largest `|phi|` decide the region. A grid \
+point's empirical region comes from `(rho_dot_sign_low, rho_dot_sign_high)`, its analytic \
+region from the signs of `G` at the ends of the range, by the same rule: `(+,+)` increasing, \
+`(-,-)` decreasing, `(+,-)` gait_dependent_plus, `(-,+)` gait_dependent_minus, `(0,0)` \
+neutral; a 0 at one end (a boundary line, where `rho_dot` touches zero) takes the sign of the \
+other end.";
+
+/// The region labels, with their meaning, for the docs.
+fn region_labels_markdown() -> String {
+    let mut out = String::from(
+        "## Region labels
+
+The `region_*` columns hold one of these labels \
+(`(low, high)` are the signs of `rho_dot` near `phi = 0` and near `|phi| = pi/2`):
+
+\
+| label | signs | meaning |\n|---|---|---|\n",
+    );
+    for r in Region::ALL {
+        let (signs, meaning) = match r {
+            Region::Increasing => (
+                "(+,+)",
+                "rho_dot > 0 for every gait (Lemma 1): the momentum only builds up",
+            ),
+            Region::Decreasing => (
+                "(-,-)",
+                "rho_dot < 0 for every gait (Lemma 2): the momentum only drains",
+            ),
+            Region::GaitDependentPlus => (
+                "(+,-)",
+                "rho_dot > 0 below the MTI angle, < 0 above it (Lemma 3; Table 1 row 3)",
+            ),
+            Region::GaitDependentMinus => (
+                "(-,+)",
+                "rho_dot < 0 below the MTI angle, > 0 above it (Lemma 3; Table 1 row 4)",
+            ),
+            Region::Neutral => ("(0,0)", "rho_dot = 0 identically (M1 = M2 and L1 = L2)"),
+        };
+        out.push_str(&format!("| `{}` | {signs} | {meaning} |\n", r.label()));
+    }
+    out.push_str(&format!(
+        "| `{UNDETERMINED}` | | `region_empirical` only: no cell of the grid point succeeded |\n"
+    ));
+    out
+}
+
+/// docs/SCHEMA.md: every column of every output, generated from [`CELLS`],
+/// [`MAP`] and [`landshark_store::trajectory::TRAJECTORY`]. A test checks
+/// that the committed file equals this; regenerate it with
+/// `LANDSHARK_BLESS=1 cargo test --release -p landshark-sweep --test schema_doc`.
+pub fn schema_markdown() -> String {
+    let mut out = String::from(
+        "<!-- Generated from the table definitions (landshark_sweep::tables::{CELLS, MAP}, \
+landshark_store::trajectory::TRAJECTORY); do not edit. Regenerate with \
+`LANDSHARK_BLESS=1 cargo test --release -p landshark-sweep --test schema_doc`. -->\n\n\
+# Output schema\n\n\
+What every column of landshark's outputs holds: its type (as Arrow, pandas, polars and DuckDB \
+see it), its unit and its meaning. `landshark sweep` writes `DIR/cells.parquet` and \
+`DIR/map.parquet`; `landshark simulate` and `landshark stop` write one time series. Units \
+are SI; sweeps use the paper's robot with M1 = 1 kg and L1 = 1 m, so their masses, lengths \
+and momenta are in units of M1 and L1. A nullable column is null where the quantity does \
+not exist (a failed cell, Lambda at M1 = M2). Every Parquet file carries the same \
+descriptions in its footer (`landshark.description`, and the Arrow field metadata `unit` \
+and `description`) and the spec it was made from (`landshark.spec`).\n\n",
+    );
+    for section in [
+        CELLS.markdown(),
+        MAP.markdown(),
+        region_labels_markdown(),
+        landshark_store::trajectory::TRAJECTORY.markdown(),
+    ] {
+        out.push_str(&section);
+        out.push('\n');
+    }
+    out.pop();
+    out
 }
 
 /// A map read back, for plotting and comparisons.
@@ -218,33 +408,110 @@ pub fn map_columns(rows: &[MapRow], max_amplitude: f64) -> Vec<Values> {
 pub struct MapTable {
     pub mass_ratio: Vec<f64>,
     pub length_ratio: Vec<f64>,
-    pub region_empirical: Vec<String>,
-    pub region_analytic: Vec<String>,
-    pub region_analytic_in_range: Vec<String>,
+    /// `None` where no cell succeeded (`undetermined` in the file).
+    pub region_empirical: Vec<Option<Region>>,
+    pub region_analytic: Vec<Region>,
+    pub region_analytic_in_range: Vec<Region>,
     pub agree: Vec<bool>,
     pub mean_net_dx: Vec<Option<f64>>,
     pub metadata: std::collections::BTreeMap<String, String>,
 }
 
+/// Parses a label column of `map.parquet`.
+fn regions(
+    path: &Path,
+    column: &'static str,
+    labels: &[String],
+) -> Result<Vec<Option<Region>>, SweepError> {
+    labels
+        .iter()
+        .map(|l| {
+            parse_region(l).map_err(|_| SweepError::Label {
+                path: path.to_path_buf(),
+                column,
+                value: l.clone(),
+            })
+        })
+        .collect()
+}
+
+/// Parses a label column that always holds a region.
+fn analytic_regions(
+    path: &Path,
+    column: &'static str,
+    labels: &[String],
+) -> Result<Vec<Region>, SweepError> {
+    regions(path, column, labels)?
+        .into_iter()
+        .zip(labels)
+        .map(|(r, l)| {
+            r.ok_or_else(|| SweepError::Label {
+                path: path.to_path_buf(),
+                column,
+                value: l.clone(),
+            })
+        })
+        .collect()
+}
+
+/// The fields of [`MAP`] called `names` (what a reader needs of the file).
+fn map_fields(names: &[&str]) -> Vec<landshark_store::Field> {
+    MAP.fields()
+        .into_iter()
+        .filter(|f| names.contains(&f.name))
+        .collect()
+}
+
 /// Reads `map.parquet`.
-pub fn read_map(path: &Path) -> Result<MapTable, StoreError> {
-    let t: Table = read_table(path, &MAP_FIELDS)?;
-    let strs = |n: &str| t.strs(n).expect("checked").to_vec();
+pub fn read_map(path: &Path) -> Result<MapTable, SweepError> {
+    let fields = map_fields(&[
+        "mass_ratio",
+        "length_ratio",
+        "region_empirical",
+        "region_analytic",
+        "region_analytic_in_range",
+        "agree",
+        "mean_net_dx",
+    ]);
+    let mut t = read_table(path, &fields)?;
+    let mut take = |name: &str| {
+        t.columns
+            .iter_mut()
+            .find(|c| c.name == name)
+            .map(|c| std::mem::replace(&mut c.values, Values::Bool(Vec::new())))
+    };
+    let (
+        Some(Values::F64(mass_ratio)),
+        Some(Values::F64(length_ratio)),
+        Some(Values::Str(empirical)),
+        Some(Values::Str(analytic)),
+        Some(Values::Str(in_range)),
+        Some(Values::Bool(agree)),
+        Some(Values::OptF64(mean_net_dx)),
+    ) = (
+        take("mass_ratio"),
+        take("length_ratio"),
+        take("region_empirical"),
+        take("region_analytic"),
+        take("region_analytic_in_range"),
+        take("agree"),
+        take("mean_net_dx"),
+    )
+    else {
+        return Err(SweepError::Store(landshark_store::StoreError::Schema {
+            path: path.to_path_buf(),
+            message: "its columns do not have the types of map.parquet".into(),
+        }));
+    };
     Ok(MapTable {
-        mass_ratio: t.f64s("mass_ratio").expect("checked").to_vec(),
-        length_ratio: t.f64s("length_ratio").expect("checked").to_vec(),
-        region_empirical: strs("region_empirical"),
-        region_analytic: strs("region_analytic"),
-        region_analytic_in_range: strs("region_analytic_in_range"),
-        agree: match t.column("agree") {
-            Some(Values::Bool(v)) => v.clone(),
-            _ => unreachable!("checked by read_table"),
-        },
-        mean_net_dx: match t.column("mean_net_dx") {
-            Some(Values::OptF64(v)) => v.clone(),
-            _ => unreachable!("checked by read_table"),
-        },
-        metadata: t.metadata.clone(),
+        region_empirical: regions(path, "region_empirical", &empirical)?,
+        region_analytic: analytic_regions(path, "region_analytic", &analytic)?,
+        region_analytic_in_range: analytic_regions(path, "region_analytic_in_range", &in_range)?,
+        mass_ratio,
+        length_ratio,
+        agree,
+        mean_net_dx,
+        metadata: std::mem::take(&mut t.metadata),
     })
 }
 
@@ -266,19 +533,21 @@ pub struct MapRaster {
 /// One drawn cell: the most common empirical region of its grid points.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RasterCell {
-    pub region: String,
+    /// `None`: undetermined (no cell of its grid points succeeded).
+    pub region: Option<Region>,
     /// False when any of its grid points disagrees.
     pub agree: bool,
     pub mean_net_dx: Option<f64>,
 }
 
-const LABELS: [&str; 6] = [
-    "increasing",
-    "decreasing",
-    "gait_dependent_plus",
-    "gait_dependent_minus",
-    "neutral",
-    UNDETERMINED,
+/// The regions a raster cell can show, in tie-breaking order.
+const LABELS: [Option<Region>; 6] = [
+    Some(Region::Increasing),
+    Some(Region::Decreasing),
+    Some(Region::GaitDependentPlus),
+    Some(Region::GaitDependentMinus),
+    Some(Region::Neutral),
+    None,
 ];
 
 /// Bins a grid axis of `n` values into at most `max` bins.
@@ -316,12 +585,7 @@ pub fn raster_map(path: &Path, max_bins: usize) -> Result<MapRaster, crate::Swee
     let mut agree_all = vec![true; nb_m * nb_l];
     let mut dx = vec![(0.0f64, 0u32); nb_m * nb_l];
     let (mut agree, mut points) = (0u64, 0u64);
-    let fields = [
-        landshark_store::Field::new("point", K::I64),
-        landshark_store::Field::new("region_empirical", K::Str),
-        landshark_store::Field::new("agree", K::Bool),
-        landshark_store::Field::new("mean_net_dx", K::OptF64),
-    ];
+    let fields = map_fields(&["point", "region_empirical", "agree", "mean_net_dx"]);
     landshark_store::for_each_row_group(path, &fields, |t| {
         let (
             Some(Values::I64(p)),
@@ -341,7 +605,14 @@ pub fn raster_map(path: &Path, max_bins: usize) -> Result<MapRaster, crate::Swee
             let point = p[k] as usize;
             let (i, j) = (point / lv.len(), point % lv.len());
             let b = bin_of(i, mv.len(), max_bins) * nb_l + bin_of(j, lv.len(), max_bins);
-            let label = LABELS.iter().position(|l| *l == r[k]).unwrap_or(5);
+            let region = parse_region(&r[k]).map_err(|_| landshark_store::StoreError::Schema {
+                path: path.to_path_buf(),
+                message: format!(
+                    "column `region_empirical` holds \"{}\", which is not a region label",
+                    r[k]
+                ),
+            })?;
+            let label = LABELS.iter().position(|l| *l == region).unwrap_or(5);
             counts[b][label] += 1;
             agree_all[b] &= a[k];
             if let Some(v) = d[k] {
@@ -359,7 +630,7 @@ pub fn raster_map(path: &Path, max_bins: usize) -> Result<MapRaster, crate::Swee
                 .max_by_key(|&l| (counts[b][l], std::cmp::Reverse(l)))
                 .unwrap_or(5);
             RasterCell {
-                region: LABELS[best].to_string(),
+                region: LABELS[best],
                 agree: agree_all[b],
                 mean_net_dx: (dx[b].1 > 0).then(|| dx[b].0 / dx[b].1 as f64),
             }

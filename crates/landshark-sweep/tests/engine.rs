@@ -234,7 +234,7 @@ fn failed_cells_are_recorded_and_do_not_stop_the_sweep() {
     );
     let t = landshark_store::read_table(
         &dir.path().join(CELLS_FILE),
-        &landshark_sweep::tables::CELL_FIELDS,
+        &landshark_sweep::tables::CELLS.fields(),
     )
     .unwrap();
     let status = t.strs("status").unwrap();

@@ -10,8 +10,9 @@
 
 use std::path::PathBuf;
 
+use landshark_dynamics::Region;
 use landshark_sweep::engine::{NoProgress, MAP_FILE};
-use landshark_sweep::tables::{read_map, MapTable};
+use landshark_sweep::tables::{read_map, region_label, MapTable};
 use landshark_sweep::{run, RunOptions, Shard, SweepSpec};
 
 fn root() -> PathBuf {
@@ -50,13 +51,13 @@ fn empirical_boundaries_lie_on_the_analytic_lines() {
     let mut boundary_pairs = 0;
     for i in 0..m.len() {
         for j in 0..n {
-            let here = &map.region_empirical[at(i, j)];
-            assert_ne!(here, "undetermined");
+            let here = map.region_empirical[at(i, j)];
+            assert!(here.is_some(), "undetermined at ({}, {})", m[i], l[j]);
             for (ii, jj) in [(i + 1, j), (i, j + 1)] {
                 if ii >= m.len() || jj >= n {
                     continue;
                 }
-                if &map.region_empirical[at(ii, jj)] != here {
+                if map.region_empirical[at(ii, jj)] != here {
                     boundary_pairs += 1;
                     let d =
                         distance_to_boundary(m[i], l[j]).min(distance_to_boundary(m[ii], l[jj]));
@@ -71,7 +72,7 @@ fn empirical_boundaries_lie_on_the_analytic_lines() {
             if distance_to_boundary(m[i], l[j]) > cell {
                 assert_eq!(
                     here,
-                    &map.region_analytic[at(i, j)],
+                    Some(map.region_analytic[at(i, j)]),
                     "at ({}, {})",
                     m[i],
                     l[j]
@@ -81,15 +82,15 @@ fn empirical_boundaries_lie_on_the_analytic_lines() {
     }
     // All four regions and both lines are really there.
     assert!(boundary_pairs > 2 * n, "{boundary_pairs}");
-    for label in [
-        "increasing",
-        "decreasing",
-        "gait_dependent_plus",
-        "gait_dependent_minus",
+    for region in [
+        Region::Increasing,
+        Region::Decreasing,
+        Region::GaitDependentPlus,
+        Region::GaitDependentMinus,
     ] {
         assert!(
-            map.region_empirical.iter().any(|r| r == label),
-            "{label} missing"
+            map.region_empirical.contains(&Some(region)),
+            "{region} missing"
         );
     }
     assert!(map.agree.iter().all(|a| *a));
@@ -105,7 +106,7 @@ fn map_matches_the_golden_map() {
             "{:?},{:?},{},{}\n",
             map.mass_ratio[i],
             map.length_ratio[i],
-            map.region_empirical[i],
+            region_label(map.region_empirical[i]),
             map.region_analytic_in_range[i]
         ));
     }

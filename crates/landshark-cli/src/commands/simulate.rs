@@ -22,8 +22,9 @@ use crate::exit::input;
 /// with f64 columns t, x, y, theta, phi, phi_dot, xi_x, xi_y, xi_theta,
 /// rho, rho_dot, multiplier1, multiplier2, tau, kinetic_energy, joint_x, joint_y.
 /// (x, y) is the centre of mass, xi the body velocity, rho the scaled
-/// nonholonomic momentum, multiplier1, multiplier2 the wheel constraint forces, tau the joint
-/// torque, joint the position of the revolute joint.
+/// nonholonomic momentum, multiplier1, multiplier2 the wheel constraint
+/// forces, tau the joint torque, joint the position of the revolute joint.
+/// Units and meanings: docs/SCHEMA.md (also in the Parquet footer).
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
@@ -39,13 +40,6 @@ pub struct Args {
     #[arg(long, value_parser = ["parquet", "csv"])]
     format: Option<String>,
 }
-
-/// What each column means, stored in the Parquet footer.
-pub const UNITS: &str = "t [s]; x, y [m]: centre of mass; theta [rad]: heading (bisector of the links); \
-phi [rad]: half the inter-link angle; phi_dot [rad/s]; xi_x, xi_y [m/s], xi_theta [rad/s]: body velocity; \
-rho [kg m^2/s]: scaled nonholonomic momentum (eqs. 21-22); rho_dot: its rate; \
-multiplier1, multiplier2 [N]: wheel constraint multipliers (eq. 13 sign convention); tau [N m]: joint torque; \
-kinetic_energy [J]; joint_x, joint_y [m]: the revolute joint (linkage point)";
 
 /// The format named by the extension of `out` (`.csv`, `.parquet`, `.pq`).
 pub fn format_from_extension(out: &std::path::Path) -> Option<Format> {
@@ -102,7 +96,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let format = format_of(&args)?;
     let mut metadata = base_metadata("simulate", &text);
     metadata.push(("landshark.model".into(), sim.model.to_string()));
-    metadata.push(("landshark.units".into(), UNITS.into()));
     let summary = write_trajectory(&sim, &args.out, format, &metadata, args.force)?;
     let last = summary.last;
     println!(

@@ -7,7 +7,7 @@ use landshark_dynamics::stop::{plan_stop, StopPlan};
 use landshark_dynamics::{Partition, Waveform};
 use landshark_store::Format;
 
-use super::simulate::{format_from_extension, write_trajectory, UNITS};
+use super::simulate::{format_from_extension, write_trajectory};
 use super::{base_metadata, read_spec};
 
 /// Run a simulate spec and stop the robot the way the paper's section 3.4
@@ -56,7 +56,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (x0, y0) = (sim.initial.x, sim.initial.y);
     let mut metadata = base_metadata("stop", &text);
     metadata.push(("landshark.model".into(), sim.model.to_string()));
-    metadata.push(("landshark.units".into(), UNITS.into()));
     // Parquet unless the name says .csv.
     let format = |p: &PathBuf| format_from_extension(p).unwrap_or(Format::Parquet);
     match plan {

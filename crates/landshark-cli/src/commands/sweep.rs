@@ -142,7 +142,7 @@ pub fn render_map(map_path: &Path, dir: &Path) -> anyhow::Result<(u64, u64)> {
         .map(|(b, c)| MapPoint {
             mass_ratio: raster.mass_ratio[b / nl],
             length_ratio: raster.length_ratio[b % nl],
-            region: c.region.clone(),
+            region: c.region,
             agree: c.agree,
             mean_net_dx: c.mean_net_dx,
         })

@@ -1,0 +1,237 @@
+//! One definition per table: every column's name, type, unit, meaning and
+//! how its value is read off a result row, side by side.
+//!
+//! A [`TableDef`] is the single source of a table's layout. The writer's
+//! [`Field`]s (hence the Arrow schema), the columns of a row group, the
+//! footer's description and the Markdown reference (docs/SCHEMA.md) are all
+//! generated from it, so a column cannot be written under another column's
+//! name: its name and the function that computes it are one entry.
+
+use crate::table::{ColumnKind, Field, Values};
+
+/// How a column's value is read off one row of type `R`; the variant fixes
+/// the column's type.
+pub enum Extract<R> {
+    /// A number that is always present.
+    F64(fn(&R) -> f64),
+    /// A number that may be missing (null).
+    OptF64(fn(&R) -> Option<f64>),
+    /// An integer that is always present.
+    I64(fn(&R) -> i64),
+    /// An integer that may be missing (null).
+    OptI64(fn(&R) -> Option<i64>),
+    /// Text.
+    Str(fn(&R) -> String),
+    /// A boolean.
+    Bool(fn(&R) -> bool),
+}
+
+/// One column: its name, unit, meaning and value.
+pub struct ColumnDef<R> {
+    /// Column name in the file.
+    pub name: &'static str,
+    /// Physical unit (`"rad"`, `"m"`, ...); `""` for a dimensionless number,
+    /// a count, a label or a flag.
+    pub unit: &'static str,
+    /// What the value means and how it is computed from the result.
+    pub description: &'static str,
+    /// The value of one row.
+    pub value: Extract<R>,
+}
+
+impl<R> ColumnDef<R> {
+    /// The column's storage type.
+    pub const fn kind(&self) -> ColumnKind {
+        match self.value {
+            Extract::F64(_) => ColumnKind::F64,
+            Extract::OptF64(_) => ColumnKind::OptF64,
+            Extract::I64(_) => ColumnKind::I64,
+            Extract::OptI64(_) => ColumnKind::OptI64,
+            Extract::Str(_) => ColumnKind::Str,
+            Extract::Bool(_) => ColumnKind::Bool,
+        }
+    }
+
+    /// The column as the writer's [`Field`], unit and description included.
+    pub const fn field(&self) -> Field {
+        Field::described(self.name, self.kind(), self.unit, self.description)
+    }
+
+    /// The column's values over `rows`.
+    pub fn values(&self, rows: &[R]) -> Values {
+        match self.value {
+            Extract::F64(f) => Values::F64(rows.iter().map(f).collect()),
+            Extract::OptF64(f) => Values::OptF64(rows.iter().map(f).collect()),
+            Extract::I64(f) => Values::I64(rows.iter().map(f).collect()),
+            Extract::OptI64(f) => Values::OptI64(rows.iter().map(f).collect()),
+            Extract::Str(f) => Values::Str(rows.iter().map(f).collect()),
+            Extract::Bool(f) => Values::Bool(rows.iter().map(f).collect()),
+        }
+    }
+}
+
+/// A table: what one row is, notes, and its columns in file order.
+pub struct TableDef<R: 'static> {
+    /// The file (or family of files) the table is written to.
+    pub file: &'static str,
+    /// What one row is.
+    pub row: &'static str,
+    /// Notes that concern several columns (Markdown).
+    pub notes: &'static str,
+    /// The columns, in file order.
+    pub columns: &'static [ColumnDef<R>],
+}
+
+impl<R> TableDef<R> {
+    /// The writer's fields, in file order.
+    pub fn fields(&self) -> Vec<Field> {
+        self.columns.iter().map(ColumnDef::field).collect()
+    }
+
+    /// The columns of a row group made of `rows`, in file order.
+    pub fn columns(&self, rows: &[R]) -> Vec<Values> {
+        self.columns.iter().map(|c| c.values(rows)).collect()
+    }
+
+    /// Column names, in file order.
+    pub fn names(&self) -> Vec<&'static str> {
+        self.columns.iter().map(|c| c.name).collect()
+    }
+
+    /// The column called `name`.
+    pub fn column(&self, name: &str) -> Option<&ColumnDef<R>> {
+        self.columns.iter().find(|c| c.name == name)
+    }
+
+    /// The footer's plain-text description: what a row is, then every
+    /// column with its type, unit and meaning.
+    pub fn footer_description(&self) -> String {
+        let mut out = format!("{}: one row per {}.", self.file, self.row);
+        for c in self.columns {
+            out.push_str(&format!(
+                "\n{} ({}{}): {}",
+                c.name,
+                type_name(c.kind()),
+                unit_suffix(c.unit),
+                c.description
+            ));
+        }
+        out
+    }
+
+    /// The table as a Markdown section (a heading, the notes and a table of
+    /// columns).
+    pub fn markdown(&self) -> String {
+        let mut out = format!("## `{}`\n\nOne row per {}.\n\n", self.file, self.row);
+        if !self.notes.is_empty() {
+            out.push_str(self.notes.trim());
+            out.push_str("\n\n");
+        }
+        out.push_str("| column | type | unit | meaning |\n|---|---|---|---|\n");
+        for c in self.columns {
+            out.push_str(&format!(
+                "| `{}` | {} | {} | {} |\n",
+                c.name,
+                type_name(c.kind()),
+                if c.unit.is_empty() { "-" } else { c.unit },
+                c.description.replace('|', "\\|")
+            ));
+        }
+        out
+    }
+}
+
+/// The type of a column as a reader sees it (Arrow / pandas words).
+pub fn type_name(kind: ColumnKind) -> &'static str {
+    match kind {
+        ColumnKind::F64 => "float64",
+        ColumnKind::OptF64 => "float64 (nullable)",
+        ColumnKind::I64 => "int64",
+        ColumnKind::OptI64 => "int64 (nullable)",
+        ColumnKind::Str => "string",
+        ColumnKind::Bool => "bool",
+    }
+}
+
+fn unit_suffix(unit: &str) -> String {
+    if unit.is_empty() {
+        String::new()
+    } else {
+        format!(", {unit}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Row {
+        a: f64,
+        b: Option<i64>,
+        label: &'static str,
+    }
+
+    const TABLE: TableDef<Row> = TableDef {
+        file: "t.parquet",
+        row: "thing",
+        notes: "",
+        columns: &[
+            ColumnDef {
+                name: "a",
+                unit: "m",
+                description: "length",
+                value: Extract::F64(|r| r.a),
+            },
+            ColumnDef {
+                name: "b",
+                unit: "",
+                description: "count | maybe",
+                value: Extract::OptI64(|r| r.b),
+            },
+            ColumnDef {
+                name: "label",
+                unit: "",
+                description: "a label",
+                value: Extract::Str(|r| r.label.to_string()),
+            },
+        ],
+    };
+
+    #[test]
+    fn columns_follow_the_definitions() {
+        let rows = [
+            Row {
+                a: 1.5,
+                b: None,
+                label: "x",
+            },
+            Row {
+                a: -2.0,
+                b: Some(3),
+                label: "y",
+            },
+        ];
+        let cols = TABLE.columns(&rows);
+        assert_eq!(cols[0], Values::F64(vec![1.5, -2.0]));
+        assert_eq!(cols[1], Values::OptI64(vec![None, Some(3)]));
+        assert_eq!(cols[2], Values::Str(vec!["x".into(), "y".into()]));
+        let fields = TABLE.fields();
+        assert_eq!(
+            fields.iter().map(|f| f.kind).collect::<Vec<_>>(),
+            [ColumnKind::F64, ColumnKind::OptI64, ColumnKind::Str]
+        );
+        assert_eq!(fields[0].unit, "m");
+        assert_eq!(TABLE.names(), ["a", "b", "label"]);
+    }
+
+    #[test]
+    fn docs_name_every_column_with_type_and_unit() {
+        let md = TABLE.markdown();
+        assert!(md.contains("| `a` | float64 | m | length |"), "{md}");
+        assert!(md.contains("| `b` | int64 (nullable) | - | count \\| maybe |"));
+        let footer = TABLE.footer_description();
+        assert!(footer.starts_with("t.parquet: one row per thing."));
+        assert!(footer.contains("\na (float64, m): length"));
+        assert!(footer.contains("\nlabel (string): a label"));
+    }
+}
