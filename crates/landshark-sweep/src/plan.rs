@@ -18,7 +18,7 @@ use crate::classify::classify_point;
 use crate::engine::final_metadata;
 use crate::grid::{Grid, Shard};
 use crate::spec::SweepSpec;
-use crate::tables::{cell_columns, map_columns, CELL_FIELDS, MAP_FIELDS};
+use crate::tables::{CELLS, MAP};
 use crate::SweepError;
 
 /// Largest calibration sample.
@@ -139,7 +139,8 @@ pub fn calibrate(
     let started = Instant::now();
     let mut results: Vec<CellResult> = Vec::with_capacity(sample.len());
     for i in spread_order(sample.len()) {
-        results.push(simulate_cell(spec, grid.cell(sample[i])));
+        let cell = grid.cell(sample[i]);
+        results.push(simulate_cell(spec, &grid.partition(cell.point)?, cell));
         if started.elapsed().as_secs_f64() > CALIBRATION_BUDGET_SECONDS {
             break;
         }
@@ -149,7 +150,8 @@ pub fn calibrate(
     // classification (critical amplitude included) is part of the cost.
     let mut rows = Vec::new();
     for group in results.chunk_by(|a, b| a.params.point == b.params.point) {
-        rows.push(classify_point(grid, group[0].params.point, group));
+        let p = group[0].params.point;
+        rows.push(classify_point(grid, p, &grid.partition(p)?, group));
     }
     let seconds = started.elapsed().as_secs_f64();
     let failed = results.iter().filter(|r| r.outcome.is_err()).count();
@@ -183,11 +185,6 @@ fn measure_sizes(
     cells: &[CellResult],
     rows: &[crate::classify::MapRow],
 ) -> Result<(Sizes, Sizes), SweepError> {
-    let max_amp = grid
-        .gaits
-        .iter()
-        .map(|g| g.amplitude.abs())
-        .fold(0.0, f64::max);
     let write = |name: &str,
                  table: &str,
                  fields: &[landshark_store::Field],
@@ -205,22 +202,17 @@ fn measure_sizes(
         Ok(len)
     };
     let cells_sizes = (
-        write("cells-empty.parquet", "cells", &CELL_FIELDS, None)?,
+        write("cells-empty.parquet", "cells", &CELLS.fields(), None)?,
         write(
             "cells.parquet",
             "cells",
-            &CELL_FIELDS,
-            Some(cell_columns(cells)),
+            &CELLS.fields(),
+            Some(CELLS.columns(cells)),
         )?,
     );
     let map_sizes = (
-        write("map-empty.parquet", "map", &MAP_FIELDS, None)?,
-        write(
-            "map.parquet",
-            "map",
-            &MAP_FIELDS,
-            Some(map_columns(rows, max_amp)),
-        )?,
+        write("map-empty.parquet", "map", &MAP.fields(), None)?,
+        write("map.parquet", "map", &MAP.fields(), Some(MAP.columns(rows)))?,
     );
     Ok((cells_sizes, map_sizes))
 }
