@@ -24,7 +24,7 @@ pub use atomic::AtomicFile;
 pub use error::StoreError;
 pub use schema::{ColumnDef, Extract, TableDef};
 pub use table::{
-    concat, for_each_row_group, read_footer, read_metadata, read_table, Column, ColumnKind, Field,
-    Table, TableWriter, Values,
+    concat, concat_regrouped, for_each_row_group, read_footer, read_metadata, read_table, Column,
+    ColumnKind, Field, Table, TableWriter, Values,
 };
 pub use trajectory::{read_trajectory, Format, TrajectoryWriter};

@@ -505,6 +505,92 @@ pub fn concat(
     Ok(rows)
 }
 
+/// Concatenates Parquet files written by [`TableWriter`] with the same
+/// columns into `output`, regrouping their rows: the output is written as
+/// batches of exactly `batch_rows` rows (the last may be shorter),
+/// `batches_per_group` batches to a row group, whatever the row groups and
+/// files the rows came in. The bytes of the output therefore depend only
+/// on the rows, the metadata and the two sizes: rows computed in any split
+/// give the same file.
+pub fn concat_regrouped(
+    inputs: &[std::path::PathBuf],
+    output: &Path,
+    fields: &[Field],
+    metadata: &[(String, String)],
+    overwrite: bool,
+    (batch_rows, batches_per_group): (usize, usize),
+) -> Result<usize, StoreError> {
+    let (batch_rows, per_group) = (batch_rows.max(1), batches_per_group.max(1));
+    let mut writer = TableWriter::create(output, fields, metadata, overwrite)?;
+    let mut pending: Vec<RecordBatch> = Vec::new();
+    let mut pending_rows = 0usize;
+    let mut in_group = 0usize;
+    let mut emit =
+        |writer: &mut TableWriter, pending: &mut Vec<RecordBatch>| -> Result<(), StoreError> {
+            let batch = arrow_select::concat::concat_batches(&writer.schema, pending.iter())
+                .map_err(|e| StoreError::schema(output, e.to_string()))?;
+            pending.clear();
+            writer.rows += batch.num_rows();
+            writer
+                .writer
+                .write(&batch)
+                .map_err(|e| StoreError::parquet(output, e))?;
+            in_group += 1;
+            if in_group == per_group {
+                writer
+                    .writer
+                    .flush()
+                    .map_err(|e| StoreError::parquet(output, e))?;
+                in_group = 0;
+            }
+            Ok(())
+        };
+    for input in inputs {
+        let file = File::open(input).map_err(|e| StoreError::io(input, e))?;
+        let builder = ParquetRecordBatchReaderBuilder::try_new(file)
+            .map_err(|e| StoreError::parquet(input, e))?;
+        if builder.schema().fields().len() != writer.schema.fields().len()
+            || fields
+                .iter()
+                .any(|f| builder.schema().index_of(f.name).is_err())
+        {
+            return Err(StoreError::schema(
+                input,
+                "its columns differ from the other inputs",
+            ));
+        }
+        let reader = builder
+            .with_batch_size(batch_rows)
+            .build()
+            .map_err(|e| StoreError::parquet(input, e))?;
+        for batch in reader {
+            let batch = batch.map_err(|e| StoreError::parquet(input, e))?;
+            let mut batch = RecordBatch::try_new(writer.schema.clone(), batch.columns().to_vec())
+                .map_err(|e| StoreError::schema(input, e.to_string()))?;
+            while batch.num_rows() > 0 {
+                let take = (batch_rows - pending_rows).min(batch.num_rows());
+                pending.push(batch.slice(0, take));
+                pending_rows += take;
+                batch = batch.slice(take, batch.num_rows() - take);
+                if pending_rows == batch_rows {
+                    emit(&mut writer, &mut pending)?;
+                    pending_rows = 0;
+                }
+            }
+        }
+    }
+    if pending_rows > 0 {
+        emit(&mut writer, &mut pending)?;
+    }
+    writer
+        .writer
+        .flush()
+        .map_err(|e| StoreError::parquet(output, e))?;
+    let rows = writer.rows;
+    writer.finish()?;
+    Ok(rows)
+}
+
 /// Reads only the footer: key-value metadata and the number of rows.
 pub fn read_footer(path: &Path) -> Result<(BTreeMap<String, String>, usize), StoreError> {
     use parquet::file::reader::FileReader;
@@ -619,6 +705,60 @@ mod tests {
             std::fs::read(joined).unwrap(),
             std::fs::read(direct).unwrap()
         );
+    }
+
+    #[test]
+    fn regrouped_bytes_depend_on_the_rows_not_on_how_they_were_split() {
+        let dir = tempfile::tempdir().unwrap();
+        // Rows 0..n of `cols`, written as files of the given sizes.
+        let all = cols(40);
+        let slice = |v: &Values, r: std::ops::Range<usize>| match v {
+            Values::F64(x) => Values::F64(x[r].to_vec()),
+            Values::Str(x) => Values::Str(x[r].to_vec()),
+            Values::OptF64(x) => Values::OptF64(x[r].to_vec()),
+            Values::I64(x) => Values::I64(x[r].to_vec()),
+            _ => unreachable!(),
+        };
+        let split = |tag: &str, sizes: &[usize]| {
+            let mut at = 0;
+            sizes
+                .iter()
+                .enumerate()
+                .map(|(i, &n)| {
+                    let p = dir.path().join(format!("{tag}-{i}.parquet"));
+                    let mut w = TableWriter::create(&p, &FIELDS, &[], false).unwrap();
+                    // Odd row groups inside the files too.
+                    let mid = at + n / 2;
+                    for r in [at..mid, mid..at + n] {
+                        if !r.is_empty() {
+                            let c: Vec<Values> = all.iter().map(|v| slice(v, r.clone())).collect();
+                            w.write(&c).unwrap();
+                        }
+                    }
+                    w.finish().unwrap();
+                    at += n;
+                    p
+                })
+                .collect::<Vec<_>>()
+        };
+        let md = vec![("k".to_string(), "v".to_string())];
+        let out = |tag: &str, inputs: &[std::path::PathBuf]| {
+            let p = dir.path().join(format!("{tag}.parquet"));
+            assert_eq!(
+                concat_regrouped(inputs, &p, &FIELDS, &md, false, (6, 2)).unwrap(),
+                40
+            );
+            std::fs::read(p).unwrap()
+        };
+        let a = out("a", &split("x", &[6, 6, 6, 6, 6, 6, 4]));
+        let b = out("b", &split("y", &[13, 1, 20, 6]));
+        let c = out("c", &split("z", &[40]));
+        assert_eq!(a, b);
+        assert_eq!(a, c);
+        // 40 rows in batches of 6, two to a group: groups of 12, 12, 12, 4.
+        let t = read_table(&dir.path().join("b.parquet"), &FIELDS).unwrap();
+        assert_eq!((t.rows(), t.row_groups), (40, 4));
+        assert_eq!(t.column("d"), Some(&all[3]));
     }
 
     #[test]

@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 
 use landshark_store::atomic::{clean_temporaries, write_bytes};
-use landshark_store::{concat, read_metadata, TableWriter};
+use landshark_store::{concat, concat_regrouped, read_metadata, TableWriter};
 
 use crate::cell::{simulate_cell, CellResult};
 use crate::classify::{classify_point, MapRow};
@@ -129,6 +129,27 @@ pub fn shard_paths(dir: &Path, shard: Shard) -> (PathBuf, PathBuf) {
     )
 }
 
+/// Footer key of chunk files: which chunk of which grid points.
+const CHUNK_KEY: &str = "landshark.chunk";
+
+/// The value of [`CHUNK_KEY`]: the chunk's number and its grid points, so
+/// that a chunk saved by a run of another split (where chunk `k` holds
+/// other points) is never taken for this run's.
+pub(crate) fn chunk_key(grid: &Grid, k: usize) -> String {
+    let p = grid.chunk_points(k);
+    format!("{k} (points {}..{})", p.start, p.end)
+}
+
+/// Chunk `k` of `grid`'s split is saved, from the spec of hash `hash`.
+pub(crate) fn chunk_saved(dir: &Path, grid: &Grid, hash: &str, k: usize) -> bool {
+    let key = chunk_key(grid, k);
+    ["cells", "map"].iter().all(|t| {
+        read_metadata(&chunk_path(dir, t, k)).is_ok_and(|m| {
+            m.get(HASH_KEY).map(String::as_str) == Some(hash) && m.get(CHUNK_KEY) == Some(&key)
+        })
+    })
+}
+
 pub(crate) fn has_hash(path: &Path, hash: &str) -> bool {
     read_metadata(path).is_ok_and(|m| m.get(HASH_KEY).map(String::as_str) == Some(hash))
 }
@@ -226,7 +247,9 @@ pub fn run(
     opts: &RunOptions,
     progress: &dyn Progress,
 ) -> Result<Outcome, SweepError> {
-    let grid = Grid::new(spec);
+    // A shard's chunks are cut from its own points.
+    let grid = Grid::split(spec, opts.shard.count);
+    crate::plan::check_split(&grid, opts.shard.count)?;
     let dir = &opts.dir;
     let (cells_out, map_out) = if opts.shard.is_whole() {
         (dir.join(CELLS_FILE), dir.join(MAP_FILE))
@@ -254,10 +277,8 @@ pub fn run(
     if opts.shard.is_whole() {
         clean_temporaries(&chunks_dir).map_err(|e| SweepError::io(&chunks_dir, e))?;
     }
-    let range = opts.shard.chunks(grid.chunks());
-    let is_done = |k: usize| {
-        has_hash(&chunk_path(dir, "map", k), &hash) && has_hash(&chunk_path(dir, "cells", k), &hash)
-    };
+    let range = grid.shard_chunks(opts.shard.index);
+    let is_done = |k: usize| chunk_saved(dir, &grid, &hash, k);
     let mut done: Vec<usize> = range.clone().filter(|&k| is_done(k)).collect();
     if !done.is_empty() && !opts.resume {
         if !opts.force {
@@ -328,7 +349,7 @@ pub fn run(
             (&cell_files, &map_files),
             (&cells_out, &map_out),
             &[],
-            CHUNKS_PER_ROW_GROUP,
+            Assembly::Results,
         )?;
     } else {
         let shards_dir = dir.join(SHARDS_DIR);
@@ -341,15 +362,14 @@ pub fn run(
             ),
             (FAILED_KEY.to_string(), failed.to_string()),
         ];
-        // Shard files keep one row group per chunk, so that `merge` can
-        // group them exactly as a whole run does.
+        // Shard files keep one row group per chunk; `merge` regroups.
         write_results(
             spec,
             &grid,
             (&cell_files, &map_files),
             (&cells_out, &map_out),
             &extra,
-            1,
+            Assembly::Shard,
         )?;
     }
     for f in cell_files.iter().chain(&map_files) {
@@ -370,23 +390,55 @@ pub fn run(
     })
 }
 
+/// What [`write_results`] assembles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Assembly {
+    /// The results: rows regrouped into the spec's layout (one batch per
+    /// chunk of the unsharded grid, [`CHUNKS_PER_ROW_GROUP`] to a row
+    /// group), whatever split they were computed in.
+    Results,
+    /// A shard's files: its chunks' row groups as they are.
+    Shard,
+}
+
 /// Joins chunk (or shard) files into `cells` and `map` outputs with the
-/// final footer metadata plus `extra`, `group` input row groups to one.
+/// final footer metadata (of `grid`) plus `extra`.
 pub(crate) fn write_results(
     spec: &SweepSpec,
     grid: &Grid,
     (cell_files, map_files): (&[PathBuf], &[PathBuf]),
     (cells_out, map_out): (&Path, &Path),
     extra: &[(String, String)],
-    group: usize,
+    assembly: Assembly,
 ) -> Result<(), SweepError> {
-    for (files, out, fields, table) in [
-        (cell_files, cells_out, CELLS.fields(), "cells"),
-        (map_files, map_out, MAP.fields(), "map"),
+    let ppc = Grid::new(spec).points_per_chunk;
+    for (files, out, fields, table, batch_rows) in [
+        (
+            cell_files,
+            cells_out,
+            CELLS.fields(),
+            "cells",
+            ppc * grid.gaits.len(),
+        ),
+        (map_files, map_out, MAP.fields(), "map", ppc),
     ] {
         let mut md = final_metadata(spec, grid, table);
         md.extend_from_slice(extra);
-        concat(files, out, &fields, &md, true, group)?;
+        match assembly {
+            Assembly::Results => {
+                concat_regrouped(
+                    files,
+                    out,
+                    &fields,
+                    &md,
+                    true,
+                    (batch_rows, CHUNKS_PER_ROW_GROUP),
+                )?;
+            }
+            Assembly::Shard => {
+                concat(files, out, &fields, &md, true, 1)?;
+            }
+        }
     }
     Ok(())
 }
@@ -449,13 +501,13 @@ fn save_chunk(
     let ComputedChunk { k, cells, rows } = chunk;
     let failed = cells.iter().filter(|c| c.outcome.is_err()).count();
     let mut md = final_metadata(spec, grid, "cells");
-    md.push(("landshark.chunk".into(), k.to_string()));
+    md.push((CHUNK_KEY.into(), chunk_key(grid, k)));
     md.push((FAILED_KEY.into(), failed.to_string()));
     let mut w = TableWriter::create(&chunk_path(dir, "cells", k), &CELLS.fields(), &md, true)?;
     w.write(&CELLS.columns(&cells))?;
     w.finish()?;
     let mut md = final_metadata(spec, grid, "map");
-    md.push(("landshark.chunk".into(), k.to_string()));
+    md.push((CHUNK_KEY.into(), chunk_key(grid, k)));
     let mut w = TableWriter::create(&chunk_path(dir, "map", k), &MAP.fields(), &md, true)?;
     w.write(&MAP.columns(&rows))?;
     w.finish()?;

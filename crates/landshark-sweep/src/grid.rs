@@ -2,9 +2,15 @@
 //!
 //! Cells are numbered point-major: cell `c = p G + g` for grid point `p`
 //! (mass-ratio-major: `p = i n_length + j`) and gait `g` (the cartesian
-//! product of the family lists, amplitude outermost). A chunk is a run of
-//! whole grid points of about `chunk_cells` cells (a spec key); a shard is
-//! a contiguous run of chunks. All of this depends on the spec alone.
+//! product of the family lists, amplitude outermost). A shard `I/N` is a
+//! contiguous run of grid points, balanced by cells (every point has the
+//! same number of cells, so shards differ by at most one point); a chunk is
+//! a run of at most `chunk_cells` cells (a spec key) of whole grid points
+//! of one shard, numbered across the shards of the split: the unit saved
+//! and resumed. An unsharded sweep is the split into one shard. The final
+//! files' layout (one row group per [`crate::engine::CHUNKS_PER_ROW_GROUP`]
+//! chunks of the unsharded split) depends on the spec alone, whatever the
+//! split the rows were computed in.
 
 use std::fmt;
 use std::str::FromStr;
@@ -49,6 +55,9 @@ pub struct Grid {
     pub length_ratio: Vec<f64>,
     pub gaits: Vec<GaitParams>,
     pub points_per_chunk: usize,
+    /// The first chunk of each shard of the split, and the number of
+    /// chunks: `[0, chunks]` for an unsharded sweep.
+    first_chunks: Vec<usize>,
 }
 
 /// One cell: a grid point and a gait.
@@ -80,12 +89,40 @@ impl Grid {
             }
         }
         let points_per_chunk = (spec.chunk_cells as usize / gaits.len()).max(1);
-        Self {
+        let mut grid = Self {
             mass_ratio: spec.mass_ratio.values(),
             length_ratio: spec.length_ratio.values(),
             gaits,
             points_per_chunk,
+            first_chunks: Vec::new(),
+        };
+        grid.first_chunks = vec![0, grid.points().div_ceil(points_per_chunk)];
+        grid
+    }
+
+    /// The grid split into `count` shards (at least 1): each shard's
+    /// points are cut into chunks of their own.
+    pub fn split(spec: &SweepSpec, count: usize) -> Self {
+        let mut grid = Self::new(spec);
+        let count = count.max(1);
+        let mut first = Vec::with_capacity(count + 1);
+        first.push(0);
+        for index in 0..count {
+            let n = Shard { index, count }.points(grid.points()).len();
+            first.push(first[index] + n.div_ceil(grid.points_per_chunk));
         }
+        grid.first_chunks = first;
+        grid
+    }
+
+    /// Shards of the split.
+    pub fn shards(&self) -> usize {
+        self.first_chunks.len() - 1
+    }
+
+    /// The chunks of shard `index` of the split.
+    pub fn shard_chunks(&self, index: usize) -> std::ops::Range<usize> {
+        self.first_chunks[index]..self.first_chunks[index + 1]
     }
 
     pub fn points(&self) -> usize {
@@ -115,14 +152,23 @@ impl Grid {
         }
     }
 
+    /// Chunks of the split.
     pub fn chunks(&self) -> usize {
-        self.points().div_ceil(self.points_per_chunk)
+        self.first_chunks[self.shards()]
     }
 
     /// Grid points of chunk `k`.
     pub fn chunk_points(&self, k: usize) -> std::ops::Range<usize> {
-        let start = k * self.points_per_chunk;
-        start..(start + self.points_per_chunk).min(self.points())
+        // The shard holding chunk k (the last whose first chunk is <= k).
+        let s = self.first_chunks.partition_point(|&f| f <= k).max(1) - 1;
+        let s = s.min(self.shards() - 1);
+        let points = Shard {
+            index: s,
+            count: self.shards(),
+        }
+        .points(self.points());
+        let start = points.start + (k - self.first_chunks[s]) * self.points_per_chunk;
+        start.min(points.end)..(start + self.points_per_chunk).min(points.end)
     }
 
     /// Cells of chunk `k`.
@@ -184,17 +230,18 @@ impl Shard {
         self.count == 1
     }
 
-    /// The chunks of this shard: a contiguous, balanced range.
-    pub fn chunks(&self, total: usize) -> std::ops::Range<usize> {
-        (self.index * total / self.count)..((self.index + 1) * total / self.count)
+    /// The grid points of this shard among `total`: a contiguous range,
+    /// the shards' sizes differing by at most one point.
+    pub fn points(&self, total: usize) -> std::ops::Range<usize> {
+        let at = |i: usize| (i as u128 * total as u128 / self.count.max(1) as u128) as usize;
+        at(self.index)..at(self.index + 1)
     }
 
-    /// The cells of this shard, a contiguous range of the sweep's cells.
+    /// The cells of this shard: those of its grid points.
     pub fn cells(&self, grid: &Grid) -> std::ops::Range<usize> {
-        let chunks = self.chunks(grid.chunks());
-        let points = grid.points();
-        let at = |k: usize| (k * grid.points_per_chunk).min(points) * grid.gaits.len();
-        at(chunks.start)..at(chunks.end)
+        let p = self.points(grid.points());
+        let g = grid.gaits.len();
+        p.start * g..p.end * g
     }
 
     /// File stem of this shard's outputs.
@@ -229,17 +276,67 @@ impl FromStr for Shard {
 mod tests {
     use super::*;
 
+    fn spec(points: (usize, usize), gaits: usize, chunk_cells: u32) -> SweepSpec {
+        let amps: Vec<String> = (0..gaits)
+            .map(|i| format!("{}", 0.1 + 0.1 * i as f64))
+            .collect();
+        SweepSpec::parse(&format!(
+            "name = \"t\"\nchunk_cells = {chunk_cells}\n[grid]\nmass_ratio = {{ logspace = [0.2, 5.0, {}] }}\nlength_ratio = {{ logspace = [0.2, 5.0, {}] }}\n[gait]\namplitude = [{}]\nomega = [2.0]\ncycles = 1\n",
+            points.0,
+            points.1,
+            amps.join(", ")
+        ))
+        .unwrap()
+    }
+
     #[test]
-    fn shards_tile_the_chunks() {
-        for total in [0, 1, 7, 100] {
-            for count in 1..12 {
-                let mut next = 0;
+    fn a_split_tiles_the_points_with_balanced_shards_of_whole_chunks() {
+        for (points, gaits, chunk_cells) in [
+            ((5, 4), 3, 6),
+            ((1, 3), 2, 100),
+            ((7, 7), 1, 5),
+            ((2, 2), 5, 1),
+        ] {
+            let s = spec(points, gaits, chunk_cells);
+            let whole = Grid::new(&s);
+            let p = whole.points();
+            for count in 1..=p {
+                let grid = Grid::split(&s, count);
+                assert_eq!(grid.shards(), count);
+                let mut next_point = 0;
+                let mut next_chunk = 0;
                 for index in 0..count {
-                    let r = Shard { index, count }.chunks(total);
-                    assert_eq!(r.start, next);
-                    next = r.end;
+                    let shard = Shard { index, count };
+                    let pts = shard.points(p);
+                    // No empty shard, sizes within one point.
+                    assert!(!pts.is_empty(), "{count}: shard {index} is empty");
+                    assert!(pts.len() == p / count || pts.len() == p / count + 1);
+                    assert_eq!(pts.start, next_point);
+                    next_point = pts.end;
+                    // Its chunks cover exactly its points, in order.
+                    let chunks = grid.shard_chunks(index);
+                    assert_eq!(chunks.start, next_chunk);
+                    next_chunk = chunks.end;
+                    let mut at = pts.start;
+                    for k in chunks {
+                        let c = grid.chunk_points(k);
+                        assert_eq!(c.start, at);
+                        assert!(!c.is_empty() && c.len() <= grid.points_per_chunk);
+                        at = c.end;
+                    }
+                    assert_eq!(at, pts.end);
                 }
-                assert_eq!(next, total);
+                assert_eq!(next_point, p);
+                assert_eq!(next_chunk, grid.chunks());
+            }
+            // The split into one is the unsharded grid.
+            assert_eq!(Grid::split(&s, 1), whole);
+            for k in 0..whole.chunks() {
+                let start = k * whole.points_per_chunk;
+                assert_eq!(
+                    whole.chunk_points(k),
+                    start..(start + whole.points_per_chunk).min(p)
+                );
             }
         }
     }

@@ -3,8 +3,8 @@
 //! Every shard file carries the canonical spec, its hash, and `I/N`.
 //! `merge` checks that all `N` shards are there, come from one spec (the one
 //! in `DIR/sweep.toml`, when present) and are complete, then joins them row
-//! group by row group: the result is byte for byte what an unsharded run
-//! writes.
+//! regrouping their rows into the spec's layout: the result is byte for
+//! byte what an unsharded run writes, whatever the split.
 
 use std::collections::BTreeMap;
 use std::fs;
@@ -13,8 +13,8 @@ use std::path::{Path, PathBuf};
 use landshark_store::{read_footer, read_metadata};
 
 use crate::engine::{
-    failed_in, shard_paths, write_results, write_spec_file, Outcome, CELLS_FILE,
-    CHUNKS_PER_ROW_GROUP, MAP_FILE, SHARDS_DIR, SPEC_FILE,
+    failed_in, shard_paths, write_results, write_spec_file, Assembly, Outcome, CELLS_FILE,
+    MAP_FILE, SHARDS_DIR, SPEC_FILE,
 };
 use crate::grid::{Grid, Shard};
 use crate::spec::SweepSpec;
@@ -98,6 +98,7 @@ pub fn merge(dir: &Path) -> Result<Outcome, SweepError> {
         )));
     }
     let grid = Grid::new(&spec);
+    let split = Grid::split(&spec, count);
     let mut cell_files = Vec::new();
     let mut map_files = Vec::new();
     let mut failed = 0usize;
@@ -119,10 +120,7 @@ pub fn merge(dir: &Path) -> Result<Outcome, SweepError> {
                 )));
             }
         }
-        let expected: usize = shard
-            .chunks(grid.chunks())
-            .map(|k| grid.chunk_cells(k).len())
-            .sum();
+        let expected = shard.cells(&split).len();
         let rows = read_footer(&cells)?.1;
         if rows != expected {
             return Err(SweepError::Merge(format!(
@@ -140,7 +138,7 @@ pub fn merge(dir: &Path) -> Result<Outcome, SweepError> {
         (&cell_files, &map_files),
         (&cells_out, &map_out),
         &[],
-        CHUNKS_PER_ROW_GROUP,
+        Assembly::Results,
     )?;
     if !spec_file.exists() {
         write_spec_file(dir, &spec)?;

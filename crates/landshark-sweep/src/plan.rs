@@ -35,20 +35,36 @@ pub struct ShardShare {
     pub cells: std::ops::Range<usize>,
 }
 
-/// How a sweep splits into `count` shards. Refuses a count of zero or
-/// above the number of cells (some shard would be empty).
-pub fn shares(grid: &Grid, count: usize) -> Result<Vec<ShardShare>, SweepError> {
-    let cells = grid.cells();
+/// Refuses a split into `count` shards that would leave a shard empty:
+/// zero shards, or more shards than grid points (a shard computes whole
+/// grid points, since the gaits of a point are classified together).
+pub fn check_split(grid: &Grid, count: usize) -> Result<(), SweepError> {
+    let (cells, points) = (grid.cells(), grid.points());
     if count == 0 {
         return Err(SweepError::State(
             "0 shards: give at least 1 (one per job-array task)".into(),
         ));
     }
-    if count > cells {
+    if count > points {
+        let why = if count > cells {
+            format!("it has only {cells} cells")
+        } else {
+            format!(
+                "it has {cells} cells but only {points} grid points, and a shard computes whole grid points \
+                 (the {} gaits of a point are classified together)",
+                grid.gaits.len()
+            )
+        };
         return Err(SweepError::State(format!(
-            "{count} shards for a sweep of {cells} cells: some shards would have nothing to do; give at most {cells}"
+            "{count} shards for this sweep would leave some empty: {why}; give at most {points}"
         )));
     }
+    Ok(())
+}
+
+/// How a sweep splits into `count` shards (see [`check_split`]).
+pub fn shares(grid: &Grid, count: usize) -> Result<Vec<ShardShare>, SweepError> {
+    check_split(grid, count)?;
     Ok((0..count)
         .map(|index| {
             let shard = Shard { index, count };
@@ -237,22 +253,36 @@ mod tests {
     #[test]
     fn shares_tile_the_cells_and_refuse_impossible_counts() {
         let g = grid((5, 4), 3, 6);
-        for n in 1..=g.cells() {
+        let gaits = g.gaits.len();
+        for n in 1..=g.points() {
             let s = shares(&g, n).unwrap();
             assert_eq!(s.len(), n);
             let mut next = 0;
             for share in &s {
                 assert_eq!(share.cells.start, next);
                 next = share.cells.end;
+                // Balanced: whole points, within one point of the mean.
+                let ideal = g.cells() as f64 / n as f64;
+                assert!(
+                    (share.cells.len() as f64 - ideal).abs() <= gaits as f64,
+                    "{n}: {share:?}"
+                );
+                assert_eq!(share.cells.len() % gaits, 0);
             }
             assert_eq!(next, g.cells());
         }
-        assert!(shares(&g, 0)
-            .unwrap_err()
-            .to_string()
-            .contains("at least 1"));
+        let e = shares(&g, 0).unwrap_err().to_string();
+        assert!(e.contains("at least 1"), "{e}");
+        let e = shares(&g, g.points() + 1).unwrap_err().to_string();
+        assert!(
+            e.contains("at most 20") && e.contains("whole grid points"),
+            "{e}"
+        );
         let e = shares(&g, g.cells() + 1).unwrap_err().to_string();
-        assert!(e.contains(&format!("at most {}", g.cells())), "{e}");
+        assert!(
+            e.contains("only 60 cells") && e.contains("at most 20"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -10,7 +10,7 @@ use std::path::Path;
 use landshark_store::{for_each_row_group, read_footer, ColumnKind, Field, Values};
 
 use crate::engine::{
-    chunk_path, failed_in, has_hash, shard_paths, CELLS_FILE, MAP_FILE, SHARDS_DIR, SPEC_FILE,
+    chunk_saved, failed_in, has_hash, shard_paths, CELLS_FILE, MAP_FILE, SHARDS_DIR, SPEC_FILE,
 };
 use crate::grid::{Grid, Shard};
 use crate::spec::SweepSpec;
@@ -120,7 +120,6 @@ pub fn dir_status(dir: &Path, count: Option<usize>) -> Result<DirStatus, SweepEr
         ))
     })?;
     let spec = SweepSpec::parse(&text)?;
-    let grid = Grid::new(&spec);
     let count = match count {
         Some(n) => n,
         None => {
@@ -137,6 +136,7 @@ pub fn dir_status(dir: &Path, count: Option<usize>) -> Result<DirStatus, SweepEr
             }
         }
     };
+    let grid = Grid::split(&spec, count);
     let finals = read_final(dir, &spec, &grid);
     let mut shards = Vec::with_capacity(count);
     for index in 0..count {
@@ -254,14 +254,9 @@ pub fn read_shard(dir: &Path, spec: &SweepSpec, grid: &Grid, shard: Shard) -> Sh
 /// A shard without its files: how many of its chunks are saved.
 fn chunk_progress(dir: &Path, spec: &SweepSpec, grid: &Grid, shard: Shard) -> ShardState {
     let hash = spec.hash();
-    let range = shard.chunks(grid.chunks());
+    let range = grid.shard_chunks(shard.index);
     let chunks = range.len();
-    let saved_chunks = range
-        .filter(|&k| {
-            has_hash(&chunk_path(dir, "map", k), &hash)
-                && has_hash(&chunk_path(dir, "cells", k), &hash)
-        })
-        .count();
+    let saved_chunks = range.filter(|&k| chunk_saved(dir, grid, &hash, k)).count();
     if saved_chunks == 0 {
         ShardState::Missing
     } else {

@@ -533,18 +533,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let spec =
         SweepSpec::parse(&text).with_context(|| format!("invalid spec {}", args.spec.display()))?;
     let grid = Grid::new(&spec);
-    if args.tasks == 0 {
-        return Err(input(
-            "--tasks 0: give at least 1 (one shard per array task)",
-        ));
-    }
-    if args.tasks > grid.cells() {
+    if let Err(e) = landshark_sweep::plan::check_split(&grid, args.tasks) {
         return Err(input(format!(
-            "--tasks {}: the sweep has only {} cells, so some tasks would have nothing to do; give at most {} \
-             (see `landshark plan {} --shards N`)",
+            "--tasks {}: {e} (one shard per array task; see `landshark plan {} --shards N`)",
             args.tasks,
-            grid.cells(),
-            grid.cells(),
             args.spec.display()
         )));
     }

@@ -1,0 +1,124 @@
+//! Balanced shards: a split into more shards than the sweep has chunks
+//! leaves no shard empty, and whatever the split, the merged files are the
+//! bytes of an unsharded run.
+
+use std::fs;
+use std::path::Path;
+
+use landshark_sweep::engine::{NoProgress, CELLS_FILE, MAP_FILE};
+use landshark_sweep::{merge, run, Grid, RunOptions, Shard, SweepSpec};
+
+/// 4 x 3 = 12 points x 2 gaits = 24 cells, all in one chunk.
+const SPEC: &str = r#"
+name = "split-test"
+model = "full"
+chunk_cells = 2048
+max_steps = 5000
+[grid]
+mass_ratio = { logspace = [0.3, 3.0, 4] }
+length_ratio = { values = [0.5, 1.0, 2.0] }
+[gait]
+amplitude = [0.2, 1.0]
+omega = [2.0]
+cycles = 1
+"#;
+
+fn opts(dir: &Path, shard: Shard) -> RunOptions {
+    RunOptions {
+        dir: dir.to_path_buf(),
+        shard,
+        resume: false,
+        force: false,
+    }
+}
+
+fn bytes(dir: &Path) -> (Vec<u8>, Vec<u8>) {
+    (
+        fs::read(dir.join(CELLS_FILE)).unwrap(),
+        fs::read(dir.join(MAP_FILE)).unwrap(),
+    )
+}
+
+#[test]
+fn every_split_merges_to_the_unsharded_bytes_without_empty_shards() {
+    let spec = SweepSpec::parse(SPEC).unwrap();
+    assert_eq!(Grid::new(&spec).chunks(), 1);
+    let whole = tempfile::tempdir().unwrap();
+    run(&spec, &opts(whole.path(), Shard::WHOLE), &NoProgress).unwrap();
+    let expected = bytes(whole.path());
+    for count in [2, 3, 5, 12] {
+        let dir = tempfile::tempdir().unwrap();
+        let mut cells = 0;
+        for index in (0..count).rev() {
+            let o = run(
+                &spec,
+                &opts(dir.path(), Shard { index, count }),
+                &NoProgress,
+            )
+            .unwrap();
+            assert!(o.total_cells > 0, "shard {index}/{count} is empty");
+            // Balanced: 24 cells in whole points of 2 cells.
+            let ideal = 24.0 / count as f64;
+            assert!(
+                (o.total_cells as f64 - ideal).abs() <= 2.0,
+                "{index}/{count}: {o:?}"
+            );
+            cells += o.total_cells;
+        }
+        assert_eq!(cells, 24);
+        merge(dir.path()).unwrap();
+        assert!(
+            bytes(dir.path()) == expected,
+            "the split into {count} gives other bytes"
+        );
+    }
+    // More shards than grid points: refused, naming the limit.
+    let dir = tempfile::tempdir().unwrap();
+    let e = run(
+        &spec,
+        &opts(
+            dir.path(),
+            Shard {
+                index: 0,
+                count: 13,
+            },
+        ),
+        &NoProgress,
+    )
+    .unwrap_err();
+    assert!(
+        e.is_input_error() && e.to_string().contains("at most 12"),
+        "{e}"
+    );
+}
+
+#[test]
+fn many_chunks_in_unaligned_shards_merge_to_the_same_bytes() {
+    // 36 points in chunks of 1: the final row groups (16 chunks) span
+    // several of the 7 shards, whose boundaries fall inside them.
+    let spec = SweepSpec::parse(
+        &SPEC
+            .replace("chunk_cells = 2048", "chunk_cells = 2")
+            .replace("logspace = [0.3, 3.0, 4]", "logspace = [0.3, 3.0, 12]"),
+    )
+    .unwrap();
+    let whole = tempfile::tempdir().unwrap();
+    run(&spec, &opts(whole.path(), Shard::WHOLE), &NoProgress).unwrap();
+    let t = landshark_store::read_table(
+        &whole.path().join(CELLS_FILE),
+        &landshark_sweep::tables::CELLS.fields(),
+    )
+    .unwrap();
+    assert_eq!((t.rows(), t.row_groups), (72, 3));
+    let dir = tempfile::tempdir().unwrap();
+    for index in 0..7 {
+        run(
+            &spec,
+            &opts(dir.path(), Shard { index, count: 7 }),
+            &NoProgress,
+        )
+        .unwrap();
+    }
+    merge(dir.path()).unwrap();
+    assert!(bytes(dir.path()) == bytes(whole.path()));
+}
