@@ -92,6 +92,13 @@ up() {
         log "already running from $state; '$0 down $state' first"
         exit 1
     fi
+    # Slurm's ports are per machine: one cluster at a time.
+    local other
+    if other=$(pgrep -x slurmctld || pgrep -x slurmd); then
+        log "a Slurm daemon already runs on this machine (pid $(echo $other | tr '\n' ' ')): stop it first" \
+            "('$0 down STATE_DIR' for one this script started)"
+        exit 1
+    fi
     mkdir -p "$state"/{munge,ctld,spool,log,pids}
     chmod 0700 "$state" "$state/munge"
 

@@ -12,10 +12,9 @@ spec=$(realpath "${1:-sweeps/ci-slurm.toml}")
 state=${2:-/tmp/landshark-slurm}
 bin=$PWD/target/release/landshark
 cargo build --release --quiet -p landshark-cli
-started_here=0
 if ! [ -f "$state/env" ] || ! (source "$state/env" && scontrol ping >/dev/null 2>&1); then
     bash scripts/slurm/local-cluster.sh up "$state"
-    started_here=1
+    trap 'bash scripts/slurm/local-cluster.sh down "$state"' EXIT
 fi
 # shellcheck disable=SC1091
 source "$state/env"
@@ -37,4 +36,3 @@ for cfg in "1 1" "2 1" "4 1" "1 2" "8 1"; do
     python3 -c "import sys; print(f'| {sys.argv[1]} x {sys.argv[2]} | {float(sys.argv[4]) - float(sys.argv[3]):.1f} |')" "$1" "$2" "$t0" "$t1"
 done
 rm -rf "$work"
-[ "$started_here" -eq 0 ] || bash scripts/slurm/local-cluster.sh down "$state"
