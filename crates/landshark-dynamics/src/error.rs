@@ -14,7 +14,7 @@ pub enum ParamError {
 /// A gait schedule is malformed.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum GaitError {
-    #[error("the gait has no segments; give at least one [[gait]] table")]
+    #[error("the gait has no segments; give it at least one")]
     Empty,
     #[error("gait segment {segment}: `{field}` = {value} is not a finite number")]
     NotFinite {

@@ -133,7 +133,12 @@ fn param_error(e: ParamError) -> SpecError {
 
 fn gait_error(e: GaitError) -> SpecError {
     let field = match &e {
-        GaitError::Empty => "[[gait]]".to_string(),
+        GaitError::Empty => {
+            return SpecError::invalid(
+                "[[gait]]",
+                "no gait segment; give at least one [[gait]] table",
+            )
+        }
         GaitError::NotFinite { segment, field, .. } => format!("[[gait]] #{segment} {field}"),
         GaitError::NonPositiveOmega { segment, .. } => format!("[[gait]] #{segment} omega"),
         GaitError::Folds { segment, .. } => format!("[[gait]] #{segment} amplitude"),

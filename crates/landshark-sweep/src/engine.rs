@@ -180,11 +180,10 @@ fn prepare_dir(spec: &SweepSpec, opts: &RunOptions) -> Result<bool, SweepError> 
         let same = SweepSpec::parse(&text).is_ok_and(|s| s.hash() == hash);
         if !same {
             if !opts.force {
-                return Err(SweepError::State(format!(
-                    "{} holds the outputs of another sweep spec (see {}); use another --out DIR, or --force to replace them",
-                    dir.display(),
-                    spec_file.display()
-                )));
+                return Err(SweepError::OtherSpec {
+                    dir: dir.clone(),
+                    spec_file,
+                });
             }
             clear_outputs(dir)?;
         }
@@ -198,10 +197,7 @@ fn prepare_dir(spec: &SweepSpec, opts: &RunOptions) -> Result<bool, SweepError> 
             } else if opts.resume && complete {
                 return Ok(true);
             } else {
-                return Err(SweepError::State(format!(
-                    "{} already holds the results of this sweep; pass --force to compute them again",
-                    dir.display()
-                )));
+                return Err(SweepError::AlreadyComplete { dir: dir.clone() });
             }
         }
     }
@@ -261,18 +257,12 @@ pub fn run(
     let mut done: Vec<usize> = range.clone().filter(|&k| is_done(k)).collect();
     if !done.is_empty() && !opts.resume {
         if !opts.force {
-            return Err(SweepError::State(format!(
-                "{} of {} chunks of this sweep{} are already saved in {} from an interrupted run; \
-                 pass --resume to finish it, or --force to start over",
-                done.len(),
-                range.len(),
-                if opts.shard.is_whole() {
-                    String::new()
-                } else {
-                    format!(" (shard {})", opts.shard)
-                },
-                chunks_dir.display()
-            )));
+            return Err(SweepError::Interrupted {
+                chunks_dir,
+                saved: done.len(),
+                total: range.len(),
+                shard: (!opts.shard.is_whole()).then_some(opts.shard),
+            });
         }
         for &k in &done {
             remove_if_exists(&chunk_path(dir, "map", k))?;

@@ -31,9 +31,41 @@ pub enum SweepError {
         column: &'static str,
         value: String,
     },
-    /// The output directory is in a state that the options do not allow.
-    #[error("{0}")]
-    State(String),
+    /// The output directory holds the outputs of another spec (and
+    /// [`crate::RunOptions::force`] is off).
+    #[error("{} holds the outputs of another sweep spec (see {})", dir.display(), spec_file.display())]
+    OtherSpec { dir: PathBuf, spec_file: PathBuf },
+    /// The output directory already holds this sweep's results (and neither
+    /// `force` nor `resume` is set).
+    #[error("{} already holds the results of this sweep", dir.display())]
+    AlreadyComplete { dir: PathBuf },
+    /// Chunks of an interrupted run are saved (and neither `resume` nor
+    /// `force` is set, so they are kept).
+    #[error(
+        "{saved} of {total} chunks of this sweep{} are already saved in {} from an interrupted run",
+        shard.map_or(String::new(), |s| format!(" (shard {s})")),
+        chunks_dir.display()
+    )]
+    Interrupted {
+        chunks_dir: PathBuf,
+        saved: usize,
+        total: usize,
+        /// The shard, unless the run is the whole sweep.
+        shard: Option<crate::Shard>,
+    },
+    /// The shards directory is missing or holds no shard files.
+    #[error("{} holds no shard files (shard-IIII-of-NNNN.cells.parquet)", dir.display())]
+    NoShards { dir: PathBuf },
+    /// Some shards of the split are missing.
+    #[error(
+        "missing shard(s) {} of {}",
+        missing.iter().map(ToString::to_string).collect::<Vec<_>>().join(", "),
+        dir.display()
+    )]
+    MissingShards {
+        dir: PathBuf,
+        missing: Vec<crate::Shard>,
+    },
     /// Shards cannot be merged.
     #[error("{0}")]
     Merge(String),
@@ -52,7 +84,12 @@ impl SweepError {
         matches!(
             self,
             SweepError::Spec(_)
-                | SweepError::State(_)
+                | SweepError::OtherSpec { .. }
+                | SweepError::AlreadyComplete { .. }
+                | SweepError::Interrupted { .. }
+                | SweepError::NoShards { .. }
+                | SweepError::MissingShards { .. }
+                | SweepError::Label { .. }
                 | SweepError::Merge(_)
                 | SweepError::Store(landshark_store::StoreError::Exists { .. })
         )

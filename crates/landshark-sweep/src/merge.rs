@@ -34,12 +34,8 @@ fn parse_stem(name: &str) -> Option<Shard> {
 /// Merges `DIR/shards/*` into `DIR/cells.parquet` and `DIR/map.parquet`.
 pub fn merge(dir: &Path) -> Result<Outcome, SweepError> {
     let shards_dir = dir.join(SHARDS_DIR);
-    let entries = fs::read_dir(&shards_dir).map_err(|_| {
-        SweepError::Merge(format!(
-            "{} has no shards; run `landshark sweep SPEC --out {} --shard I/N` for I = 0..N-1 first",
-            shards_dir.display(),
-            dir.display()
-        ))
+    let entries = fs::read_dir(&shards_dir).map_err(|_| SweepError::NoShards {
+        dir: shards_dir.clone(),
     })?;
     let mut found: BTreeMap<usize, (Shard, PathBuf)> = BTreeMap::new();
     let mut counts = std::collections::BTreeSet::new();
@@ -50,10 +46,7 @@ pub fn merge(dir: &Path) -> Result<Outcome, SweepError> {
         }
     }
     if found.is_empty() {
-        return Err(SweepError::Merge(format!(
-            "no shard files (shard-IIII-of-NNNN.cells.parquet) in {}",
-            shards_dir.display()
-        )));
+        return Err(SweepError::NoShards { dir: shards_dir });
     }
     if counts.len() > 1 {
         return Err(SweepError::Merge(format!(
@@ -84,18 +77,15 @@ pub fn merge(dir: &Path) -> Result<Outcome, SweepError> {
             )));
         }
     }
-    let missing: Vec<String> = (0..count)
+    let missing: Vec<Shard> = (0..count)
         .filter(|i| !found.contains_key(i))
-        .map(|i| format!("{i}/{count}"))
+        .map(|index| Shard { index, count })
         .collect();
     if !missing.is_empty() {
-        return Err(SweepError::Merge(format!(
-            "missing shard(s) {} of {}; run `landshark sweep {} --out {} --shard I/{count}` for each",
-            missing.join(", "),
-            dir.display(),
-            spec_file.display(),
-            dir.display()
-        )));
+        return Err(SweepError::MissingShards {
+            dir: dir.to_path_buf(),
+            missing,
+        });
     }
     let grid = Grid::new(&spec);
     let mut cell_files = Vec::new();

@@ -113,7 +113,9 @@ fn merge_refuses_missing_or_foreign_shards() {
     )
     .unwrap();
     let e = merge(dir.path()).unwrap_err();
-    assert!(matches!(e, SweepError::Merge(_)));
+    assert!(
+        matches!(e, SweepError::MissingShards { ref missing, .. } if missing == &[Shard { index: 1, count: 3 }])
+    );
     assert!(e.to_string().contains("missing shard(s) 1/3"), "{e}");
     // A shard of another spec, dropped into the same directory.
     let other = tempfile::tempdir().unwrap();
@@ -137,10 +139,10 @@ fn merge_refuses_missing_or_foreign_shards() {
     assert!(!dir.path().join(CELLS_FILE).exists());
     // No shards at all.
     let empty = tempfile::tempdir().unwrap();
-    assert!(merge(empty.path())
-        .unwrap_err()
-        .to_string()
-        .contains("no shards"));
+    assert!(matches!(
+        merge(empty.path()).unwrap_err(),
+        SweepError::NoShards { .. }
+    ));
 }
 
 /// Progress that aborts the run (by panicking in a worker) after `n` cells,
@@ -179,7 +181,7 @@ fn resume_finishes_an_interrupted_run_without_recomputing() {
     assert_eq!(saved.len(), 4, "{saved:?}"); // 2 chunks of 12 cells, cells + map files
                                              // Without --resume the saved chunks are not silently discarded.
     let e = run(&s, &opts(cut.path(), Shard::WHOLE), &NoProgress).unwrap_err();
-    assert!(e.to_string().contains("--resume"), "{e}");
+    assert!(matches!(e, SweepError::Interrupted { saved: 2, .. }), "{e}");
     let mut o = opts(cut.path(), Shard::WHOLE);
     o.resume = true;
     let out = run(&s, &o, &NoProgress).unwrap();
@@ -206,12 +208,12 @@ fn refusals_protect_existing_outputs() {
     let before = bytes(dir.path(), CELLS_FILE);
     let e = run(&s, &opts(dir.path(), Shard::WHOLE), &NoProgress).unwrap_err();
     assert!(
-        e.is_input_error() && e.to_string().contains("--force"),
+        e.is_input_error() && matches!(e, SweepError::AlreadyComplete { .. }),
         "{e}"
     );
     let s2 = SweepSpec::parse(&SPEC.replace("cycles = 1.5", "cycles = 2")).unwrap();
     let e = run(&s2, &opts(dir.path(), Shard::WHOLE), &NoProgress).unwrap_err();
-    assert!(e.to_string().contains("another sweep spec"), "{e}");
+    assert!(matches!(e, SweepError::OtherSpec { .. }), "{e}");
     assert_eq!(bytes(dir.path(), CELLS_FILE), before);
     let mut o = opts(dir.path(), Shard::WHOLE);
     o.force = true;

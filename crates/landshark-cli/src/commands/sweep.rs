@@ -65,9 +65,22 @@ pub struct MergeArgs {
     dir: PathBuf,
 }
 
+/// The sweep library's error with the command-line advice that fixes it.
 fn sweep_error(e: SweepError) -> anyhow::Error {
+    let advice = match &e {
+        SweepError::OtherSpec { .. } => "; use another --out DIR, or --force to replace them",
+        SweepError::AlreadyComplete { .. } => "; pass --force to compute them again",
+        SweepError::Interrupted { .. } => "; pass --resume to finish it, or --force to start over",
+        SweepError::NoShards { .. } => {
+            "; run `landshark sweep SPEC --out DIR --shard I/N` for I = 0..N-1 first"
+        }
+        SweepError::MissingShards { .. } => {
+            "; run `landshark sweep DIR/sweep.toml --out DIR --shard I/N` for each"
+        }
+        _ => "",
+    };
     if e.is_input_error() {
-        input(e.to_string())
+        input(format!("{e}{advice}"))
     } else {
         anyhow::Error::new(e)
     }
