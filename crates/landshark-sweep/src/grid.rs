@@ -205,7 +205,7 @@ impl FromStr for Shard {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         let err = || {
-            format!("shard \"{s}\": give I/N with 0 <= I < N, e.g. 3/8 (I counts from 0, as SLURM_ARRAY_TASK_ID)")
+            format!("\"{s}\" is not a shard: give I/N with 0 <= I < N, e.g. 3/8 (I counts from 0, as SLURM_ARRAY_TASK_ID)")
         };
         let (i, n) = s.split_once('/').ok_or_else(err)?;
         let index: usize = i.trim().parse().map_err(|_| err())?;

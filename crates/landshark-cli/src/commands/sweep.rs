@@ -203,7 +203,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (None, None) => return Err(input("give --out DIR or [output] dir in the spec")),
     };
     let shard = match &args.shard {
-        Some(s) => s.parse::<Shard>().map_err(input)?,
+        Some(s) => s
+            .parse::<Shard>()
+            .map_err(|e| input(format!("--shard {e}")))?,
         None => Shard::WHOLE,
     };
     if let Some(n) = args.threads {
