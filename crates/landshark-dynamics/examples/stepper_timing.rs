@@ -1,3 +1,4 @@
+//! Cost of one DOP853 step of the hand-written stepper (a timing example).
 use landshark_dynamics::dop853::{Attempt, Dop853};
 use std::time::Instant;
 fn main() {

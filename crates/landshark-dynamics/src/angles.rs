@@ -71,13 +71,18 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 /// `sin`/`cos` of `phi` and `2 phi`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PhiTrig {
+    /// `sin phi`.
     pub s: f64,
+    /// `cos phi`.
     pub c: f64,
+    /// `sin 2phi`.
     pub s2: f64,
+    /// `cos 2phi`.
     pub c2: f64,
 }
 
 impl PhiTrig {
+    /// The four values at `phi`.
     #[inline(always)]
     pub fn new(phi: f64) -> Self {
         let (s, c) = sin_cos(phi);

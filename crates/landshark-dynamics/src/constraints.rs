@@ -12,9 +12,13 @@ use crate::params::Robot;
 /// Configuration-independent constants of the constraints.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Constraints {
+    /// Half-length of link 1, `L1` (m).
     pub l1: f64,
+    /// Half-length of link 2, `L2` (m).
     pub l2: f64,
+    /// Mass fraction `M1 / (M1 + M2)`.
     pub mu1: f64,
+    /// Mass fraction `M2 / (M1 + M2)`.
     pub mu2: f64,
 }
 
@@ -22,7 +26,9 @@ pub struct Constraints {
 /// the constraint acceleration `omega_dot(q, q_dot) q_dot`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ConstraintRows {
+    /// The rows of `omega(q)`, one per wheel pair, on `(x_dot, y_dot, theta_dot, phi_dot)`.
     pub rows: [[f64; 4]; 2],
+    /// `omega_dot(q, q_dot) q_dot`, one entry per row.
     pub rows_dot_qdot: [f64; 2],
 }
 
@@ -30,11 +36,14 @@ pub struct ConstraintRows {
 /// the body velocity (`a`, 2x3) and on `phi_dot` (`b`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReducedConstraint {
+    /// Action on the body velocity `xi` (2x3).
     pub a: [[f64; 3]; 2],
+    /// Action on `phi_dot`.
     pub b: [f64; 2],
 }
 
 impl Constraints {
+    /// The constants of `robot`'s constraints.
     pub fn new(robot: &Robot) -> Self {
         Self {
             l1: robot.l1,

@@ -262,9 +262,13 @@ fn combine_fixed<const N: usize, const S: usize>(
 /// The stepper evaluates the time-only part of all stages of a step up
 /// front. Any `Fn(f64, &[f64; N]) -> [f64; N]` is one, with `aux = t`.
 pub trait Rhs<const N: usize> {
+    /// What the right-hand side needs from `t` alone.
     type Aux: Copy;
+    /// The time-only part at `t`.
     fn aux(&self, t: f64) -> Self::Aux;
+    /// `f(t, y)` from the time-only part of `t`.
     fn eval(&self, aux: &Self::Aux, y: &[f64; N]) -> [f64; N];
+    /// `f(t, y)`.
     #[inline]
     fn call(&self, t: f64, y: &[f64; N]) -> [f64; N] {
         self.eval(&self.aux(t), y)
@@ -287,17 +291,28 @@ impl<const N: usize, F: Fn(f64, &[f64; N]) -> [f64; N]> Rhs<N> for F {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum StepError {
     /// The step size fell below rounding of `t`.
-    StepSizeTooSmall { t: f64 },
+    StepSizeTooSmall {
+        /// Time reached.
+        t: f64,
+    },
     /// More than the allowed number of steps.
-    TooManySteps { t: f64 },
+    TooManySteps {
+        /// Time reached.
+        t: f64,
+    },
     /// The right-hand side produced a non-finite value.
-    NonFinite { t: f64 },
+    NonFinite {
+        /// Time reached.
+        t: f64,
+    },
 }
 
 /// Result of one attempted step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Attempt {
+    /// The step met the tolerance; the state advanced.
     Accepted,
+    /// The step failed the tolerance and will be retried with a smaller step.
     Rejected,
 }
 
@@ -326,7 +341,9 @@ pub struct Dop853<const N: usize> {
     max_steps: usize,
     /// Right-hand-side evaluations so far.
     pub evaluations: usize,
+    /// Accepted steps so far.
     pub accepted: usize,
+    /// Rejected steps so far.
     pub rejected: usize,
 }
 
@@ -413,14 +430,17 @@ impl<const N: usize> Dop853<N> {
         (100.0 * h).min(h1).min(span.abs())
     }
 
+    /// The current time.
     pub fn t(&self) -> f64 {
         self.t
     }
 
+    /// The current state.
     pub fn y(&self) -> &[f64; N] {
         &self.y
     }
 
+    /// The time at the start of the last accepted step.
     pub fn t_prev(&self) -> f64 {
         self.t_prev
     }

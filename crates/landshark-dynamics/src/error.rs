@@ -5,58 +5,107 @@ use thiserror::Error;
 /// A robot parameter is out of range.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ParamError {
+    /// A parameter is NaN or infinite.
     #[error("`{field}` = {value} is not a finite number; give a finite value > 0")]
-    NotFinite { field: &'static str, value: f64 },
+    NotFinite {
+        /// The parameter (`m1`, `l2`, `mass_ratio`, ...).
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A parameter is zero or negative.
     #[error("`{field}` = {value} must be > 0 (masses, lengths and inertias are positive)")]
-    NotPositive { field: &'static str, value: f64 },
+    NotPositive {
+        /// The parameter.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
 }
 
 /// A gait schedule is malformed.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum GaitError {
+    /// No segment at all.
     #[error("the gait has no segments; give it at least one")]
     Empty,
+    /// A waveform parameter is NaN or infinite.
     #[error("gait segment {segment}: `{field}` = {value} is not a finite number")]
     NotFinite {
+        /// The segment, counted from 1.
         segment: usize,
+        /// The parameter (`amplitude`, `omega`, ...).
         field: &'static str,
+        /// Its value.
         value: f64,
     },
+    /// A frequency is zero or negative.
     #[error("gait segment {segment}: `omega` = {value} must be > 0 (rad/s)")]
-    NonPositiveOmega { segment: usize, value: f64 },
+    NonPositiveOmega {
+        /// The segment, counted from 1.
+        segment: usize,
+        /// The frequency given.
+        value: f64,
+    },
+    /// The links would fold (`|offset| + |amplitude| >= pi/2`).
     #[error(
         "gait segment {segment}: |offset| + |amplitude| = {reach:.6} rad reaches pi/2 or more; \
          the links would fold onto each other, where the model is singular. \
          Keep |offset| + |amplitude| < pi/2 (1.5707963...)"
     )]
-    Folds { segment: usize, reach: f64 },
+    Folds {
+        /// The segment, counted from 1.
+        segment: usize,
+        /// The largest `|phi|` it reaches (rad).
+        reach: f64,
+    },
+    /// A switch time is not after the previous one.
     #[error(
         "gait segment {segment}: `until` = {until} must be later than the previous switch at {previous}"
     )]
     UntilNotIncreasing {
+        /// The segment, counted from 1.
         segment: usize,
+        /// Its switch time (s).
         until: f64,
+        /// The previous switch time (s).
         previous: f64,
     },
+    /// A segment other than the last has no switch time.
     #[error(
         "gait segment {segment} is not the last one, so it needs `until` (the switch time in s)"
     )]
-    MissingUntil { segment: usize },
+    MissingUntil {
+        /// The segment, counted from 1.
+        segment: usize,
+    },
+    /// The last segment has a switch time.
     #[error(
         "the last gait segment ({segment}) has `until` = {until}; the last segment runs to the end \
          of the simulation, so remove `until` from it"
     )]
-    LastHasUntil { segment: usize, until: f64 },
+    LastHasUntil {
+        /// The last segment, counted from 1.
+        segment: usize,
+        /// The switch time it was given (s).
+        until: f64,
+    },
+    /// `phi` jumps at a switch.
     #[error(
         "the gait jumps at t = {t} s between segment {before} (phi = {phi_before:.9} rad) and \
          segment {after} (phi = {phi_after:.9} rad); phi must be continuous at a switch \
          (phi-dot may jump). Adjust `phase` or `offset` of segment {after}"
     )]
     Discontinuous {
+        /// The switch time (s).
         t: f64,
+        /// The segment before the switch, counted from 1.
         before: usize,
+        /// The segment after it.
         after: usize,
+        /// `phi` of the segment before, at `t` (rad).
         phi_before: f64,
+        /// `phi` of the segment after, at `t` (rad).
         phi_after: f64,
     },
 }
@@ -64,18 +113,41 @@ pub enum GaitError {
 /// The integrator could not finish a trajectory.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SimError {
+    /// The relative tolerance is outside [`crate::integrate::RTOL_RANGE`].
     #[error("invalid tolerance: {0}")]
     Tolerance(String),
+    /// The end time is not a finite positive number.
     #[error("t_end = {0} must be finite and > 0 (s)")]
     BadEnd(f64),
+    /// The output interval is not in `(0, t_end]`.
     #[error("output_dt = {dt} must be finite, > 0 and <= t_end = {t_end} (s)")]
-    BadOutputDt { dt: f64, t_end: f64 },
+    BadOutputDt {
+        /// The output interval given (s).
+        dt: f64,
+        /// The end time (s).
+        t_end: f64,
+    },
+    /// The integrator could not go on (step size underflow, too many steps,
+    /// a non-finite derivative).
     #[error("the integrator failed at t = {t:.6} s: {reason}")]
-    Integration { t: f64, reason: String },
+    Integration {
+        /// Time reached (s).
+        t: f64,
+        /// Why.
+        reason: String,
+    },
+    /// The state became one the model is not defined for.
     #[error("the state left the model's domain at t = {t:.6} s: {reason}")]
-    Domain { t: f64, reason: String },
+    Domain {
+        /// Time reached (s).
+        t: f64,
+        /// Why.
+        reason: String,
+    },
+    /// The gait is malformed.
     #[error(transparent)]
     Gait(#[from] GaitError),
+    /// A robot parameter is out of range.
     #[error(transparent)]
     Param(#[from] ParamError),
 }

@@ -31,7 +31,9 @@ pub const FULL_DIM: usize = 6;
 /// The full constrained model of one robot.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FullModel {
+    /// The Lagrangian's constants.
     pub inertia: Inertia,
+    /// The constraints' constants.
     pub constraints: Constraints,
     /// Momentum bookkeeping, for reporting `rho` of full-model states.
     pub momentum: Momentum,
@@ -52,7 +54,9 @@ pub struct FullSolution {
 /// The parts of the equations that depend on the joint only.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointTerms {
+    /// The prescribed joint angle and its derivatives.
     pub joint: JointState,
+    /// Trigonometry of the joint angle.
     pub trig: PhiTrig,
     s12: f64,
     s22: f64,
@@ -79,6 +83,7 @@ struct Headings {
 }
 
 impl FullModel {
+    /// The full model of `robot`.
     pub fn new(robot: &Robot) -> Self {
         Self {
             inertia: Inertia::new(robot),

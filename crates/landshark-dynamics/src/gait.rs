@@ -34,13 +34,20 @@ pub struct JointState {
 pub enum Waveform {
     /// `phi(t) = offset + amplitude sin(omega t + phase)`, `t` global time.
     Sinusoid {
+        /// Mean joint angle (rad).
         offset: f64,
+        /// Amplitude (rad).
         amplitude: f64,
+        /// Angular frequency (rad/s).
         omega: f64,
+        /// Phase at `t = 0` (rad).
         phase: f64,
     },
     /// The joint held still at `phi` (used to halt the robot).
-    Hold { phi: f64 },
+    Hold {
+        /// The joint angle held (rad).
+        phi: f64,
+    },
 }
 
 impl Waveform {
@@ -154,7 +161,9 @@ impl Waveform {
 /// last segment has no end.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Segment {
+    /// The joint's motion during this segment.
     pub waveform: Waveform,
+    /// Global time (s) at which the next segment takes over; `None` on the last segment.
     pub until: Option<f64>,
 }
 
@@ -229,6 +238,7 @@ impl Gait {
         }])
     }
 
+    /// The segments, in time order.
     pub fn segments(&self) -> &[Segment] {
         &self.segments
     }

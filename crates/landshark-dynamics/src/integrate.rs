@@ -20,6 +20,7 @@ pub trait Dynamics<const N: usize>: Sync {
     /// stages of a step ahead of the state-dependent work.
     type JointTerms: Copy;
 
+    /// The joint-only terms at `joint`.
     fn joint_terms(&self, joint: &JointState) -> Self::JointTerms;
 
     /// Time derivative of the state, given the joint terms.
@@ -46,6 +47,7 @@ pub struct Scales {
 }
 
 impl Scales {
+    /// The scales of `robot` driven by `gait`.
     pub fn new(robot: &crate::params::Robot, gait: &Gait) -> Self {
         let rate = gait
             .segments()
@@ -112,6 +114,7 @@ impl<const N: usize> Tolerance<N> {
 /// What an observer wants after a step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Flow {
+    /// Go on integrating.
     Continue,
     /// End the integration at this time (inside the step just taken).
     StopAt(f64),
@@ -127,9 +130,13 @@ pub trait Dense<const N: usize> {
 pub struct Step<'a, const N: usize> {
     /// Index of the gait segment in force.
     pub segment: usize,
+    /// Time at the start of the step.
     pub t_prev: f64,
+    /// Time at the end of the step.
     pub t: f64,
+    /// State at `t`.
     pub state: [f64; N],
+    /// The state anywhere inside the step.
     pub dense: &'a mut dyn Dense<N>,
 }
 
@@ -157,18 +164,24 @@ impl<const N: usize> Observer<N> for NoObserver {
 /// Work done by the integrator.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Stats {
+    /// Accepted steps.
     pub accepted: usize,
+    /// Rejected steps.
     pub rejected: usize,
+    /// Right-hand-side evaluations.
     pub evaluations: usize,
 }
 
 /// Where the integration ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Integrated<const N: usize> {
+    /// Time reached.
     pub t: f64,
+    /// State at `t`.
     pub state: [f64; N],
     /// True when an observer asked to stop before `t_end`.
     pub stopped: bool,
+    /// Work done.
     pub stats: Stats,
 }
 

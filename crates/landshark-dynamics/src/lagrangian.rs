@@ -30,8 +30,11 @@ pub struct Inertia {
 /// The shape inertia `S(phi)` on `(theta_dot, phi_dot)` and its derivative.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ShapeInertia {
+    /// `S11`: on `theta_dot^2`.
     pub s11: f64,
+    /// `S12`: the `theta_dot phi_dot` coupling.
     pub s12: f64,
+    /// `S22`: on `phi_dot^2`.
     pub s22: f64,
     /// `d s11 / d phi` (`d s12 / d phi` is zero).
     pub ds11: f64,
@@ -40,6 +43,7 @@ pub struct ShapeInertia {
 }
 
 impl Inertia {
+    /// The constants of `robot`'s Lagrangian.
     pub fn new(robot: &Robot) -> Self {
         let mr = robot.reduced_mass();
         Self {

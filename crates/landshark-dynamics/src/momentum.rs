@@ -31,7 +31,9 @@ use crate::se2;
 /// Momentum bookkeeping for one robot.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Momentum {
+    /// The Lagrangian's constants.
     pub inertia: Inertia,
+    /// The constraints' constants.
     pub constraints: Constraints,
     sqrt_m: f64,
     paper: PaperCoefficients,
@@ -52,11 +54,14 @@ struct PaperCoefficients {
 /// The null vector `n~(phi)` and its `phi`-derivative.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NullDirection {
+    /// `n~` on `xi`.
     pub n: [f64; 3],
+    /// `d n~ / d phi`.
     pub dn: [f64; 3],
 }
 
 impl Momentum {
+    /// The momentum bookkeeping of `robot`.
     pub fn new(robot: &Robot) -> Self {
         let inertia = Inertia::new(robot);
         Self {

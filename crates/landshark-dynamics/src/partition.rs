@@ -42,6 +42,7 @@ pub enum Region {
 }
 
 impl Region {
+    /// The five regions.
     pub const ALL: [Region; 5] = [
         Region::Increasing,
         Region::Decreasing,
@@ -68,8 +69,8 @@ impl Region {
     pub fn from_end_signs(low: i8, high: i8) -> Region {
         match (low.signum(), high.signum()) {
             (0, 0) => Region::Neutral,
-            (1, 1) | (1, 0) | (0, 1) => Region::Increasing,
-            (-1, -1) | (-1, 0) | (0, -1) => Region::Decreasing,
+            (1 | 0, 1) | (1, 0) => Region::Increasing,
+            (-1 | 0, -1) | (-1, 0) => Region::Decreasing,
             (1, -1) => Region::GaitDependentPlus,
             _ => Region::GaitDependentMinus,
         }
@@ -128,6 +129,7 @@ fn sign_of(value: f64, scale: f64) -> i8 {
 }
 
 impl Partition {
+    /// The analysis of `robot`.
     pub fn new(robot: &Robot) -> Self {
         Self {
             robot: *robot,
@@ -136,6 +138,7 @@ impl Partition {
         }
     }
 
+    /// The robot analysed.
     pub fn robot(&self) -> &Robot {
         &self.robot
     }

@@ -18,6 +18,7 @@ pub const REDUCED_DIM: usize = 4;
 /// The reduced model of one robot.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReducedModel {
+    /// The momentum bookkeeping (reconstruction and eq. 24).
     pub momentum: Momentum,
     /// The full model at the same robot, used only to report the
     /// multipliers and torque that the reduced motion implies.
@@ -25,6 +26,7 @@ pub struct ReducedModel {
 }
 
 impl ReducedModel {
+    /// The reduced model of `robot`.
     pub fn new(robot: &Robot) -> Self {
         Self {
             momentum: Momentum::new(robot),
@@ -48,6 +50,7 @@ impl ReducedModel {
             * joint.phi_dot
     }
 
+    /// Time derivative of `(x, y, theta, rho)` with the joint at `joint`.
     #[inline]
     pub fn rhs(&self, state: &[f64; REDUCED_DIM], joint: &JointState) -> [f64; REDUCED_DIM] {
         self.rhs_terms(state, &Dynamics::joint_terms(self, joint))

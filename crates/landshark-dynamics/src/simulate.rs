@@ -30,6 +30,7 @@ pub enum ModelKind {
 }
 
 impl ModelKind {
+    /// The name used in specs and output files (`full`, `reduced`).
     pub fn as_str(&self) -> &'static str {
         match self {
             ModelKind::Full => "full",
@@ -61,39 +62,61 @@ impl FromStr for ModelKind {
 /// constraints, `phi_dot(0)` and `rho`.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Initial {
+    /// x of the centre of mass (m).
     pub x: f64,
+    /// y of the centre of mass (m).
     pub y: f64,
+    /// Heading of the links' bisector (rad).
     pub theta: f64,
+    /// Scaled nonholonomic momentum (kg m/s).
     pub rho: f64,
 }
 
 /// Everything needed to run one trajectory.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Simulation {
+    /// The robot.
     pub robot: Robot,
+    /// The joint's schedule.
     pub gait: Gait,
+    /// End time (s).
     pub t_end: f64,
+    /// Which model to integrate.
     pub model: ModelKind,
+    /// Interval between output samples (s).
     pub output_dt: f64,
+    /// Relative tolerance, within [`crate::integrate::RTOL_RANGE`].
     pub rtol: f64,
+    /// The state at `t = 0`.
     pub initial: Initial,
 }
 
 /// One output row (its columns: `landshark_store::trajectory::TRAJECTORY`).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Sample {
+    /// Time (s).
     pub t: f64,
+    /// x of the centre of mass (m).
     pub x: f64,
+    /// y of the centre of mass (m).
     pub y: f64,
+    /// Heading of the links' bisector (rad).
     pub theta: f64,
+    /// Joint angle: half the angle between the links (rad).
     pub phi: f64,
+    /// Joint rate (rad/s).
     pub phi_dot: f64,
     /// Body velocity (eq. 17).
     pub xi: [f64; 3],
+    /// Scaled nonholonomic momentum (kg m/s).
     pub rho: f64,
+    /// Its rate (kg m/s^2): measured from the full model's accelerations, or eq. 24 for the reduced model.
     pub rho_dot: f64,
+    /// The Lagrange multipliers of the two wheel constraints (N).
     pub multipliers: [f64; 2],
+    /// Joint torque (N m).
     pub tau: f64,
+    /// Kinetic energy (J).
     pub kinetic_energy: f64,
     /// Position of the revolute joint (the paper's "linkage point").
     pub joint: [f64; 2],
@@ -253,13 +276,16 @@ impl Probe<REDUCED_DIM> for ReducedModel {
 /// The output grid: `k dt` for `k dt < t_end` (up to a sliver), then `t_end`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OutputGrid {
+    /// Interval between instants (s).
     pub dt: f64,
+    /// The last instant (s).
     pub t_end: f64,
     /// Number of regular instants `k dt` before `t_end`.
     regular: u64,
 }
 
 impl OutputGrid {
+    /// The grid for `dt` and `t_end`, both checked.
     pub fn new(dt: f64, t_end: f64) -> Result<Self, SimError> {
         if !(t_end.is_finite() && t_end > 0.0) {
             return Err(SimError::BadEnd(t_end));
@@ -277,6 +303,7 @@ impl OutputGrid {
         self.regular + 1
     }
 
+    /// Never: the grid always holds `t_end`.
     pub fn is_empty(&self) -> bool {
         false
     }
@@ -330,8 +357,11 @@ impl<const N: usize, P: Probe<N>, F: FnMut(&Sample)> Observer<N> for Sampler<'_,
 /// Summary of a finished simulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunSummary {
+    /// Samples written.
     pub rows: u64,
+    /// Work done by the integrator.
     pub stats: Stats,
+    /// The last sample (at `t_end`).
     pub last: Sample,
 }
 

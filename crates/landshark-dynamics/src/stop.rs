@@ -36,12 +36,17 @@ pub enum StopPlan {
     /// the joint held from then on, running at least `rest` seconds past
     /// the stop.
     Stops {
+        /// Where and when `rho` returns to zero.
         event: StopEvent,
+        /// The simulation with the joint held from `event.t` on.
         halted: Simulation,
     },
     /// `rho` does not return to zero before `t_end`; `last` is the state at
     /// `t_end`.
-    NeverReturns { last: Sample },
+    NeverReturns {
+        /// The state at `t_end`.
+        last: Sample,
+    },
 }
 
 struct ZeroReturn<'a, P> {
@@ -199,7 +204,7 @@ mod tests {
         let b = plan_stop(&reversing(ModelKind::Full, 0.37), 1.0).unwrap();
         match (a, b) {
             (StopPlan::Stops { event: x, .. }, StopPlan::Stops { event: y, .. }) => {
-                assert_eq!(x.t, y.t)
+                assert_eq!(x.t, y.t);
             }
             _ => panic!("expected stops"),
         }
@@ -211,7 +216,7 @@ mod tests {
         let b = plan_stop(&reversing(ModelKind::Reduced, 0.1), 1.0).unwrap();
         match (a, b) {
             (StopPlan::Stops { event: x, .. }, StopPlan::Stops { event: y, .. }) => {
-                assert!((x.t - y.t).abs() < 1e-7, "{} vs {}", x.t, y.t)
+                assert!((x.t - y.t).abs() < 1e-7, "{} vs {}", x.t, y.t);
             }
             _ => panic!("expected stops"),
         }

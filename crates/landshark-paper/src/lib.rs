@@ -20,12 +20,16 @@ pub use write::write;
 /// Reproduction failed.
 #[derive(Debug, Error)]
 pub enum PaperError {
+    /// A simulation failed.
     #[error(transparent)]
     Sim(#[from] landshark_dynamics::SimError),
+    /// An output could not be written.
     #[error(transparent)]
     Store(#[from] landshark_store::StoreError),
+    /// A figure could not be drawn.
     #[error(transparent)]
     Plot(#[from] landshark_plot::PlotError),
+    /// A directory could not be created (the path and the system's reason).
     #[error("{0}: {1}")]
     Io(PathBuf, std::io::Error),
 }

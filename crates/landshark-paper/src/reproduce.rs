@@ -14,6 +14,7 @@ use crate::table1::{rows, Row, END, SWITCH};
 /// One claim of the paper and what the simulation says.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Claim {
+    /// Short identifier of the claim.
     pub id: String,
     /// What is claimed, in words.
     pub claim: String,
@@ -30,11 +31,14 @@ pub struct Claim {
 /// The partition analysis of one robot.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Analysis {
+    /// The paper's Lambda; `None` when M1 = M2.
     pub lambda: Option<f64>,
     /// Written as its label in JSON.
     #[serde(serialize_with = "region_label")]
     pub region: Region,
+    /// The MTI angle (rad), when `-1 < Lambda < 1`.
     pub mti_angle: Option<f64>,
+    /// The critical amplitude (rad), where there is one.
     pub critical_amplitude: Option<f64>,
 }
 
@@ -57,7 +61,9 @@ impl Analysis {
 /// A simulated Table 1 row.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RowRun {
+    /// The row as printed.
     pub row: Row,
+    /// Lemmas 1-3 for its robot.
     pub analysis: Analysis,
     /// Samples on the output grid, 0 to 20 pi.
     pub samples: Vec<Sample>,
@@ -81,9 +87,11 @@ impl RowRun {
 pub struct Intent {
     /// The claim it answers.
     pub claim: String,
+    /// What the amended gait is, in words.
     pub text: String,
     /// The row simulated with the amended gait (second segment amplitude).
     pub amplitude: f64,
+    /// The simulated row with the amended gait.
     pub run: RowRun,
     /// Where it comes to rest when halted (row 3), if it does.
     pub stop: Option<Sample>,
@@ -92,9 +100,13 @@ pub struct Intent {
 /// Everything `landshark reproduce` reports.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Reproduction {
+    /// The relative tolerance of every run.
     pub rtol: f64,
+    /// The four rows, simulated.
     pub runs: Vec<RowRun>,
+    /// The paper's claims and what the simulations say.
     pub claims: Vec<Claim>,
+    /// Amended gaits for claims the printed gaits do not bear out.
     pub intents: Vec<Intent>,
 }
 

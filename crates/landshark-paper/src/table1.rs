@@ -14,9 +14,13 @@ pub const END: f64 = 20.0 * PI;
 /// One gait segment as printed, with the printed sign of `rho_dot`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PrintedSegment {
+    /// Amplitude (rad).
     pub amplitude: f64,
+    /// Angular frequency (rad/s).
     pub omega: f64,
+    /// Start of the segment (s).
     pub t0: f64,
+    /// End of the segment (s).
     pub t1: f64,
     /// +1 for "rho_dot > 0", -1 for "rho_dot < 0".
     pub sign: i8,
@@ -25,15 +29,20 @@ pub struct PrintedSegment {
 /// One row of Table 1.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Row {
+    /// Row number, from 1.
     pub number: usize,
     /// The region the paper places the robot in.
     pub region: Region,
+    /// M2/M1.
     pub mass_ratio: f64,
+    /// L2/L1.
     pub length_ratio: f64,
+    /// The gait segments, in time order.
     pub segments: Vec<PrintedSegment>,
 }
 
 impl Row {
+    /// The row's robot (the paper's, M1 = 1 kg, L1 = 1 m).
     pub fn robot(&self) -> Robot {
         Robot::paper(self.mass_ratio, self.length_ratio).expect("Table 1 ratios are positive")
     }
@@ -61,6 +70,7 @@ impl Row {
             .expect("Table 1 gaits are continuous: sin vanishes at 10 pi for both omegas")
     }
 
+    /// The row's gait schedule.
     pub fn gait(&self) -> Gait {
         self.gait_with(None)
     }

@@ -10,7 +10,9 @@ use crate::{de, render_both, Figure, PlotError, FONT};
 /// A polyline.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Line {
+    /// Legend label.
     pub label: String,
+    /// The vertices `(x, y)`, in order.
     pub points: Vec<(f64, f64)>,
     /// RGB.
     pub color: (u8, u8, u8),
@@ -19,31 +21,45 @@ pub struct Line {
 /// Marker shapes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MarkerShape {
+    /// A filled circle.
     Circle,
+    /// A filled square.
     Square,
+    /// A filled triangle.
     Triangle,
+    /// A cross.
     Cross,
 }
 
 /// A labelled point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Marker {
+    /// x in data units.
     pub x: f64,
+    /// y in data units.
     pub y: f64,
+    /// Legend label.
     pub label: String,
+    /// Its shape.
     pub shape: MarkerShape,
+    /// RGB.
     pub color: (u8, u8, u8),
 }
 
 /// One panel.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Panel {
+    /// Panel title.
     pub title: String,
+    /// x axis label.
     pub x_label: String,
+    /// y axis label.
     pub y_label: String,
+    /// The polylines.
     pub lines: Vec<Line>,
     /// Vertical marker lines (e.g. gait switches), with a legend label.
     pub vlines: Vec<(f64, String)>,
+    /// The labelled points.
     pub markers: Vec<Marker>,
     /// Same scale on both axes (for paths in the plane).
     pub equal_aspect: bool,
@@ -52,9 +68,13 @@ pub struct Panel {
 /// A figure of panels laid out in `cols` columns.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PanelFigure {
+    /// Figure title.
     pub title: String,
+    /// The panels, row-major.
     pub panels: Vec<Panel>,
+    /// Number of columns.
     pub cols: usize,
+    /// Size in pixels `(width, height)`.
     pub size: (u32, u32),
 }
 
@@ -94,6 +114,7 @@ fn bounds(panel: &Panel) -> Option<((f64, f64), (f64, f64))> {
 }
 
 impl PanelFigure {
+    /// Draws the figure to `png` and `svg`, each written atomically.
     pub fn render(&self, png: &Path, svg: &Path) -> Result<(), PlotError> {
         if self.panels.iter().all(|p| bounds(p).is_none()) {
             return Err(PlotError::Empty("every panel is empty".into()));

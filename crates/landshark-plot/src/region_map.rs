@@ -11,29 +11,39 @@ use crate::{de, render_both, Figure, PlotError, FONT};
 /// One grid point of the map.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MapPoint {
+    /// M2/M1 of the grid point (or bin centre).
     pub mass_ratio: f64,
+    /// L2/L1 of the grid point (or bin centre).
     pub length_ratio: f64,
     /// Empirical region; `None` when undetermined (no cell succeeded).
     pub region: Option<Region>,
     /// Whether it matches the analytic label for the family's range.
     pub agree: bool,
+    /// Mean net displacement along the initial heading (m), if any cell succeeded.
     pub mean_net_dx: Option<f64>,
 }
 
 /// A labelled marker on the map (e.g. the Table 1 robots).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MapAnnotation {
+    /// M2/M1 of the marker.
     pub mass_ratio: f64,
+    /// L2/L1 of the marker.
     pub length_ratio: f64,
+    /// The marker's label.
     pub label: String,
 }
 
 /// A whole map.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RegionMap {
+    /// Figure title.
     pub title: String,
+    /// Line under the title.
     pub subtitle: String,
+    /// The grid points (or bins) to colour.
     pub points: Vec<MapPoint>,
+    /// Labelled markers drawn over the map.
     pub annotations: Vec<MapAnnotation>,
 }
 

@@ -6,16 +6,25 @@ pub enum SpecError {
     /// Malformed TOML, an unknown key or a value of the wrong type.
     #[error("{message}")]
     Toml {
+        /// What is wrong, with the line and column when known.
         message: String,
+        /// Line of the problem, from 1.
         line: Option<usize>,
+        /// Column of the problem, from 1.
         column: Option<usize>,
     },
     /// A value that parsed but is not allowed.
     #[error("`{field}`: {message}")]
-    Invalid { field: String, message: String },
+    Invalid {
+        /// The table and key (`[sim] rtol`, `[grid] mass_ratio`, ...).
+        field: String,
+        /// What is wrong and what is allowed.
+        message: String,
+    },
 }
 
 impl SpecError {
+    /// An invalid value of `field` (table and key, e.g. `[sim] rtol`).
     pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
         SpecError::Invalid {
             field: field.into(),

@@ -39,50 +39,75 @@ pub const DEFAULT_RTOL: f64 = 1e-10;
 /// Default output interval (s).
 pub const DEFAULT_OUTPUT_DT: f64 = 0.01;
 
+/// `[robot]` as written.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotSpec {
+    /// `m1`: mass of link 1 (kg), default 1.
     pub m1: Option<f64>,
+    /// `l1`: half-length of link 1 (m), default 1.
     pub l1: Option<f64>,
+    /// `m2`: mass of link 2 (kg), instead of `mass_ratio`.
     pub m2: Option<f64>,
+    /// `l2`: half-length of link 2 (m), instead of `length_ratio`.
     pub l2: Option<f64>,
+    /// `mass_ratio`: M2/M1, instead of `m2`.
     pub mass_ratio: Option<f64>,
+    /// `length_ratio`: L2/L1, instead of `l2`.
     pub length_ratio: Option<f64>,
+    /// `j1`: inertia of link 1 (kg m^2), default M1 L1^2.
     pub j1: Option<f64>,
+    /// `j2`: inertia of link 2 (kg m^2), default M2 L2^2.
     pub j2: Option<f64>,
 }
 
+/// One `[[gait]]` table as written.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SegmentSpec {
+    /// Amplitude (rad).
     pub amplitude: f64,
+    /// Angular frequency (rad/s).
     pub omega: f64,
+    /// Phase at `t = 0` (rad), default 0.
     #[serde(default)]
     pub phase: f64,
+    /// Mean joint angle (rad), default 0.
     #[serde(default)]
     pub offset: f64,
+    /// Switch time to the next segment (s); absent on the last.
     pub until: Option<f64>,
 }
 
+/// `[sim]` as written.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SimSpec {
+    /// End time (s).
     pub t_end: f64,
+    /// `full` or `reduced`, default `full`.
     #[serde(default = "default_model")]
     pub model: String,
+    /// Output interval (s), default the smaller of 0.01 and `t_end`.
     pub output_dt: Option<f64>,
+    /// Relative tolerance, default [`DEFAULT_RTOL`].
     pub rtol: Option<f64>,
 }
 
+/// `[initial]` as written.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InitialSpec {
+    /// x of the centre of mass (m), default 0.
     #[serde(default)]
     pub x: f64,
+    /// y of the centre of mass (m), default 0.
     #[serde(default)]
     pub y: f64,
+    /// Heading (rad), default 0.
     #[serde(default)]
     pub theta: f64,
+    /// Scaled momentum (kg m/s), default 0.
     #[serde(default)]
     pub rho: f64,
 }
@@ -91,9 +116,13 @@ pub struct InitialSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SimulateSpec {
+    /// `[robot]`.
     pub robot: RobotSpec,
+    /// The `[[gait]]` tables, in time order.
     pub gait: Vec<SegmentSpec>,
+    /// `[sim]`.
     pub sim: SimSpec,
+    /// `[initial]`, optional.
     #[serde(default)]
     pub initial: InitialSpec,
 }
@@ -151,6 +180,7 @@ fn gait_error(e: GaitError) -> SpecError {
 }
 
 impl RobotSpec {
+    /// The validated robot.
     pub fn to_robot(&self) -> Result<Robot, SpecError> {
         let (mass_ratio, m2) = one_of("robot", "mass_ratio", self.mass_ratio, "m2", self.m2)?;
         let (length_ratio, l2) = one_of("robot", "length_ratio", self.length_ratio, "l2", self.l2)?;
@@ -187,10 +217,12 @@ impl SegmentSpec {
 }
 
 impl SimulateSpec {
+    /// The validated gait schedule.
     pub fn to_gait(&self) -> Result<Gait, SpecError> {
         Gait::new(self.gait.iter().map(SegmentSpec::to_segment).collect()).map_err(gait_error)
     }
 
+    /// The validated simulation.
     pub fn to_simulation(&self) -> Result<Simulation, SpecError> {
         let robot = self.robot.to_robot()?;
         let gait = self.to_gait()?;

@@ -104,8 +104,25 @@ struct RawOutput {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Axis {
-    Logspace { lo: f64, hi: f64, n: usize },
-    Linspace { lo: f64, hi: f64, n: usize },
+    /// `n` values from `lo` to `hi`, evenly spaced in log10.
+    Logspace {
+        /// First value.
+        lo: f64,
+        /// Last value.
+        hi: f64,
+        /// Number of values.
+        n: usize,
+    },
+    /// `n` evenly spaced values from `lo` to `hi`.
+    Linspace {
+        /// First value.
+        lo: f64,
+        /// Last value.
+        hi: f64,
+        /// Number of values.
+        n: usize,
+    },
+    /// The values given, strictly increasing.
     Values(Vec<f64>),
 }
 
@@ -169,26 +186,38 @@ pub enum Duration {
 /// The gait family: every combination of these values is one gait.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Family {
+    /// Amplitudes (rad).
     pub amplitude: Vec<f64>,
+    /// Angular frequencies (rad/s).
     pub omega: Vec<f64>,
+    /// Phases at `t = 0` (rad).
     pub phase: Vec<f64>,
+    /// Mean joint angles (rad).
     pub offset: Vec<f64>,
+    /// How long each cell runs.
     pub duration: Duration,
 }
 
 /// A validated sweep spec.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepSpec {
+    /// The sweep's name.
     pub name: String,
+    /// The model of every cell.
     pub model: ModelKind,
+    /// Relative tolerance of every cell.
     pub rtol: f64,
+    /// `rho_dot` samples per gait period.
     pub samples_per_cycle: u32,
     /// About this many cells (whole grid points) make one saved chunk.
     pub chunk_cells: u32,
     /// Integrator steps allowed per cell; a cell that needs more fails.
     pub max_steps: u64,
+    /// The M2/M1 axis.
     pub mass_ratio: Axis,
+    /// The L2/L1 axis.
     pub length_ratio: Axis,
+    /// The gait family.
     pub family: Family,
     /// `[output] dir`, if given.
     pub output_dir: Option<String>,

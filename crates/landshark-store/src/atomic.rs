@@ -62,6 +62,7 @@ impl AtomicFile {
         })
     }
 
+    /// The destination path.
     pub fn dest(&self) -> &Path {
         &self.dest
     }

@@ -5,18 +5,37 @@ use thiserror::Error;
 /// A storage operation failed.
 #[derive(Debug, Error)]
 pub enum StoreError {
+    /// Reading or writing a file failed.
     #[error("{path}: {source}")]
     Io {
+        /// The file.
         path: PathBuf,
+        /// What the system said.
         #[source]
         source: std::io::Error,
     },
     #[error("{path} already exists; pass --force to overwrite it (it was left untouched)")]
-    Exists { path: PathBuf },
+    /// The destination exists and overwriting was not asked for.
+    Exists {
+        /// The file left untouched.
+        path: PathBuf,
+    },
     #[error("{path}: not a readable Parquet file ({message})")]
-    Parquet { path: PathBuf, message: String },
+    /// The file is not Parquet that can be read.
+    Parquet {
+        /// The file.
+        path: PathBuf,
+        /// What the Parquet reader or writer said.
+        message: String,
+    },
     #[error("{path}: {message}")]
-    Schema { path: PathBuf, message: String },
+    /// The file's columns are not those expected.
+    Schema {
+        /// The file.
+        path: PathBuf,
+        /// Which column and what is wrong with it.
+        message: String,
+    },
 }
 
 impl StoreError {

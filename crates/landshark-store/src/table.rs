@@ -27,13 +27,17 @@ use crate::StoreError;
 /// Logical type of a column.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ColumnKind {
+    /// `f64`, never null.
     F64,
     /// `f64` that may be null (written as a nullable column).
     OptF64,
+    /// `i64`, never null.
     I64,
     /// `i64` that may be null.
     OptI64,
+    /// UTF-8 text.
     Str,
+    /// A boolean.
     Bool,
 }
 
@@ -41,7 +45,9 @@ pub enum ColumnKind {
 /// its unit and meaning.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Field {
+    /// Column name.
     pub name: &'static str,
+    /// Storage type.
     pub kind: ColumnKind,
     /// Physical unit; empty when dimensionless or unknown.
     pub unit: &'static str,
@@ -75,15 +81,22 @@ impl Field {
 /// The values of one column.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Values {
+    /// Numbers.
     F64(Vec<f64>),
+    /// Numbers or nulls.
     OptF64(Vec<Option<f64>>),
+    /// Integers.
     I64(Vec<i64>),
+    /// Integers or nulls.
     OptI64(Vec<Option<i64>>),
+    /// Text.
     Str(Vec<String>),
+    /// Booleans.
     Bool(Vec<bool>),
 }
 
 impl Values {
+    /// Number of values.
     pub fn len(&self) -> usize {
         match self {
             Values::F64(v) => v.len(),
@@ -95,6 +108,7 @@ impl Values {
         }
     }
 
+    /// True when there are no values.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -207,23 +221,30 @@ fn schema(fields: &[Field]) -> SchemaRef {
 /// One column of a table read back.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Column {
+    /// Column name.
     pub name: String,
+    /// Its values.
     pub values: Values,
 }
 
 /// A whole table read back from Parquet.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
+    /// The footer's key-value metadata.
     pub metadata: BTreeMap<String, String>,
+    /// The columns read, in the order asked for.
     pub columns: Vec<Column>,
+    /// Number of row groups read.
     pub row_groups: usize,
 }
 
 impl Table {
+    /// Number of rows.
     pub fn rows(&self) -> usize {
         self.columns.first().map_or(0, |c| c.values.len())
     }
 
+    /// The column called `name`.
     pub fn column(&self, name: &str) -> Option<&Values> {
         self.columns
             .iter()
@@ -231,6 +252,7 @@ impl Table {
             .map(|c| &c.values)
     }
 
+    /// The column called `name` if it holds non-null numbers.
     pub fn f64s(&self, name: &str) -> Option<&[f64]> {
         match self.column(name)? {
             Values::F64(v) => Some(v),
@@ -238,6 +260,7 @@ impl Table {
         }
     }
 
+    /// The column called `name` if it holds text.
     pub fn strs(&self, name: &str) -> Option<&[String]> {
         match self.column(name)? {
             Values::Str(v) => Some(v),
@@ -322,6 +345,7 @@ impl TableWriter {
             .map_err(|e| StoreError::parquet(&path, e))
     }
 
+    /// Rows written so far.
     pub fn rows(&self) -> usize {
         self.rows
     }

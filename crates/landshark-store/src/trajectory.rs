@@ -18,7 +18,9 @@ const ROWS_PER_GROUP: usize = 16384;
 /// Output file format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
+    /// Apache Parquet, with the spec and column descriptions in the footer.
     Parquet,
+    /// Comma-separated values with a header line.
     Csv,
 }
 
@@ -193,6 +195,7 @@ impl TrajectoryWriter {
         Ok(Self { sink, rows: 0 })
     }
 
+    /// Appends one sample.
     pub fn push(&mut self, s: &Sample) -> Result<(), StoreError> {
         self.rows += 1;
         match &mut self.sink {
@@ -215,10 +218,12 @@ impl TrajectoryWriter {
         }
     }
 
+    /// Samples pushed so far.
     pub fn rows(&self) -> u64 {
         self.rows
     }
 
+    /// Writes the rest and moves the file into place.
     pub fn finish(self) -> Result<(), StoreError> {
         match self.sink {
             Sink::Parquet {

@@ -56,7 +56,7 @@ fn bench(c: &mut Criterion) {
                     simulate_cell(&spec, &point, grid.cell(i))
                 })
                 .collect::<Vec<_>>()
-        })
+        });
     });
     g.bench_function("engine, 1 thread", |b| b.iter(|| engine(&spec, 1)));
     g.bench_function("engine, 2 threads", |b| b.iter(|| engine(&spec, 2)));

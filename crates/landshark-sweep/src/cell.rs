@@ -34,7 +34,9 @@ pub const NOISE_FLOOR: f64 = 1e-9;
 /// What a cell measures, beside what Lemmas 1-3 predict for it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CellResult {
+    /// The cell: its grid point and gait.
     pub params: CellParams,
+    /// Its duration (s).
     pub t_end: f64,
     /// The analytic region of the grid point (Lemmas 1-3).
     pub region_analytic: Region,
@@ -49,9 +51,13 @@ pub struct CellResult {
 /// The measurements of a successful cell.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CellMeasures {
+    /// Smallest sampled `rho_dot` (kg m/s^2).
     pub rho_dot_min: f64,
+    /// Largest sampled `rho_dot` (kg m/s^2).
     pub rho_dot_max: f64,
+    /// Fraction of samples with `rho_dot` above the floor.
     pub frac_rho_dot_positive: f64,
+    /// Fraction of samples with `rho_dot` below minus the floor.
     pub frac_rho_dot_negative: f64,
     /// The noise floor below which `rho_dot` counts as zero.
     pub rho_dot_floor: f64,
@@ -60,12 +66,19 @@ pub struct CellMeasures {
     pub low: Option<(f64, i8)>,
     /// Same at the largest `|phi|`.
     pub high: Option<(f64, i8)>,
+    /// `rho(t_end) - rho(0)` (kg m/s).
     pub delta_rho: f64,
+    /// x of the centre of mass at `t_end` (m); the cell starts at the origin.
     pub net_dx: f64,
+    /// y of the centre of mass at `t_end` (m).
     pub net_dy: f64,
+    /// theta at `t_end` (rad); the cell starts at 0.
     pub net_dtheta: f64,
+    /// Distance of the centre of mass from its start at `t_end` (m).
     pub net_distance: f64,
+    /// Speed of the centre of mass at `t_end` (m/s).
     pub final_speed: f64,
+    /// Accepted integrator steps.
     pub steps: u64,
 }
 

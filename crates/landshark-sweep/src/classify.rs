@@ -25,27 +25,45 @@ use crate::grid::Grid;
 /// One row of the map.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MapRow {
+    /// Grid point number.
     pub point: usize,
+    /// M2/M1.
     pub mass_ratio: f64,
+    /// L2/L1.
     pub length_ratio: f64,
+    /// The paper's Lambda; `None` when M1 = M2.
     pub lambda: Option<f64>,
+    /// Region by Lemmas 1-3.
     pub region_analytic: Region,
+    /// Region by Lemmas 1-3 for the `|phi|` range the family reaches.
     pub region_analytic_in_range: Region,
     /// `None` when no cell succeeded.
     pub region_empirical: Option<Region>,
+    /// `region_empirical == Some(region_analytic_in_range)`.
     pub agree: bool,
+    /// The MTI angle (rad), when `-1 < Lambda < 1`.
     pub mti_angle: Option<f64>,
+    /// The critical amplitude (rad), where there is one.
     pub critical_amplitude: Option<f64>,
     /// The critical amplitude exists and the family reaches it.
     pub critical_amplitude_in_family: bool,
+    /// Smallest `|phi|` the family reaches (rad).
     pub phi_abs_min: f64,
+    /// Largest `|phi|` the family reaches (rad).
     pub phi_abs_max: f64,
+    /// Sign of `rho_dot` at the smallest significant `|phi|` over the cells (0: none).
     pub rho_dot_sign_low: i8,
+    /// Sign of `rho_dot` at the largest significant `|phi|` over the cells (0: none).
     pub rho_dot_sign_high: i8,
+    /// Mean net x displacement of the successful cells (m).
     pub mean_net_dx: Option<f64>,
+    /// Mean net distance of the successful cells (m).
     pub mean_net_distance: Option<f64>,
+    /// Mean `delta_rho` of the successful cells (kg m/s).
     pub mean_delta_rho: Option<f64>,
+    /// Cells that succeeded.
     pub cells_ok: u64,
+    /// Cells that failed.
     pub cells_failed: u64,
 }
 

@@ -30,10 +30,15 @@ use crate::spec::SweepSpec;
 use crate::tables::{CELLS, MAP};
 use crate::SweepError;
 
+/// The canonical spec in an output directory.
 pub const SPEC_FILE: &str = "sweep.toml";
+/// The cells table of a finished sweep.
 pub const CELLS_FILE: &str = "cells.parquet";
+/// The map table of a finished sweep.
 pub const MAP_FILE: &str = "map.parquet";
+/// Finished chunks of a running or interrupted sweep.
 pub const CHUNKS_DIR: &str = "chunks";
+/// The outputs of `--shard` runs, for [`crate::merge`].
 pub const SHARDS_DIR: &str = "shards";
 /// Chunks per row group of the final files: about 32k cells, a usual
 /// Parquet row-group size. Larger row groups keep the footer, which the
@@ -52,7 +57,9 @@ const FAILED_KEY: &str = "landshark.failed_cells";
 pub trait Progress: Sync {
     /// `total` cells are in this run, `done` of them were already saved.
     fn start(&self, _total: u64, _done: u64) {}
+    /// `cells` more cells are done.
     fn advance(&self, _cells: u64) {}
+    /// The run is over.
     fn finish(&self) {}
 }
 
@@ -63,7 +70,9 @@ impl Progress for NoProgress {}
 /// How to run a sweep.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunOptions {
+    /// The output directory.
     pub dir: PathBuf,
+    /// The slice of the sweep to compute.
     pub shard: Shard,
     /// Finish an interrupted run, keeping its saved chunks.
     pub resume: bool,
@@ -74,14 +83,19 @@ pub struct RunOptions {
 /// What a run produced.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
+    /// The cells table written.
     pub cells: PathBuf,
+    /// The map table written.
     pub map: PathBuf,
     /// True for a whole sweep (or a merge): `cells`/`map` are the results.
     pub complete: bool,
     /// Chunks computed now and chunks reused from an earlier run.
     pub computed_chunks: usize,
+    /// Chunks reused from an earlier run.
     pub reused_chunks: usize,
+    /// Cells of the sweep (or shard).
     pub total_cells: usize,
+    /// Cells that failed (recorded, not fatal).
     pub failed_cells: usize,
     /// The run found the results already there (with `--resume`).
     pub already_complete: bool,

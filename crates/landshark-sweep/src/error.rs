@@ -5,40 +5,59 @@ use thiserror::Error;
 /// A sweep could not be set up, run or merged.
 #[derive(Debug, Error)]
 pub enum SweepError {
+    /// The spec is not valid.
     #[error(transparent)]
     Spec(#[from] landshark_spec::SpecError),
+    /// A table could not be written or read.
     #[error(transparent)]
     Store(#[from] landshark_store::StoreError),
+    /// A file or directory operation failed.
     #[error("{path}: {source}")]
     Io {
+        /// The file or directory.
         path: PathBuf,
+        /// What the system said.
         #[source]
         source: std::io::Error,
     },
-    /// A grid point is not a valid robot (the spec's ratio bounds make this
-    /// unreachable for a validated spec).
+    /// A grid point is not a valid robot (a ratio so large or small that a
+    /// mass, length or inertia is not a finite positive number).
     #[error("grid point M2/M1 = {mass_ratio}, L2/L1 = {length_ratio}: {source}")]
     Point {
+        /// M2/M1 of the point.
         mass_ratio: f64,
+        /// L2/L1 of the point.
         length_ratio: f64,
+        /// Which parameter is out of range.
         #[source]
         source: landshark_dynamics::ParamError,
     },
     /// A column of a sweep output holds a value no sweep writes.
     #[error("{path}: column `{column}` holds \"{value}\", which is not a region label; was it written by landshark sweep?")]
     Label {
+        /// The file.
         path: PathBuf,
+        /// The column.
         column: &'static str,
+        /// The value found.
         value: String,
     },
     /// The output directory holds the outputs of another spec (and
     /// [`crate::RunOptions::force`] is off).
     #[error("{} holds the outputs of another sweep spec (see {})", dir.display(), spec_file.display())]
-    OtherSpec { dir: PathBuf, spec_file: PathBuf },
+    OtherSpec {
+        /// The output directory.
+        dir: PathBuf,
+        /// Its spec file.
+        spec_file: PathBuf,
+    },
     /// The output directory already holds this sweep's results (and neither
     /// `force` nor `resume` is set).
     #[error("{} already holds the results of this sweep", dir.display())]
-    AlreadyComplete { dir: PathBuf },
+    AlreadyComplete {
+        /// The output directory.
+        dir: PathBuf,
+    },
     /// Chunks of an interrupted run are saved (and neither `resume` nor
     /// `force` is set, so they are kept).
     #[error(
@@ -47,15 +66,21 @@ pub enum SweepError {
         chunks_dir.display()
     )]
     Interrupted {
+        /// Where the chunks are.
         chunks_dir: PathBuf,
+        /// Chunks saved.
         saved: usize,
+        /// Chunks of the run.
         total: usize,
         /// The shard, unless the run is the whole sweep.
         shard: Option<crate::Shard>,
     },
     /// The shards directory is missing or holds no shard files.
     #[error("{} holds no shard files (shard-IIII-of-NNNN.cells.parquet)", dir.display())]
-    NoShards { dir: PathBuf },
+    NoShards {
+        /// The shards directory.
+        dir: PathBuf,
+    },
     /// Some shards of the split are missing.
     #[error(
         "missing shard(s) {} of {}",
@@ -63,7 +88,9 @@ pub enum SweepError {
         dir.display()
     )]
     MissingShards {
+        /// The output directory.
         dir: PathBuf,
+        /// The shards not found.
         missing: Vec<crate::Shard>,
     },
     /// Shards cannot be merged.

@@ -17,13 +17,18 @@ use crate::SweepError;
 /// One gait of the family.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GaitParams {
+    /// Amplitude (rad).
     pub amplitude: f64,
+    /// Angular frequency (rad/s).
     pub omega: f64,
+    /// Phase at `t = 0` (rad).
     pub phase: f64,
+    /// Mean joint angle (rad).
     pub offset: f64,
 }
 
 impl GaitParams {
+    /// The gait as a joint waveform.
     pub fn waveform(&self) -> Waveform {
         Waveform::Sinusoid {
             offset: self.offset,
@@ -45,23 +50,33 @@ impl GaitParams {
 /// The expanded grid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grid {
+    /// The M2/M1 values.
     pub mass_ratio: Vec<f64>,
+    /// The L2/L1 values.
     pub length_ratio: Vec<f64>,
+    /// The gaits of the family, amplitude outermost.
     pub gaits: Vec<GaitParams>,
+    /// Grid points per chunk.
     pub points_per_chunk: usize,
 }
 
 /// One cell: a grid point and a gait.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CellParams {
+    /// Cell number (point-major).
     pub index: usize,
+    /// Grid point number (mass-ratio-major).
     pub point: usize,
+    /// M2/M1.
     pub mass_ratio: f64,
+    /// L2/L1.
     pub length_ratio: f64,
+    /// The gait.
     pub gait: GaitParams,
 }
 
 impl Grid {
+    /// The grid of `spec`.
     pub fn new(spec: &SweepSpec) -> Self {
         let f = &spec.family;
         let mut gaits = Vec::new();
@@ -88,10 +103,12 @@ impl Grid {
         }
     }
 
+    /// Number of grid points.
     pub fn points(&self) -> usize {
         self.mass_ratio.len() * self.length_ratio.len()
     }
 
+    /// Number of cells (grid points x gaits).
     pub fn cells(&self) -> usize {
         self.points() * self.gaits.len()
     }
@@ -102,6 +119,7 @@ impl Grid {
         (self.mass_ratio[p / n], self.length_ratio[p % n])
     }
 
+    /// Cell `c`.
     pub fn cell(&self, c: usize) -> CellParams {
         let g = self.gaits.len();
         let point = c / g;
@@ -115,6 +133,7 @@ impl Grid {
         }
     }
 
+    /// Number of chunks.
     pub fn chunks(&self) -> usize {
         self.points().div_ceil(self.points_per_chunk)
     }
@@ -172,7 +191,9 @@ impl Grid {
 /// A slice `index` of `count` of a sweep, for job arrays.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Shard {
+    /// This shard, from 0.
     pub index: usize,
+    /// Number of shards.
     pub count: usize,
 }
 
@@ -180,6 +201,7 @@ impl Shard {
     /// The whole sweep.
     pub const WHOLE: Shard = Shard { index: 0, count: 1 };
 
+    /// True for the whole sweep (one shard).
     pub fn is_whole(&self) -> bool {
         self.count == 1
     }

@@ -406,14 +406,21 @@ and `description`) and the spec it was made from (`landshark.spec`).\n\n",
 /// A map read back, for plotting and comparisons.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MapTable {
+    /// M2/M1 of each grid point.
     pub mass_ratio: Vec<f64>,
+    /// L2/L1 of each grid point.
     pub length_ratio: Vec<f64>,
     /// `None` where no cell succeeded (`undetermined` in the file).
     pub region_empirical: Vec<Option<Region>>,
+    /// Region by Lemmas 1-3.
     pub region_analytic: Vec<Region>,
+    /// Region by Lemmas 1-3 for the family's `|phi|` range.
     pub region_analytic_in_range: Vec<Region>,
+    /// Whether the empirical region agrees with it.
     pub agree: Vec<bool>,
+    /// Mean net x displacement (m).
     pub mean_net_dx: Vec<Option<f64>>,
+    /// The footer's key-value metadata.
     pub metadata: std::collections::BTreeMap<String, String>,
 }
 
@@ -521,12 +528,15 @@ pub fn read_map(path: &Path) -> Result<MapTable, SweepError> {
 pub struct MapRaster {
     /// Bin centres (geometric means of the grid values in each bin).
     pub mass_ratio: Vec<f64>,
+    /// L2/L1 bin centres.
     pub length_ratio: Vec<f64>,
     /// Row-major over (mass bin, length bin).
     pub cells: Vec<RasterCell>,
     /// Grid points whose empirical region agrees with the analytic one.
     pub agree: u64,
+    /// Grid points read.
     pub points: u64,
+    /// The footer's key-value metadata.
     pub metadata: std::collections::BTreeMap<String, String>,
 }
 
@@ -537,6 +547,7 @@ pub struct RasterCell {
     pub region: Option<Region>,
     /// False when any of its grid points disagrees.
     pub agree: bool,
+    /// Mean net x displacement of its grid points (m).
     pub mean_net_dx: Option<f64>,
 }
 

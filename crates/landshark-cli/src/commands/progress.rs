@@ -20,7 +20,7 @@ const ETA_MIN_SECS: f64 = 2.0;
 /// or a dash before any cell is done.
 fn rate_text(per_sec: f64) -> String {
     if per_sec.is_finite() && per_sec > 0.0 {
-        format!("{:>6.0} cells/s", per_sec)
+        format!("{per_sec:>6.0} cells/s")
     } else {
         format!("{:>6} cells/s", "-")
     }

@@ -45,7 +45,7 @@ pub struct Args {
 pub fn format_from_extension(out: &std::path::Path) -> Option<Format> {
     match out.extension().and_then(|e| e.to_str()) {
         Some("csv") => Some(Format::Csv),
-        Some("parquet") | Some("pq") => Some(Format::Parquet),
+        Some("parquet" | "pq") => Some(Format::Parquet),
         _ => None,
     }
 }

@@ -1,7 +1,7 @@
 //! Per-trajectory cost of the full and the reduced model, against the same
 //! full model stepped by a real peer (differential-equations' DOP853).
 //!
-//!   cargo bench -p landshark-dynamics --bench trajectory
+//!   cargo bench -p landshark-peers --bench trajectory
 //!
 //! Trajectory: Table 1 row 3 (M2/M1 = 2.1, L2/L1 = 0.5), phi = 0.46 sin(2t),
 //! two cycles from rest, rtol 1e-8 (the problem of scripts/bench/).
@@ -51,7 +51,7 @@ fn bench(c: &mut Criterion) {
             integrate(&full, &gait, (0.0, y0), T_END, &tol, &mut NoObserver)
                 .unwrap()
                 .state
-        })
+        });
     });
     let (tol_r, y0_r) = setup(&reduced, &robot, &gait);
     g.bench_function("landshark reduced model", |b| {
@@ -59,7 +59,7 @@ fn bench(c: &mut Criterion) {
             integrate(&reduced, &gait, (0.0, y0_r), T_END, &tol_r, &mut NoObserver)
                 .unwrap()
                 .state
-        })
+        });
     });
     let peer = Peer {
         model: &full,
@@ -72,7 +72,7 @@ fn bench(c: &mut Criterion) {
             let mut out = DefaultSolout::new();
             let sol = solve_ode(&mut method, &peer, 0.0, T_END, &y0, &mut out).unwrap();
             *sol.y.last().unwrap()
-        })
+        });
     });
     g.finish();
 }

@@ -2,7 +2,7 @@
 //! error of three DOP853 implementations on `y1' = cos t`, `y2' = t - y2`
 //! (exact solution known) at rtol = atol = 1e-11.
 //!
-//! Run: `cargo run --release -p landshark-dynamics --example dense_output_peers`
+//! Run: `cargo run --release -p landshark-peers --example dense_output_peers`
 
 use differential_equations::ode::OrdinaryNumericalMethod;
 use differential_equations::prelude::{ExplicitRungeKutta, Interpolation, ODE};

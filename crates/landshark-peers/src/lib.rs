@@ -1,0 +1,13 @@
+//! # landshark-peers
+//!
+//! No library code: this crate holds the measurements of landshark's
+//! hand-written DOP853 against peer ODE crates, so that their dependencies
+//! (differential-equations, ode_solvers, and through them nalgebra, simba
+//! and wide) are built only when these measurements are.
+//!
+//! * `benches/trajectory.rs`: per-trajectory cost of the full and the reduced
+//!   model, against the same full model stepped by differential-equations'
+//!   DOP853 (`cargo bench -p landshark-peers --bench trajectory`);
+//! * `examples/dense_output_peers.rs`: the dense-output error of three DOP853
+//!   implementations, the measurement behind hand-writing it (docs/design.md;
+//!   `cargo run --release -p landshark-peers --example dense_output_peers`).
