@@ -69,7 +69,7 @@ fn x_dot_panel(run: &RowRun, color: (u8, u8, u8)) -> Panel {
             r.region.label()
         ),
         x_label: "t [s]".into(),
-        y_label: "x_dot [m/s]".into(),
+        y_label: "x_dot of the centre of mass [m/s]".into(),
         lines: vec![Line {
             label: r.gait_text(),
             points: run.samples.iter().map(|s| (s.t, s.velocity()[0])).collect(),
@@ -109,7 +109,8 @@ fn path_panel(
             y: switch.joint[1],
             label: "gait switch (t = 10pi)".into(),
             shape: MarkerShape::Triangle,
-            color: (239, 108, 0),
+            // Purple: neither path colour (blue, orange), so it shows on both.
+            color: (142, 36, 170),
         },
     ];
     let mut points: Vec<(f64, f64)> = run
@@ -165,7 +166,8 @@ pub fn write(repro: &Reproduction, dir: &Path, output_dt: f64) -> Result<Vec<Pat
         written.push(p);
     }
     let fig3 = PanelFigure {
-        title: "Fig. 3, reproduced: x_dot of the four Table 1 robots (full model)".into(),
+        title: "Fig. 3, reproduced: x_dot of the centre of mass of the four Table 1 robots (full model)"
+            .into(),
         panels: repro
             .runs
             .iter()

@@ -77,7 +77,48 @@ pub(crate) fn render_both(fig: &impl Figure, png: &Path, svg: &Path) -> Result<(
     Ok(())
 }
 
+/// Tick labels with as many decimals as the value needs (the ticks are
+/// round numbers), and never a "-0".
+pub(crate) fn tick_label(v: f64) -> String {
+    if v.abs() < 1e-12 {
+        return "0".into();
+    }
+    if !(1e-4..1e6).contains(&v.abs()) {
+        return format!("{v:e}");
+    }
+    let s = format!("{v:.6}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
 /// Maps any displayable drawing error to a string.
 pub(crate) fn de<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
+}
+
+/// The texts of an SVG's `<text>` elements, for tests of what a figure says.
+#[cfg(test)]
+pub(crate) fn svg_texts(svg: &str) -> Vec<String> {
+    svg.split("<text")
+        .skip(1)
+        .filter_map(|t| {
+            let body = &t[t.find('>')? + 1..];
+            Some(body[..body.find("</text>")?].trim().to_string())
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tick_label;
+
+    #[test]
+    fn tick_labels_are_short_and_never_minus_zero() {
+        assert_eq!(tick_label(-0.0), "0");
+        assert_eq!(tick_label(-1e-17), "0");
+        assert_eq!(tick_label(0.15000000000000002), "0.15");
+        assert_eq!(tick_label(-0.05), "-0.05");
+        assert_eq!(tick_label(10.0), "10");
+        assert_eq!(tick_label(0.2), "0.2");
+        assert_eq!(tick_label(2.5e-6), "2.5e-6");
+    }
 }

@@ -3,9 +3,11 @@
 use std::path::Path;
 
 use plotters::coord::Shift;
+use plotters::element::{Drawable, PointCollection};
 use plotters::prelude::*;
+use plotters_backend::{BackendCoord, DrawingErrorKind};
 
-use crate::{de, render_both, Figure, PlotError, FONT};
+use crate::{de, render_both, tick_label, Figure, PlotError, FONT};
 
 /// A polyline.
 #[derive(Debug, Clone, PartialEq)]
@@ -60,6 +62,102 @@ pub struct PanelFigure {
 
 fn rgb(c: (u8, u8, u8)) -> RGBColor {
     RGBColor(c.0, c.1, c.2)
+}
+
+/// A marker of `shape` at `at`, `size` pixels from centre to edge, filled
+/// with `fill` and edged in black so that it stands out on a line of its
+/// own colour. The same element draws the plot's marker and its legend
+/// entry, so the two always look alike.
+struct Glyph<C> {
+    at: C,
+    shape: MarkerShape,
+    fill: RGBColor,
+    size: i32,
+}
+
+impl<'b, C> PointCollection<'b, C> for &'b Glyph<C> {
+    type Point = &'b C;
+    type IntoIter = std::iter::Once<&'b C>;
+    fn point_iter(self) -> Self::IntoIter {
+        std::iter::once(&self.at)
+    }
+}
+
+impl<C, DB: DrawingBackend> Drawable<DB> for Glyph<C> {
+    fn draw<I: Iterator<Item = BackendCoord>>(
+        &self,
+        mut pos: I,
+        backend: &mut DB,
+        _: (u32, u32),
+    ) -> Result<(), DrawingErrorKind<DB::ErrorType>> {
+        let Some((x, y)) = pos.next() else {
+            return Ok(());
+        };
+        let face = ShapeStyle::from(&self.fill).filled();
+        let edge = ShapeStyle::from(&BLACK).stroke_width(1);
+        let r = self.size;
+        match self.shape {
+            MarkerShape::Circle => {
+                backend.draw_circle((x, y), r as u32, &face, true)?;
+                backend.draw_circle((x, y), r as u32, &edge, false)
+            }
+            MarkerShape::Square => {
+                backend.draw_rect((x - r, y - r), (x + r, y + r), &face, true)?;
+                backend.draw_rect((x - r, y - r), (x + r, y + r), &edge, false)
+            }
+            MarkerShape::Triangle => {
+                // Pointing up, its centroid on the point.
+                let h = r + r / 2;
+                let tri = [(x, y - h), (x - h, y + h / 2 + 1), (x + h, y + h / 2 + 1)];
+                backend.fill_polygon(tri, &face)?;
+                backend.draw_path([tri[0], tri[1], tri[2], tri[0]], &edge)
+            }
+            MarkerShape::Cross => {
+                let line = ShapeStyle::from(&self.fill).stroke_width(3);
+                backend.draw_line((x - r, y - r), (x + r, y + r), &line)?;
+                backend.draw_line((x - r, y + r), (x + r, y - r), &line)
+            }
+        }
+    }
+}
+
+/// The corner whose quarter of the plot holds the fewest data points, for
+/// the legend, so that it does not hide the curves.
+fn emptiest_corner(
+    panel: &Panel,
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> SeriesLabelPosition {
+    let count = |left: bool, top: bool| {
+        let xs = if left {
+            x0..x0 + 0.5 * (x1 - x0)
+        } else {
+            x0 + 0.5 * (x1 - x0)..x1
+        };
+        let ys = if top {
+            y1 - 0.35 * (y1 - y0)..y1
+        } else {
+            y0..y0 + 0.35 * (y1 - y0)
+        };
+        panel
+            .lines
+            .iter()
+            .flat_map(|l| l.points.iter())
+            .copied()
+            .chain(panel.markers.iter().map(|m| (m.x, m.y)))
+            .filter(|(x, y)| xs.contains(x) && ys.contains(y))
+            .count()
+    };
+    // Ties go to the first, in reading order.
+    [
+        (true, true, SeriesLabelPosition::UpperLeft),
+        (false, true, SeriesLabelPosition::UpperRight),
+        (true, false, SeriesLabelPosition::LowerLeft),
+        (false, false, SeriesLabelPosition::LowerRight),
+    ]
+    .into_iter()
+    .min_by_key(|&(l, t, _)| count(l, t))
+    .map_or(SeriesLabelPosition::UpperLeft, |c| c.2)
 }
 
 fn bounds(panel: &Panel) -> Option<((f64, f64), (f64, f64))> {
@@ -128,6 +226,8 @@ fn draw_panel<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc(&panel.x_label)
         .y_desc(&panel.y_label)
+        .x_label_formatter(&|v| tick_label(*v))
+        .y_label_formatter(&|v| tick_label(*v))
         .label_style((FONT, 13))
         .axis_desc_style((FONT, 15))
         .light_line_style(RGBColor(235, 235, 235))
@@ -156,33 +256,26 @@ fn draw_panel<DB: DrawingBackend>(
         }
     }
     for m in &panel.markers {
-        let c = rgb(m.color);
-        let style = ShapeStyle::from(&c).filled();
-        let at = (m.x, m.y);
-        let series = match m.shape {
-            MarkerShape::Circle => chart.draw_series(std::iter::once(Circle::new(at, 6, style))),
-            MarkerShape::Cross => chart.draw_series(std::iter::once(Circle::new(at, 2, style))),
-            MarkerShape::Square => chart.draw_series(std::iter::once(
-                EmptyElement::at(at) + Rectangle::new([(-6, -6), (6, 6)], style),
-            )),
-            MarkerShape::Triangle => {
-                chart.draw_series(std::iter::once(TriangleMarker::new(at, 8, style)))
-            }
-        }
-        .map_err(de)?;
-        let shape = m.shape;
-        series
+        let (shape, c) = (m.shape, rgb(m.color));
+        chart
+            .draw_series(std::iter::once(Glyph {
+                at: (m.x, m.y),
+                shape,
+                fill: c,
+                size: 7,
+            }))
+            .map_err(de)?
             .label(m.label.clone())
-            .legend(move |(x, y)| match shape {
-                MarkerShape::Square => {
-                    EmptyElement::at((x + 8, y)) + Rectangle::new([(-5, -5), (5, 5)], style)
-                }
-                _ => EmptyElement::at((x + 8, y)) + Rectangle::new([(-4, -4), (4, 4)], style),
+            .legend(move |(x, y)| Glyph {
+                at: (x + 8, y),
+                shape,
+                fill: c,
+                size: 5,
             });
     }
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
+        .position(emptiest_corner(panel, (x0, x1), (y0, y1)))
         .background_style(WHITE.mix(0.85))
         .border_style(RGBColor(160, 160, 160))
         .label_font((FONT, 13))
@@ -253,5 +346,98 @@ mod tests {
         fig.render(&png, &svg).unwrap();
         assert!(std::fs::metadata(&png).unwrap().len() > 1000);
         assert!(std::fs::read_to_string(&svg).unwrap().contains("switch"));
+    }
+
+    /// Each legend entry shows its marker's shape: a circle, a triangle and
+    /// a square marker give two circles, two triangles and two squares
+    /// (plot and legend), each filled and edged. Tick labels never read "-0".
+    #[test]
+    fn legend_markers_match_the_plot_and_ticks_have_no_minus_zero() {
+        let dir = tempfile::tempdir().unwrap();
+        let marker = |x: f64, shape| Marker {
+            x,
+            y: 0.0,
+            label: format!("{shape:?}"),
+            shape,
+            color: (200, 100, 0),
+        };
+        let panel = Panel {
+            title: "p".into(),
+            lines: vec![Line {
+                label: "path".into(),
+                points: (0..50)
+                    .map(|i| (i as f64 * 0.1, -0.3 + i as f64 * 0.012))
+                    .collect(),
+                color: (200, 100, 0),
+            }],
+            markers: vec![
+                marker(0.0, MarkerShape::Circle),
+                marker(1.0, MarkerShape::Triangle),
+                marker(2.0, MarkerShape::Square),
+            ],
+            ..Panel::default()
+        };
+        let fig = PanelFigure {
+            title: "f".into(),
+            panels: vec![panel],
+            cols: 1,
+            size: (700, 500),
+        };
+        let (png, svg) = (dir.path().join("f.png"), dir.path().join("f.svg"));
+        fig.render(&png, &svg).unwrap();
+        let text = std::fs::read_to_string(&svg).unwrap();
+        assert_eq!(
+            text.matches("<circle").count(),
+            4,
+            "circle: fill + edge, twice"
+        );
+        assert_eq!(
+            text.matches("<polygon").count(),
+            2,
+            "one filled triangle, twice"
+        );
+        let filled_squares = text
+            .split("<rect")
+            .skip(1)
+            .filter(|r| r[..r.find('>').unwrap()].contains("fill=\"#C86400\""))
+            .count();
+        assert_eq!(filled_squares, 2, "one filled square, twice");
+        let texts = crate::svg_texts(&text);
+        assert!(texts.iter().any(|t| t == "0"), "{texts:?}");
+        assert!(!texts.iter().any(|t| t == "-0" || t == "-0.0"), "{texts:?}");
+    }
+
+    /// The legend goes where the curves are not.
+    #[test]
+    fn legend_avoids_the_data() {
+        let panel = |f: fn(f64) -> f64| Panel {
+            lines: vec![Line {
+                label: "l".into(),
+                points: (0..=100)
+                    .map(|i| (i as f64 / 100.0, f(i as f64 / 100.0)))
+                    .collect(),
+                color: (0, 0, 0),
+            }],
+            ..Panel::default()
+        };
+        let corner = |p: &Panel| {
+            let ((x0, x1), (y0, y1)) = bounds(p).unwrap();
+            emptiest_corner(p, (x0, x1), (y0, y1))
+        };
+        // Falling from the upper left: the upper right is empty.
+        assert!(matches!(
+            corner(&panel(|x| 1.0 - x)),
+            SeriesLabelPosition::UpperRight
+        ));
+        // Rising from the lower left: the upper left is empty.
+        assert!(matches!(
+            corner(&panel(|x| x)),
+            SeriesLabelPosition::UpperLeft
+        ));
+        // Along the top, then down at the right end: the lower left.
+        assert!(matches!(
+            corner(&panel(|x| if x < 0.99 { 1.0 } else { 0.0 })),
+            SeriesLabelPosition::LowerLeft
+        ));
     }
 }

@@ -5,7 +5,10 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::{de, render_both, Figure, PlotError, FONT};
+use plotters::coord::combinators::WithKeyPoints;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use crate::{de, render_both, tick_label, Figure, PlotError, FONT};
 
 /// One grid point of the map.
 #[derive(Debug, Clone, PartialEq)]
@@ -97,8 +100,10 @@ fn index_of(values: &[f64], x: f64) -> usize {
         .unwrap_or_else(|i| i.min(values.len() - 1))
 }
 
-/// Diverging colour for a signed value, compressed with asinh so that
-/// displacements over orders of magnitude stay visible.
+/// Diverging colour for a signed value on the asinh scale
+/// `asinh(v / scale) / asinh(max / scale)`: linear within about `scale` of
+/// zero and logarithmic beyond, so that displacements over orders of
+/// magnitude stay visible. The colour bar says so.
 fn diverging(v: f64, scale: f64, max: f64) -> RGBColor {
     let t = if max > 0.0 {
         ((v / scale).asinh() / (max / scale).asinh()).clamp(-1.0, 1.0)
@@ -120,6 +125,68 @@ fn diverging(v: f64, scale: f64, max: f64) -> RGBColor {
             mix(247.0, 172.0, t),
         )
     }
+}
+
+/// The round numbers 1, 2, 5 x 10^k in `[lo, hi]`, ascending.
+fn one_two_five(lo: f64, hi: f64) -> Vec<f64> {
+    if !(lo > 0.0 && hi >= lo && hi.is_finite()) {
+        return Vec::new();
+    }
+    let mut out = Vec::new();
+    for k in (lo.log10().floor() as i32 - 1)..=(hi.log10().ceil() as i32) {
+        for m in [1.0, 2.0, 5.0] {
+            // Round to 12 significant digits so that 10^-1 * 2 prints as 0.2.
+            let v: f64 = format!("{:.11e}", m * 10f64.powi(k)).parse().unwrap_or(0.0);
+            if v >= lo * (1.0 - 1e-12) && v <= hi * (1.0 + 1e-12) {
+                out.push(v);
+            }
+        }
+    }
+    out
+}
+
+/// The smallest round number (1, 2, 5 x 10^k) at or above `v > 0`.
+fn round_up(v: f64) -> f64 {
+    let k = v.log10().floor() as i32;
+    one_two_five(10f64.powi(k), 10f64.powi(k + 1))
+        .into_iter()
+        .find(|&r| r >= v * (1.0 - 1e-12))
+        .unwrap_or(10f64.powi(k + 1))
+}
+
+/// The round number nearest to `v > 0` on a log scale.
+fn round_near(v: f64) -> f64 {
+    let k = v.log10().floor() as i32;
+    one_two_five(10f64.powi(k), 10f64.powi(k + 1))
+        .into_iter()
+        .min_by(|a, b| (a / v).ln().abs().total_cmp(&(b / v).ln().abs()))
+        .unwrap_or(v)
+}
+
+/// Colour-bar ticks on the asinh scale: zero and round values of both
+/// signs, largest first, keeping only those at least `min_gap` apart in
+/// bar position (`t` in [-1, 1]).
+fn asinh_ticks(scale: f64, max: f64, min_gap: f64) -> Vec<f64> {
+    let t = |v: f64| (v / scale).asinh() / (max / scale).asinh();
+    let mut kept: Vec<f64> = vec![0.0];
+    for v in one_two_five(scale / 10.0, max).into_iter().rev() {
+        if kept.iter().all(|&k| (t(v) - t(k)).abs() >= min_gap) {
+            kept.push(v);
+        }
+    }
+    let mut all: Vec<f64> = kept.iter().filter(|v| **v > 0.0).map(|v| -v).collect();
+    all.extend(kept);
+    all.sort_by(f64::total_cmp);
+    all
+}
+
+/// What a swatch of the legend under the maps shows.
+#[derive(Clone, Copy)]
+enum Swatch {
+    Fill(RGBColor),
+    Line { dashed: bool },
+    Cross,
+    Dot,
 }
 
 struct Axes {
@@ -154,9 +221,11 @@ impl Axes {
 }
 
 /// A chart of the log-log (M2/M1, L2/L1) plane.
-type LogChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<LogCoord<f64>, LogCoord<f64>>>;
+type LogAxis = WithKeyPoints<LogCoord<f64>>;
+type LogChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<LogAxis, LogAxis>>;
 
-/// A log-log chart of the (M2/M1, L2/L1) plane with its axes drawn.
+/// A log-log chart of the (M2/M1, L2/L1) plane with its axes drawn, ticked
+/// at 1, 2 and 5 times the powers of ten (labels "0.2", "1", "5").
 fn log_chart<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
     caption: &str,
@@ -168,13 +237,18 @@ fn log_chart<'a, DB: DrawingBackend>(
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(60)
-        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .build_cartesian_2d(
+            (x0..x1).log_scale().with_key_points(one_two_five(x0, x1)),
+            (y0..y1).log_scale().with_key_points(one_two_five(y0, y1)),
+        )
         .map_err(de)?;
     chart
         .configure_mesh()
         .disable_mesh()
         .x_desc("M2 / M1")
         .y_desc("L2 / L1")
+        .x_label_formatter(&|v| tick_label(*v))
+        .y_label_formatter(&|v| tick_label(*v))
         .label_style((FONT, 15))
         .axis_desc_style((FONT, 17))
         .draw()
@@ -244,61 +318,32 @@ impl RegionMap {
         ax: &Axes,
     ) -> Result<(), String> {
         let (x0, x1, y0, y1) = ax.bounds();
-        let mut chart = log_chart(area, "Empirical sign of rho_dot (full model)", ax)?;
+        let mut chart = log_chart(area, "Measured sign of rho_dot (region)", ax)?;
         chart
             .draw_series(self.runs(ax, |p| region_color(&p.region)))
             .map_err(de)?;
-        // Legend entries for each region present.
-        for (label, text, color) in REGIONS {
-            if self.points.iter().any(|p| p.region == label) {
-                chart
-                    .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
-                    .map_err(de)?
-                    .label(text)
-                    .legend(move |(x, y)| {
-                        Rectangle::new([(x, y - 6), (x + 14, y + 6)], color.filled())
-                    });
-            }
-        }
         // Analytic boundaries: L2/L1 = 1 and M2 L2 = M1 L1.
         let line = ShapeStyle::from(&BLACK).stroke_width(2);
         if y0 < 1.0 && y1 > 1.0 {
             chart
                 .draw_series(LineSeries::new(vec![(x0, 1.0), (x1, 1.0)], line))
-                .map_err(de)?
-                .label("analytic boundary L2/L1 = 1")
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], line));
+                .map_err(de)?;
         }
         let diag = ax.diagonal();
-        let dashed = ShapeStyle::from(&BLACK).stroke_width(2);
         if diag.len() > 1 {
             chart
-                .draw_series(DashedLineSeries::new(diag, 8, 5, dashed))
-                .map_err(de)?
-                .label("analytic boundary M2 L2 = M1 L1")
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], dashed));
+                .draw_series(DashedLineSeries::new(diag, DASH.0, DASH.1, line))
+                .map_err(de)?;
         }
-        let bad: Vec<&MapPoint> = self.points.iter().filter(|p| !p.agree).collect();
-        if !bad.is_empty() {
-            chart
-                .draw_series(
-                    bad.iter().map(|p| {
-                        Cross::new((p.mass_ratio, p.length_ratio), 4, BLACK.stroke_width(2))
-                    }),
-                )
-                .map_err(de)?
-                .label(format!("disagrees with analytic ({} points)", bad.len()))
-                .legend(|(x, y)| Cross::new((x + 7, y), 4, BLACK.stroke_width(2)));
-        }
-        self.draw_annotations(&mut chart)?;
         chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT, 14))
-            .draw()
+            .draw_series(
+                self.points
+                    .iter()
+                    .filter(|p| !p.agree)
+                    .map(|p| Cross::new((p.mass_ratio, p.length_ratio), 4, BLACK.stroke_width(2))),
+            )
             .map_err(de)?;
+        self.draw_annotations(&mut chart)?;
         Ok(())
     }
 
@@ -331,16 +376,13 @@ impl RegionMap {
     ) -> Result<(), String> {
         let (bar, plot) = {
             let w = area.dim_in_pixel().0;
-            let (p, b) = area.split_horizontally(w.saturating_sub(110));
+            let (p, b) = area.split_horizontally(w.saturating_sub(COLOR_BAR_WIDTH));
             (b, p)
         };
         let (x0, x1, y0, y1) = ax.bounds();
-        let mut chart = log_chart(&plot, "Mean net displacement in x over the gait family", ax)?;
+        let mut chart = log_chart(&plot, "Mean net x displacement of the centre of mass", ax)?;
         let vals: Vec<f64> = self.points.iter().filter_map(|p| p.mean_net_dx).collect();
-        let max = vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let mut mags: Vec<f64> = vals.iter().map(|v| v.abs()).filter(|v| *v > 0.0).collect();
-        mags.sort_by(f64::total_cmp);
-        let scale = mags.get(mags.len() / 2).copied().unwrap_or(1.0).max(1e-12);
+        let (scale, max) = color_scale(&vals);
         chart
             .draw_series(self.runs(ax, |p| {
                 p.mean_net_dx
@@ -356,52 +398,191 @@ impl RegionMap {
         let diag = ax.diagonal();
         if diag.len() > 1 {
             chart
-                .draw_series(DashedLineSeries::new(diag, 8, 5, line))
+                .draw_series(DashedLineSeries::new(diag, DASH.0, DASH.1, line))
                 .map_err(de)?;
         }
         self.draw_annotations(&mut chart)?;
-        // Colour bar.
-        let mut cb = ChartBuilder::on(&bar)
-            .margin_top(60)
-            .margin_bottom(57)
-            .margin_right(10)
-            .y_label_area_size(70)
-            .caption("x [m]", (FONT, 15))
-            .build_cartesian_2d(0.0..1.0, -1.0..1.0)
-            .map_err(de)?;
-        let ticks = [-1.0, -0.5, 0.0, 0.5, 1.0];
-        let to_value = move |t: f64| {
-            if max > 0.0 {
-                scale * (t * (max / scale).asinh()).sinh()
-            } else {
-                0.0
-            }
-        };
-        cb.configure_mesh()
-            .disable_mesh()
-            .disable_x_axis()
-            .y_labels(ticks.len())
-            .y_label_formatter(&|t| format!("{:.3}", to_value(*t)))
-            .label_style((FONT, 13))
-            .draw()
-            .map_err(de)?;
-        let n = 100;
-        cb.draw_series((0..n).map(|k| {
-            let t0 = -1.0 + 2.0 * k as f64 / n as f64;
-            let t1 = t0 + 2.0 / n as f64;
-            Rectangle::new(
-                [(0.0, t0), (1.0, t1)],
-                diverging(to_value(0.5 * (t0 + t1)), scale, max).filled(),
-            )
-        }))
+        draw_color_bar(&bar, scale, max)
+    }
+
+    /// The key under both maps: what each colour, line and mark means.
+    fn draw_key<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let font = (FONT, 15).into_font().color(&BLACK);
+        let row = |i: usize| 34 + 22 * i as i32;
+        area.draw(&Text::new(
+            "Regions (+,-) etc.: the sign of rho_dot for gaits near phi = 0, then for gaits reaching |phi| near pi/2 (Lemmas 1-3).   \
+             Right: x of the centre of mass at the end of each run, averaged over the gait family (red forward, blue backward).",
+            (20, 6),
+            font.clone(),
+        ))
         .map_err(de)?;
+        let font = font.pos(Pos::new(HPos::Left, VPos::Center));
+        let mut regions: Vec<(String, Swatch)> = REGIONS
+            .iter()
+            .filter(|(label, _, _)| self.points.iter().any(|p| p.region == *label))
+            .map(|(_, text, color)| (text.to_string(), Swatch::Fill(*color)))
+            .collect();
+        let bad = self.points.iter().filter(|p| !p.agree).count();
+        let mut marks = vec![
+            (
+                "analytic boundary L2/L1 = 1".to_string(),
+                Swatch::Line { dashed: false },
+            ),
+            (
+                "analytic boundary M2 L2 = M1 L1".to_string(),
+                Swatch::Line { dashed: true },
+            ),
+        ];
+        if bad > 0 {
+            marks.push((
+                format!("measured region disagrees with Lemmas 1-3 ({bad} points)"),
+                Swatch::Cross,
+            ));
+        }
+        if !self.annotations.is_empty() {
+            marks.push((
+                "T1 row n: the robots of the paper's Table 1".into(),
+                Swatch::Dot,
+            ));
+        }
+        // Regions in columns of three, then the marks.
+        let mut x = 20;
+        while !regions.is_empty() {
+            let rest = regions.split_off(regions.len().min(3));
+            for (i, (text, swatch)) in regions.iter().enumerate() {
+                draw_swatch(area, (x, row(i)), *swatch)?;
+                area.draw(&Text::new(text.clone(), (x + 40, row(i)), font.clone()))
+                    .map_err(de)?;
+            }
+            regions = rest;
+            x += 300;
+        }
+        for (i, (text, swatch)) in marks.iter().enumerate() {
+            draw_swatch(area, (x + 40, row(i)), *swatch)?;
+            area.draw(&Text::new(text.clone(), (x + 80, row(i)), font.clone()))
+                .map_err(de)?;
+        }
         Ok(())
     }
 }
 
+/// Dash and gap lengths (pixels) of the diagonal boundary, on the maps and
+/// in the key alike.
+const DASH: (u32, u32) = (8, 5);
+const COLOR_BAR_WIDTH: u32 = 160;
+
+/// `(scale, max)` of the colour scale: round numbers, `max` at or above
+/// the largest magnitude, `scale` near the median one.
+fn color_scale(vals: &[f64]) -> (f64, f64) {
+    let max = vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if !(max > 0.0 && max.is_finite()) {
+        return (1.0, 0.0);
+    }
+    let mut mags: Vec<f64> = vals.iter().map(|v| v.abs()).filter(|v| *v > 0.0).collect();
+    mags.sort_by(f64::total_cmp);
+    let median = mags.get(mags.len() / 2).copied().unwrap_or(max);
+    let max = round_up(max);
+    (round_near(median).min(max), max)
+}
+
+/// A 30 x 12 pixel legend swatch centred vertically on `(x, y)`.
+fn draw_swatch<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    (x, y): (i32, i32),
+    swatch: Swatch,
+) -> Result<(), String> {
+    let line = ShapeStyle::from(&BLACK).stroke_width(2);
+    match swatch {
+        Swatch::Fill(c) => {
+            area.draw(&Rectangle::new([(x, y - 7), (x + 30, y + 7)], c.filled()))
+                .map_err(de)?;
+            area.draw(&Rectangle::new(
+                [(x, y - 7), (x + 30, y + 7)],
+                RGBColor(120, 120, 120),
+            ))
+            .map_err(de)
+        }
+        Swatch::Line { dashed: false } => area
+            .draw(&PathElement::new(vec![(x, y), (x + 30, y)], line))
+            .map_err(de),
+        Swatch::Line { dashed: true } => {
+            let (d, g) = (DASH.0 as i32, DASH.1 as i32);
+            let mut a = x;
+            while a < x + 30 {
+                area.draw(&PathElement::new(
+                    vec![(a, y), ((a + d).min(x + 30), y)],
+                    line,
+                ))
+                .map_err(de)?;
+                a += d + g;
+            }
+            Ok(())
+        }
+        Swatch::Cross => area
+            .draw(&Cross::new((x + 15, y), 4, BLACK.stroke_width(2)))
+            .map_err(de),
+        Swatch::Dot => area
+            .draw(&Circle::new((x + 15, y), 5, BLACK.filled()))
+            .map_err(de),
+    }
+}
+
+/// The colour bar of the displacement map, with round tick values and a
+/// caption that says the scale is asinh-compressed.
+fn draw_color_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    scale: f64,
+    max: f64,
+) -> Result<(), String> {
+    let (_, h) = area.dim_in_pixel();
+    let font = (FONT, 14).into_font().color(&BLACK);
+    let small = (FONT, 13).into_font().color(&RGBColor(60, 60, 60));
+    area.draw(&Text::new("mean x [m]", (8, 8), font.clone()))
+        .map_err(de)?;
+    area.draw(&Text::new("asinh-compressed:", (8, 28), small.clone()))
+        .map_err(de)?;
+    area.draw(&Text::new(
+        format!("linear within ±{} m", tick_label(scale)),
+        (8, 44),
+        small.clone(),
+    ))
+    .map_err(de)?;
+    let (top, bottom) = (78, h as i32 - 57);
+    let (left, right) = (10, 34);
+    if max <= 0.0 || bottom <= top {
+        return area
+            .draw(&Text::new("no data", (8, top), small))
+            .map_err(de);
+    }
+    let span = f64::from(bottom - top);
+    let t_at = |py: i32| 1.0 - 2.0 * f64::from(py - top) / span;
+    let to_value = |t: f64| scale * (t * (max / scale).asinh()).sinh();
+    for py in top..bottom {
+        let c = diverging(to_value(t_at(py) - 1.0 / span), scale, max);
+        area.draw(&Rectangle::new([(left, py), (right, py + 1)], c.filled()))
+            .map_err(de)?;
+    }
+    area.draw(&Rectangle::new([(left, top), (right, bottom)], BLACK))
+        .map_err(de)?;
+    // Ticks at least 22 px apart.
+    let pos = |v: f64| {
+        let t = (v / scale).asinh() / (max / scale).asinh();
+        top + ((1.0 - t) * 0.5 * span).round() as i32
+    };
+    let label = font.pos(Pos::new(HPos::Left, VPos::Center));
+    for v in asinh_ticks(scale, max, 44.0 / span) {
+        let y = pos(v);
+        area.draw(&PathElement::new(vec![(right, y), (right + 5, y)], BLACK))
+            .map_err(de)?;
+        area.draw(&Text::new(tick_label(v), (right + 9, y), label.clone()))
+            .map_err(de)?;
+    }
+    Ok(())
+}
+
 impl Figure for RegionMap {
     fn size(&self) -> (u32, u32) {
-        (1700, 820)
+        (1700, 900)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String> {
@@ -419,6 +600,8 @@ impl Figure for RegionMap {
             (FONT, 16).into_font().color(&BLACK),
         ))
         .map_err(de)?;
+        let (body, key) = body.split_vertically(body.dim_in_pixel().1.saturating_sub(100));
+        self.draw_key(&key)?;
         let ax = self.axes();
         let (left, right) = body.split_horizontally(820);
         self.draw_regions(&left, &ax)?;
@@ -438,6 +621,49 @@ mod tests {
         assert_eq!(e.len(), 4);
         assert!((e[1] - 0.1f64.sqrt()).abs() < 1e-15);
         assert!((e[3] - 10.0 * 10f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn log_ticks_are_one_two_five() {
+        assert_eq!(
+            one_two_five(0.08, 12.0),
+            vec![0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0]
+        );
+        assert_eq!(one_two_five(0.3, 0.45), Vec::<f64>::new());
+        assert_eq!(round_up(40.132), 50.0);
+        assert_eq!(round_up(6.0), 10.0);
+        assert_eq!(round_up(2.0), 2.0);
+        assert_eq!(round_near(3.3), 5.0);
+        assert_eq!(round_near(0.13), 0.1);
+    }
+
+    /// The colour bar's ticks: round, symmetric about a tick at zero,
+    /// within the scale, and far enough apart not to overlap.
+    #[test]
+    fn colour_bar_ticks_are_round_symmetric_and_spaced() {
+        for (scale, max) in [(2.0, 50.0), (0.01, 0.5), (1.0, 1.0), (0.5, 2000.0)] {
+            let gap = 0.08;
+            let ticks = asinh_ticks(scale, max, gap);
+            assert!(ticks.contains(&0.0) && ticks.contains(&max), "{ticks:?}");
+            let t = |v: f64| (v / scale).asinh() / (max / scale).asinh();
+            for w in ticks.windows(2) {
+                assert!(t(w[1]) - t(w[0]) >= gap - 1e-12, "{ticks:?}");
+            }
+            for v in &ticks {
+                assert!(ticks.contains(&-v) && v.abs() <= max);
+                if *v != 0.0 {
+                    let m = v.abs() / 10f64.powf(v.abs().log10().floor());
+                    assert!(
+                        [1.0, 2.0, 5.0].iter().any(|r| (m - r).abs() < 1e-9),
+                        "{v} is not round"
+                    );
+                }
+            }
+        }
+        // Scales from data: round, and covering the largest value.
+        let (scale, max) = color_scale(&[40.132, -6.552, 0.3, 1.1, -2.5]);
+        assert_eq!((scale, max), (2.0, 50.0));
+        assert_eq!(color_scale(&[]), (1.0, 0.0));
     }
 
     #[test]
@@ -476,5 +702,19 @@ mod tests {
         let text = std::fs::read_to_string(&svg).unwrap();
         assert!(text.contains("<svg") && text.contains("M2 / M1"));
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+        // What a reader needs to read the figure is written on it.
+        let texts = crate::svg_texts(&text);
+        let says = |s: &str| texts.iter().any(|t| t.contains(s));
+        assert!(says("Regions (+,-) etc.: the sign of rho_dot"), "{texts:?}");
+        assert!(
+            says("asinh-compressed") && says("linear within"),
+            "{texts:?}"
+        );
+        assert!(says("M2 L2 = M1 L1") && says("L2/L1 = 1"));
+        assert!(says("disagrees") && says("Table 1"));
+        for tick in ["0.1", "0.2", "0.5", "1", "2", "5", "10"] {
+            assert!(texts.iter().any(|t| t == tick), "no {tick} tick: {texts:?}");
+        }
+        assert!(!texts.iter().any(|t| t == "-0" || t == "-0.0"));
     }
 }
