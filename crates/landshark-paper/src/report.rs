@@ -65,7 +65,11 @@ pub fn markdown(r: &Reproduction, output_dt: f64) -> String {
     }
     let _ = writeln!(
         s,
-        "\nphi* is where rho_dot changes sign (cos 2phi* = Lambda); a* is the amplitude of a sin(wt) at which the net change of rho \
+        "\nA \"-\" means the quantity does not exist for that robot: Lambda is undefined when M1 = M2 (its denominator \
+         L1 L2 (M2 - M1) vanishes, and the sign of rho_dot, that of L2 - L1, does not depend on phi), the MTI angle phi* exists \
+         only for -1 < Lambda < 1, and the critical amplitude a* only in a gait-dependent region where the cycle average of \
+         rho_dot changes sign below pi/2.\n\
+         \nphi* is where rho_dot changes sign (cos 2phi* = Lambda); a* is the amplitude of a sin(wt) at which the net change of rho \
          over a cycle changes sign (it does not depend on w). A gait that crosses phi* only part of the time changes the sign of \
          rho_dot for that part of each cycle; the momentum turns around only when the amplitude exceeds a*.\n"
     );
@@ -96,15 +100,19 @@ pub fn markdown(r: &Reproduction, output_dt: f64) -> String {
         }
     }
     if let Some(c) = r.claims.iter().find(|c| c.id == "fig4-stop") {
-        if let (Some(sw), Some(p)) = (
-            c.numbers.get("joint_travel_switch"),
-            c.numbers.get("paper_travel"),
+        let n = |k: &str| c.numbers.get(k).copied();
+        if let (Some(d), Some(path), Some(d_end), Some(p)) = (
+            n("joint_distance_switch"),
+            n("joint_path_switch"),
+            n("joint_distance_end"),
+            n("paper_travel"),
         ) {
             let _ = writeln!(
                 s,
-                "\nDistance: by the switch the joint of the row 3 robot has travelled {sw:.3} m in the simulation; the paper reports \"about {p} meters\" for the whole run. \
-                 The model is checked independently (full against reduced model, energy balance, constraint residual, symmetry and scaling \
-                 laws; see `docs/derivation.md`), so this report states what the model says.\n"
+                "\nDistance (of the joint, the point Fig. 4 follows): at the switch the joint of the row 3 robot is {d:.2} m from its start \
+                 in a straight line, after {path:.2} m along its wiggling path, and {d_end:.2} m from its start at t = 20pi; the paper says \
+                 \"after moving about {p} meters\". The model is checked independently (full against reduced model, energy balance, \
+                 constraint residual, symmetry and scaling laws; see `docs/derivation.md`), so this report states what the model says.\n"
             );
         }
     }

@@ -137,7 +137,12 @@ fn segment_claim(run: &RowRun, k: usize, id: &str) -> Claim {
     numbers.insert("rho_t0".into(), a.rho);
     numbers.insert("rho_t1".into(), b.rho);
     numbers.insert("x_dot_t1".into(), RowRun::speed_x(b));
-    numbers.insert("distance_t1".into(), b.x.hypot(b.y));
+    let (com_distance, com_path) = (
+        Point::CentreOfMass.distance(&run.boundaries[0], b),
+        Point::CentreOfMass.path_length(run, b),
+    );
+    numbers.insert("com_distance_t1".into(), com_distance);
+    numbers.insert("com_path_t1".into(), com_path);
     numbers.insert("amplitude".into(), seg.amplitude);
     if let Some(a_star) = run.analysis.critical_amplitude {
         numbers.insert("critical_amplitude".into(), a_star);
@@ -158,22 +163,73 @@ fn segment_claim(run: &RowRun, k: usize, id: &str) -> Claim {
         ),
         paper: format!("{} ({} region)", sign_word(seg.sign), run.row.region.label()),
         simulated: format!(
-            "delta rho = {} (rho {:.6} -> {:.6}); at t = {:.4}: x_dot = {:+.4} m/s, centre of mass {:.4} m from the start{why}",
+            "delta rho = {} (rho {:.6} -> {:.6}); at t = {:.4}: x_dot = {:+.4} m/s, the centre of mass {com_distance:.2} m from its start in a straight line ({com_path:.2} m along its path){why}",
             fmt_signed(d),
             a.rho,
             b.rho,
             seg.t1,
             RowRun::speed_x(b),
-            b.x.hypot(b.y)
         ),
         agrees,
         numbers,
     }
 }
 
-/// The joint's net displacement between two samples.
-fn joint_travel(a: &Sample, b: &Sample) -> f64 {
-    (b.joint[0] - a.joint[0]).hypot(b.joint[1] - a.joint[1])
+/// The two points of the robot whose travel the report gives: the paper's
+/// Fig. 4 follows the joint (its "linkage point"), `landshark stop` and
+/// Fig. 3 the centre of mass.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Point {
+    Joint,
+    CentreOfMass,
+}
+
+impl Point {
+    fn at(self, s: &Sample) -> (f64, f64) {
+        match self {
+            Point::Joint => (s.joint[0], s.joint[1]),
+            Point::CentreOfMass => (s.x, s.y),
+        }
+    }
+
+    /// Straight-line distance between the point's positions in `a` and `b`.
+    pub fn distance(self, a: &Sample, b: &Sample) -> f64 {
+        let ((xa, ya), (xb, yb)) = (self.at(a), self.at(b));
+        (xb - xa).hypot(yb - ya)
+    }
+
+    /// Length of the point's path from the start of `run` to the state
+    /// `until`: the polyline through the start, the output samples in
+    /// between and `until` (it converges to the arc length from below as
+    /// the output interval shrinks).
+    pub fn path_length(self, run: &RowRun, until: &Sample) -> f64 {
+        let pts: Vec<(f64, f64)> = std::iter::once(&run.boundaries[0])
+            .chain(
+                run.samples
+                    .iter()
+                    .filter(|s| s.t > run.boundaries[0].t && s.t < until.t),
+            )
+            .chain(std::iter::once(until))
+            .map(|s| self.at(s))
+            .collect();
+        pts.windows(2)
+            .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
+            .sum()
+    }
+}
+
+/// "the joint is 2.88 m from its start in a straight line (12.9 m along its
+/// path)", for the point between `t0` and the sample `at`.
+fn travel_words(point: Point, run: &RowRun, at: &Sample) -> String {
+    let name = match point {
+        Point::Joint => "the joint",
+        Point::CentreOfMass => "the centre of mass",
+    };
+    format!(
+        "{name} is {:.2} m from its start in a straight line ({:.2} m along its path)",
+        point.distance(&run.boundaries[0], at),
+        point.path_length(run, at)
+    )
 }
 
 fn stop_claim(run: &RowRun, plan: &StopPlan) -> Claim {
@@ -186,19 +242,35 @@ fn stop_claim(run: &RowRun, plan: &StopPlan) -> Claim {
     numbers.insert("rho_switch".into(), at_switch.rho);
     numbers.insert("rho_end".into(), at_end.rho);
     numbers.insert("delta_rho_after_switch".into(), d2);
-    numbers.insert("joint_travel_switch".into(), joint_travel(start, at_switch));
-    numbers.insert("joint_travel_end".into(), joint_travel(start, at_end));
+    for (name, at) in [("switch", at_switch), ("end", at_end)] {
+        numbers.insert(
+            format!("joint_distance_{name}"),
+            Point::Joint.distance(start, at),
+        );
+        numbers.insert(
+            format!("joint_path_{name}"),
+            Point::Joint.path_length(run, at),
+        );
+    }
     numbers.insert("paper_travel".into(), 1.8);
     let (stops, stop_text) = match plan {
         StopPlan::Stops { event, .. } if event.t > SWITCH && event.t <= END => {
             numbers.insert("t_stop".into(), event.t);
-            numbers.insert("joint_travel_stop".into(), joint_travel(start, &event.sample));
+            numbers.insert(
+                "joint_distance_stop".into(),
+                Point::Joint.distance(start, &event.sample),
+            );
+            numbers.insert(
+                "com_distance_stop".into(),
+                Point::CentreOfMass.distance(start, &event.sample),
+            );
             (
                 true,
                 format!(
-                    "rho returns to zero at t = {:.6} s; halting the joint there leaves the robot at rest, the joint {:.4} m from its start",
+                    "rho returns to zero at t = {:.6} s; halting the joint there leaves the robot at rest, its centre of mass {:.2} m and its joint {:.2} m from their starts in a straight line",
                     event.t,
-                    joint_travel(start, &event.sample)
+                    Point::CentreOfMass.distance(start, &event.sample),
+                    Point::Joint.distance(start, &event.sample)
                 ),
             )
         }
@@ -216,13 +288,13 @@ fn stop_claim(run: &RowRun, plan: &StopPlan) -> Claim {
         claim: "After the switch the Table 1 row 3 robot stops building momentum and can be brought to rest by halting the joint".into(),
         paper: "\"after moving about 1.8 meters, the Land-shark is merely moving in place\" and ceasing actuation keeps it in place (Fig. 4)".into(),
         simulated: format!(
-            "after the switch rho goes {:.6} -> {:.6} (delta rho = {}, momentum {}); {stop_text}; the joint travelled {:.4} m by the switch and {:.4} m by t = 20pi",
+            "after the switch rho goes {:.6} -> {:.6} (delta rho = {}, momentum {}); {stop_text}; at the switch {}, at t = 20pi {}",
             at_switch.rho,
             at_end.rho,
             fmt_signed(d2),
             if draining { "draining" } else { "still building" },
-            joint_travel(start, at_switch),
-            joint_travel(start, at_end),
+            travel_words(Point::Joint, run, at_switch),
+            travel_words(Point::Joint, run, at_end),
         ),
         agrees: draining && stops,
         numbers,
@@ -287,10 +359,10 @@ fn stop_intent(run: &RowRun, rtol: f64, output_dt: f64) -> Result<Option<Intent>
     };
     let text = match &stop {
         Some(s) => format!(
-            "Row 3: a second gait a sin(2t) brings rho back to zero by t = 20pi once a >= {a_zero:.4} rad; with {a} sin(2t) rho returns to zero at t = {:.4} s, where halting the joint leaves the robot at rest with the joint {:.4} m from its start ({:.4} m of it after the switch)",
+            "Row 3: a second gait a sin(2t) brings rho back to zero by t = 20pi once a >= {a_zero:.4} rad; with {a} sin(2t) rho returns to zero at t = {:.4} s, where halting the joint leaves the robot at rest: {} (as `landshark stop` reports it), and {}",
             s.t,
-            joint_travel(&amended.boundaries[0], s),
-            joint_travel(&amended.boundaries[1], s)
+            travel_words(Point::CentreOfMass, &amended, s),
+            travel_words(Point::Joint, &amended, s),
         ),
         None => format!("Row 3: with {a} sin(2t) after the switch rho does not return to zero by 20pi"),
     };

@@ -2,6 +2,7 @@
 //! they must not change between a coarse and a fine tolerance. And every
 //! output of `reproduce` must be written and non-empty.
 
+use landshark_paper::reproduce::Point;
 use landshark_paper::{reproduce, write};
 
 const IDS: [&str; 7] = [
@@ -107,4 +108,68 @@ fn every_output_is_written_and_non_empty() {
     }
     let svg = std::fs::read_to_string(dir.path().join("fig4.svg")).unwrap();
     assert!(svg.contains("gait switch") && svg.contains("start"));
+}
+
+/// Distances are named by point and come in two kinds: the straight line
+/// from the start can never exceed the path, the path converges as the
+/// output interval shrinks (from below: a polyline through fewer samples
+/// is shorter), and the report says which is which.
+#[test]
+fn distances_name_the_point_and_give_line_and_path() {
+    let fine = reproduce(1e-9, 0.01).unwrap();
+    let coarse = reproduce(1e-9, 0.05).unwrap();
+    for (f, c) in fine.runs.iter().zip(&coarse.runs) {
+        let (f_end, c_end) = (f.boundaries.last().unwrap(), c.boundaries.last().unwrap());
+        for point in [Point::Joint, Point::CentreOfMass] {
+            let line = point.distance(&f.boundaries[0], f_end);
+            let (pf, pc) = (point.path_length(f, f_end), point.path_length(c, c_end));
+            assert!(
+                line <= pf * (1.0 + 1e-12),
+                "row {}: {line} > {pf}",
+                f.row.number
+            );
+            assert!(
+                pc <= pf * (1.0 + 1e-9),
+                "row {}: coarse {pc} > fine {pf}",
+                f.row.number
+            );
+            assert!(
+                pc > 0.95 * pf,
+                "row {}: {pc} vs {pf}: not converged",
+                f.row.number
+            );
+        }
+    }
+    // The row 3 joint wiggles: its path is several times the straight line.
+    let stop = fine.claims.iter().find(|c| c.id == "fig4-stop").unwrap();
+    let (d, p) = (
+        stop.numbers["joint_distance_switch"],
+        stop.numbers["joint_path_switch"],
+    );
+    assert!(p > 3.0 * d, "{d} {p}");
+    assert!(stop.simulated.contains(&format!(
+        "the joint is {d:.2} m from its start in a straight line ({p:.2} m along its path)"
+    )));
+    let dir = tempfile::tempdir().unwrap();
+    write(&fine, dir.path(), 0.01).unwrap();
+    let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    // Every distance in the report says whose it is.
+    let clauses = report
+        .split("; ")
+        .flat_map(|s| s.split(". "))
+        .flat_map(|s| s.split(" | "));
+    for sentence in clauses {
+        if sentence.contains("from its start") {
+            assert!(
+                sentence.contains("joint") || sentence.contains("centre of mass"),
+                "a distance without its point: {sentence}"
+            );
+        }
+    }
+    // Row 2 has M1 = M2: its Lambda is "-", and the report says why.
+    let row2 = &fine.runs[1];
+    assert_eq!(row2.analysis.lambda, None);
+    assert!(
+        report.contains("| 2 | 1 | 0.5 |") && report.contains("Lambda is undefined when M1 = M2")
+    );
 }

@@ -74,7 +74,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 println!("{v}");
             } else {
                 println!(
-                    "rho returns to zero at t_stop = {:.9} s; halting the joint there leaves the robot at rest at x = {:.6} m, y = {:.6} m, theta = {:.6} rad ({:.6} m from its start)",
+                    "rho returns to zero at t_stop = {:.9} s; halting the joint there leaves the robot at rest with its centre of mass at x = {:.6} m, y = {:.6} m, theta = {:.6} rad ({:.6} m from its start in a straight line)",
                     event.t, s.x, s.y, s.theta, distance
                 );
                 if let Some(out) = &args.out {
@@ -107,7 +107,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 println!("{v}");
             } else {
                 println!(
-                    "rho never returns to zero before t_end = {} s (rho = {:.6} there; the centre of mass is {:.6} m from its start).",
+                    "rho never returns to zero before t_end = {} s (rho = {:.6} there; the centre of mass is {:.6} m from its start in a straight line).",
                     sim.t_end, last.rho, distance
                 );
                 match a_star {
