@@ -145,6 +145,17 @@ fn one_two_five(lo: f64, hi: f64) -> Vec<f64> {
     out
 }
 
+/// Ticks of a log axis over `[lo, hi]`: the round numbers in it, or, on an
+/// axis too short to hold two, at most eight of the grid values themselves.
+fn log_ticks(lo: f64, hi: f64, grid: &[f64]) -> Vec<f64> {
+    let round = one_two_five(lo, hi);
+    if round.len() >= 2 {
+        return round;
+    }
+    let step = grid.len().div_ceil(8).max(1);
+    grid.iter().step_by(step).copied().collect()
+}
+
 /// The smallest round number (1, 2, 5 x 10^k) at or above `v > 0`.
 fn round_up(v: f64) -> f64 {
     let k = v.log10().floor() as i32;
@@ -238,8 +249,12 @@ fn log_chart<'a, DB: DrawingBackend>(
         .x_label_area_size(45)
         .y_label_area_size(60)
         .build_cartesian_2d(
-            (x0..x1).log_scale().with_key_points(one_two_five(x0, x1)),
-            (y0..y1).log_scale().with_key_points(one_two_five(y0, y1)),
+            (x0..x1)
+                .log_scale()
+                .with_key_points(log_ticks(x0, x1, &ax.mass)),
+            (y0..y1)
+                .log_scale()
+                .with_key_points(log_ticks(y0, y1, &ax.length)),
         )
         .map_err(de)?;
     chart
@@ -630,6 +645,10 @@ mod tests {
             vec![0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0]
         );
         assert_eq!(one_two_five(0.3, 0.45), Vec::<f64>::new());
+        // A short axis falls back on its grid values.
+        assert_eq!(log_ticks(0.3, 0.45, &[0.32, 0.4]), vec![0.32, 0.4]);
+        assert_eq!(log_ticks(0.05, 0.3, &[0.1]), vec![0.05, 0.1, 0.2]);
+        assert_eq!(log_ticks(0.3, 0.45, &[0.3; 20]).len(), 7);
         assert_eq!(round_up(40.132), 50.0);
         assert_eq!(round_up(6.0), 10.0);
         assert_eq!(round_up(2.0), 2.0);
