@@ -362,6 +362,15 @@ impl RegionMap {
         Ok(())
     }
 
+    /// The annotations inside the plotted area (plotters would pin the
+    /// others to its edge, where they mean nothing).
+    fn visible_annotations<'s>(&'s self, ax: &Axes) -> impl Iterator<Item = &'s MapAnnotation> {
+        let (x0, x1, y0, y1) = ax.bounds();
+        self.annotations.iter().filter(move |a| {
+            (x0..=x1).contains(&a.mass_ratio) && (y0..=y1).contains(&a.length_ratio)
+        })
+    }
+
     fn draw_annotations<DB: DrawingBackend, X, Y>(
         &self,
         chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
@@ -370,8 +379,9 @@ impl RegionMap {
         X: plotters::coord::ranged1d::Ranged<ValueType = f64>,
         Y: plotters::coord::ranged1d::Ranged<ValueType = f64>,
     {
+        let ax = self.axes();
         chart
-            .draw_series(self.annotations.iter().map(|a| {
+            .draw_series(self.visible_annotations(&ax).map(|a| {
                 EmptyElement::at((a.mass_ratio, a.length_ratio))
                     + Circle::new((0, 0), 5, ShapeStyle::from(&BLACK).filled())
                     + Text::new(
@@ -438,23 +448,29 @@ impl RegionMap {
             .map(|(_, text, color)| (text.to_string(), Swatch::Fill(*color)))
             .collect();
         let bad = self.points.iter().filter(|p| !p.agree).count();
-        let mut marks = vec![
-            (
+        // Only what the maps show.
+        let ax = self.axes();
+        let (_, _, y0, y1) = ax.bounds();
+        let mut marks = Vec::new();
+        if y0 < 1.0 && y1 > 1.0 {
+            marks.push((
                 "analytic boundary L2/L1 = 1".to_string(),
                 Swatch::Line { dashed: false },
-            ),
-            (
+            ));
+        }
+        if ax.diagonal().len() > 1 {
+            marks.push((
                 "analytic boundary M2 L2 = M1 L1".to_string(),
                 Swatch::Line { dashed: true },
-            ),
-        ];
+            ));
+        }
         if bad > 0 {
             marks.push((
                 format!("measured region disagrees with Lemmas 1-3 ({bad} points)"),
                 Swatch::Cross,
             ));
         }
-        if !self.annotations.is_empty() {
+        if self.visible_annotations(&ax).next().is_some() {
             marks.push((
                 "T1 row n: the robots of the paper's Table 1".into(),
                 Swatch::Dot,
