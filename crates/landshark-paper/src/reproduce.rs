@@ -198,7 +198,9 @@ fn segment_claim(run: &RowRun, k: usize, id: &str) -> Claim {
 /// Fig. 3 the centre of mass.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Point {
+    /// The revolute joint (the paper's linkage point).
     Joint,
+    /// The centre of mass of the two links.
     CentreOfMass,
 }
 
