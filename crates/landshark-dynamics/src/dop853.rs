@@ -618,6 +618,26 @@ fn solve<const N: usize>(
 mod tests {
     use super::*;
 
+    #[test]
+    fn honours_the_tightest_accepted_tolerance() {
+        // y1'' = -y1 and y3' = t - y3, exact solution known: the global
+        // error at t = 10 stays within 2 rtol over the whole accepted range.
+        let f = |t: f64, y: &[f64; 3]| [y[1], -y[0], t - y[2]];
+        let (lo, hi) = crate::integrate::RTOL_RANGE;
+        for rtol in [hi, 1e-8, 1e-12, lo] {
+            let mut m = Dop853::new(&f, 0.0, [0.0, 1.0, 1.0], 10.0, rtol, [rtol; 3], 1_000_000);
+            while m.t() < 10.0 {
+                m.step(&f, 10.0).unwrap();
+            }
+            let t: f64 = 10.0;
+            let exact = [t.sin(), t.cos(), t - 1.0 + 2.0 * (-t).exp()];
+            let err = (0..3)
+                .map(|i| (m.y()[i] - exact[i]).abs())
+                .fold(0.0, f64::max);
+            assert!(err <= 2.0 * rtol, "rtol {rtol:e}: error {err:e}");
+        }
+    }
+
     fn exact(t: f64) -> [f64; 2] {
         [t.sin(), t - 1.0 + 2.0 * (-t).exp()]
     }

@@ -80,9 +80,10 @@ pub struct Tolerance<const N: usize> {
 
 /// The relative tolerances the integrator honours, the one range every spec
 /// accepts (the simulate spec, the sweep spec and [`Tolerance::for_model`]).
-/// The lower end keeps the tolerance a few hundred units of f64 roundoff
-/// (2.2e-16) away, where DOP853's error estimate is still meaningful.
-pub const RTOL_RANGE: (f64, f64) = (1e-13, 1e-2);
+/// Measured (`dop853::tests::honours_the_tightest_accepted_tolerance`): on a
+/// smooth test problem the global error stays at 0.9 rtol down to 1e-14 and
+/// is 2.6 rtol at 1e-15, where f64 roundoff (2.2e-16) takes over.
+pub const RTOL_RANGE: (f64, f64) = (1e-14, 1e-2);
 
 /// Checks a relative tolerance against [`RTOL_RANGE`].
 pub fn check_rtol(rtol: f64) -> Result<f64, SimError> {

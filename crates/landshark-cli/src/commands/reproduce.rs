@@ -34,9 +34,12 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    if !(args.rtol.is_finite() && (1e-13..=1e-4).contains(&args.rtol)) {
+    // The integrator's range, capped at 1e-4: looser runs cannot judge the
+    // paper's claims.
+    let (lo, hi) = (landshark_dynamics::integrate::RTOL_RANGE.0, 1e-4);
+    if !(args.rtol.is_finite() && (lo..=hi).contains(&args.rtol)) {
         return Err(input(format!(
-            "--rtol {}: give a value in [1e-13, 1e-4]",
+            "--rtol {}: give a value in [{lo:e}, {hi:e}]",
             args.rtol
         )));
     }
