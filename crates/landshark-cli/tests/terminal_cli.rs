@@ -14,11 +14,14 @@ fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
-const COMMANDS: [&str; 8] = [
+const COMMANDS: [&str; 11] = [
     "simulate",
     "regions",
     "sweep",
     "merge",
+    "plan",
+    "slurm",
+    "status",
     "reproduce",
     "stop",
     "completions",

@@ -30,6 +30,7 @@ pub const CALIBRATION_BUDGET_SECONDS: f64 = 3.0;
 /// One shard's part of the sweep.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ShardShare {
+    /// Which shard.
     pub shard: Shard,
     /// Cells it writes.
     pub cells: std::ops::Range<usize>,
@@ -40,24 +41,12 @@ pub struct ShardShare {
 /// grid points, since the gaits of a point are classified together).
 pub fn check_split(grid: &Grid, count: usize) -> Result<(), SweepError> {
     let (cells, points) = (grid.cells(), grid.points());
-    if count == 0 {
-        return Err(SweepError::State(
-            "0 shards: give at least 1 (one per job-array task)".into(),
-        ));
-    }
-    if count > points {
-        let why = if count > cells {
-            format!("it has only {cells} cells")
-        } else {
-            format!(
-                "it has {cells} cells but only {points} grid points, and a shard computes whole grid points \
-                 (the {} gaits of a point are classified together)",
-                grid.gaits.len()
-            )
-        };
-        return Err(SweepError::State(format!(
-            "{count} shards for this sweep would leave some empty: {why}; give at most {points}"
-        )));
+    if count == 0 || count > points {
+        return Err(SweepError::Split {
+            count,
+            points,
+            cells,
+        });
     }
     Ok(())
 }
@@ -98,11 +87,13 @@ pub struct Calibration {
     pub failed: usize,
     /// Wall time of the sample on one thread.
     pub seconds: f64,
-    /// Parquet bytes per row of `cells.parquet` and `map.parquet`, and the
-    /// size of their footers (schema and metadata), from the sample.
+    /// Parquet bytes per row of `cells.parquet`, from the sample.
     pub cell_row_bytes: f64,
+    /// Parquet bytes per row of `map.parquet`, from the sample.
     pub map_row_bytes: f64,
+    /// Size of the footer (schema and metadata) of `cells.parquet`.
     pub cells_footer_bytes: u64,
+    /// Size of the footer of `map.parquet`.
     pub map_footer_bytes: u64,
 }
 
@@ -272,7 +263,7 @@ mod tests {
             assert_eq!(next, g.cells());
         }
         let e = shares(&g, 0).unwrap_err().to_string();
-        assert!(e.contains("at least 1"), "{e}");
+        assert!(e.contains("at least 1") && e.contains("at most 20"), "{e}");
         let e = shares(&g, g.points() + 1).unwrap_err().to_string();
         assert!(
             e.contains("at most 20") && e.contains("whole grid points"),

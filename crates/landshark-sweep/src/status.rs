@@ -23,9 +23,17 @@ pub const FIRST_FAILURES: usize = 5;
 #[derive(Debug, Clone, PartialEq)]
 pub enum ShardState {
     /// Its files are there and belong to the spec.
-    Complete { failed_cells: usize },
+    Complete {
+        /// Cells of the shard that failed.
+        failed_cells: usize,
+    },
     /// Some of its chunks are saved: running, or interrupted.
-    InProgress { saved_chunks: usize, chunks: usize },
+    InProgress {
+        /// Chunks saved.
+        saved_chunks: usize,
+        /// Chunks of the shard.
+        chunks: usize,
+    },
     /// Nothing of it is saved.
     Missing,
     /// Files are there but cannot be trusted (the reason says why).
@@ -35,9 +43,11 @@ pub enum ShardState {
 /// The final `cells.parquet` / `map.parquet`.
 #[derive(Debug, Clone, PartialEq)]
 pub enum FinalState {
+    /// Not written (yet).
     Absent,
     /// Present and from this spec, with the expected rows.
     Matches {
+        /// Cells of the sweep that failed.
         failed_cells: usize,
     },
     /// Present but not the results of this spec (the reason says why).
@@ -47,20 +57,26 @@ pub enum FinalState {
 /// A failed cell and the reason it gave.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Failure {
+    /// The cell number.
     pub cell: u64,
+    /// Its `status`: why it failed.
     pub reason: String,
 }
 
 /// What [`dir_status`] found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DirStatus {
+    /// The spec in `DIR/sweep.toml`.
     pub spec: SweepSpec,
     /// Shards the sweep is split into (1: unsharded).
     pub count: usize,
+    /// Every shard of the split and its state.
     pub shards: Vec<(Shard, ShardState)>,
+    /// The final files.
     pub finals: FinalState,
     /// Failed cells among the complete shards (or the final files).
     pub failed_cells: usize,
+    /// The first [`FIRST_FAILURES`] of them, in cell order.
     pub first_failures: Vec<Failure>,
 }
 
@@ -112,12 +128,9 @@ pub fn shard_counts(dir: &Path) -> std::collections::BTreeSet<usize> {
 /// `count` shards (`None`: as the shard files there say, or unsharded).
 pub fn dir_status(dir: &Path, count: Option<usize>) -> Result<DirStatus, SweepError> {
     let spec_file = dir.join(SPEC_FILE);
-    let text = std::fs::read_to_string(&spec_file).map_err(|_| {
-        SweepError::State(format!(
-            "{} holds no sweep ({} is missing); give the --out DIR of a `landshark sweep` or `landshark slurm`",
-            dir.display(),
-            spec_file.display()
-        ))
+    let text = std::fs::read_to_string(&spec_file).map_err(|_| SweepError::NoSweep {
+        dir: dir.to_path_buf(),
+        spec_file: spec_file.clone(),
     })?;
     let spec = SweepSpec::parse(&text)?;
     let count = match count {
@@ -128,7 +141,7 @@ pub fn dir_status(dir: &Path, count: Option<usize>) -> Result<DirStatus, SweepEr
                 0 => 1,
                 1 => *counts.iter().next().unwrap_or(&1),
                 _ => {
-                    return Err(SweepError::State(format!(
+                    return Err(SweepError::Merge(format!(
                         "{} holds shards of different splits (N = {counts:?}); keep the shards of one split only",
                         dir.join(SHARDS_DIR).display()
                     )))

@@ -188,7 +188,7 @@ fn print_text(
                     println!(
                         "  shard {}: {saved_chunks} of {chunks} chunks saved",
                         s.index
-                    )
+                    );
                 }
                 _ => {}
             }
@@ -214,10 +214,10 @@ fn print_text(
     match &st.finals {
         FinalState::Absent => println!("  final files: not written yet"),
         FinalState::Matches { .. } => {
-            println!("  final files: {dir}/cells.parquet and map.parquet, match the spec")
+            println!("  final files: {dir}/cells.parquet and map.parquet, match the spec");
         }
         FinalState::Mismatch(r) => {
-            println!("  final files: present but do NOT match the spec: {r}")
+            println!("  final files: present but do NOT match the spec: {r}");
         }
     }
     if st.complete() {
@@ -234,7 +234,7 @@ fn print_text(
             "missing shards: {}",
             missing
                 .iter()
-                .map(|i| i.to_string())
+                .map(std::string::ToString::to_string)
                 .collect::<Vec<_>>()
                 .join(" ")
         );

@@ -67,9 +67,25 @@ pub struct MergeArgs {
     dir: PathBuf,
 }
 
+/// The sweep library's error with the command-line advice that fixes it.
 pub fn sweep_error(e: SweepError) -> anyhow::Error {
+    let advice = match &e {
+        SweepError::OtherSpec { .. } => "; use another --out DIR, or --force to replace them",
+        SweepError::AlreadyComplete { .. } => "; pass --force to compute them again",
+        SweepError::Interrupted { .. } => "; pass --resume to finish it, or --force to start over",
+        SweepError::NoShards { .. } => {
+            "; run `landshark sweep SPEC --out DIR --shard I/N` for I = 0..N-1 first"
+        }
+        SweepError::NoSweep { .. } => {
+            "; give the --out DIR of a `landshark sweep` or `landshark slurm` run"
+        }
+        SweepError::MissingShards { .. } => {
+            "; run `landshark sweep DIR/sweep.toml --out DIR --shard I/N` for each"
+        }
+        _ => "",
+    };
     if e.is_input_error() {
-        input(e.to_string())
+        input(format!("{e}{advice}"))
     } else {
         anyhow::Error::new(e)
     }
@@ -196,7 +212,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let recorded = super::slurm::RecordedPlan::read(&dir)?.map(|p| p.tasks);
             super::slurm::auto_shard(&|k| std::env::var(k).ok(), recorded).map_err(input)?
         }
-        Some(s) => s.parse::<Shard>().map_err(input)?,
+        Some(s) => s
+            .parse::<Shard>()
+            .map_err(|e| input(format!("--shard {e}")))?,
         None => Shard::WHOLE,
     };
     if let Some(n) = args.threads {
