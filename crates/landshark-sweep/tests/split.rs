@@ -122,3 +122,57 @@ fn many_chunks_in_unaligned_shards_merge_to_the_same_bytes() {
     merge(dir.path()).unwrap();
     assert!(bytes(dir.path()) == bytes(whole.path()));
 }
+
+/// Progress that aborts the run (by panicking in a worker) after `n` cells.
+struct KillAfter(u64, std::sync::atomic::AtomicU64);
+
+impl landshark_sweep::Progress for KillAfter {
+    fn advance(&self, cells: u64) {
+        use std::sync::atomic::Ordering;
+        if self.1.fetch_add(cells, Ordering::SeqCst) + cells >= self.0 {
+            panic!("killed");
+        }
+    }
+}
+
+#[test]
+fn chunks_saved_by_another_split_are_not_taken_for_this_ones() {
+    // 12 points in chunks of 5. Split into 2, shard 0's first chunk is
+    // points 0..5; split into 3, it is points 0..4.
+    let spec = SweepSpec::parse(&SPEC.replace("chunk_cells = 2048", "chunk_cells = 10")).unwrap();
+    assert_eq!(Grid::split(&spec, 2).chunk_points(0), 0..5);
+    assert_eq!(Grid::split(&spec, 3).chunk_points(0), 0..4);
+    let whole = tempfile::tempdir().unwrap();
+    run(&spec, &opts(whole.path(), Shard::WHOLE), &NoProgress).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let killed = std::panic::catch_unwind(|| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap()
+            .install(|| {
+                run(
+                    &spec,
+                    &opts(dir.path(), Shard { index: 0, count: 2 }),
+                    &KillAfter(11, std::sync::atomic::AtomicU64::new(0)),
+                )
+            })
+    });
+    assert!(killed.is_err());
+    // Its first chunk (points 0..5) was saved before the kill.
+    assert!(dir.path().join("chunks/cells-000000.parquet").exists());
+    let mut o = opts(dir.path(), Shard { index: 0, count: 3 });
+    o.resume = true;
+    let out = run(&spec, &o, &NoProgress).unwrap();
+    assert_eq!(out.reused_chunks, 0, "{out:?}");
+    for index in 1..3 {
+        run(
+            &spec,
+            &opts(dir.path(), Shard { index, count: 3 }),
+            &NoProgress,
+        )
+        .unwrap();
+    }
+    merge(dir.path()).unwrap();
+    assert!(bytes(dir.path()) == bytes(whole.path()));
+}
