@@ -225,6 +225,30 @@ mod tests {
     }
 
     #[test]
+    fn written_files_carry_units_and_descriptions() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        let rows = [Row {
+            a: 1.0,
+            b: Some(2),
+            label: "z",
+        }];
+        let mut w = crate::TableWriter::create(&path, &TABLE.fields(), &[], false).unwrap();
+        w.write(&TABLE.columns(&rows)).unwrap();
+        w.finish().unwrap();
+        let file = std::fs::File::open(&path).unwrap();
+        let builder =
+            parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file).unwrap();
+        let schema = builder.schema();
+        let a = schema.field_with_name("a").unwrap().metadata();
+        assert_eq!(a.get("unit").map(String::as_str), Some("m"));
+        assert_eq!(a.get("description").map(String::as_str), Some("length"));
+        // No unit: no key.
+        let b = schema.field_with_name("b").unwrap().metadata();
+        assert!(!b.contains_key("unit") && b.contains_key("description"));
+    }
+
+    #[test]
     fn docs_name_every_column_with_type_and_unit() {
         let md = TABLE.markdown();
         assert!(md.contains("| `a` | float64 | m | length |"), "{md}");
