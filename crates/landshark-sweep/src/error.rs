@@ -93,6 +93,12 @@ pub enum SweepError {
         /// The shards not found.
         missing: Vec<crate::Shard>,
     },
+    /// A sweep output carries no spec in its footer.
+    #[error("{}: its footer holds no sweep spec (`landshark.spec`); was it written by a landshark sweep?", path.display())]
+    NoSpec {
+        /// The file.
+        path: PathBuf,
+    },
     /// Shards cannot be merged.
     #[error("{0}")]
     Merge(String),
@@ -117,6 +123,7 @@ impl SweepError {
                 | SweepError::NoShards { .. }
                 | SweepError::MissingShards { .. }
                 | SweepError::Label { .. }
+                | SweepError::NoSpec { .. }
                 | SweepError::Merge(_)
                 | SweepError::Store(landshark_store::StoreError::Exists { .. })
         )

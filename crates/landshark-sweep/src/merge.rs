@@ -59,12 +59,11 @@ pub fn merge(dir: &Path) -> Result<Outcome, SweepError> {
     // The spec: from the first shard, checked against all others and DIR/sweep.toml.
     let first = &found.values().next().expect("non-empty").1;
     let meta = read_metadata(first)?;
-    let spec_text = meta.get("landshark.spec").ok_or_else(|| {
-        SweepError::Merge(format!(
-            "{} carries no spec; was it written by landshark sweep?",
-            first.display()
-        ))
-    })?;
+    let spec_text = meta
+        .get("landshark.spec")
+        .ok_or_else(|| SweepError::NoSpec {
+            path: first.clone(),
+        })?;
     let spec = SweepSpec::parse(spec_text)?;
     let hash = spec.hash();
     let spec_file = dir.join(SPEC_FILE);

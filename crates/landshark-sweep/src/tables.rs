@@ -573,9 +573,11 @@ fn bin_of(i: usize, n: usize, max: usize) -> usize {
 /// Reads `map.parquet` into a raster of at most `max_bins` per axis.
 pub fn raster_map(path: &Path, max_bins: usize) -> Result<MapRaster, crate::SweepError> {
     let meta = landshark_store::read_metadata(path)?;
-    let spec = meta.get("landshark.spec").ok_or_else(|| {
-        crate::SweepError::Merge(format!("{} carries no sweep spec", path.display()))
-    })?;
+    let spec = meta
+        .get("landshark.spec")
+        .ok_or_else(|| SweepError::NoSpec {
+            path: path.to_path_buf(),
+        })?;
     let spec = crate::SweepSpec::parse(spec)?;
     let (mv, lv) = (spec.mass_ratio.values(), spec.length_ratio.values());
     let (nb_m, nb_l) = (mv.len().min(max_bins), lv.len().min(max_bins));
