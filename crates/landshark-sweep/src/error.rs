@@ -125,6 +125,12 @@ pub enum SweepError {
         /// The spec file that is not there.
         spec_file: PathBuf,
     },
+    /// A sweep output carries no spec in its footer.
+    #[error("{}: its footer holds no sweep spec (`landshark.spec`); was it written by a landshark sweep?", path.display())]
+    NoSpec {
+        /// The file.
+        path: PathBuf,
+    },
     /// Shards cannot be merged.
     #[error("{0}")]
     Merge(String),
@@ -149,6 +155,7 @@ impl SweepError {
                 | SweepError::NoShards { .. }
                 | SweepError::MissingShards { .. }
                 | SweepError::Label { .. }
+                | SweepError::NoSpec { .. }
                 | SweepError::Merge(_)
                 | SweepError::Split { .. }
                 | SweepError::NoSweep { .. }
