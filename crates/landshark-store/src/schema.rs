@@ -103,10 +103,15 @@ impl<R> TableDef<R> {
         self.columns.iter().find(|c| c.name == name)
     }
 
-    /// The footer's plain-text description: what a row is, then every
-    /// column with its type, unit and meaning.
+    /// The footer's plain-text description: what a row is, the notes, then
+    /// every column with its type, unit and meaning.
     pub fn footer_description(&self) -> String {
         let mut out = format!("{}: one row per {}.", self.file, self.row);
+        if !self.notes.is_empty() {
+            out.push_str("\n\n");
+            out.push_str(self.notes.trim());
+            out.push('\n');
+        }
         for c in self.columns {
             out.push_str(&format!(
                 "\n{} ({}{}): {}",

@@ -61,7 +61,7 @@ numbered point-major (`cell = point * gaits + gait`, the gait index running over
 family's cartesian product with amplitude outermost)",
     notes: CELLS_NOTES,
     columns: &[
-        column("cell", "", "cell number (point-major, see above)", Extract::I64(|c| c.params.index as i64)),
+        column("cell", "", "cell number, point-major: `cell = point * gaits + gait`", Extract::I64(|c| c.params.index as i64)),
         column(
             "point",
             "",
@@ -174,7 +174,7 @@ family's cartesian product with amplitude outermost)",
         column(
             "region_analytic",
             "",
-            "region of the grid point by Lemmas 1-3 (a region label, see the notes)",
+            "region of the grid point by Lemmas 1-3: one of increasing, decreasing, gait_dependent_plus, gait_dependent_minus, neutral",
             Extract::Str(|c| c.region_analytic.label().to_string()),
         ),
         column(
@@ -233,7 +233,7 @@ pub const MAP: TableDef<MapRow> = TableDef {
             "the paper's Lambda = (L1^2 M1 - L2^2 M2) / (L1 L2 (M2 - M1)); null when M1 = M2",
             Extract::OptF64(|r| r.lambda),
         ),
-        column("region_analytic", "", "region by Lemmas 1-3 (a region label)", Extract::Str(|r| r.region_analytic.label().to_string())),
+        column("region_analytic", "", "region by Lemmas 1-3: one of increasing, decreasing, gait_dependent_plus, gait_dependent_minus, neutral", Extract::Str(|r| r.region_analytic.label().to_string())),
         column(
             "region_analytic_in_range",
             "",
