@@ -1,64 +1,227 @@
-//! Write-then-rename files.
+//! Write-then-rename files, their digests, and the temporaries they leave.
+//!
+//! Every file landshark writes goes to a temporary beside its destination
+//! (`tempfile`'s [`NamedTempFile`], named `.landshark-tmp-NAME-XXXXXX`),
+//! is synced, then moved into place by `persist` (or `persist_noclobber`,
+//! which refuses atomically when the destination appeared meanwhile), and
+//! the directory is synced so that the rename itself survives a crash.
+//!
+//! While a temporary is being written its writer holds an exclusive
+//! advisory lock on it. A temporary whose lock can be taken therefore
+//! belongs to a process that died (kill -9, power loss): the next run
+//! removes it ([`clean_stale_temporaries`]) without touching the
+//! temporaries of runs still writing beside it (other shards of a job
+//! array). Temporaries of this process are also listed in a registry, so
+//! that a signal handler can remove them ([`remove_live_temporaries`]).
 
+use std::collections::BTreeSet;
 use std::fs::{self, File};
-use std::io::{BufWriter, Write};
+use std::io::{self, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use sha2::{Digest, Sha256};
+use tempfile::NamedTempFile;
 
 use crate::StoreError;
 
 /// Prefix of temporary files; anything starting with it is an unfinished
-/// write and may be deleted.
+/// write of landshark.
 pub const TEMP_PREFIX: &str = ".landshark-tmp-";
+
+/// Temporaries of this process not yet persisted or removed.
+static LIVE: Mutex<BTreeSet<PathBuf>> = Mutex::new(BTreeSet::new());
+
+fn live() -> std::sync::MutexGuard<'static, BTreeSet<PathBuf>> {
+    // A panic while holding the lock leaves a usable set.
+    LIVE.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// Removes every temporary file this process is writing. Meant for signal
+/// handlers, just before the process exits: nothing half-written stays.
+/// Returns how many were removed.
+pub fn remove_live_temporaries() -> usize {
+    remove_live_temporaries_where(|_| true)
+}
+
+/// [`remove_live_temporaries`] for the temporaries that `select` picks.
+pub fn remove_live_temporaries_where(select: impl Fn(&Path) -> bool) -> usize {
+    let mut set = live();
+    let chosen: Vec<PathBuf> = set.iter().filter(|p| select(p)).cloned().collect();
+    chosen
+        .iter()
+        .filter(|p| {
+            set.remove(*p);
+            fs::remove_file(p).is_ok()
+        })
+        .count()
+}
+
+/// Hex SHA-256 of a byte string.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    hex(&Sha256::digest(bytes))
+}
+
+fn hex(d: &[u8]) -> String {
+    d.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Hex SHA-256 of a file's contents, read in pieces.
+pub fn sha256_file(path: &Path) -> Result<String, StoreError> {
+    let mut f = File::open(path).map_err(|e| StoreError::io(path, e))?;
+    let mut h = Sha256::new();
+    let mut buf = vec![0u8; 1 << 16];
+    loop {
+        let n = f.read(&mut buf).map_err(|e| StoreError::io(path, e))?;
+        if n == 0 {
+            break;
+        }
+        h.update(&buf[..n]);
+    }
+    Ok(hex(&h.finalize()))
+}
+
+/// A writer that hashes what passes through it, so that a file's digest
+/// is known when it is written without reading it back.
+pub struct HashingWriter<W: Write> {
+    inner: W,
+    hasher: Sha256,
+}
+
+impl<W: Write> HashingWriter<W> {
+    fn new(inner: W) -> Self {
+        Self {
+            inner,
+            hasher: Sha256::new(),
+        }
+    }
+}
+
+impl<W: Write> Write for HashingWriter<W> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.hasher.update(&buf[..n]);
+        Ok(n)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        self.inner.flush()
+    }
+}
+
+/// The writer of an [`AtomicFile`]: buffered, hashing, into the temporary.
+pub type AtomicWriter = HashingWriter<BufWriter<NamedTempFile>>;
+
+/// What kind of thing a path is, for refusals.
+fn kind_of(meta: &fs::Metadata) -> &'static str {
+    let t = meta.file_type();
+    if t.is_symlink() {
+        return "symbolic link";
+    }
+    if t.is_dir() {
+        return "directory";
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "FIFO";
+        }
+        if t.is_char_device() {
+            return "character device";
+        }
+        if t.is_block_device() {
+            return "block device";
+        }
+        if t.is_socket() {
+            return "socket";
+        }
+    }
+    "special file"
+}
+
+/// Checks that `dest` is absent or a regular file that may be replaced.
+pub fn check_replaceable(dest: &Path, overwrite: bool) -> Result<(), StoreError> {
+    match fs::symlink_metadata(dest) {
+        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(StoreError::io(dest, e)),
+        Ok(m) if !m.file_type().is_file() => Err(StoreError::NotRegular {
+            path: dest.to_path_buf(),
+            kind: kind_of(&m),
+        }),
+        Ok(_) if !overwrite => Err(StoreError::Exists {
+            path: dest.to_path_buf(),
+        }),
+        Ok(_) => Ok(()),
+    }
+}
+
+/// The directory a destination lives in.
+fn parent_dir(dest: &Path) -> PathBuf {
+    match dest.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Syncs a directory, so that a rename in it is durable.
+pub fn sync_dir(dir: &Path) -> Result<(), StoreError> {
+    #[cfg(unix)]
+    {
+        File::open(dir)
+            .and_then(|d| d.sync_all())
+            .map_err(|e| StoreError::io(dir, e))?;
+    }
+    #[cfg(not(unix))]
+    let _ = dir;
+    Ok(())
+}
+
+fn taken(tmp: &Path) -> StoreError {
+    StoreError::io(
+        tmp,
+        io::Error::other("the writer was taken and not given back"),
+    )
+}
 
 /// A file that appears at its destination only when [`AtomicFile::commit`]
 /// succeeds. Dropped without commit, the temporary file is removed.
 pub struct AtomicFile {
     dest: PathBuf,
     tmp: PathBuf,
-    writer: Option<BufWriter<File>>,
-    committed: bool,
+    overwrite: bool,
+    writer: Option<AtomicWriter>,
 }
 
 impl AtomicFile {
     /// Starts writing `dest`. Fails without touching anything when `dest`
-    /// exists and `overwrite` is false.
+    /// exists and `overwrite` is false, and always when `dest` is not a
+    /// regular file (a symlink, FIFO, device or directory is never replaced).
     pub fn create(dest: &Path, overwrite: bool) -> Result<Self, StoreError> {
-        if !overwrite && dest.exists() {
-            return Err(StoreError::Exists {
-                path: dest.to_path_buf(),
-            });
-        }
-        let dir = match dest.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
+        check_replaceable(dest, overwrite)?;
+        let dir = parent_dir(dest);
         if !dir.is_dir() {
-            return Err(StoreError::io(
-                &dir,
-                std::io::Error::new(
-                    std::io::ErrorKind::NotFound,
-                    "the output directory does not exist; create it first",
-                ),
-            ));
+            return Err(StoreError::NoDirectory { path: dir });
         }
         let name = dest
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "out".into());
-        // Unique across processes and hosts sharing a file system.
-        let nonce = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_nanos());
-        let tmp = dir.join(format!(
-            "{TEMP_PREFIX}{}-{nonce}-{name}",
-            std::process::id()
-        ));
-        let file = File::create(&tmp).map_err(|e| StoreError::io(&tmp, e))?;
+        let tmp = tempfile::Builder::new()
+            .prefix(&format!("{TEMP_PREFIX}{name}-"))
+            .tempfile_in(&dir)
+            .map_err(|e| StoreError::io(&dir, e))?;
+        // Held until the file is persisted or dropped: tells a later run
+        // that this temporary is still being written.
+        tmp.as_file()
+            .try_lock()
+            .map_err(|e| StoreError::io(tmp.path(), io::Error::other(e.to_string())))?;
+        let path = tmp.path().to_path_buf();
+        live().insert(path.clone());
         Ok(Self {
             dest: dest.to_path_buf(),
-            tmp,
-            writer: Some(BufWriter::new(file)),
-            committed: false,
+            tmp: path,
+            overwrite,
+            writer: Some(HashingWriter::new(BufWriter::with_capacity(1 << 16, tmp))),
         })
     }
 
@@ -67,82 +230,128 @@ impl AtomicFile {
     }
 
     /// The writer of the temporary file.
-    pub fn writer(&mut self) -> &mut BufWriter<File> {
-        self.writer.as_mut().expect("writer present until commit")
+    pub fn writer(&mut self) -> Result<&mut AtomicWriter, StoreError> {
+        let tmp = &self.tmp;
+        self.writer.as_mut().ok_or_else(|| taken(tmp))
     }
 
     /// Takes the writer out, for APIs that want to own it; give it back
     /// with [`AtomicFile::commit_writer`].
-    pub fn take_writer(&mut self) -> BufWriter<File> {
-        self.writer.take().expect("writer present until commit")
+    pub fn take_writer(&mut self) -> Result<AtomicWriter, StoreError> {
+        self.writer.take().ok_or_else(|| taken(&self.tmp))
     }
 
-    /// Flushes, syncs and renames into place.
-    pub fn commit(mut self) -> Result<(), StoreError> {
-        let w = self.take_writer();
+    /// Flushes, syncs and moves into place; returns the SHA-256 (hex) of
+    /// the contents.
+    pub fn commit(mut self) -> Result<String, StoreError> {
+        let w = self.take_writer()?;
         self.commit_writer(w)
     }
 
     /// Commits with a writer previously taken by [`AtomicFile::take_writer`].
-    pub fn commit_writer(mut self, writer: BufWriter<File>) -> Result<(), StoreError> {
-        let file = writer
+    pub fn commit_writer(self, writer: AtomicWriter) -> Result<String, StoreError> {
+        let HashingWriter { inner, hasher } = writer;
+        let digest = hex(&hasher.finalize());
+        let tmp = inner
             .into_inner()
-            .map_err(|e| StoreError::io(&self.tmp, e.into_error()))?;
-        file.sync_all().map_err(|e| StoreError::io(&self.tmp, e))?;
-        drop(file);
-        fs::rename(&self.tmp, &self.dest).map_err(|e| StoreError::io(&self.dest, e))?;
-        self.committed = true;
-        Ok(())
+            .map_err(|e| StoreError::write(&self.dest, e.into_error()))?;
+        tmp.as_file()
+            .sync_all()
+            .map_err(|e| StoreError::write(&self.dest, e))?;
+        let result = if self.overwrite {
+            check_replaceable(&self.dest, true)?;
+            tmp.persist(&self.dest)
+        } else {
+            tmp.persist_noclobber(&self.dest)
+        };
+        match result {
+            Ok(_) => {}
+            Err(e) if e.error.kind() == io::ErrorKind::AlreadyExists => {
+                return Err(StoreError::Exists {
+                    path: self.dest.clone(),
+                })
+            }
+            Err(e) => return Err(StoreError::write(&self.dest, e.error)),
+        }
+        live().remove(&self.tmp);
+        sync_dir(&parent_dir(&self.dest))?;
+        Ok(digest)
     }
 }
 
 impl Drop for AtomicFile {
     fn drop(&mut self) {
-        if !self.committed {
-            drop(self.writer.take());
-            let _ = fs::remove_file(&self.tmp);
-        }
+        // The NamedTempFile, if still here, removes itself.
+        drop(self.writer.take());
+        live().remove(&self.tmp);
     }
 }
 
-/// Writes `bytes` to `dest` atomically.
-pub fn write_bytes(dest: &Path, bytes: &[u8], overwrite: bool) -> Result<(), StoreError> {
+/// Writes `bytes` to `dest` atomically; returns their SHA-256 (hex).
+pub fn write_bytes(dest: &Path, bytes: &[u8], overwrite: bool) -> Result<String, StoreError> {
     let mut f = AtomicFile::create(dest, overwrite)?;
-    let tmp = f.tmp.clone();
-    f.writer()
+    let d = f.dest.clone();
+    f.writer()?
         .write_all(bytes)
-        .map_err(|e| StoreError::io(&tmp, e))?;
+        .map_err(|e| StoreError::write(&d, e))?;
     f.commit()
 }
 
-/// Removes leftover temporary files of interrupted runs in `dir`.
-pub fn clean_temporaries(dir: &Path) -> std::io::Result<usize> {
-    let mut n = 0;
-    if let Ok(entries) = fs::read_dir(dir) {
-        for e in entries.flatten() {
-            if e.file_name().to_string_lossy().starts_with(TEMP_PREFIX) {
-                fs::remove_file(e.path())?;
-                n += 1;
-            }
+/// Removes the temporaries left in `dir` by landshark processes that died
+/// (their lock is free); leaves those still being written. Returns the
+/// paths removed.
+pub fn clean_stale_temporaries(dir: &Path) -> Result<Vec<PathBuf>, StoreError> {
+    let mut removed = Vec::new();
+    let entries = match fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(removed),
+        Err(e) => return Err(StoreError::io(dir, e)),
+    };
+    for e in entries.flatten() {
+        if !e.file_name().to_string_lossy().starts_with(TEMP_PREFIX)
+            || !e.file_type().is_ok_and(|t| t.is_file())
+        {
+            continue;
+        }
+        let path = e.path();
+        let Ok(f) = File::open(&path) else { continue };
+        if f.try_lock().is_ok() {
+            fs::remove_file(&path).map_err(|e| StoreError::io(&path, e))?;
+            removed.push(path);
         }
     }
-    Ok(n)
+    Ok(removed)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
     #[test]
-    fn appears_only_on_commit() {
+    fn appears_only_on_commit_with_its_digest() {
         let dir = tempfile::tempdir().unwrap();
         let dest = dir.path().join("a.txt");
         let mut f = AtomicFile::create(&dest, false).unwrap();
-        f.writer().write_all(b"hello").unwrap();
+        f.writer().unwrap().write_all(b"hello").unwrap();
         assert!(!dest.exists());
-        f.commit().unwrap();
+        let d = f.commit().unwrap();
         assert_eq!(fs::read(&dest).unwrap(), b"hello");
-        assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 1);
+        assert_eq!(names(dir.path()), ["a.txt"]);
+        assert_eq!(d, sha256_file(&dest).unwrap());
+        assert_eq!(d, sha256_hex(b"hello"));
+        assert_eq!(
+            d,
+            "2cf24dba5fb0a30e26e83b2ac5b9e29e1b161e5c1fa7425e73043362938b9824"
+        );
     }
 
     #[test]
@@ -151,9 +360,9 @@ mod tests {
         let dest = dir.path().join("a.txt");
         {
             let mut f = AtomicFile::create(&dest, false).unwrap();
-            f.writer().write_all(b"partial").unwrap();
+            f.writer().unwrap().write_all(b"partial").unwrap();
         }
-        assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 0);
+        assert!(names(dir.path()).is_empty());
     }
 
     #[test]
@@ -162,9 +371,70 @@ mod tests {
         let dest = dir.path().join("a.txt");
         fs::write(&dest, b"keep").unwrap();
         let e = AtomicFile::create(&dest, false).err().unwrap();
-        assert!(e.to_string().contains("--force"), "{e}");
+        assert!(matches!(e, StoreError::Exists { .. }), "{e}");
+        assert!(!e.to_string().contains("--force"), "no CLI words: {e}");
         assert_eq!(fs::read(&dest).unwrap(), b"keep");
         write_bytes(&dest, b"new", true).unwrap();
         assert_eq!(fs::read(&dest).unwrap(), b"new");
+    }
+
+    #[test]
+    fn a_destination_that_appears_meanwhile_is_not_clobbered() {
+        let dir = tempfile::tempdir().unwrap();
+        let dest = dir.path().join("a.txt");
+        let mut f = AtomicFile::create(&dest, false).unwrap();
+        f.writer().unwrap().write_all(b"mine").unwrap();
+        fs::write(&dest, b"theirs").unwrap();
+        assert!(matches!(f.commit(), Err(StoreError::Exists { .. })));
+        assert_eq!(fs::read(&dest).unwrap(), b"theirs");
+        assert_eq!(names(dir.path()), ["a.txt"]);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn special_files_are_never_replaced() {
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("target.txt");
+        fs::write(&target, b"keep").unwrap();
+        let link = dir.path().join("link.txt");
+        std::os::unix::fs::symlink(&target, &link).unwrap();
+        let e = write_bytes(&link, b"x", true).unwrap_err();
+        assert!(e.to_string().contains("symbolic link"), "{e}");
+        let e = write_bytes(Path::new("/dev/null"), b"x", true).unwrap_err();
+        assert!(e.to_string().contains("character device"), "{e}");
+        let e = write_bytes(dir.path(), b"x", true).unwrap_err();
+        assert!(e.to_string().contains("directory"), "{e}");
+        assert_eq!(fs::read(&target).unwrap(), b"keep");
+        assert!(fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink());
+    }
+
+    #[test]
+    fn stale_temporaries_are_cleaned_and_live_ones_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        // A temporary of a dead writer: nobody holds its lock.
+        let stale = dir.path().join(format!("{TEMP_PREFIX}x.parquet-abc"));
+        fs::write(&stale, b"half").unwrap();
+        let mut live_file = AtomicFile::create(&dir.path().join("y.txt"), false).unwrap();
+        live_file.writer().unwrap().write_all(b"writing").unwrap();
+        let removed = clean_stale_temporaries(dir.path()).unwrap();
+        assert_eq!(removed, vec![stale.clone()]);
+        assert!(!stale.exists());
+        assert_eq!(names(dir.path()).len(), 1, "the live temporary stays");
+        live_file.commit().unwrap();
+        assert_eq!(names(dir.path()), ["y.txt"]);
+    }
+
+    #[test]
+    fn live_temporaries_can_be_removed_by_a_signal_handler() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut f = AtomicFile::create(&dir.path().join("z.txt"), false).unwrap();
+        f.writer().unwrap().write_all(b"partial").unwrap();
+        assert_eq!(names(dir.path()).len(), 1);
+        let here = dir.path().to_path_buf();
+        assert_eq!(remove_live_temporaries_where(|p| p.starts_with(&here)), 1);
+        assert!(names(dir.path()).is_empty());
     }
 }

@@ -3,8 +3,12 @@
 //! Where landshark's results go on disk:
 //!
 //! * [`atomic`]: every file is written to a temporary name beside its
-//!   destination and renamed into place when complete, so an interrupted
-//!   run never leaves a half-written result;
+//!   destination and renamed into place when complete (then the directory
+//!   is synced), so an interrupted run never leaves a half-written result;
+//!   temporaries of dead runs are recognised and removed;
+//! * [`manifest`]: SHA-256 digests of finished files (`sha256sum` format),
+//!   the completion marker against which every later read is verified;
+//! * [`lock`]: advisory locks that keep two runs out of one directory;
 //! * [`table`]: typed columnar tables to and from Parquet, one row group per
 //!   write, with key-value metadata in the footer (nothing time-dependent,
 //!   so the same input gives the same bytes);
@@ -13,6 +17,8 @@
 
 pub mod atomic;
 mod error;
+pub mod lock;
+pub mod manifest;
 pub mod table;
 pub mod trajectory;
 
@@ -20,6 +26,6 @@ pub use atomic::AtomicFile;
 pub use error::StoreError;
 pub use table::{
     concat, for_each_row_group, read_footer, read_metadata, read_table, Column, ColumnKind, Field,
-    Table, TableWriter, Values,
+    Table, TableWriter, Values, Written,
 };
 pub use trajectory::{read_trajectory, Format, TrajectoryWriter};

@@ -7,7 +7,6 @@
 
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::BufWriter;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -15,13 +14,15 @@ use arrow_array::{
     Array, ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray,
 };
 use arrow_schema::{DataType, Field as ArrowField, Schema, SchemaRef};
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-use parquet::arrow::ArrowWriter;
+use parquet::arrow::arrow_reader::{
+    ArrowReaderMetadata, ArrowReaderOptions, ParquetRecordBatchReaderBuilder,
+};
+use parquet::arrow::{ArrowWriter, ProjectionMask};
 use parquet::basic::Compression;
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 
-use crate::atomic::AtomicFile;
+use crate::atomic::{AtomicFile, AtomicWriter};
 use crate::StoreError;
 
 /// Logical type of a column.
@@ -222,7 +223,7 @@ impl Table {
 pub struct TableWriter {
     fields: Vec<Field>,
     schema: SchemaRef,
-    writer: ArrowWriter<BufWriter<File>>,
+    writer: ArrowWriter<AtomicWriter>,
     file: AtomicFile,
     rows: usize,
 }
@@ -250,8 +251,8 @@ impl TableWriter {
             .set_key_value_metadata(Some(kv))
             .set_max_row_group_row_count(None)
             .build();
-        let writer = ArrowWriter::try_new(file.take_writer(), schema.clone(), Some(props))
-            .map_err(|e| StoreError::parquet(path, e))?;
+        let writer = ArrowWriter::try_new(file.take_writer()?, schema.clone(), Some(props))
+            .map_err(|e| StoreError::write(path, e))?;
         Ok(Self {
             fields: fields.to_vec(),
             schema,
@@ -288,23 +289,22 @@ impl TableWriter {
         self.rows += batch.num_rows();
         self.writer
             .write(&batch)
-            .map_err(|e| StoreError::parquet(&path, e))?;
-        self.writer
-            .flush()
-            .map_err(|e| StoreError::parquet(&path, e))
+            .map_err(|e| StoreError::write(&path, e))?;
+        self.writer.flush().map_err(|e| StoreError::write(&path, e))
     }
 
     pub fn rows(&self) -> usize {
         self.rows
     }
 
-    /// Writes the footer and moves the file into place.
-    pub fn finish(self) -> Result<(), StoreError> {
+    /// Writes the footer and moves the file into place; returns the
+    /// SHA-256 (hex) of the file.
+    pub fn finish(self) -> Result<String, StoreError> {
         let path = self.file.dest().to_path_buf();
         let inner = self
             .writer
             .into_inner()
-            .map_err(|e| StoreError::parquet(&path, e))?;
+            .map_err(|e| StoreError::write(&path, e))?;
         self.file.commit_writer(inner)
     }
 }
@@ -340,20 +340,72 @@ pub fn read_table(path: &Path, expected: &[Field]) -> Result<Table, StoreError> 
     }
 }
 
+/// An opened Parquet file: the footer is read once and shared by every
+/// row-group reader made from it.
+struct Opened {
+    file: File,
+    meta: ArrowReaderMetadata,
+}
+
+impl Opened {
+    fn new(path: &Path) -> Result<Self, StoreError> {
+        let file = File::open(path).map_err(|e| StoreError::io(path, e))?;
+        let meta = ArrowReaderMetadata::load(&file, ArrowReaderOptions::new())
+            .map_err(|e| StoreError::parquet(path, e))?;
+        Ok(Self { file, meta })
+    }
+
+    fn key_values(&self) -> BTreeMap<String, String> {
+        key_values(self.meta.metadata().file_metadata())
+    }
+
+    fn row_groups(&self) -> usize {
+        self.meta.metadata().num_row_groups()
+    }
+
+    /// The batches of row group `rg` (one batch: the size of the group),
+    /// decoding only the root columns `columns` (all when `None`).
+    fn row_group(
+        &self,
+        path: &Path,
+        rg: usize,
+        columns: Option<&[usize]>,
+    ) -> Result<parquet::arrow::arrow_reader::ParquetRecordBatchReader, StoreError> {
+        let rows = self.meta.metadata().row_group(rg).num_rows().max(1) as usize;
+        let file = self.file.try_clone().map_err(|e| StoreError::io(path, e))?;
+        let mut b = ParquetRecordBatchReaderBuilder::new_with_metadata(file, self.meta.clone())
+            .with_row_groups(vec![rg])
+            .with_batch_size(rows);
+        if let Some(c) = columns {
+            let mask = ProjectionMask::roots(self.meta.parquet_schema(), c.iter().copied());
+            b = b.with_projection(mask);
+        }
+        b.build().map_err(|e| StoreError::parquet(path, e))
+    }
+}
+
+fn key_values(fm: &parquet::file::metadata::FileMetaData) -> BTreeMap<String, String> {
+    fm.key_value_metadata()
+        .map(|kvs| {
+            kvs.iter()
+                .map(|kv| (kv.key.clone(), kv.value.clone().unwrap_or_default()))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
 /// Streams a table one row group at a time (each handed over as a small
 /// [`Table`] with the file's metadata), so that memory stays bounded by a
-/// row group whatever the size of the file.
+/// row group whatever the size of the file. Only the `expected` columns are
+/// decoded.
 pub fn for_each_row_group(
     path: &Path,
     expected: &[Field],
     mut f: impl FnMut(Table) -> Result<(), StoreError>,
 ) -> Result<(), StoreError> {
-    let (metadata, _) = read_footer(path)?;
-    let file = File::open(path).map_err(|e| StoreError::io(path, e))?;
-    let builder =
-        ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| StoreError::parquet(path, e))?;
-    let schema = builder.schema().clone();
-    let meta = builder.metadata().clone();
+    let opened = Opened::new(path)?;
+    let metadata = opened.key_values();
+    let schema = opened.meta.schema().clone();
     let mut index = Vec::new();
     for field in expected {
         let i = schema.index_of(field.name).map_err(|_| {
@@ -367,15 +419,17 @@ pub fn for_each_row_group(
         })?;
         index.push(i);
     }
-    for rg in 0..meta.num_row_groups() {
-        let rows = meta.row_group(rg).num_rows().max(1) as usize;
-        let file = File::open(path).map_err(|e| StoreError::io(path, e))?;
-        let reader = ParquetRecordBatchReaderBuilder::try_new(file)
-            .map_err(|e| StoreError::parquet(path, e))?
-            .with_row_groups(vec![rg])
-            .with_batch_size(rows)
-            .build()
-            .map_err(|e| StoreError::parquet(path, e))?;
+    // The projection keeps the file's column order; map each wanted column
+    // to its place among the decoded ones.
+    let mut sorted = index.clone();
+    sorted.sort_unstable();
+    sorted.dedup();
+    let position: Vec<usize> = index
+        .iter()
+        .map(|i| sorted.binary_search(i).unwrap_or(0))
+        .collect();
+    for rg in 0..opened.row_groups() {
+        let reader = opened.row_group(path, rg, Some(&sorted))?;
         let mut columns: Vec<Column> = expected
             .iter()
             .map(|field| Column {
@@ -385,7 +439,7 @@ pub fn for_each_row_group(
             .collect();
         for batch in reader {
             let batch = batch.map_err(|e| StoreError::parquet(path, e))?;
-            for (c, &i) in columns.iter_mut().zip(&index) {
+            for (c, &i) in columns.iter_mut().zip(&position) {
                 c.values
                     .append_array(batch.column(i).as_ref())
                     .ok_or_else(|| {
@@ -418,35 +472,24 @@ pub fn concat(
     metadata: &[(String, String)],
     overwrite: bool,
     group: usize,
-) -> Result<usize, StoreError> {
+    after_group: &mut dyn FnMut(),
+) -> Result<Written, StoreError> {
     let group = group.max(1);
     let mut pending = 0usize;
     let mut writer = TableWriter::create(output, fields, metadata, overwrite)?;
     for input in inputs {
-        let file = File::open(input).map_err(|e| StoreError::io(input, e))?;
-        let builder = ParquetRecordBatchReaderBuilder::try_new(file)
-            .map_err(|e| StoreError::parquet(input, e))?;
-        if builder.schema().fields().len() != writer.schema.fields().len()
-            || fields
-                .iter()
-                .any(|f| builder.schema().index_of(f.name).is_err())
+        let opened = Opened::new(input)?;
+        let schema = opened.meta.schema();
+        if schema.fields().len() != writer.schema.fields().len()
+            || fields.iter().any(|f| schema.index_of(f.name).is_err())
         {
             return Err(StoreError::schema(
                 input,
                 "its columns differ from the other inputs",
             ));
         }
-        let meta = builder.metadata().clone();
-        for rg in 0..meta.num_row_groups() {
-            let rows = meta.row_group(rg).num_rows().max(1) as usize;
-            let file = File::open(input).map_err(|e| StoreError::io(input, e))?;
-            let reader = ParquetRecordBatchReaderBuilder::try_new(file)
-                .map_err(|e| StoreError::parquet(input, e))?
-                .with_row_groups(vec![rg])
-                .with_batch_size(rows)
-                .build()
-                .map_err(|e| StoreError::parquet(input, e))?;
-            for batch in reader {
+        for rg in 0..opened.row_groups() {
+            for batch in opened.row_group(input, rg, None)? {
                 let batch = batch.map_err(|e| StoreError::parquet(input, e))?;
                 let batch = RecordBatch::try_new(writer.schema.clone(), batch.columns().to_vec())
                     .map_err(|e| StoreError::schema(input, e.to_string()))?;
@@ -454,15 +497,16 @@ pub fn concat(
                 writer
                     .writer
                     .write(&batch)
-                    .map_err(|e| StoreError::parquet(output, e))?;
+                    .map_err(|e| StoreError::write(output, e))?;
             }
             pending += 1;
             if pending == group {
                 writer
                     .writer
                     .flush()
-                    .map_err(|e| StoreError::parquet(output, e))?;
+                    .map_err(|e| StoreError::write(output, e))?;
                 pending = 0;
+                after_group();
             }
         }
     }
@@ -470,29 +514,26 @@ pub fn concat(
         writer
             .writer
             .flush()
-            .map_err(|e| StoreError::parquet(output, e))?;
+            .map_err(|e| StoreError::write(output, e))?;
+        after_group();
     }
     let rows = writer.rows;
-    writer.finish()?;
-    Ok(rows)
+    let sha256 = writer.finish()?;
+    Ok(Written { rows, sha256 })
+}
+
+/// A file written: its rows and SHA-256 (hex).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Written {
+    pub rows: usize,
+    pub sha256: String,
 }
 
 /// Reads only the footer: key-value metadata and the number of rows.
 pub fn read_footer(path: &Path) -> Result<(BTreeMap<String, String>, usize), StoreError> {
-    use parquet::file::reader::FileReader;
-    let file = File::open(path).map_err(|e| StoreError::io(path, e))?;
-    let reader = parquet::file::serialized_reader::SerializedFileReader::new(file)
-        .map_err(|e| StoreError::parquet(path, e))?;
-    let fm = reader.metadata().file_metadata();
-    let kv = fm
-        .key_value_metadata()
-        .map(|kvs| {
-            kvs.iter()
-                .map(|kv| (kv.key.clone(), kv.value.clone().unwrap_or_default()))
-                .collect()
-        })
-        .unwrap_or_default();
-    Ok((kv, fm.num_rows().max(0) as usize))
+    let opened = Opened::new(path)?;
+    let fm = opened.meta.metadata().file_metadata();
+    Ok((key_values(fm), fm.num_rows().max(0) as usize))
 }
 
 /// Reads only the footer metadata.
@@ -574,12 +615,28 @@ mod tests {
         let md = vec![("k".to_string(), "v".to_string())];
         let joined = dir.path().join("j.parquet");
         assert_eq!(
-            concat(&[a.clone(), b.clone()], &joined, &FIELDS, &md, false, 1).unwrap(),
+            concat(
+                &[a.clone(), b.clone()],
+                &joined,
+                &FIELDS,
+                &md,
+                false,
+                1,
+                &mut || ()
+            )
+            .unwrap()
+            .rows,
             10
         );
         // Grouped: the two inputs' row groups become one.
         let grouped = dir.path().join("g.parquet");
-        concat(&[a, b], &grouped, &FIELDS, &md, false, 2).unwrap();
+        let mut groups = 0;
+        let w = concat(&[a, b], &grouped, &FIELDS, &md, false, 2, &mut || {
+            groups += 1
+        })
+        .unwrap();
+        assert_eq!(groups, 1);
+        assert_eq!(w.sha256, crate::atomic::sha256_file(&grouped).unwrap());
         let t = read_table(&grouped, &FIELDS).unwrap();
         assert_eq!((t.rows(), t.row_groups), (10, 1));
         let direct = dir.path().join("d.parquet");
@@ -591,6 +648,28 @@ mod tests {
             std::fs::read(joined).unwrap(),
             std::fs::read(direct).unwrap()
         );
+    }
+
+    #[test]
+    fn a_projection_decodes_the_columns_asked_for_in_their_order() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("t.parquet");
+        let mut w = TableWriter::create(&p, &FIELDS, &[], false).unwrap();
+        w.write(&cols(3)).unwrap();
+        w.write(&cols(4)).unwrap();
+        w.finish().unwrap();
+        let wanted = [FIELDS[3], FIELDS[0]];
+        let mut groups = Vec::new();
+        for_each_row_group(&p, &wanted, |t| {
+            groups.push(t);
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(groups.len(), 2);
+        assert_eq!(groups[1].columns.len(), 2);
+        assert_eq!(groups[1].column("d"), Some(&Values::I64(vec![0, 1, 2, 3])));
+        assert_eq!(groups[1].f64s("a").unwrap(), &[0.0, 0.5, 1.0, 1.5]);
+        assert_eq!(groups[0].columns[0].name, "d");
     }
 
     #[test]

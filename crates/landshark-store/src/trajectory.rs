@@ -76,7 +76,7 @@ impl TrajectoryWriter {
             Format::Csv => {
                 let mut file = AtomicFile::create(path, overwrite)?;
                 let header = SAMPLE_COLUMNS.join(",");
-                writeln!(file.writer(), "{header}").map_err(|e| StoreError::io(path, e))?;
+                writeln!(file.writer()?, "{header}").map_err(|e| StoreError::write(path, e))?;
                 Sink::Csv { file }
             }
         };
@@ -101,7 +101,7 @@ impl TrajectoryWriter {
                     .collect::<Vec<_>>()
                     .join(",");
                 let dest = file.dest().to_path_buf();
-                writeln!(file.writer(), "{line}").map_err(|e| StoreError::io(&dest, e))
+                writeln!(file.writer()?, "{line}").map_err(|e| StoreError::write(&dest, e))
             }
         }
     }
@@ -119,10 +119,13 @@ impl TrajectoryWriter {
                 if !buffer.is_empty() || writer.rows() == 0 {
                     flush(&mut writer, &mut buffer)?;
                 }
-                (*writer).finish()
+                (*writer).finish()?;
             }
-            Sink::Csv { file } => file.commit(),
+            Sink::Csv { file } => {
+                file.commit()?;
+            }
         }
+        Ok(())
     }
 }
 

@@ -1,0 +1,186 @@
+//! Manifests: the SHA-256 digests of a set of files, written atomically
+//! after the files themselves, in the format of `sha256sum` (one line
+//! `HEX  NAME` per file, names relative to the manifest's directory), so
+//! that `sha256sum -c` checks them too.
+//!
+//! A manifest is both a completion marker and the record against which
+//! every later read is verified: the files it lists are trusted only when
+//! the manifest exists and every digest matches.
+
+use std::fs;
+use std::io;
+use std::path::{Path, PathBuf};
+
+use crate::atomic::{sha256_file, write_bytes};
+use crate::StoreError;
+
+/// Largest manifest read (a manifest lists a handful of files).
+const MAX_MANIFEST_BYTES: u64 = 1 << 20;
+
+/// One line of a manifest.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Entry {
+    pub name: String,
+    pub sha256: String,
+}
+
+/// Writes the manifest `path` listing `entries` (atomically, replacing).
+pub fn write_manifest(path: &Path, entries: &[Entry]) -> Result<(), StoreError> {
+    let mut text = String::new();
+    for e in entries {
+        text.push_str(&format!("{}  {}\n", e.sha256, e.name));
+    }
+    write_bytes(path, text.as_bytes(), true)?;
+    Ok(())
+}
+
+/// Reads a manifest: `Ok(None)` when there is none.
+pub fn read_manifest(path: &Path) -> Result<Option<Vec<Entry>>, StoreError> {
+    let meta = match fs::metadata(path) {
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(StoreError::io(path, e)),
+        Ok(m) => m,
+    };
+    let bad = |why: String| StoreError::Corrupt {
+        path: path.to_path_buf(),
+        reason: why,
+    };
+    if meta.len() > MAX_MANIFEST_BYTES {
+        return Err(bad(format!(
+            "{} bytes, more than any manifest ({MAX_MANIFEST_BYTES})",
+            meta.len()
+        )));
+    }
+    let text = fs::read_to_string(path).map_err(|_| bad("not UTF-8 text".into()))?;
+    let mut entries = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let (sha, name) = line
+            .split_once("  ")
+            .filter(|(s, n)| {
+                s.len() == 64 && s.bytes().all(|b| b.is_ascii_hexdigit()) && !n.is_empty()
+            })
+            .ok_or_else(|| bad(format!("line {} is not `SHA256  NAME`", i + 1)))?;
+        if name.contains('/') || name.contains('\\') || name == ".." {
+            return Err(bad(format!(
+                "line {} names a file outside its directory",
+                i + 1
+            )));
+        }
+        entries.push(Entry {
+            name: name.to_string(),
+            sha256: sha.to_ascii_lowercase(),
+        });
+    }
+    Ok(Some(entries))
+}
+
+/// What a manifest says about its files.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Verified {
+    /// No manifest: the set was never completed.
+    Absent,
+    /// Every listed file is there with the recorded digest.
+    Intact(Vec<Entry>),
+    /// A listed file is missing or differs from its digest (or the manifest
+    /// itself is damaged): `path` is the first such file.
+    Corrupt { path: PathBuf, reason: String },
+}
+
+/// Checks a manifest against the files it lists, which must be exactly
+/// `expected` (in any order) when given.
+pub fn verify_manifest(path: &Path, expected: Option<&[&str]>) -> Result<Verified, StoreError> {
+    let entries = match read_manifest(path) {
+        Ok(None) => return Ok(Verified::Absent),
+        Ok(Some(e)) => e,
+        Err(StoreError::Corrupt { path, reason }) => return Ok(Verified::Corrupt { path, reason }),
+        Err(e) => return Err(e),
+    };
+    if let Some(names) = expected {
+        let mut got: Vec<&str> = entries.iter().map(|e| e.name.as_str()).collect();
+        let mut want = names.to_vec();
+        got.sort_unstable();
+        want.sort_unstable();
+        if got != want {
+            return Ok(Verified::Corrupt {
+                path: path.to_path_buf(),
+                reason: format!("lists {got:?}, not {want:?}"),
+            });
+        }
+    }
+    let dir = path.parent().unwrap_or(Path::new("."));
+    for e in &entries {
+        let file = dir.join(&e.name);
+        let actual = match sha256_file(&file) {
+            Ok(d) => d,
+            Err(StoreError::Io { source, .. }) if source.kind() == io::ErrorKind::NotFound => {
+                return Ok(Verified::Corrupt {
+                    path: file,
+                    reason: format!("missing, though {} lists it", path.display()),
+                })
+            }
+            Err(e) => return Err(e),
+        };
+        if actual != e.sha256 {
+            return Ok(Verified::Corrupt {
+                path: file,
+                reason: format!(
+                    "its SHA-256 is {actual}, not {} as recorded in {} when it was written",
+                    e.sha256,
+                    path.display()
+                ),
+            });
+        }
+    }
+    Ok(Verified::Intact(entries))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn verifies_and_catches_one_flipped_bit_by_name() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.bin");
+        let b = dir.path().join("b.bin");
+        let entries = vec![
+            Entry {
+                name: "a.bin".into(),
+                sha256: write_bytes(&a, &[7u8; 1000], false).unwrap(),
+            },
+            Entry {
+                name: "b.bin".into(),
+                sha256: write_bytes(&b, b"bee", false).unwrap(),
+            },
+        ];
+        let m = dir.path().join("set.sha256");
+        assert_eq!(verify_manifest(&m, None).unwrap(), Verified::Absent);
+        write_manifest(&m, &entries).unwrap();
+        let text = fs::read_to_string(&m).unwrap();
+        assert!(text.starts_with(&format!("{}  a.bin\n", entries[0].sha256)));
+        assert_eq!(
+            verify_manifest(&m, Some(&["b.bin", "a.bin"])).unwrap(),
+            Verified::Intact(entries.clone())
+        );
+        assert!(matches!(
+            verify_manifest(&m, Some(&["a.bin"])).unwrap(),
+            Verified::Corrupt { path, .. } if path == m
+        ));
+        let mut bytes = fs::read(&a).unwrap();
+        bytes[500] ^= 0x10;
+        fs::write(&a, bytes).unwrap();
+        match verify_manifest(&m, None).unwrap() {
+            Verified::Corrupt { path, reason } => {
+                assert_eq!(path, a);
+                assert!(reason.contains("SHA-256"), "{reason}");
+            }
+            v => panic!("{v:?}"),
+        }
+        fs::remove_file(&b).unwrap();
+        fs::write(&m, "not a manifest\n").unwrap();
+        assert!(matches!(
+            verify_manifest(&m, None).unwrap(),
+            Verified::Corrupt { path, .. } if path == m
+        ));
+    }
+}
