@@ -1,10 +1,30 @@
-//! Turning errors into one readable paragraph and an exit status.
+//! Turning errors into one readable paragraph, the advice that gets past
+//! them, and an exit status.
 //!
-//! Status 2 means the input was at fault (spec, arguments, an existing
-//! output file): fix it and run again. Status 1 means the computation or
-//! the file system failed.
+//! The library crates return typed errors that say what is in the way; the
+//! options that get past it (`--force`, `--resume`, `--out`) are named here.
 
 use std::process::ExitCode;
+
+use landshark_store::StoreError;
+use landshark_sweep::SweepError;
+
+/// Exit statuses of `landshark` (also in `landshark --help` and the README).
+pub mod status {
+    /// The input is at fault: spec, arguments, or an output in the way.
+    pub const INPUT: u8 = 2;
+    /// The computation or the file system failed (a full disk, an I/O
+    /// error), or every cell of a sweep failed.
+    pub const FAILED: u8 = 1;
+    /// A saved file (results, shard or chunk marker) failed verification.
+    pub const CORRUPT: u8 = 3;
+    /// Another landshark run holds the output directory.
+    pub const LOCKED: u8 = 4;
+    /// Interrupted by SIGINT, SIGTERM or SIGHUP (its temporaries removed).
+    pub const INTERRUPTED: u8 = 130;
+    /// Stopped by the test-only hook `LANDSHARK_TEST_STOP_AT`.
+    pub const TEST_STOP: u8 = 86;
+}
 
 /// An error the user can fix by changing the input.
 #[derive(Debug)]
@@ -22,15 +42,64 @@ pub fn input(msg: impl Into<String>) -> anyhow::Error {
     anyhow::Error::new(InputError(msg.into()))
 }
 
-fn is_input_error(e: &anyhow::Error) -> bool {
-    e.chain().any(|c| {
-        c.is::<InputError>()
-            || c.is::<landshark_spec::SpecError>()
-            || matches!(
-                c.downcast_ref::<landshark_store::StoreError>(),
-                Some(landshark_store::StoreError::Exists { .. })
-            )
-    })
+/// Every cell of a sweep failed: the files are written, but hold no result.
+#[derive(Debug)]
+pub struct AllFailed(pub String);
+
+impl std::fmt::Display for AllFailed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for AllFailed {}
+
+/// The status and the advice for one error of the chain.
+fn classify(c: &(dyn std::error::Error + 'static)) -> Option<(u8, &'static str)> {
+    use status::*;
+    if c.is::<InputError>() || c.is::<landshark_spec::SpecError>() {
+        return Some((INPUT, ""));
+    }
+    if c.is::<AllFailed>() {
+        return Some((FAILED, ""));
+    }
+    if let Some(e) = c.downcast_ref::<SweepError>() {
+        return Some(match e {
+            SweepError::Spec(_) | SweepError::Merge(_) => (INPUT, ""),
+            SweepError::OtherSpec { .. } => (
+                INPUT,
+                "; use another --out DIR, or pass --force to replace them",
+            ),
+            SweepError::SavedChunks { .. } => (
+                INPUT,
+                "; pass --resume to finish that run, or --force to start over",
+            ),
+            SweepError::Unfinished { .. } => (
+                INPUT,
+                "; pass --resume to finish it from its saved chunks, or --force to start over",
+            ),
+            SweepError::Corrupt { .. } => (
+                CORRUPT,
+                "; nothing was written from it. Compute it again: run that shard again (for a shard), or pass --force",
+            ),
+            SweepError::Locked { .. } => (
+                LOCKED,
+                "; wait until it finishes, or use another --out DIR",
+            ),
+            SweepError::Store(s) => return classify(s),
+            SweepError::Io { .. } => (FAILED, ""),
+        });
+    }
+    if let Some(e) = c.downcast_ref::<StoreError>() {
+        return Some(match e {
+            StoreError::Exists { .. } => (INPUT, "; pass --force to overwrite it"),
+            StoreError::NotRegular { .. } | StoreError::NoDirectory { .. } => (INPUT, ""),
+            StoreError::Corrupt { .. } => (CORRUPT, ""),
+            StoreError::Locked { .. } => (LOCKED, "; wait until it finishes"),
+            _ => (FAILED, ""),
+        });
+    }
+    None
 }
 
 pub fn report(e: &anyhow::Error) -> ExitCode {
@@ -41,10 +110,31 @@ pub fn report(e: &anyhow::Error) -> ExitCode {
             msg.push_str(&format!(": {c}"));
         }
     }
-    eprintln!("{msg}");
-    if is_input_error(e) {
-        ExitCode::from(2)
-    } else {
-        ExitCode::from(1)
+    let (code, advice) = e.chain().find_map(classify).unwrap_or((status::FAILED, ""));
+    eprintln!("{msg}{advice}");
+    ExitCode::from(code)
+}
+
+/// Removes this process's temporaries and exits on SIGINT, SIGTERM or
+/// SIGHUP; `note` is printed first.
+pub fn on_interrupt(note: String) {
+    let _ = ctrlc::set_handler(move || {
+        landshark_store::atomic::remove_live_temporaries();
+        if !note.is_empty() {
+            eprintln!("\n{note}");
+        }
+        std::process::exit(i32::from(status::INTERRUPTED));
+    });
+}
+
+/// The environment variable of the test-only stop hook.
+pub const TEST_STOP_VAR: &str = "LANDSHARK_TEST_STOP_AT";
+
+/// Test-only: exits at once, as a kill -9 would (no cleanup), when
+/// `LANDSHARK_TEST_STOP_AT` names `stage`. Lets tests interrupt a run at a
+/// chosen instant of its final assembly, deterministically.
+pub fn test_stop(stage: &str) {
+    if std::env::var_os(TEST_STOP_VAR).is_some_and(|v| v == stage) {
+        std::process::exit(i32::from(status::TEST_STOP));
     }
 }

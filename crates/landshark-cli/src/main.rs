@@ -32,8 +32,15 @@ mod exit;
   landshark reproduce                                    # Table 1, Figs. 3-4 -> results/paper/
   landshark stop SPEC.toml --json                        # halt the joint where rho returns to zero
 
-Exit status: 0 on success, 2 when the input is at fault (spec, arguments, an
-existing output), 1 when the computation or the file system failed."
+Exit status:
+  0    success
+  1    the computation or the file system failed (a full disk, an I/O error),
+       or every cell of a sweep failed
+  2    the input is at fault: spec, arguments, or an output in the way
+       (an existing file, another spec's outputs, an unfinished run)
+  3    a saved file (results, shard, chunk) failed verification; it is named
+  4    another landshark run holds the output directory
+  130  interrupted (SIGINT, SIGTERM, SIGHUP); its temporary files are removed"
 )]
 struct Cli {
     #[command(subcommand)]

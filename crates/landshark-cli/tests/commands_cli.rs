@@ -1,9 +1,8 @@
-//! `stop`, `reproduce`, `sweep` and `merge` as a user runs them, including a
-//! real kill -9 in the middle of a sweep.
+//! `stop`, `reproduce`, `sweep` and `merge` as a user runs them (the
+//! interruptions, corruptions and refusals are in integrity_cli.rs).
 
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{Command, Output};
 
 fn landshark(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_landshark"))
@@ -131,93 +130,6 @@ amplitude = [0.3, 1.2]
 omega = [2.0]
 cycles = 2
 "#;
-
-fn chunk_files(dir: &Path) -> usize {
-    std::fs::read_dir(dir.join("chunks"))
-        .map(|d| {
-            d.flatten()
-                .filter(|e| e.file_name().to_string_lossy().starts_with("map-"))
-                .count()
-        })
-        .unwrap_or(0)
-}
-
-#[test]
-fn a_killed_sweep_resumes_to_the_same_files() {
-    let tmp = tempfile::tempdir().unwrap();
-    let spec = write(tmp.path(), "sweep.toml", SWEEP);
-    let (whole, cut) = (tmp.path().join("whole"), tmp.path().join("cut"));
-    let o = landshark(&["sweep", &spec, "--out", whole.to_str().unwrap(), "--quiet"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let mut child = Command::new(env!("CARGO_BIN_EXE_landshark"))
-        .args([
-            "sweep",
-            &spec,
-            "--out",
-            cut.to_str().unwrap(),
-            "--threads",
-            "1",
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let started = Instant::now();
-    while chunk_files(&cut) < 2 && started.elapsed() < Duration::from_secs(60) {
-        if child.try_wait().unwrap().is_some() {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    let killed = child.try_wait().unwrap().is_none();
-    let _ = child.kill(); // SIGKILL: no handler runs
-    let _ = child.wait();
-    let saved = chunk_files(&cut);
-    // No result file, and no half-written Parquet under a final name.
-    assert!(!cut.join("cells.parquet").exists() || chunk_files(&cut) == 0);
-    for e in std::fs::read_dir(cut.join("chunks"))
-        .into_iter()
-        .flatten()
-        .flatten()
-    {
-        let name = e.file_name().to_string_lossy().into_owned();
-        if name.ends_with(".parquet") && !name.starts_with(".landshark-tmp") {
-            landshark_store::read_metadata(&e.path())
-                .expect("every saved chunk is a complete file");
-        }
-    }
-    let o = landshark(&[
-        "sweep",
-        &spec,
-        "--out",
-        cut.to_str().unwrap(),
-        "--resume",
-        "--quiet",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    if killed {
-        let text = String::from_utf8_lossy(&o.stdout);
-        assert!(
-            text.contains(&format!("{saved} reused")),
-            "resume recomputed saved chunks: {text}"
-        );
-        assert!(saved >= 2);
-    }
-    for f in ["cells.parquet", "map.parquet"] {
-        assert_eq!(
-            std::fs::read(whole.join(f)).unwrap(),
-            std::fs::read(cut.join(f)).unwrap(),
-            "{f}"
-        );
-    }
-    assert!(cut.join("map.png").exists() && cut.join("map.svg").exists());
-    let leftovers: Vec<_> = std::fs::read_dir(&cut)
-        .unwrap()
-        .flatten()
-        .map(|e| e.file_name())
-        .collect();
-    assert!(!cut.join("chunks").exists(), "{leftovers:?}");
-}
 
 #[test]
 fn sharded_sweep_merges_and_bad_shards_are_refused() {

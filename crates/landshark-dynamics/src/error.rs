@@ -70,6 +70,19 @@ pub enum SimError {
     BadEnd(f64),
     #[error("output_dt = {dt} must be finite, > 0 and <= t_end = {t_end} (s)")]
     BadOutputDt { dt: f64, t_end: f64 },
+    #[error("t_end = {t_end} s is beyond the limit of {max} s of one simulation; simulate a shorter time")]
+    EndTooLate { t_end: f64, max: f64 },
+    #[error(
+        "output_dt = {dt} s over t_end = {t_end} s asks for {rows:.3e} output rows, more than the \
+         limit of {max}; give output_dt >= {min_dt:e} s (or a shorter t_end)"
+    )]
+    TooManyRows {
+        dt: f64,
+        t_end: f64,
+        rows: f64,
+        max: u64,
+        min_dt: f64,
+    },
     #[error("the integrator failed at t = {t:.6} s: {reason}")]
     Integration { t: f64, reason: String },
     #[error("the state left the model's domain at t = {t:.6} s: {reason}")]

@@ -294,6 +294,14 @@ impl Probe<REDUCED_DIM> for ReducedModel {
     }
 }
 
+/// Most output rows of one simulation: 10^7 rows of 17 f64 columns are
+/// about 1.4 GB before compression, the most a trajectory file should be.
+pub const MAX_OUTPUT_ROWS: u64 = 10_000_000;
+
+/// Longest simulated time (s): about 12 days of motion, far beyond any
+/// gait's transient, and a bound on the integrator's work.
+pub const MAX_T_END: f64 = 1e6;
+
 /// The output grid: `k dt` for `k dt < t_end` (up to a sliver), then `t_end`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OutputGrid {
@@ -308,11 +316,28 @@ impl OutputGrid {
         if !(t_end.is_finite() && t_end > 0.0) {
             return Err(SimError::BadEnd(t_end));
         }
+        if t_end > MAX_T_END {
+            return Err(SimError::EndTooLate {
+                t_end,
+                max: MAX_T_END,
+            });
+        }
         if !(dt.is_finite() && dt > 0.0 && dt <= t_end) {
             return Err(SimError::BadOutputDt { dt, t_end });
         }
-        // An instant within 1e-9 dt of t_end is t_end itself.
-        let regular = (t_end / dt - 1e-9).ceil().max(1.0) as u64;
+        // An instant within 1e-9 dt of t_end is t_end itself. In f64 first:
+        // the count of a tiny dt does not fit a u64.
+        let regular = (t_end / dt - 1e-9).ceil().max(1.0);
+        if regular + 1.0 > MAX_OUTPUT_ROWS as f64 {
+            return Err(SimError::TooManyRows {
+                dt,
+                t_end,
+                rows: regular + 1.0,
+                max: MAX_OUTPUT_ROWS,
+                min_dt: t_end / (MAX_OUTPUT_ROWS - 1) as f64,
+            });
+        }
+        let regular = regular as u64;
         Ok(Self { dt, t_end, regular })
     }
 
@@ -440,5 +465,38 @@ impl Simulation {
             stats: end.stats,
             last,
         })
+    }
+}
+
+#[cfg(test)]
+mod output_grid_tests {
+    use super::*;
+
+    #[test]
+    fn rows_are_bounded_and_never_wrap() {
+        // Tiny steps used to saturate the u64 count and wrap to 0 rows.
+        for dt in [1e-17, 1e-19, 1e-20, 1e-300, 5e-324] {
+            match OutputGrid::new(dt, 6.0) {
+                Err(SimError::TooManyRows {
+                    rows, max, min_dt, ..
+                }) => {
+                    assert!(rows > max as f64 && min_dt > 0.0, "{dt}");
+                    let g = OutputGrid::new(min_dt, 6.0).unwrap();
+                    assert!(g.len() <= max, "the suggested output_dt is accepted");
+                }
+                other => panic!("output_dt {dt}: {other:?}"),
+            }
+        }
+        let g = OutputGrid::new(0.01, 6.0).unwrap();
+        assert_eq!(g.len(), 601);
+        assert_eq!(g.time(g.len() - 1), 6.0);
+        assert!(matches!(
+            OutputGrid::new(1.0, 1e9),
+            Err(SimError::EndTooLate { .. })
+        ));
+        assert!(matches!(
+            OutputGrid::new(1.0, 1e308),
+            Err(SimError::EndTooLate { .. })
+        ));
     }
 }

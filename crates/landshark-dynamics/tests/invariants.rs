@@ -166,7 +166,7 @@ fn energy_balance_kinetic_energy_rate_is_joint_power() {
             .unwrap();
         // Drop the final t_end row so spacing is uniform; keep an odd count.
         let mut body: Vec<&Sample> = s.iter().filter(|x| x.t < t_end - 1e-12).collect();
-        if body.len() % 2 == 0 {
+        if body.len().is_multiple_of(2) {
             body.pop();
         }
         let power: Vec<f64> = body.iter().map(|x| x.tau * x.phi_dot).collect();

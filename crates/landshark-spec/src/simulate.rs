@@ -228,8 +228,8 @@ impl SimulateSpec {
         // field they concern.
         sim.validate().map_err(|e| {
             let field = match e {
-                SimError::BadEnd(_) => "[sim] t_end",
-                SimError::BadOutputDt { .. } => "[sim] output_dt",
+                SimError::BadEnd(_) | SimError::EndTooLate { .. } => "[sim] t_end",
+                SimError::BadOutputDt { .. } | SimError::TooManyRows { .. } => "[sim] output_dt",
                 SimError::Tolerance(_) => "[sim] rtol",
                 _ => "[sim]",
             };

@@ -1,42 +1,46 @@
 //! The sweep engine: chunks of whole grid points, each simulated in parallel
 //! and saved atomically; then the chunks are joined into the outputs.
 //!
-//! Layout of an output directory `DIR`:
-//!
-//! * `DIR/sweep.toml`: the canonical spec (what the outputs were made from);
-//! * `DIR/chunks/cells-NNNNNN.parquet`, `map-NNNNNN.parquet`: finished
-//!   chunks of a running or interrupted sweep;
-//! * `DIR/cells.parquet`, `DIR/map.parquet`: the results, one row group per
-//!   [`CHUNKS_PER_ROW_GROUP`] chunks;
-//! * `DIR/shards/shard-IIII-of-NNNN.{cells,map}.parquet`: the slice of a
-//!   `--shard I/N` run, joined by [`crate::merge`].
+//! The layout of an output directory, and the markers that say what in it
+//! is complete, are in [`crate::layout`]. A run holds the directory's lock
+//! (exclusive for a whole sweep or a merge, shared plus the shard's own
+//! lock for `--shard I/N`, so that the jobs of an array share a directory).
 //!
 //! Memory is bounded by one chunk (about `chunk_cells` cells, 2048 by
-//! default) whatever the size of the grid. A killed run loses at most the
-//! chunk in flight: finished chunks are on disk, and `--resume` skips them.
+//! default) whatever the size of the grid. A run killed at any instant
+//! loses at most the chunk in flight: finished chunks are on disk with
+//! their markers, and `resume` skips those that verify and recomputes those
+//! that do not. The final assembly writes `cells.parquet`, `map.parquet`,
+//! then the marker, then removes the chunks: an interruption before the
+//! marker leaves the chunks to join again, one after leaves complete
+//! results and leftover chunks that the next run removes.
 
 use std::fs;
 use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
-use landshark_store::atomic::{clean_temporaries, write_bytes};
+use landshark_store::atomic::{clean_stale_temporaries, write_bytes};
+use landshark_store::lock::{this_run, DirLock, LockMode, LOCK_FILE};
+use landshark_store::manifest::{write_manifest, Entry};
 use landshark_store::{concat, read_metadata, TableWriter};
 
 use crate::cell::{simulate_cell, CellResult};
 use crate::classify::{classify_point, MapRow};
 use crate::grid::{Grid, Shard};
+pub use crate::layout::{
+    chunk_marker, chunk_path, shard_marker, shard_paths, State, CELLS_FILE, CHUNKS_DIR,
+    COMPLETE_FILE, MAP_FILE, SHARDS_DIR, SPEC_FILE,
+};
+use crate::layout::{
+    chunk_state, results_state, shard_state, CHUNKS_KEY, CHUNK_KEY, FAILED_KEY, HASH_KEY, SHARD_KEY,
+};
 use crate::spec::SweepSpec;
 use crate::tables::{
     cell_columns, map_columns, CELLS_DESCRIPTION, CELL_FIELDS, MAP_DESCRIPTION, MAP_FIELDS,
 };
 use crate::SweepError;
 
-pub const SPEC_FILE: &str = "sweep.toml";
-pub const CELLS_FILE: &str = "cells.parquet";
-pub const MAP_FILE: &str = "map.parquet";
-pub const CHUNKS_DIR: &str = "chunks";
-pub const SHARDS_DIR: &str = "shards";
 /// Chunks per row group of the final files: about 32k cells, a usual
 /// Parquet row-group size. Larger row groups keep the footer, which the
 /// writer holds in memory until the end, small for grids of millions of
@@ -46,9 +50,32 @@ pub const CHUNKS_PER_ROW_GROUP: usize = 16;
 /// Plot files that belong to a finished sweep (written by the caller).
 pub const PLOT_FILES: [&str; 2] = ["map.png", "map.svg"];
 
-const HASH_KEY: &str = "landshark.spec_sha256";
-/// Footer key of chunk and shard files: how many of their cells failed.
-const FAILED_KEY: &str = "landshark.failed_cells";
+/// The instants of the final assembly, reported to [`Progress::stage`] (in
+/// this order) so that tests can interrupt a run at each of them.
+pub mod stage {
+    /// Every chunk of the run is saved; nothing of the join is written.
+    pub const CHUNKS_SAVED: &str = "chunks-saved";
+    /// The first row group of the joined cells file is written to its
+    /// temporary (a half-written temporary exists).
+    pub const CELLS_JOINING: &str = "cells-joining";
+    /// The cells output is in place, the map output is not.
+    pub const CELLS_WRITTEN: &str = "cells-written";
+    /// Both outputs are in place, their marker is not.
+    pub const MAP_WRITTEN: &str = "map-written";
+    /// The marker is written; the chunks are not yet removed.
+    pub const MARKER_WRITTEN: &str = "marker-written";
+    /// The first chunk is removed, the others are still there.
+    pub const CHUNKS_REMOVING: &str = "chunks-removing";
+    /// Every stage, in order.
+    pub const ALL: [&str; 6] = [
+        CHUNKS_SAVED,
+        CELLS_JOINING,
+        CELLS_WRITTEN,
+        MAP_WRITTEN,
+        MARKER_WRITTEN,
+        CHUNKS_REMOVING,
+    ];
+}
 
 /// Reports progress in cells; called from worker threads.
 pub trait Progress: Sync {
@@ -56,6 +83,8 @@ pub trait Progress: Sync {
     fn start(&self, _total: u64, _done: u64) {}
     fn advance(&self, _cells: u64) {}
     fn finish(&self) {}
+    /// The run reached one of the [`stage`]s of its final assembly.
+    fn stage(&self, _name: &str) {}
 }
 
 /// No progress output.
@@ -85,8 +114,14 @@ pub struct Outcome {
     pub reused_chunks: usize,
     pub total_cells: usize,
     pub failed_cells: usize,
-    /// The run found the results already there (with `--resume`).
+    /// The run found the results already there (and verified them).
     pub already_complete: bool,
+    /// Saved chunks that failed verification and were computed again.
+    pub recomputed_corrupt: Vec<PathBuf>,
+    /// Temporaries of killed runs that this run removed.
+    pub cleaned_temporaries: Vec<PathBuf>,
+    /// For a merge: how many shards were joined.
+    pub merged_shards: Option<usize>,
 }
 
 /// Footer metadata of the final `cells`/`map` files.
@@ -118,33 +153,36 @@ pub fn final_metadata(spec: &SweepSpec, grid: &Grid, table: &str) -> Vec<(String
     ]
 }
 
-fn chunk_path(dir: &Path, table: &str, k: usize) -> PathBuf {
-    dir.join(CHUNKS_DIR).join(format!("{table}-{k:06}.parquet"))
-}
-
-/// Paths of a shard's outputs.
-pub fn shard_paths(dir: &Path, shard: Shard) -> (PathBuf, PathBuf) {
-    let d = dir.join(SHARDS_DIR);
-    (
-        d.join(format!("{}.cells.parquet", shard.stem())),
-        d.join(format!("{}.map.parquet", shard.stem())),
-    )
-}
-
-fn has_hash(path: &Path, hash: &str) -> bool {
-    read_metadata(path).is_ok_and(|m| m.get(HASH_KEY).map(String::as_str) == Some(hash))
-}
-
 fn remove_if_exists(path: &Path) -> Result<(), SweepError> {
-    match fs::remove_file(path) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(SweepError::io(path, e)),
-        _ => Ok(()),
+    match fs::symlink_metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(SweepError::io(path, e)),
+        Ok(m) if !m.file_type().is_file() => {
+            Err(SweepError::Store(landshark_store::StoreError::NotRegular {
+                path: path.to_path_buf(),
+                kind: if m.file_type().is_dir() {
+                    "directory"
+                } else {
+                    "special file"
+                },
+            }))
+        }
+        Ok(_) => fs::remove_file(path).map_err(|e| SweepError::io(path, e)),
     }
 }
 
-/// Removes every file landshark writes in `dir` (and nothing else).
+/// Removes the data files and marker of chunk `k` (marker first, so that a
+/// half-removed chunk is never taken for a saved one).
+fn remove_chunk(dir: &Path, k: usize) -> Result<(), SweepError> {
+    remove_if_exists(&chunk_marker(dir, k))?;
+    remove_if_exists(&chunk_path(dir, "cells", k))?;
+    remove_if_exists(&chunk_path(dir, "map", k))
+}
+
+/// Removes every file landshark writes in `dir` (and nothing else); the
+/// completion marker goes first.
 fn clear_outputs(dir: &Path) -> Result<(), SweepError> {
-    for name in [SPEC_FILE, CELLS_FILE, MAP_FILE]
+    for name in [COMPLETE_FILE, SPEC_FILE, CELLS_FILE, MAP_FILE]
         .iter()
         .chain(PLOT_FILES.iter())
     {
@@ -153,16 +191,19 @@ fn clear_outputs(dir: &Path) -> Result<(), SweepError> {
     for sub in [CHUNKS_DIR, SHARDS_DIR] {
         let d = dir.join(sub);
         if d.is_dir() {
-            for e in fs::read_dir(&d)
+            let mut names: Vec<PathBuf> = fs::read_dir(&d)
                 .map_err(|e| SweepError::io(&d, e))?
                 .flatten()
-            {
-                let name = e.file_name().to_string_lossy().into_owned();
-                if name.ends_with(".parquet")
-                    || name.starts_with(landshark_store::atomic::TEMP_PREFIX)
-                {
-                    remove_if_exists(&e.path())?;
-                }
+                .map(|e| e.path())
+                .filter(|p| {
+                    let n = p.file_name().map(|n| n.to_string_lossy().into_owned());
+                    n.is_some_and(|n| n.ends_with(".parquet") || n.ends_with(".sha256"))
+                })
+                .collect();
+            // Markers first.
+            names.sort_by_key(|p| !p.to_string_lossy().ends_with(".sha256"));
+            for p in names {
+                remove_if_exists(&p)?;
             }
             let _ = fs::remove_dir(&d);
         }
@@ -170,56 +211,104 @@ fn clear_outputs(dir: &Path) -> Result<(), SweepError> {
     Ok(())
 }
 
-/// Checks what `dir` holds against the spec and options; returns true when
-/// the whole sweep is already complete there.
-fn prepare_dir(spec: &SweepSpec, opts: &RunOptions) -> Result<bool, SweepError> {
-    let dir = &opts.dir;
-    fs::create_dir_all(dir).map_err(|e| SweepError::io(dir, e))?;
-    let hash = spec.hash();
-    let spec_file = dir.join(SPEC_FILE);
-    if spec_file.exists() {
-        let text = fs::read_to_string(&spec_file).map_err(|e| SweepError::io(&spec_file, e))?;
-        let same = SweepSpec::parse(&text).is_ok_and(|s| s.hash() == hash);
-        if !same {
-            if !opts.force {
-                return Err(SweepError::State(format!(
-                    "{} holds the outputs of another sweep spec (see {}); use another --out DIR, or --force to replace them",
-                    dir.display(),
-                    spec_file.display()
-                )));
-            }
-            clear_outputs(dir)?;
-        }
+/// The locks of a run: the directory's (exclusive for a whole run, shared
+/// for a shard) and, for a shard, its own.
+fn lock(dir: &Path, shard: Option<Shard>) -> Result<Vec<DirLock>, SweepError> {
+    let who = this_run();
+    let mode = if shard.is_some() {
+        LockMode::Shared
+    } else {
+        LockMode::Exclusive
+    };
+    let mut locks = vec![DirLock::acquire(dir, LOCK_FILE, mode, &who).map_err(SweepError::lift)?];
+    if let Some(s) = shard {
+        let d = dir.join(SHARDS_DIR);
+        fs::create_dir_all(&d).map_err(|e| SweepError::io(&d, e))?;
+        let name = format!(".{}.lock", s.stem());
+        locks.push(
+            DirLock::acquire(&d, &name, LockMode::Exclusive, &who).map_err(SweepError::lift)?,
+        );
     }
-    if opts.shard.is_whole() {
-        let (cells, map) = (dir.join(CELLS_FILE), dir.join(MAP_FILE));
-        if cells.exists() || map.exists() {
-            let complete = has_hash(&cells, &hash) && has_hash(&map, &hash);
-            if opts.force {
-                clear_outputs(dir)?;
-            } else if opts.resume && complete {
-                return Ok(true);
-            } else {
-                return Err(SweepError::State(format!(
-                    "{} already holds the results of this sweep; pass --force to compute them again",
-                    dir.display()
-                )));
-            }
-        }
-    }
-    write_spec_file(dir, spec)?;
-    Ok(false)
+    Ok(locks)
 }
 
-/// Writes `DIR/sweep.toml`: the canonical spec the outputs come from.
-pub fn write_spec_file(dir: &Path, spec: &SweepSpec) -> Result<(), SweepError> {
-    let header = format!(
+/// Removes temporaries of killed runs in `dir` and its subdirectories
+/// (those still being written by live runs are left alone).
+pub(crate) fn clean_temporaries(dir: &Path) -> Result<Vec<PathBuf>, SweepError> {
+    let mut removed = Vec::new();
+    for d in [
+        dir.to_path_buf(),
+        dir.join(CHUNKS_DIR),
+        dir.join(SHARDS_DIR),
+    ] {
+        removed.extend(clean_stale_temporaries(&d)?);
+    }
+    Ok(removed)
+}
+
+/// Locks `dir` for a run (`shard` is `None` for a whole run or a merge),
+/// cleans stale temporaries, and checks `DIR/sweep.toml` against the spec:
+/// another spec's outputs are refused, or cleared with `force`.
+pub(crate) fn open_dir(
+    dir: &Path,
+    spec: Option<&SweepSpec>,
+    shard: Option<Shard>,
+    force: bool,
+) -> Result<(Vec<DirLock>, Vec<PathBuf>), SweepError> {
+    fs::create_dir_all(dir).map_err(|e| SweepError::io(dir, e))?;
+    let locks = lock(dir, shard)?;
+    let cleaned = clean_temporaries(dir)?;
+    let spec_file = dir.join(SPEC_FILE);
+    if let (Some(spec), true) = (spec, spec_file.exists()) {
+        let text = fs::read_to_string(&spec_file).map_err(|e| SweepError::io(&spec_file, e))?;
+        let same = SweepSpec::parse(&text).is_ok_and(|s| s.hash() == spec.hash());
+        if !same {
+            if !force {
+                return Err(SweepError::OtherSpec {
+                    dir: dir.to_path_buf(),
+                    spec_file,
+                });
+            }
+            if shard.is_some() {
+                // Other shards may be running beside this one: clear only
+                // the results and the spec, not their files.
+                for name in [COMPLETE_FILE, SPEC_FILE, CELLS_FILE, MAP_FILE] {
+                    remove_if_exists(&dir.join(name))?;
+                }
+            } else {
+                clear_outputs(dir)?;
+            }
+        }
+    }
+    Ok((locks, cleaned))
+}
+
+/// The spec file's text: the canonical spec under a header.
+fn spec_file_text(spec: &SweepSpec) -> String {
+    format!(
         "# The spec these outputs were made from (canonical form, sha256 {}).\n{}",
         spec.hash(),
         spec.canonical_toml()
-    );
-    write_bytes(&dir.join(SPEC_FILE), header.as_bytes(), true)?;
-    Ok(())
+    )
+}
+
+/// Writes `DIR/sweep.toml` (the canonical spec the outputs come from);
+/// returns its SHA-256.
+pub fn write_spec_file(dir: &Path, spec: &SweepSpec) -> Result<String, SweepError> {
+    let path = dir.join(SPEC_FILE);
+    let text = spec_file_text(spec);
+    // Unchanged: leave it (shards of one array would all rewrite it).
+    if fs::read(&path).is_ok_and(|b| b == text.as_bytes()) {
+        return Ok(landshark_store::atomic::sha256_hex(text.as_bytes()));
+    }
+    Ok(write_bytes(&path, text.as_bytes(), true)?)
+}
+
+fn failed_cells_of_results(path: &Path) -> usize {
+    read_metadata(path)
+        .ok()
+        .and_then(|m| m.get(FAILED_KEY).and_then(|v| v.parse().ok()))
+        .unwrap_or(0)
 }
 
 /// Runs a sweep (or one shard of it) into `opts.dir`.
@@ -230,80 +319,129 @@ pub fn run(
 ) -> Result<Outcome, SweepError> {
     let grid = Grid::new(spec);
     let dir = &opts.dir;
-    let (cells_out, map_out) = if opts.shard.is_whole() {
+    let whole = opts.shard.is_whole();
+    let shard = (!whole).then_some(opts.shard);
+    let (cells_out, map_out) = if whole {
         (dir.join(CELLS_FILE), dir.join(MAP_FILE))
     } else {
         shard_paths(dir, opts.shard)
     };
-    let already = prepare_dir(spec, opts)?;
-    if already {
-        return Ok(Outcome {
-            cells: cells_out,
-            map: map_out,
-            complete: true,
-            computed_chunks: 0,
-            reused_chunks: grid.chunks(),
-            total_cells: grid.cells(),
-            failed_cells: 0,
-            already_complete: true,
-        });
-    }
-    let hash = spec.hash();
-    let chunks_dir = dir.join(CHUNKS_DIR);
-    fs::create_dir_all(&chunks_dir).map_err(|e| SweepError::io(&chunks_dir, e))?;
-    // Leftovers of a killed run. Shards may share the directory with other
-    // shards still writing, so only a whole run may clean it.
-    if opts.shard.is_whole() {
-        clean_temporaries(&chunks_dir).map_err(|e| SweepError::io(&chunks_dir, e))?;
-    }
-    let range = opts.shard.chunks(grid.chunks());
-    let is_done = |k: usize| {
-        has_hash(&chunk_path(dir, "map", k), &hash) && has_hash(&chunk_path(dir, "cells", k), &hash)
+    let marker = if whole {
+        dir.join(COMPLETE_FILE)
+    } else {
+        shard_marker(dir, opts.shard)
     };
-    let mut done: Vec<usize> = range.clone().filter(|&k| is_done(k)).collect();
-    if !done.is_empty() && !opts.resume {
-        if !opts.force {
-            return Err(SweepError::State(format!(
-                "{} of {} chunks of this sweep{} are already saved in {} from an interrupted run; \
-                 pass --resume to finish it, or --force to start over",
-                done.len(),
-                range.len(),
-                if opts.shard.is_whole() {
-                    String::new()
-                } else {
-                    format!(" (shard {})", opts.shard)
-                },
-                chunks_dir.display()
-            )));
+    let (_locks, cleaned) = open_dir(dir, Some(spec), shard, opts.force)?;
+    let range = opts.shard.chunks(grid.chunks());
+    let cells_in = |k: usize| grid.chunk_cells(k).len();
+    let total: usize = range.clone().map(cells_in).sum();
+    let mut outcome = Outcome {
+        cells: cells_out.clone(),
+        map: map_out.clone(),
+        complete: whole,
+        computed_chunks: 0,
+        reused_chunks: 0,
+        total_cells: total,
+        failed_cells: 0,
+        already_complete: false,
+        recomputed_corrupt: Vec::new(),
+        cleaned_temporaries: cleaned,
+        merged_shards: None,
+    };
+    // The outputs of this run, if they are already there.
+    let state = if whole {
+        results_state(dir, spec, &grid)?
+    } else {
+        shard_state(dir, spec, &grid, opts.shard)?
+    };
+    match state {
+        State::Complete if !opts.force => {
+            // Finished, possibly interrupted while removing its chunks.
+            for k in range.clone() {
+                remove_chunk(dir, k)?;
+            }
+            if whole {
+                let _ = fs::remove_dir(dir.join(CHUNKS_DIR));
+            }
+            outcome.already_complete = true;
+            outcome.reused_chunks = range.len();
+            outcome.failed_cells = failed_cells_of_results(&cells_out);
+            return Ok(outcome);
         }
+        State::Corrupt { path, reason } if !opts.force => {
+            return Err(SweepError::Corrupt { path, reason })
+        }
+        State::Complete | State::Corrupt { .. } => {
+            remove_if_exists(&marker)?;
+            if whole {
+                clear_outputs(dir)?;
+            }
+        }
+        State::Missing => {}
+    }
+    fs::create_dir_all(dir.join(CHUNKS_DIR))
+        .map_err(|e| SweepError::io(dir.join(CHUNKS_DIR), e))?;
+    // Saved chunks of an interrupted run.
+    let mut done = Vec::new();
+    let mut corrupt = Vec::new();
+    for k in range.clone() {
+        match chunk_state(dir, spec, &grid, k)? {
+            State::Complete => done.push(k),
+            State::Corrupt { path, .. } => corrupt.push((k, path)),
+            State::Missing => {}
+        }
+    }
+    let unfinished = [&cells_out, &map_out]
+        .into_iter()
+        .find(|p| p.exists())
+        .cloned();
+    if !opts.resume && !opts.force {
+        if !done.is_empty() || !corrupt.is_empty() {
+            return Err(SweepError::SavedChunks {
+                saved: done.len() + corrupt.len(),
+                total: range.len(),
+                shard,
+                chunks_dir: dir.join(CHUNKS_DIR),
+            });
+        }
+        if let Some(file) = unfinished {
+            return Err(SweepError::Unfinished {
+                dir: dir.to_path_buf(),
+                file,
+                marker,
+            });
+        }
+    }
+    if opts.force && !opts.resume {
+        done.extend(corrupt.drain(..).map(|(k, _)| k));
         for &k in &done {
-            remove_if_exists(&chunk_path(dir, "map", k))?;
-            remove_if_exists(&chunk_path(dir, "cells", k))?;
+            remove_chunk(dir, k)?;
         }
         done.clear();
     }
-    if !opts.shard.is_whole() {
-        remove_if_exists(&cells_out)?;
-        remove_if_exists(&map_out)?;
+    for (k, path) in corrupt {
+        remove_chunk(dir, k)?;
+        outcome.recomputed_corrupt.push(path);
     }
-    let cells_in = |k: usize| grid.chunk_cells(k).len() as u64;
-    let total: u64 = range.clone().map(cells_in).sum();
-    let reused: u64 = done.iter().map(|&k| cells_in(k)).sum();
-    progress.start(total, reused);
-    let mut failed = 0usize;
-    let mut computed = 0usize;
+    // Unfinished outputs of an interrupted assembly are rewritten below;
+    // remove them now so that nothing unverified stays under a final name.
+    remove_if_exists(&cells_out)?;
+    remove_if_exists(&map_out)?;
+    write_spec_file(dir, spec)?;
+    let reused: usize = done.iter().map(|&k| cells_in(k)).sum();
+    progress.start(total as u64, reused as u64);
     // Chunks are computed in order on the rayon pool while a writer thread
     // saves the previous one, so that writing does not leave cores idle.
     // The channel holds one chunk: at most three are in memory at once.
     let todo: Vec<usize> = range.clone().filter(|k| !done.contains(k)).collect();
+    let mut computed = 0usize;
     std::thread::scope(|scope| -> Result<(), SweepError> {
         let (tx, rx) = std::sync::mpsc::sync_channel::<ComputedChunk>(1);
-        let writer = scope.spawn(|| -> Result<usize, SweepError> {
-            let mut failed = 0;
+        let writer = scope.spawn(|| -> Result<(), SweepError> {
             for chunk in rx {
-                failed += save_chunk(spec, &grid, dir, chunk)?;
+                save_chunk(spec, &grid, dir, chunk)?;
             }
-            Ok(failed)
+            Ok(())
         });
         for &k in &todo {
             let chunk = compute_chunk(spec, &grid, k, progress);
@@ -313,67 +451,105 @@ pub fn run(
             computed += 1;
         }
         drop(tx);
-        failed += writer.join().expect("the chunk writer does not panic")?;
-        Ok(())
+        match writer.join() {
+            Ok(r) => r,
+            Err(p) => std::panic::resume_unwind(p),
+        }
     })?;
     progress.finish();
+    progress.stage(stage::CHUNKS_SAVED);
+    // Verify every chunk (also those just written) right before reading it.
+    let mut failed = 0usize;
+    for k in range.clone() {
+        match chunk_state(dir, spec, &grid, k)? {
+            State::Complete => failed += failed_in(&chunk_path(dir, "cells", k))?,
+            State::Corrupt { path, reason } => return Err(SweepError::Corrupt { path, reason }),
+            State::Missing => {
+                return Err(SweepError::Corrupt {
+                    path: chunk_marker(dir, k),
+                    reason: "missing: removed while this run was writing".into(),
+                })
+            }
+        }
+    }
     let cell_files: Vec<PathBuf> = range.clone().map(|k| chunk_path(dir, "cells", k)).collect();
     let map_files: Vec<PathBuf> = range.clone().map(|k| chunk_path(dir, "map", k)).collect();
-    // Failed cells of chunks saved by an earlier run, from their footers.
-    for &k in &done {
-        failed += failed_in(&chunk_path(dir, "cells", k))?;
-    }
-    if opts.shard.is_whole() {
-        write_results(
-            spec,
-            &grid,
-            (&cell_files, &map_files),
-            (&cells_out, &map_out),
-            &[],
-            CHUNKS_PER_ROW_GROUP,
-        )?;
+    let mut extra = vec![(FAILED_KEY.to_string(), failed.to_string())];
+    let group = if whole {
+        CHUNKS_PER_ROW_GROUP
     } else {
-        let shards_dir = dir.join(SHARDS_DIR);
-        fs::create_dir_all(&shards_dir).map_err(|e| SweepError::io(&shards_dir, e))?;
-        let extra = [
-            ("landshark.shard".to_string(), opts.shard.to_string()),
-            (
-                "landshark.chunks".to_string(),
-                format!("{}..{}", range.start, range.end),
-            ),
-            (FAILED_KEY.to_string(), failed.to_string()),
-        ];
+        extra.push((SHARD_KEY.to_string(), opts.shard.to_string()));
+        extra.push((
+            CHUNKS_KEY.to_string(),
+            format!("{}..{}", range.start, range.end),
+        ));
         // Shard files keep one row group per chunk, so that `merge` can
         // group them exactly as a whole run does.
-        write_results(
-            spec,
-            &grid,
-            (&cell_files, &map_files),
-            (&cells_out, &map_out),
-            &extra,
-            1,
-        )?;
+        fs::create_dir_all(dir.join(SHARDS_DIR))
+            .map_err(|e| SweepError::io(dir.join(SHARDS_DIR), e))?;
+        1
+    };
+    let digests = write_results(
+        spec,
+        &grid,
+        (&cell_files, &map_files),
+        (&cells_out, &map_out),
+        &extra,
+        group,
+        progress,
+    )?;
+    write_marker(&marker, &digests, whole.then_some(spec))?;
+    progress.stage(stage::MARKER_WRITTEN);
+    for (i, k) in range.clone().enumerate() {
+        remove_chunk(dir, k)?;
+        if i == 0 {
+            progress.stage(stage::CHUNKS_REMOVING);
+        }
     }
-    for f in cell_files.iter().chain(&map_files) {
-        remove_if_exists(f)?;
+    if whole {
+        let _ = fs::remove_dir(dir.join(CHUNKS_DIR));
     }
-    if opts.shard.is_whole() {
-        let _ = fs::remove_dir(&chunks_dir);
+    outcome.computed_chunks = computed;
+    outcome.reused_chunks = range.len() - computed;
+    outcome.failed_cells = failed;
+    Ok(outcome)
+}
+
+/// Writes the marker of a set of outputs: their digests, and for the
+/// results also the spec file's.
+pub(crate) fn write_marker(
+    marker: &Path,
+    digests: &[(PathBuf, String)],
+    spec: Option<&SweepSpec>,
+) -> Result<(), SweepError> {
+    let name = |p: &Path| {
+        p.file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    let mut entries: Vec<Entry> = digests
+        .iter()
+        .map(|(p, d)| Entry {
+            name: name(p),
+            sha256: d.clone(),
+        })
+        .collect();
+    if let Some(spec) = spec {
+        entries.insert(
+            0,
+            Entry {
+                name: SPEC_FILE.into(),
+                sha256: landshark_store::atomic::sha256_hex(spec_file_text(spec).as_bytes()),
+            },
+        );
     }
-    Ok(Outcome {
-        cells: cells_out,
-        map: map_out,
-        complete: opts.shard.is_whole(),
-        computed_chunks: computed,
-        reused_chunks: range.len() - computed,
-        total_cells: total as usize,
-        failed_cells: failed,
-        already_complete: false,
-    })
+    write_manifest(marker, &entries)?;
+    Ok(())
 }
 
 /// Joins chunk (or shard) files into `cells` and `map` outputs with the
-/// final footer metadata plus `extra`, `group` input row groups to one.
+/// final footer metadata plus `extra`, `group` input row groups to one;
+/// returns each output with its SHA-256.
 pub(crate) fn write_results(
     spec: &SweepSpec,
     grid: &Grid,
@@ -381,16 +557,35 @@ pub(crate) fn write_results(
     (cells_out, map_out): (&Path, &Path),
     extra: &[(String, String)],
     group: usize,
-) -> Result<(), SweepError> {
+    progress: &dyn Progress,
+) -> Result<Vec<(PathBuf, String)>, SweepError> {
+    let mut digests = Vec::new();
     for (files, out, fields, table) in [
         (cell_files, cells_out, &CELL_FIELDS[..], "cells"),
         (map_files, map_out, &MAP_FIELDS[..], "map"),
     ] {
         let mut md = final_metadata(spec, grid, table);
-        md.extend_from_slice(extra);
-        concat(files, out, fields, &md, true, group)?;
+        md.extend(
+            extra
+                .iter()
+                .filter(|(k, _)| table == "cells" || k != FAILED_KEY)
+                .cloned(),
+        );
+        let mut first = table == "cells";
+        let mut after_group = || {
+            if std::mem::take(&mut first) {
+                progress.stage(stage::CELLS_JOINING);
+            }
+        };
+        let w = concat(files, out, fields, &md, true, group, &mut after_group)?;
+        digests.push((out.to_path_buf(), w.sha256));
+        progress.stage(if table == "cells" {
+            stage::CELLS_WRITTEN
+        } else {
+            stage::MAP_WRITTEN
+        });
     }
-    Ok(())
+    Ok(digests)
 }
 
 /// Number of failed cells recorded in the footer of a chunk or shard file.
@@ -439,30 +634,36 @@ fn compute_chunk(
     ComputedChunk { k, cells, rows }
 }
 
-/// Saves a computed chunk; returns its number of failed cells.
+/// Saves a computed chunk: its two files, then its marker.
 fn save_chunk(
     spec: &SweepSpec,
     grid: &Grid,
     dir: &Path,
     chunk: ComputedChunk,
-) -> Result<usize, SweepError> {
+) -> Result<(), SweepError> {
     let ComputedChunk { k, cells, rows } = chunk;
     let failed = cells.iter().filter(|c| c.outcome.is_err()).count();
     let mut md = final_metadata(spec, grid, "cells");
-    md.push(("landshark.chunk".into(), k.to_string()));
+    md.push((CHUNK_KEY.into(), k.to_string()));
     md.push((FAILED_KEY.into(), failed.to_string()));
     let max_amp = grid
         .gaits
         .iter()
         .map(|g| g.amplitude.abs())
         .fold(0.0, f64::max);
-    let mut w = TableWriter::create(&chunk_path(dir, "cells", k), &CELL_FIELDS, &md, true)?;
+    let cells_path = chunk_path(dir, "cells", k);
+    let mut w = TableWriter::create(&cells_path, &CELL_FIELDS, &md, true)?;
     w.write(&cell_columns(&cells))?;
-    w.finish()?;
+    let cells_digest = w.finish()?;
     let mut md = final_metadata(spec, grid, "map");
-    md.push(("landshark.chunk".into(), k.to_string()));
-    let mut w = TableWriter::create(&chunk_path(dir, "map", k), &MAP_FIELDS, &md, true)?;
+    md.push((CHUNK_KEY.into(), k.to_string()));
+    let map_path = chunk_path(dir, "map", k);
+    let mut w = TableWriter::create(&map_path, &MAP_FIELDS, &md, true)?;
     w.write(&map_columns(&rows, max_amp))?;
-    w.finish()?;
-    Ok(failed)
+    let map_digest = w.finish()?;
+    write_marker(
+        &chunk_marker(dir, k),
+        &[(cells_path, cells_digest), (map_path, map_digest)],
+        None,
+    )
 }

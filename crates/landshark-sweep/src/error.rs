@@ -2,7 +2,10 @@ use std::path::PathBuf;
 
 use thiserror::Error;
 
-/// A sweep could not be set up, run or merged.
+use crate::grid::Shard;
+
+/// A sweep could not be set up, run or merged. Messages say what is in the
+/// way; the options that get past it are named by the caller (the CLI).
 #[derive(Debug, Error)]
 pub enum SweepError {
     #[error(transparent)]
@@ -15,12 +18,38 @@ pub enum SweepError {
         #[source]
         source: std::io::Error,
     },
-    /// The output directory is in a state that the options do not allow.
-    #[error("{0}")]
-    State(String),
+    /// The directory holds the outputs of another spec.
+    #[error("{dir} holds the outputs of another sweep spec (see {spec_file})")]
+    OtherSpec { dir: PathBuf, spec_file: PathBuf },
+    /// Chunks saved by an interrupted run are in the way of a fresh start.
+    #[error("{saved} of {total} chunks of this sweep{} are already saved in {chunks_dir} by an interrupted run", shard_words(*.shard))]
+    SavedChunks {
+        saved: usize,
+        total: usize,
+        shard: Option<Shard>,
+        chunks_dir: PathBuf,
+    },
+    /// Results without a completion marker (an interrupted final assembly,
+    /// or files not written by this version) are in the way.
+    #[error("{dir} holds {file} without its completion marker {marker}: an unfinished run")]
+    Unfinished {
+        dir: PathBuf,
+        file: PathBuf,
+        marker: PathBuf,
+    },
+    /// A saved file (results, shard or chunk) fails verification.
+    #[error("{path} is corrupt: {reason}")]
+    Corrupt { path: PathBuf, reason: String },
+    /// The directory is in use by another run.
+    #[error("{dir} is in use by another landshark run ({holder})")]
+    Locked { dir: PathBuf, holder: String },
     /// Shards cannot be merged.
     #[error("{0}")]
     Merge(String),
+}
+
+fn shard_words(shard: Option<Shard>) -> String {
+    shard.map_or(String::new(), |s| format!(" (shard {s})"))
 }
 
 impl SweepError {
@@ -31,14 +60,27 @@ impl SweepError {
         }
     }
 
+    /// A store error, with its corruption and lock cases lifted to ours.
+    pub(crate) fn lift(e: landshark_store::StoreError) -> Self {
+        use landshark_store::StoreError as S;
+        match e {
+            S::Corrupt { path, reason } => SweepError::Corrupt { path, reason },
+            S::Locked { path, holder } => SweepError::Locked { dir: path, holder },
+            e => SweepError::Store(e),
+        }
+    }
+
     /// True when the user can fix it by changing input or options.
     pub fn is_input_error(&self) -> bool {
+        use landshark_store::StoreError as S;
         matches!(
             self,
             SweepError::Spec(_)
-                | SweepError::State(_)
+                | SweepError::OtherSpec { .. }
+                | SweepError::SavedChunks { .. }
+                | SweepError::Unfinished { .. }
                 | SweepError::Merge(_)
-                | SweepError::Store(landshark_store::StoreError::Exists { .. })
+                | SweepError::Store(S::Exists { .. } | S::NotRegular { .. })
         )
     }
 }

@@ -147,6 +147,10 @@ impl Grid {
     }
 }
 
+/// Most shards a sweep is split into (a job array of a million tasks is
+/// already beyond any scheduler's limit).
+pub const MAX_SHARDS: usize = 1_000_000;
+
 /// A slice `index` of `count` of a sweep, for job arrays.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Shard {
@@ -164,7 +168,10 @@ impl Shard {
 
     /// The chunks of this shard: a contiguous, balanced range.
     pub fn chunks(&self, total: usize) -> std::ops::Range<usize> {
-        (self.index * total / self.count)..((self.index + 1) * total / self.count)
+        // In u128: I * total overflows usize for large I (an I/N given on
+        // the command line is bounded by MAX_SHARDS, but a Shard is public).
+        let at = |i: usize| (i as u128 * total as u128 / self.count.max(1) as u128) as usize;
+        at(self.index)..at(self.index + 1)
     }
 
     /// File stem of this shard's outputs.
@@ -190,6 +197,11 @@ impl FromStr for Shard {
         let count: usize = n.trim().parse().map_err(|_| err())?;
         if count == 0 || index >= count {
             return Err(err());
+        }
+        if count > MAX_SHARDS {
+            return Err(format!(
+                "--shard {s}: N = {count} is more than {MAX_SHARDS} shards; split into fewer"
+            ));
         }
         Ok(Shard { index, count })
     }
@@ -221,6 +233,13 @@ mod tests {
             Shard { index: 3, count: 8 }
         );
         assert!("8/8".parse::<Shard>().is_err());
+        let huge = "18446744073709551614/18446744073709551615";
+        assert!(huge.parse::<Shard>().unwrap_err().contains("fewer"));
+        let s = Shard {
+            index: usize::MAX - 1,
+            count: usize::MAX,
+        };
+        assert_eq!(s.chunks(10), 9..10);
         assert!("x".parse::<Shard>().unwrap_err().contains("I/N"));
     }
 }

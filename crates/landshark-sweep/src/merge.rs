@@ -1,55 +1,58 @@
 //! Joining the shards of a sweep computed as separate jobs.
 //!
-//! Every shard file carries the canonical spec, its hash, and `I/N`.
-//! `merge` checks that all `N` shards are there, come from one spec (the one
-//! in `DIR/sweep.toml`, when present) and are complete, then joins them row
-//! group by row group: the result is byte for byte what an unsharded run
-//! writes.
+//! Every shard file carries the canonical spec, its hash, `I/N` and its
+//! chunk range, and every shard has a marker with the digests of its two
+//! files (see [`crate::layout`]). `merge` checks that all `N` shards are
+//! there, come from one spec (the one in `DIR/sweep.toml`, when present),
+//! verify against their markers, and say in their footers what their names
+//! say; then joins them row group by row group: the result is byte for
+//! byte what an unsharded run writes, with the same completion marker.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use landshark_store::{read_footer, read_metadata};
+use landshark_store::read_metadata;
 
 use crate::engine::{
-    failed_in, shard_paths, write_results, write_spec_file, Outcome, CELLS_FILE,
-    CHUNKS_PER_ROW_GROUP, MAP_FILE, SHARDS_DIR, SPEC_FILE,
+    failed_in, open_dir, write_marker, write_results, write_spec_file, NoProgress, Outcome,
+    Progress, CELLS_FILE, CHUNKS_DIR, CHUNKS_PER_ROW_GROUP, COMPLETE_FILE, MAP_FILE, SHARDS_DIR,
+    SPEC_FILE,
 };
 use crate::grid::{Grid, Shard};
+use crate::layout::{parse_shard_name, shard_marker, shard_paths, shard_state, State, FAILED_KEY};
 use crate::spec::SweepSpec;
 use crate::SweepError;
 
-fn parse_stem(name: &str) -> Option<Shard> {
-    let rest = name
-        .strip_prefix("shard-")?
-        .strip_suffix(".cells.parquet")?;
-    let (i, n) = rest.split_once("-of-")?;
-    Some(Shard {
-        index: i.parse().ok()?,
-        count: n.parse().ok()?,
-    })
-}
-
 /// Merges `DIR/shards/*` into `DIR/cells.parquet` and `DIR/map.parquet`.
 pub fn merge(dir: &Path) -> Result<Outcome, SweepError> {
+    merge_with(dir, &NoProgress)
+}
+
+/// [`merge`], reporting the stages of the assembly to `progress`.
+pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepError> {
     let shards_dir = dir.join(SHARDS_DIR);
-    let entries = fs::read_dir(&shards_dir).map_err(|_| {
-        SweepError::Merge(format!(
-            "{} has no shards; run `landshark sweep SPEC --out {} --shard I/N` for I = 0..N-1 first",
-            shards_dir.display(),
-            dir.display()
-        ))
-    })?;
-    let mut found: BTreeMap<usize, (Shard, PathBuf)> = BTreeMap::new();
-    let mut counts = std::collections::BTreeSet::new();
+    if !shards_dir.is_dir() {
+        return Err(SweepError::Merge(format!(
+            "{} has no shards to merge (no {} directory)",
+            dir.display(),
+            shards_dir.display()
+        )));
+    }
+    // Exclusive: no shard may still be writing.
+    let (_locks, cleaned) = open_dir(dir, None, None, false)?;
+    let mut found: BTreeMap<usize, PathBuf> = BTreeMap::new();
+    let mut counts = BTreeSet::new();
+    let entries = fs::read_dir(&shards_dir).map_err(|e| SweepError::io(&shards_dir, e))?;
     for e in entries.flatten() {
-        if let Some(shard) = parse_stem(&e.file_name().to_string_lossy()) {
+        if let Some(shard) = parse_shard_name(&e.file_name().to_string_lossy()) {
             counts.insert(shard.count);
-            found.insert(shard.index, (shard, e.path()));
+            if e.file_name().to_string_lossy().ends_with(".cells.parquet") {
+                found.insert(shard.index, e.path());
+            }
         }
     }
-    if found.is_empty() {
+    if counts.is_empty() {
         return Err(SweepError::Merge(format!(
             "no shard files (shard-IIII-of-NNNN.cells.parquet) in {}",
             shards_dir.display()
@@ -57,94 +60,98 @@ pub fn merge(dir: &Path) -> Result<Outcome, SweepError> {
     }
     if counts.len() > 1 {
         return Err(SweepError::Merge(format!(
-            "{} holds shards of different splits (N = {:?}); keep the shards of one run only",
+            "{} holds shards of different splits (N = {:?}); keep the shards of one split only",
             shards_dir.display(),
             counts
         )));
     }
-    let count = *counts.iter().next().expect("non-empty");
-    // The spec: from the first shard, checked against all others and DIR/sweep.toml.
-    let first = &found.values().next().expect("non-empty").1;
-    let meta = read_metadata(first)?;
-    let spec_text = meta.get("landshark.spec").ok_or_else(|| {
-        SweepError::Merge(format!(
-            "{} carries no spec; was it written by landshark sweep?",
-            first.display()
-        ))
-    })?;
-    let spec = SweepSpec::parse(spec_text)?;
-    let hash = spec.hash();
-    let spec_file = dir.join(SPEC_FILE);
-    if let Ok(text) = fs::read_to_string(&spec_file) {
-        if SweepSpec::parse(&text).map(|s| s.hash()).ok().as_deref() != Some(hash.as_str()) {
-            return Err(SweepError::Merge(format!(
-                "the shards in {} came from another spec than {}",
-                shards_dir.display(),
-                spec_file.display()
-            )));
-        }
-    }
+    let count = counts.iter().next().copied().unwrap_or(1);
     let missing: Vec<String> = (0..count)
         .filter(|i| !found.contains_key(i))
         .map(|i| format!("{i}/{count}"))
         .collect();
     if !missing.is_empty() {
         return Err(SweepError::Merge(format!(
-            "missing shard(s) {} of {}; run `landshark sweep {} --out {} --shard I/{count}` for each",
+            "missing shard(s) {} of {}",
             missing.join(", "),
-            dir.display(),
-            spec_file.display(),
             dir.display()
         )));
     }
+    // The spec: DIR/sweep.toml when present, else the first shard's.
+    let spec_file = dir.join(SPEC_FILE);
+    let spec = match fs::read_to_string(&spec_file) {
+        Ok(text) => SweepSpec::parse(&text)?,
+        Err(_) => {
+            let first = found.values().next().cloned().unwrap_or_default();
+            let meta = read_metadata(&first).map_err(SweepError::lift)?;
+            let text = meta
+                .get("landshark.spec")
+                .ok_or_else(|| SweepError::Corrupt {
+                    path: first.clone(),
+                    reason: "its footer carries no spec".into(),
+                })?;
+            SweepSpec::parse(text)?
+        }
+    };
     let grid = Grid::new(&spec);
     let mut cell_files = Vec::new();
     let mut map_files = Vec::new();
     let mut failed = 0usize;
-    for i in 0..count {
-        let shard = Shard { index: i, count };
-        let (cells, map) = shard_paths(dir, shard);
-        for f in [&cells, &map] {
-            let md = read_metadata(f).map_err(|_| {
-                SweepError::Merge(format!(
-                    "shard {shard}: {} is missing or unreadable; run that shard again",
-                    f.display()
-                ))
-            })?;
-            if md.get("landshark.spec_sha256") != Some(&hash) {
+    for index in 0..count {
+        let shard = Shard { index, count };
+        match shard_state(dir, &spec, &grid, shard)? {
+            State::Complete => {}
+            State::Missing => {
                 return Err(SweepError::Merge(format!(
-                    "shard {shard} ({}) came from another spec than shard {}; run it again with the same spec",
-                    f.display(),
-                    found.values().next().expect("non-empty").0
-                )));
+                    "shard {shard} is unfinished: {} is missing; run that shard again",
+                    shard_marker(dir, shard).display()
+                )))
+            }
+            State::Corrupt { path, reason } => {
+                let reason = if reason.contains("another spec") {
+                    format!(
+                        "{reason}: shard {shard} came from another spec than {}",
+                        if spec_file.exists() {
+                            spec_file.display().to_string()
+                        } else {
+                            "shard 0".into()
+                        }
+                    )
+                } else {
+                    reason
+                };
+                return Err(SweepError::Corrupt { path, reason });
             }
         }
-        let expected: usize = shard
-            .chunks(grid.chunks())
-            .map(|k| grid.chunk_cells(k).len())
-            .sum();
-        let rows = read_footer(&cells)?.1;
-        if rows != expected {
-            return Err(SweepError::Merge(format!(
-                "shard {shard} has {rows} cells, {expected} expected; run it again"
-            )));
-        }
+        let (cells, map) = shard_paths(dir, shard);
         failed += failed_in(&cells)?;
         cell_files.push(cells);
         map_files.push(map);
     }
     let (cells_out, map_out) = (dir.join(CELLS_FILE), dir.join(MAP_FILE));
-    write_results(
+    let marker = dir.join(COMPLETE_FILE);
+    // The old marker goes before the files it vouches for are replaced.
+    match fs::remove_file(&marker) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            return Err(SweepError::io(&marker, e))
+        }
+        _ => {}
+    }
+    write_spec_file(dir, &spec)?;
+    let digests = write_results(
         &spec,
         &grid,
         (&cell_files, &map_files),
         (&cells_out, &map_out),
-        &[],
+        &[(FAILED_KEY.to_string(), failed.to_string())],
         CHUNKS_PER_ROW_GROUP,
+        progress,
     )?;
-    if !spec_file.exists() {
-        write_spec_file(dir, &spec)?;
-    }
+    write_marker(&marker, &digests, Some(&spec))?;
+    progress.stage(crate::engine::stage::MARKER_WRITTEN);
+    // Shard runs leave an empty chunks/ behind (they may not remove it
+    // while other shards run); no shard runs now.
+    let _ = fs::remove_dir(dir.join(CHUNKS_DIR));
     Ok(Outcome {
         cells: cells_out,
         map: map_out,
@@ -154,5 +161,8 @@ pub fn merge(dir: &Path) -> Result<Outcome, SweepError> {
         total_cells: grid.cells(),
         failed_cells: failed,
         already_complete: false,
+        recomputed_corrupt: Vec::new(),
+        cleaned_temporaries: cleaned,
+        merged_shards: Some(count),
     })
 }

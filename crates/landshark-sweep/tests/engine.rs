@@ -6,7 +6,9 @@ use std::fs;
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use landshark_sweep::engine::{NoProgress, CELLS_FILE, CHUNKS_DIR, MAP_FILE, SHARDS_DIR};
+use landshark_sweep::engine::{
+    stage, NoProgress, CELLS_FILE, CHUNKS_DIR, COMPLETE_FILE, MAP_FILE, SHARDS_DIR,
+};
 use landshark_sweep::{merge, run, Progress, RunOptions, Shard, SweepError, SweepSpec};
 
 const SPEC: &str = r#"
@@ -124,8 +126,8 @@ fn merge_refuses_missing_or_foreign_shards() {
         &NoProgress,
     )
     .unwrap();
-    for ext in ["cells", "map"] {
-        let name = format!("shard-0001-of-0003.{ext}.parquet");
+    for ext in ["cells.parquet", "map.parquet", "sha256"] {
+        let name = format!("shard-0001-of-0003.{ext}");
         fs::copy(
             other.path().join(SHARDS_DIR).join(&name),
             dir.path().join(SHARDS_DIR).join(&name),
@@ -176,10 +178,14 @@ fn resume_finishes_an_interrupted_run_without_recomputing() {
         .unwrap()
         .map(|e| e.unwrap().file_name())
         .collect();
-    assert_eq!(saved.len(), 4, "{saved:?}"); // 2 chunks of 12 cells, cells + map files
-                                             // Without --resume the saved chunks are not silently discarded.
+    // 2 chunks of 12 cells: cells, map and marker files.
+    assert_eq!(saved.len(), 6, "{saved:?}");
+    // Without --resume the saved chunks are not silently discarded.
     let e = run(&s, &opts(cut.path(), Shard::WHOLE), &NoProgress).unwrap_err();
-    assert!(e.to_string().contains("--resume"), "{e}");
+    assert!(
+        matches!(e, SweepError::SavedChunks { saved: 2, .. }) && e.is_input_error(),
+        "{e}"
+    );
     let mut o = opts(cut.path(), Shard::WHOLE);
     o.resume = true;
     let out = run(&s, &o, &NoProgress).unwrap();
@@ -204,14 +210,19 @@ fn refusals_protect_existing_outputs() {
     let s = spec();
     run(&s, &opts(dir.path(), Shard::WHOLE), &NoProgress).unwrap();
     let before = bytes(dir.path(), CELLS_FILE);
-    let e = run(&s, &opts(dir.path(), Shard::WHOLE), &NoProgress).unwrap_err();
+    // Running a finished sweep again verifies it and changes nothing.
+    let again = run(&s, &opts(dir.path(), Shard::WHOLE), &NoProgress).unwrap();
     assert!(
-        e.is_input_error() && e.to_string().contains("--force"),
-        "{e}"
+        again.already_complete && again.total_cells == 60,
+        "{again:?}"
     );
+    assert_eq!(bytes(dir.path(), CELLS_FILE), before);
     let s2 = SweepSpec::parse(&SPEC.replace("cycles = 1.5", "cycles = 2")).unwrap();
     let e = run(&s2, &opts(dir.path(), Shard::WHOLE), &NoProgress).unwrap_err();
-    assert!(e.to_string().contains("another sweep spec"), "{e}");
+    assert!(
+        matches!(e, SweepError::OtherSpec { .. }) && e.is_input_error(),
+        "{e}"
+    );
     assert_eq!(bytes(dir.path(), CELLS_FILE), before);
     let mut o = opts(dir.path(), Shard::WHOLE);
     o.force = true;
@@ -249,4 +260,219 @@ fn failed_cells_are_recorded_and_do_not_stop_the_sweep() {
         landshark_store::Values::OptF64(v) => assert!(failed.iter().all(|&i| v[i].is_none())),
         _ => unreachable!(),
     }
+}
+
+/// Flips one bit in the middle of a file: inside a data page of a Parquet
+/// file of more than a few hundred bytes.
+fn flip_a_bit(path: &Path) {
+    let mut b = fs::read(path).unwrap();
+    let i = b.len() / 2;
+    b[i] ^= 0x04;
+    fs::write(path, b).unwrap();
+}
+
+fn sharded(dir: &Path, count: usize) {
+    let s = spec();
+    for index in 0..count {
+        run(&s, &opts(dir, Shard { index, count }), &NoProgress).unwrap();
+    }
+}
+
+#[test]
+fn a_shard_copied_over_another_is_refused_by_name() {
+    for with_marker in [false, true] {
+        let dir = tempfile::tempdir().unwrap();
+        sharded(dir.path(), 3);
+        let shards = dir.path().join(SHARDS_DIR);
+        let mut exts = vec!["cells.parquet", "map.parquet"];
+        if with_marker {
+            exts.push("sha256");
+        }
+        for ext in exts {
+            fs::copy(
+                shards.join(format!("shard-0000-of-0003.{ext}")),
+                shards.join(format!("shard-0001-of-0003.{ext}")),
+            )
+            .unwrap();
+        }
+        let e = merge(dir.path()).unwrap_err();
+        match &e {
+            SweepError::Corrupt { path, .. } => {
+                let name = path.file_name().unwrap().to_string_lossy();
+                assert!(name.starts_with("shard-0001-of-0003"), "{e}");
+            }
+            _ => panic!("{e}"),
+        }
+        assert!(!dir.path().join(CELLS_FILE).exists());
+        assert!(!dir.path().join(COMPLETE_FILE).exists());
+    }
+}
+
+#[test]
+fn a_flipped_bit_in_a_shard_is_refused_by_name() {
+    for file in [
+        "shard-0001-of-0003.cells.parquet",
+        "shard-0002-of-0003.map.parquet",
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        sharded(dir.path(), 3);
+        let path = dir.path().join(SHARDS_DIR).join(file);
+        flip_a_bit(&path);
+        let e = merge(dir.path()).unwrap_err();
+        assert!(
+            matches!(&e, SweepError::Corrupt { path: p, reason } if *p == path && reason.contains("SHA-256")),
+            "{e}"
+        );
+        assert!(!dir.path().join(CELLS_FILE).exists());
+    }
+}
+
+#[test]
+fn a_merge_removes_the_empty_chunks_directory_and_marks_completion() {
+    let dir = tempfile::tempdir().unwrap();
+    sharded(dir.path(), 2);
+    assert!(dir.path().join(CHUNKS_DIR).is_dir());
+    let m = merge(dir.path()).unwrap();
+    assert_eq!(m.merged_shards, Some(2));
+    assert!(!dir.path().join(CHUNKS_DIR).exists());
+    let inv = landshark_sweep::inspect(dir.path(), &spec()).unwrap();
+    assert!(inv.results.is_complete(), "{inv:?}");
+    assert_eq!(inv.shards.len(), 2);
+    assert!(inv.shards.iter().all(|(_, st)| st.is_complete()));
+}
+
+#[test]
+fn corrupt_results_are_refused_by_name_and_recomputed_with_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = spec();
+    run(&s, &opts(dir.path(), Shard::WHOLE), &NoProgress).unwrap();
+    let good = bytes(dir.path(), MAP_FILE);
+    let map = dir.path().join(MAP_FILE);
+    flip_a_bit(&map);
+    let mut o = opts(dir.path(), Shard::WHOLE);
+    o.resume = true;
+    let e = run(&s, &o, &NoProgress).unwrap_err();
+    assert!(
+        matches!(&e, SweepError::Corrupt { path, .. } if *path == map),
+        "{e}"
+    );
+    assert!(!e.is_input_error());
+    o.resume = false;
+    o.force = true;
+    run(&s, &o, &NoProgress).unwrap();
+    assert_eq!(bytes(dir.path(), MAP_FILE), good);
+}
+
+/// Progress that aborts the run (by panicking) at one stage of the
+/// final assembly.
+struct StopAt(&'static str);
+
+impl Progress for StopAt {
+    fn stage(&self, name: &str) {
+        if name == self.0 {
+            panic!("stopped at {name}");
+        }
+    }
+}
+
+#[test]
+fn an_interruption_at_every_stage_of_the_assembly_resumes_to_the_same_bytes() {
+    let full = tempfile::tempdir().unwrap();
+    let s = spec();
+    run(&s, &opts(full.path(), Shard::WHOLE), &NoProgress).unwrap();
+    for (i, at) in stage::ALL.iter().enumerate() {
+        let cut = tempfile::tempdir().unwrap();
+        let stopped =
+            std::panic::catch_unwind(|| run(&s, &opts(cut.path(), Shard::WHOLE), &StopAt(at)));
+        assert!(stopped.is_err(), "{at}");
+        let marked = cut.path().join(COMPLETE_FILE).exists();
+        assert_eq!(marked, i >= 4, "{at}: the marker is written at its stage");
+        let inv = landshark_sweep::inspect(cut.path(), &s).unwrap();
+        assert_eq!(inv.results.is_complete(), marked, "{at}: {inv:?}");
+        assert!(inv.chunks_corrupt.is_empty(), "{at}: {inv:?}");
+        // Without --resume: refused before the marker, complete after it.
+        match run(&s, &opts(cut.path(), Shard::WHOLE), &NoProgress) {
+            Ok(o) => assert!(marked && o.already_complete, "{at}: {o:?}"),
+            Err(e) => assert!(!marked && e.is_input_error(), "{at}: {e}"),
+        }
+        let mut o = opts(cut.path(), Shard::WHOLE);
+        o.resume = true;
+        let out = run(&s, &o, &NoProgress).unwrap();
+        assert_eq!(out.computed_chunks, 0, "{at}: nothing recomputed");
+        for f in [CELLS_FILE, MAP_FILE, COMPLETE_FILE, "sweep.toml"] {
+            assert_eq!(bytes(full.path(), f), bytes(cut.path(), f), "{at}: {f}");
+        }
+        assert!(!cut.path().join(CHUNKS_DIR).exists(), "{at}");
+    }
+}
+
+#[test]
+fn a_corrupt_saved_chunk_is_recomputed_on_resume() {
+    let (full, cut) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let s = spec();
+    run(&s, &opts(full.path(), Shard::WHOLE), &NoProgress).unwrap();
+    let stopped = std::panic::catch_unwind(|| {
+        run(
+            &s,
+            &opts(cut.path(), Shard::WHOLE),
+            &StopAt(stage::CHUNKS_SAVED),
+        )
+    });
+    assert!(stopped.is_err());
+    let chunk = cut.path().join(CHUNKS_DIR).join("cells-000001.parquet");
+    flip_a_bit(&chunk);
+    let inv = landshark_sweep::inspect(cut.path(), &s).unwrap();
+    assert_eq!(inv.chunks_corrupt.len(), 1, "{inv:?}");
+    assert_eq!(inv.chunks_corrupt[0].0, 1);
+    let mut o = opts(cut.path(), Shard::WHOLE);
+    o.resume = true;
+    let out = run(&s, &o, &NoProgress).unwrap();
+    assert_eq!(out.recomputed_corrupt, vec![chunk]);
+    assert_eq!(out.computed_chunks, 1);
+    assert_eq!(
+        bytes(full.path(), CELLS_FILE),
+        bytes(cut.path(), CELLS_FILE)
+    );
+    assert_eq!(bytes(full.path(), MAP_FILE), bytes(cut.path(), MAP_FILE));
+}
+
+#[test]
+fn a_locked_directory_is_refused_naming_the_holder() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = spec();
+    let held = landshark_store::lock::DirLock::acquire(
+        dir.path(),
+        landshark_store::lock::LOCK_FILE,
+        landshark_store::lock::LockMode::Exclusive,
+        "pid 1 on test: landshark sweep other.toml",
+    )
+    .unwrap();
+    let e = run(&s, &opts(dir.path(), Shard::WHOLE), &NoProgress).unwrap_err();
+    assert!(
+        matches!(&e, SweepError::Locked { holder, .. } if holder.contains("other.toml")),
+        "{e}"
+    );
+    let e = run(
+        &s,
+        &opts(dir.path(), Shard { index: 0, count: 2 }),
+        &NoProgress,
+    )
+    .unwrap_err();
+    assert!(matches!(e, SweepError::Locked { .. }), "{e}");
+    drop(held);
+    // Shards share the directory: two at once are fine.
+    let _a = landshark_store::lock::DirLock::acquire(
+        dir.path(),
+        landshark_store::lock::LOCK_FILE,
+        landshark_store::lock::LockMode::Shared,
+        "shard",
+    )
+    .unwrap();
+    run(
+        &s,
+        &opts(dir.path(), Shard { index: 1, count: 2 }),
+        &NoProgress,
+    )
+    .unwrap();
+    assert!(matches!(merge(dir.path()), Err(SweepError::Locked { .. })));
 }

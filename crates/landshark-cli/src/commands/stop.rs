@@ -43,6 +43,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    crate::exit::on_interrupt(String::new());
     let text = read_spec(&args.spec)?;
     let sim = landshark_spec::parse_simulation(&text)
         .with_context(|| format!("invalid spec {}", args.spec.display()))?;

@@ -9,10 +9,10 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use landshark_plot::{MapAnnotation, MapPoint, RegionMap};
 use landshark_sweep::engine::PLOT_FILES;
 use landshark_sweep::tables::raster_map;
-use landshark_sweep::{Outcome, Progress, RunOptions, Shard, SweepError, SweepSpec};
+use landshark_sweep::{Outcome, Progress, RunOptions, Shard, SweepSpec};
 
 use super::read_spec;
-use crate::exit::input;
+use crate::exit::{input, on_interrupt, test_stop, AllFailed};
 
 /// Sweep a grid of (M2/M1, L2/L1, gait) and map the sign of rho_dot.
 ///
@@ -25,8 +25,13 @@ use crate::exit::input;
 /// mean net displacement), drawn as DIR/map.png and DIR/map.svg (the
 /// paper's Fig. 2). See sweeps/fig2.toml for the spec format.
 ///
-/// Finished chunks are saved as they complete: after Ctrl-C or a kill, run
-/// the same command with --resume to finish without recomputing them.
+/// Finished chunks are saved as they complete, each with a marker holding
+/// the SHA-256 of its files: after Ctrl-C, a kill or a crash at any instant,
+/// run the same command with --resume to finish without recomputing them
+/// (a saved chunk that fails verification is computed again). The results
+/// are complete when DIR/complete.sha256 exists (`sha256sum -c` checks it);
+/// running a finished sweep again only verifies and summarises it. One run
+/// at a time writes DIR: another is refused (exit status 4).
 /// With --shard I/N the sweep computes only slice I (from 0) of N into
 /// DIR/shards/, for cluster job arrays; `landshark merge DIR` joins the
 /// slices into the same files an unsharded run writes.
@@ -58,7 +63,9 @@ pub struct Args {
 /// Merge the shards of a sweep (DIR/shards/) into DIR/cells.parquet and
 /// DIR/map.parquet, and draw DIR/map.png and DIR/map.svg.
 ///
-/// Refuses when a shard is missing, incomplete, or came from another spec.
+/// Refuses when a shard is missing or unfinished, came from another spec,
+/// fails verification against its marker (exit status 3, naming the file),
+/// or says in its footer another slice than its name.
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct MergeArgs {
@@ -99,15 +106,13 @@ impl Progress for Bar {
     fn finish(&self) {
         self.0.finish_and_clear();
     }
-}
-
-fn sweep_error(e: SweepError) -> anyhow::Error {
-    if e.is_input_error() {
-        input(e.to_string())
-    } else {
-        anyhow::Error::new(e)
+    fn stage(&self, name: &str) {
+        test_stop(name);
     }
 }
+
+/// Most worker threads accepted by --threads.
+const MAX_THREADS: usize = 1024;
 
 /// The four robots of the paper's Table 1, marked on every map.
 fn table1_annotations() -> Vec<MapAnnotation> {
@@ -180,38 +185,90 @@ pub fn render_map(map_path: &Path, dir: &Path) -> anyhow::Result<(u64, u64)> {
     Ok((agree, total))
 }
 
+fn plots_missing(dir: &Path) -> bool {
+    PLOT_FILES.iter().any(|f| !dir.join(f).is_file())
+}
+
 fn report(outcome: &Outcome, dir: &Path, started: Instant) -> anyhow::Result<()> {
     let secs = started.elapsed().as_secs_f64();
-    if outcome.complete {
-        let (agree, total) = render_map(&outcome.map, dir)?;
+    for p in &outcome.cleaned_temporaries {
+        eprintln!(
+            "note: removed {}, a temporary file left by an interrupted run",
+            p.display()
+        );
+    }
+    for p in &outcome.recomputed_corrupt {
+        eprintln!(
+            "note: {} failed verification against its marker; its chunk was computed again",
+            p.display()
+        );
+    }
+    let failures = format!(
+        "{} cells ({} failed)",
+        outcome.total_cells, outcome.failed_cells
+    );
+    if !outcome.complete {
         if outcome.already_complete {
             println!(
-                "already complete: {} (plots redrawn)",
-                outcome.map.display()
+                "shard already complete (verified): {failures} in {} and {}; to compute it again pass --force; run `landshark merge {}` when all shards are done",
+                outcome.cells.display(),
+                outcome.map.display(),
+                dir.display()
+            );
+        } else {
+            println!(
+                "shard done: {failures} in {:.1} s [{} chunks computed, {} reused] -> {} and {}; run `landshark merge {}` when all shards are done",
+                secs,
+                outcome.computed_chunks,
+                outcome.reused_chunks,
+                outcome.cells.display(),
+                outcome.map.display(),
+                dir.display()
             );
         }
-        println!(
-            "{} cells ({} failed) in {:.1} s [{} chunks computed, {} reused]\n  {}\n  {}\n  {}\n  {}\nempirical region agrees with the analytic one (for the |phi| range reached) at {agree} of {total} grid points",
-            outcome.total_cells,
-            outcome.failed_cells,
-            secs,
-            outcome.computed_chunks,
-            outcome.reused_chunks,
-            outcome.cells.display(),
-            outcome.map.display(),
-            dir.join(PLOT_FILES[0]).display(),
-            dir.join(PLOT_FILES[1]).display(),
-        );
+        return all_failed(outcome);
+    }
+    // Drawn from map.parquet, which the engine verified just now.
+    let redraw = !outcome.already_complete || plots_missing(dir);
+    let (agree, total) = if redraw {
+        render_map(&outcome.map, dir)?
     } else {
-        println!(
-            "shard done: {} cells ({} failed) in {:.1} s -> {} and {}; run `landshark merge {}` when all shards are done",
+        let r = raster_map(&outcome.map, 1)?;
+        (r.agree, r.points)
+    };
+    let head = match (outcome.already_complete, outcome.merged_shards) {
+        (true, _) => format!(
+            "already complete (verified against {}): {failures}{}",
+            dir.join(landshark_sweep::engine::COMPLETE_FILE).display(),
+            if redraw { "; plots redrawn" } else { "" }
+        ),
+        (false, Some(n)) => format!("merged {n} shards: {failures} in {secs:.1} s"),
+        (false, None) => format!(
+            "{failures} in {secs:.1} s [{} chunks computed, {} reused]",
+            outcome.computed_chunks, outcome.reused_chunks
+        ),
+    };
+    println!(
+        "{head}\n  {}\n  {}\n  {}\n  {}\nempirical region agrees with the analytic one (for the |phi| range reached) at {agree} of {total} grid points",
+        outcome.cells.display(),
+        outcome.map.display(),
+        dir.join(PLOT_FILES[0]).display(),
+        dir.join(PLOT_FILES[1]).display(),
+    );
+    if outcome.already_complete {
+        println!("to compute it again, run the same command with --force");
+    }
+    all_failed(outcome)
+}
+
+/// Every cell failed: the files say so, and so does the exit status.
+fn all_failed(outcome: &Outcome) -> anyhow::Result<()> {
+    if outcome.total_cells > 0 && outcome.failed_cells == outcome.total_cells {
+        return Err(anyhow::Error::new(AllFailed(format!(
+            "every one of the {} cells failed (see the status column of {}); check the gait family and max_steps",
             outcome.total_cells,
-            outcome.failed_cells,
-            secs,
-            outcome.cells.display(),
-            outcome.map.display(),
-            dir.display()
-        );
+            outcome.cells.display()
+        ))));
     }
     Ok(())
 }
@@ -225,28 +282,37 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (None, Some(d)) => PathBuf::from(d),
         (None, None) => return Err(input("give --out DIR or [output] dir in the spec")),
     };
+    if dir.as_os_str().is_empty() {
+        return Err(input(
+            "the output directory is empty (\"\"); give --out DIR or a non-empty [output] dir",
+        ));
+    }
+    if dir.exists() && !dir.is_dir() {
+        return Err(input(format!(
+            "{} exists and is not a directory; give --out a directory",
+            dir.display()
+        )));
+    }
     let shard = match &args.shard {
         Some(s) => s.parse::<Shard>().map_err(input)?,
         None => Shard::WHOLE,
     };
     if let Some(n) = args.threads {
-        if n == 0 {
-            return Err(input("--threads 0: give at least 1"));
+        if n == 0 || n > MAX_THREADS {
+            return Err(input(format!(
+                "--threads {n}: give 1 to {MAX_THREADS} (this machine has {} cores; the default uses them all)",
+                std::thread::available_parallelism().map_or(1, |n| n.get())
+            )));
         }
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build_global()
             .context("cannot start the worker threads")?;
     }
-    let chunks_dir = dir.join(landshark_sweep::engine::CHUNKS_DIR);
-    ctrlc::set_handler(move || {
-        eprintln!(
-            "\ninterrupted: finished chunks are saved in {}; run the same command with --resume to finish",
-            chunks_dir.display()
-        );
-        std::process::exit(130);
-    })
-    .ok();
+    on_interrupt(format!(
+        "interrupted: finished chunks are saved in {}; run the same command with --resume to finish",
+        dir.join(landshark_sweep::engine::CHUNKS_DIR).display()
+    ));
     let started = Instant::now();
     let opts = RunOptions {
         dir: dir.clone(),
@@ -255,12 +321,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         force: args.force,
     };
     let bar = Bar::new(args.quiet);
-    let outcome = landshark_sweep::run(&spec, &opts, &bar).map_err(sweep_error)?;
+    let outcome = landshark_sweep::run(&spec, &opts, &bar)?;
     report(&outcome, &dir, started)
+}
+
+/// Only the test-only stop hook: merge has no progress bar.
+struct MergeStages;
+
+impl Progress for MergeStages {
+    fn stage(&self, name: &str) {
+        test_stop(name);
+    }
 }
 
 pub fn merge(args: MergeArgs) -> anyhow::Result<()> {
     let started = Instant::now();
-    let outcome = landshark_sweep::merge(&args.dir).map_err(sweep_error)?;
+    on_interrupt(String::new());
+    let outcome = landshark_sweep::merge::merge_with(&args.dir, &MergeStages)?;
     report(&outcome, &args.dir, started)
 }

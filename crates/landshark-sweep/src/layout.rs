@@ -1,0 +1,335 @@
+//! The on-disk layout of a sweep's output directory, and what is complete,
+//! missing or corrupt in it.
+//!
+//! ```text
+//! DIR/.landshark.lock                 advisory lock, held by the run writing DIR
+//! DIR/sweep.toml                      the canonical spec the outputs come from
+//! DIR/cells.parquet, DIR/map.parquet  the results
+//! DIR/complete.sha256                 completion marker: digests of the three above
+//! DIR/chunks/cells-NNNNNN.parquet     chunk NNNNNN of a running or interrupted sweep,
+//! DIR/chunks/map-NNNNNN.parquet         its map rows,
+//! DIR/chunks/chunk-NNNNNN.sha256        and its marker (digests of the two)
+//! DIR/shards/shard-IIII-of-NNNN.{cells,map}.parquet   slice I of N (`--shard I/N`),
+//! DIR/shards/shard-IIII-of-NNNN.sha256                and its marker
+//! DIR/.../.landshark-tmp-*            a file being written (or left by a killed run)
+//! ```
+//!
+//! Every marker is a `sha256sum` file written atomically after the files it
+//! lists: a set (the results, a chunk, a shard) is complete exactly when its
+//! marker exists and every digest matches, so that an interruption at any
+//! instant leaves either a complete set or one that is recomputed. Every
+//! read of a saved file is preceded by this verification, and the footer of
+//! each file (spec hash, chunk index, shard `I/N` and chunk range, row
+//! count) is checked against its name and the spec.
+
+use std::path::{Path, PathBuf};
+
+use landshark_store::manifest::{verify_manifest, Verified};
+use landshark_store::read_footer;
+
+use crate::grid::{Grid, Shard};
+use crate::spec::SweepSpec;
+use crate::SweepError;
+
+pub const SPEC_FILE: &str = "sweep.toml";
+pub const CELLS_FILE: &str = "cells.parquet";
+pub const MAP_FILE: &str = "map.parquet";
+/// The completion marker of the results.
+pub const COMPLETE_FILE: &str = "complete.sha256";
+pub const CHUNKS_DIR: &str = "chunks";
+pub const SHARDS_DIR: &str = "shards";
+
+/// Footer key: SHA-256 of the canonical spec.
+pub const HASH_KEY: &str = "landshark.spec_sha256";
+/// Footer key of chunk files: the chunk index.
+pub const CHUNK_KEY: &str = "landshark.chunk";
+/// Footer key of shard files: `I/N`.
+pub const SHARD_KEY: &str = "landshark.shard";
+/// Footer key of shard files: their chunk range `a..b`.
+pub const CHUNKS_KEY: &str = "landshark.chunks";
+/// Footer key: how many of the file's cells failed.
+pub const FAILED_KEY: &str = "landshark.failed_cells";
+
+/// A chunk's data file (`table` is `cells` or `map`).
+pub fn chunk_path(dir: &Path, table: &str, k: usize) -> PathBuf {
+    dir.join(CHUNKS_DIR).join(format!("{table}-{k:06}.parquet"))
+}
+
+/// A chunk's marker.
+pub fn chunk_marker(dir: &Path, k: usize) -> PathBuf {
+    dir.join(CHUNKS_DIR).join(format!("chunk-{k:06}.sha256"))
+}
+
+/// Paths of a shard's outputs.
+pub fn shard_paths(dir: &Path, shard: Shard) -> (PathBuf, PathBuf) {
+    let d = dir.join(SHARDS_DIR);
+    (
+        d.join(format!("{}.cells.parquet", shard.stem())),
+        d.join(format!("{}.map.parquet", shard.stem())),
+    )
+}
+
+/// A shard's marker.
+pub fn shard_marker(dir: &Path, shard: Shard) -> PathBuf {
+    dir.join(SHARDS_DIR)
+        .join(format!("{}.sha256", shard.stem()))
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// The state of a set of files (the results, a chunk or a shard).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum State {
+    /// The marker is there and everything checks.
+    Complete,
+    /// No marker: never finished (its files, if any, are leftovers).
+    Missing,
+    /// The marker is there but `path` fails verification.
+    Corrupt { path: PathBuf, reason: String },
+}
+
+impl State {
+    pub fn is_complete(&self) -> bool {
+        *self == State::Complete
+    }
+}
+
+fn corrupt(path: &Path, reason: impl Into<String>) -> State {
+    State::Corrupt {
+        path: path.to_path_buf(),
+        reason: reason.into(),
+    }
+}
+
+/// What a file's footer must say.
+struct Expect<'a> {
+    hash: &'a str,
+    rows: usize,
+    keys: Vec<(&'static str, String)>,
+}
+
+/// Verifies the marker, then the footers of the listed data files.
+fn verify_set(
+    marker: &Path,
+    files: &[(&Path, Expect<'_>)],
+    others: &[&Path],
+) -> Result<State, SweepError> {
+    let mut names: Vec<String> = files.iter().map(|(p, _)| file_name(p)).collect();
+    names.extend(others.iter().map(|p| file_name(p)));
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
+    match verify_manifest(marker, Some(&names))? {
+        Verified::Absent => return Ok(State::Missing),
+        Verified::Corrupt { path, reason } => return Ok(corrupt(&path, reason)),
+        Verified::Intact(_) => {}
+    }
+    for (path, want) in files {
+        let (md, rows) = match read_footer(path) {
+            Ok(f) => f,
+            Err(e) => return Ok(corrupt(path, e.to_string())),
+        };
+        if md.get(HASH_KEY).map(String::as_str) != Some(want.hash) {
+            return Ok(corrupt(path, "it was made from another spec"));
+        }
+        for (key, value) in &want.keys {
+            let got = md.get(*key).map_or("nothing", String::as_str);
+            if got != value {
+                return Ok(corrupt(
+                    path,
+                    format!("its footer says {key} = {got}, its name and the spec say {value}"),
+                ));
+            }
+        }
+        if rows != want.rows {
+            return Ok(corrupt(
+                path,
+                format!("it has {rows} rows, the spec gives {}", want.rows),
+            ));
+        }
+    }
+    Ok(State::Complete)
+}
+
+/// Cells and grid points of a range of chunks.
+fn sizes(grid: &Grid, range: std::ops::Range<usize>) -> (usize, usize) {
+    range.fold((0, 0), |(c, p), k| {
+        (
+            c + grid.chunk_cells(k).len(),
+            p + grid.chunk_points(k).len(),
+        )
+    })
+}
+
+/// The state of chunk `k`.
+pub fn chunk_state(
+    dir: &Path,
+    spec: &SweepSpec,
+    grid: &Grid,
+    k: usize,
+) -> Result<State, SweepError> {
+    let hash = spec.hash();
+    let (cells, points) = sizes(grid, k..k + 1);
+    let (c, m) = (chunk_path(dir, "cells", k), chunk_path(dir, "map", k));
+    let keys = || vec![(CHUNK_KEY, k.to_string())];
+    verify_set(
+        &chunk_marker(dir, k),
+        &[
+            (
+                &c,
+                Expect {
+                    hash: &hash,
+                    rows: cells,
+                    keys: keys(),
+                },
+            ),
+            (
+                &m,
+                Expect {
+                    hash: &hash,
+                    rows: points,
+                    keys: keys(),
+                },
+            ),
+        ],
+        &[],
+    )
+}
+
+/// The state of the outputs of `shard`.
+pub fn shard_state(
+    dir: &Path,
+    spec: &SweepSpec,
+    grid: &Grid,
+    shard: Shard,
+) -> Result<State, SweepError> {
+    let hash = spec.hash();
+    let range = shard.chunks(grid.chunks());
+    let (cells, points) = sizes(grid, range.clone());
+    let (c, m) = shard_paths(dir, shard);
+    let keys = || {
+        vec![
+            (SHARD_KEY, shard.to_string()),
+            (CHUNKS_KEY, format!("{}..{}", range.start, range.end)),
+        ]
+    };
+    verify_set(
+        &shard_marker(dir, shard),
+        &[
+            (
+                &c,
+                Expect {
+                    hash: &hash,
+                    rows: cells,
+                    keys: keys(),
+                },
+            ),
+            (
+                &m,
+                Expect {
+                    hash: &hash,
+                    rows: points,
+                    keys: keys(),
+                },
+            ),
+        ],
+        &[],
+    )
+}
+
+/// The state of the results `DIR/cells.parquet` and `DIR/map.parquet`.
+pub fn results_state(dir: &Path, spec: &SweepSpec, grid: &Grid) -> Result<State, SweepError> {
+    let hash = spec.hash();
+    let (c, m) = (dir.join(CELLS_FILE), dir.join(MAP_FILE));
+    verify_set(
+        &dir.join(COMPLETE_FILE),
+        &[
+            (
+                &c,
+                Expect {
+                    hash: &hash,
+                    rows: grid.cells(),
+                    keys: vec![],
+                },
+            ),
+            (
+                &m,
+                Expect {
+                    hash: &hash,
+                    rows: grid.points(),
+                    keys: vec![],
+                },
+            ),
+        ],
+        &[&dir.join(SPEC_FILE)],
+    )
+}
+
+/// What an output directory holds for a spec: the answer to "what is
+/// done, what is left, what is damaged".
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Inventory {
+    /// The results (`cells.parquet`, `map.parquet`).
+    pub results: State,
+    /// Saved chunks that verify.
+    pub chunks_complete: Vec<usize>,
+    /// Chunks with a marker that fails verification (file and reason).
+    pub chunks_corrupt: Vec<(usize, PathBuf, String)>,
+    /// Shards found in `DIR/shards` (by their marker or files) and their
+    /// state.
+    pub shards: Vec<(Shard, State)>,
+}
+
+/// Inspects `dir` against `spec` without changing anything.
+pub fn inspect(dir: &Path, spec: &SweepSpec) -> Result<Inventory, SweepError> {
+    let grid = Grid::new(spec);
+    let results = results_state(dir, spec, &grid)?;
+    let mut chunks_complete = Vec::new();
+    let mut chunks_corrupt = Vec::new();
+    for k in 0..grid.chunks() {
+        if !chunk_marker(dir, k).exists() {
+            continue;
+        }
+        match chunk_state(dir, spec, &grid, k)? {
+            State::Complete => chunks_complete.push(k),
+            State::Corrupt { path, reason } => chunks_corrupt.push((k, path, reason)),
+            State::Missing => {}
+        }
+    }
+    let mut found = std::collections::BTreeSet::new();
+    if let Ok(entries) = std::fs::read_dir(dir.join(SHARDS_DIR)) {
+        for e in entries.flatten() {
+            if let Some(s) = parse_shard_name(&e.file_name().to_string_lossy()) {
+                found.insert((s.count, s.index));
+            }
+        }
+    }
+    let mut shards = Vec::new();
+    for (count, index) in found {
+        let s = Shard { index, count };
+        shards.push((s, shard_state(dir, spec, &grid, s)?));
+    }
+    Ok(Inventory {
+        results,
+        chunks_complete,
+        chunks_corrupt,
+        shards,
+    })
+}
+
+/// The shard named by a file of `DIR/shards` (`shard-IIII-of-NNNN.*`).
+pub fn parse_shard_name(name: &str) -> Option<Shard> {
+    let rest = name.strip_prefix("shard-")?;
+    let (i, rest) = rest.split_once("-of-")?;
+    let (n, ext) = rest.split_once('.')?;
+    if !["cells.parquet", "map.parquet", "sha256"].contains(&ext) {
+        return None;
+    }
+    let s = Shard {
+        index: i.parse().ok()?,
+        count: n.parse().ok()?,
+    };
+    (s.count > 0 && s.index < s.count).then_some(s)
+}
