@@ -30,7 +30,8 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use landshark_dynamics::integrate::check_rtol;
-use landshark_dynamics::ModelKind;
+use landshark_dynamics::simulate::MAX_T_END;
+use landshark_dynamics::{ModelKind, Robot};
 
 use crate::{default_model, from_toml, SpecError};
 
@@ -43,6 +44,20 @@ pub const DEFAULT_SAMPLES_PER_CYCLE: u32 = 128;
 pub const DEFAULT_CHUNK_CELLS: u32 = 2048;
 /// Default cap on integrator steps per cell.
 pub const DEFAULT_MAX_STEPS: u64 = 1_000_000;
+
+/// Most cells (grid points x gaits) of one sweep: 10^8 cells of a few
+/// milliseconds each are already days of a 32-core machine.
+pub const MAX_CELLS: u64 = 100_000_000;
+/// Most gait periods simulated per cell.
+pub const MAX_CYCLES: f64 = 10_000.0;
+/// Most rho_dot samples per cell (cycles x samples_per_cycle), which bounds
+/// the memory of a cell in flight (16 MB).
+pub const MAX_SAMPLES_PER_CELL: f64 = 2_000_000.0;
+/// Ratios M2/M1 and L2/L1 are kept within [1/RATIO_LIMIT, RATIO_LIMIT]:
+/// beyond, the derived inertias lose their digits.
+pub const RATIO_LIMIT: f64 = 1e6;
+/// Largest |phase| (rad): give phases modulo 2 pi.
+pub const MAX_PHASE: f64 = 1000.0;
 
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -110,6 +125,19 @@ pub enum Axis {
 }
 
 impl Axis {
+    /// The number of values.
+    pub fn len(&self) -> usize {
+        match self {
+            Axis::Values(v) => v.len(),
+            Axis::Logspace { n, .. } | Axis::Linspace { n, .. } => *n,
+        }
+    }
+
+    /// Never: an axis has at least one value.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
     /// The axis values, strictly increasing, endpoints exact.
     pub fn values(&self) -> Vec<f64> {
         match self {
@@ -266,6 +294,80 @@ fn parse_axis(field: &str, raw: &RawAxis) -> Result<Axis, SpecError> {
     Ok(Axis::Values(v))
 }
 
+/// Every robot of the grid must be one the model can simulate: the corner
+/// ratios bound all derived masses, lengths and inertias.
+fn check_robots(mass: &Axis, length: &Axis) -> Result<(), SpecError> {
+    let (mv, lv) = (mass.values(), length.values());
+    for (field, v) in [("[grid] mass_ratio", &mv), ("[grid] length_ratio", &lv)] {
+        if let Some(x) = v
+            .iter()
+            .find(|x| !(1.0 / RATIO_LIMIT..=RATIO_LIMIT).contains(*x))
+        {
+            return Err(invalid(
+                field,
+                format!("ratio {x} is outside [1e-6, 1e6], where the derived inertias lose their digits"),
+            ));
+        }
+    }
+    let ends = |v: &[f64]| [v.first().copied(), v.last().copied()];
+    for m in ends(&mv).into_iter().flatten() {
+        for l in ends(&lv).into_iter().flatten() {
+            Robot::paper(m, l).map_err(|e| {
+                invalid(
+                    "[grid]",
+                    format!("the robot at mass_ratio {m}, length_ratio {l} is not valid: {e}"),
+                )
+            })?;
+        }
+    }
+    Ok(())
+}
+
+/// Each value of a gait list once (the gaits are their cartesian product).
+fn check_distinct(field: &str, v: &[f64]) -> Result<(), SpecError> {
+    for (i, x) in v.iter().enumerate() {
+        if v[..i].contains(x) {
+            return Err(invalid(
+                field,
+                format!("{x} is listed twice; list each value once"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The work of one cell: its simulated time and its rho_dot samples.
+fn check_work(d: Duration, omega: &[f64], samples_per_cycle: u32) -> Result<(), SpecError> {
+    let (lo, hi) = omega
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &w| (a.min(w), b.max(w)));
+    let tau = std::f64::consts::TAU;
+    let (t_end, cycles, field) = match d {
+        Duration::Cycles(c) => (c * tau / lo, c, "[gait] cycles"),
+        Duration::Seconds(t) => (t, t * hi / tau, "[gait] t_end"),
+    };
+    if t_end > MAX_T_END {
+        return Err(invalid(
+            field,
+            format!("with omega = {lo} a cell runs {t_end:.3e} s, beyond the limit of {MAX_T_END} s; use fewer cycles or a faster gait"),
+        ));
+    }
+    if cycles > MAX_CYCLES {
+        return Err(invalid(
+            field,
+            format!("with omega = {hi} a cell runs {cycles:.3e} periods, beyond the limit of {MAX_CYCLES}; give a shorter t_end"),
+        ));
+    }
+    let samples = cycles * f64::from(samples_per_cycle);
+    if samples > MAX_SAMPLES_PER_CELL {
+        return Err(invalid(
+            field,
+            format!("{cycles} periods x samples_per_cycle {samples_per_cycle} = {samples:.3e} samples per cell, beyond the limit of {MAX_SAMPLES_PER_CELL:e}; use fewer cycles or samples_per_cycle"),
+        ));
+    }
+    Ok(())
+}
+
 fn check_list(field: &str, v: &[f64], positive: bool) -> Result<(), SpecError> {
     if v.is_empty() {
         return Err(invalid(field, "the list is empty; give at least one value"));
@@ -318,11 +420,47 @@ impl SweepSpec {
         }
         let mass_ratio = parse_axis("[grid] mass_ratio", &raw.grid.mass_ratio)?;
         let length_ratio = parse_axis("[grid] length_ratio", &raw.grid.length_ratio)?;
+        check_robots(&mass_ratio, &length_ratio)?;
         let g = &raw.gait;
         check_list("[gait] amplitude", &g.amplitude, true)?;
         check_list("[gait] omega", &g.omega, true)?;
         check_list("[gait] phase", &g.phase, false)?;
         check_list("[gait] offset", &g.offset, false)?;
+        if let Some(p) = g.phase.iter().find(|p| p.abs() > MAX_PHASE) {
+            return Err(invalid(
+                "[gait] phase",
+                format!("{p} rad is beyond +-{MAX_PHASE}; give the phase modulo 2 pi"),
+            ));
+        }
+        for (field, v) in [
+            ("[gait] amplitude", &g.amplitude),
+            ("[gait] omega", &g.omega),
+            ("[gait] phase", &g.phase),
+            ("[gait] offset", &g.offset),
+        ] {
+            check_distinct(field, v)?;
+        }
+        let points = mass_ratio.len() as u64 * length_ratio.len() as u64;
+        let gaits = [&g.amplitude, &g.omega, &g.phase, &g.offset]
+            .iter()
+            .fold(1u64, |n, v| n.saturating_mul(v.len() as u64));
+        let cells = points.saturating_mul(gaits);
+        if cells > MAX_CELLS {
+            return Err(invalid(
+                "[grid]",
+                format!(
+                    "{points} grid points x {gaits} gaits = {cells} cells, more than the limit of {MAX_CELLS} per sweep; use fewer points or gaits (or split the sweep into several specs)"
+                ),
+            ));
+        }
+        if let Some(o) = &raw.output {
+            if o.dir.trim().is_empty() {
+                return Err(invalid(
+                    "[output] dir",
+                    "is empty; name a directory, or remove [output] and pass --out DIR",
+                ));
+            }
+        }
         let max_a = g.amplitude.iter().fold(0.0f64, |m, a| m.max(a.abs()));
         let max_o = g.offset.iter().fold(0.0f64, |m, o| m.max(o.abs()));
         if max_a + max_o >= FRAC_PI_2 {
@@ -344,11 +482,22 @@ impl SweepSpec {
                     "missing: give cycles (periods per cell) or t_end (seconds)",
                 ))
             }
-            (Some(c), None) if c.is_finite() && c > 0.0 && c <= 1e6 => Duration::Cycles(c),
-            (Some(c), None) => return Err(invalid("[gait] cycles", format!("{c} must be > 0"))),
-            (None, Some(t)) if t.is_finite() && t > 0.0 => Duration::Seconds(t),
-            (None, Some(t)) => return Err(invalid("[gait] t_end", format!("{t} must be > 0 (s)"))),
+            (Some(c), None) if c.is_finite() && c > 0.0 && c <= MAX_CYCLES => Duration::Cycles(c),
+            (Some(c), None) => {
+                return Err(invalid(
+                    "[gait] cycles",
+                    format!("{c} must be > 0 and at most {MAX_CYCLES} periods per cell"),
+                ))
+            }
+            (None, Some(t)) if t.is_finite() && t > 0.0 && t <= MAX_T_END => Duration::Seconds(t),
+            (None, Some(t)) => {
+                return Err(invalid(
+                    "[gait] t_end",
+                    format!("{t} must be > 0 and at most {MAX_T_END} s"),
+                ))
+            }
         };
+        check_work(duration, &g.omega, samples_per_cycle)?;
         Ok(Self {
             name,
             model,
@@ -504,6 +653,39 @@ dir = "results/fig2"
             ),
             (FIG2.replace("rtol = 1e-8", "rtol = 1.0"), "rtol"),
             (FIG2.replace("rtol = 1e-8", "rtl = 1e-8"), "rtl"),
+            // Issue 7: bounds on what the physics and the machine can take.
+            (
+                FIG2.replace(
+                    "length_ratio = { logspace = [0.1, 10.0, 65] }",
+                    "length_ratio = { values = [5e-324] }",
+                ),
+                "length_ratio",
+            ),
+            (
+                FIG2.replace("phase = [0.0]", "phase = [3e19]"),
+                "modulo 2 pi",
+            ),
+            (FIG2.replace("cycles = 3", "cycles = 1e308"), "at most 10000"),
+            (FIG2.replace("cycles = 3", "cycles = 1e6"), "at most 10000"),
+            (FIG2.replace("cycles = 3", "t_end = 1e308"), "at most 1000000 s"),
+            (FIG2.replace("cycles = 3", "t_end = 1e5"), "periods"),
+            (FIG2.replace("omega = [2.0]", "omega = [1e-300]"), "faster gait"),
+            (
+                FIG2.replace("cycles = 3", "cycles = 9000\nsamples_per_cycle = 1000"),
+                "samples per cell",
+            ),
+            (
+                FIG2.replace(
+                    "mass_ratio   = { logspace = [0.1, 10.0, 65] }\nlength_ratio = { logspace = [0.1, 10.0, 65] }",
+                    "mass_ratio   = { logspace = [0.1, 10.0, 1000000] }\nlength_ratio = { logspace = [0.1, 10.0, 1000000] }",
+                ),
+                "cells, more than the limit",
+            ),
+            (
+                FIG2.replace("omega = [2.0]", "omega = [2.0, 3.0, 2.0]"),
+                "listed twice",
+            ),
+            (FIG2.replace("dir = \"results/fig2\"", "dir = \"\""), "[output] dir"),
         ];
         for (text, needle) in cases {
             let e = SweepSpec::parse(&text).unwrap_err().to_string();

@@ -77,6 +77,18 @@ pub fn write_trajectory(
     force: bool,
 ) -> anyhow::Result<landshark_dynamics::simulate::RunSummary> {
     ensure_parent(out)?;
+    // Temporaries of killed runs beside the output (their writers' locks
+    // are free); those being written by live runs stay.
+    let dir = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => std::path::Path::new("."),
+    };
+    for p in landshark_store::atomic::clean_stale_temporaries(dir)? {
+        eprintln!(
+            "note: removed {}, a temporary file left by an interrupted run",
+            p.display()
+        );
+    }
     let mut writer = TrajectoryWriter::create(out, format, metadata, force)?;
     let mut failure: Option<StoreError> = None;
     let summary = sim

@@ -1,0 +1,518 @@
+//! Issue 7 as a user meets it: corrupted and copied files caught by name,
+//! interruptions at every stage of the final assembly (through the
+//! test-only hook LANDSHARK_TEST_STOP_AT, so that nothing depends on
+//! timing), a real SIGTERM, a locked directory, and the bounds on input.
+//! Each test names the numbered case of the issue it covers.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn landshark_env(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_landshark"));
+    c.args(args);
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().expect("run landshark")
+}
+
+fn landshark(args: &[&str]) -> Output {
+    landshark_env(args, &[])
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    fs::write(&p, text).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+const SWEEP: &str = r#"
+name = "integrity"
+model = "full"
+chunk_cells = 40
+[grid]
+mass_ratio = { logspace = [0.1, 10.0, 12] }
+length_ratio = { logspace = [0.1, 10.0, 10] }
+[gait]
+amplitude = [0.3, 1.2]
+omega = [2.0]
+cycles = 1
+"#;
+
+const SIM: &str = r#"
+[robot]
+mass_ratio = 2.1
+length_ratio = 0.5
+[[gait]]
+amplitude = 0.46
+omega = 2.0
+[sim]
+t_end = 6.0
+output_dt = OUTPUT_DT
+"#;
+
+fn flip_a_bit(path: &Path) {
+    let mut b = fs::read(path).unwrap();
+    let i = b.len() / 2;
+    b[i] ^= 0x04;
+    fs::write(path, b).unwrap();
+}
+
+fn temporaries(dir: &Path) -> Vec<PathBuf> {
+    let mut v = Vec::new();
+    for d in [dir.to_path_buf(), dir.join("chunks"), dir.join("shards")] {
+        for e in fs::read_dir(d).into_iter().flatten().flatten() {
+            if e.file_name()
+                .to_string_lossy()
+                .starts_with(".landshark-tmp-")
+            {
+                v.push(e.path());
+            }
+        }
+    }
+    v
+}
+
+fn sweep(spec: &str, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["sweep", spec, "--out", out.to_str().unwrap(), "-q"];
+    args.extend_from_slice(extra);
+    landshark(&args)
+}
+
+/// A whole run, for comparing bytes.
+fn reference(tmp: &Path, spec: &str) -> PathBuf {
+    let whole = tmp.join("whole");
+    let o = sweep(spec, &whole, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    whole
+}
+
+fn same_results(a: &Path, b: &Path) {
+    for f in [
+        "cells.parquet",
+        "map.parquet",
+        "complete.sha256",
+        "sweep.toml",
+    ] {
+        assert_eq!(
+            fs::read(a.join(f)).unwrap(),
+            fs::read(b.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+}
+
+fn shards(dir: &Path, spec: &str, n: usize) {
+    for i in 0..n {
+        let s = format!("{i}/{n}");
+        let o = sweep(spec, dir, &["--shard", &s]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+}
+
+/// Case 1: a copied shard is refused by name, and nothing is merged.
+#[test]
+fn case1_a_copied_shard_is_refused_by_name() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(tmp.path(), "s.toml", SWEEP);
+    let dir = tmp.path().join("sharded");
+    shards(&dir, &spec, 3);
+    let sd = dir.join("shards");
+    for ext in ["cells.parquet", "map.parquet", "sha256"] {
+        fs::copy(
+            sd.join(format!("shard-0000-of-0003.{ext}")),
+            sd.join(format!("shard-0001-of-0003.{ext}")),
+        )
+        .unwrap();
+    }
+    let o = landshark(&["merge", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("shard-0001-of-0003"), "{}", stderr(&o));
+    assert!(!dir.join("cells.parquet").exists());
+}
+
+/// Case 2: one flipped bit in a shard, a chunk or a result is caught by
+/// name; a chunk is computed again, a shard or result is refused.
+#[test]
+fn case2_flipped_bits_are_caught_by_name() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(tmp.path(), "s.toml", SWEEP);
+    let whole = reference(tmp.path(), &spec);
+    // A shard.
+    let dir = tmp.path().join("sharded");
+    shards(&dir, &spec, 3);
+    let bad = dir.join("shards/shard-0002-of-0003.cells.parquet");
+    flip_a_bit(&bad);
+    let o = landshark(&["merge", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains(bad.to_str().unwrap()), "{}", stderr(&o));
+    assert!(!dir.join("cells.parquet").exists());
+    // A chunk of an interrupted run: recomputed, and said so.
+    let cut = tmp.path().join("cut");
+    let o = landshark_env(
+        &["sweep", &spec, "--out", cut.to_str().unwrap(), "-q"],
+        &[("LANDSHARK_TEST_STOP_AT", "chunks-saved")],
+    );
+    assert_eq!(o.status.code(), Some(86));
+    let chunk = cut.join("chunks/cells-000001.parquet");
+    flip_a_bit(&chunk);
+    let o = sweep(&spec, &cut, &["--resume"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(chunk.to_str().unwrap()) && stderr(&o).contains("computed again"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(stdout(&o).contains("1 chunks computed"), "{}", stdout(&o));
+    same_results(&whole, &cut);
+    // A result: --resume refuses it by name instead of redrawing from it.
+    let map = cut.join("map.parquet");
+    flip_a_bit(&map);
+    let o = sweep(&spec, &cut, &["--resume"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains(map.to_str().unwrap()), "{}", stderr(&o));
+    let o = sweep(&spec, &cut, &["--force"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    same_results(&whole, &cut);
+}
+
+/// Case 3: tiny output steps are refused with the rows asked for, and
+/// nothing is written.
+#[test]
+fn case3_output_rows_are_bounded() {
+    let tmp = tempfile::tempdir().unwrap();
+    for dt in ["1e-17", "1e-19", "1e-20", "1e-300", "5e-324"] {
+        let spec = write(tmp.path(), "s.toml", &SIM.replace("OUTPUT_DT", dt));
+        let out = tmp.path().join("o.parquet");
+        for cmd in ["simulate", "stop"] {
+            let o = landshark(&[cmd, &spec, "--out", out.to_str().unwrap()]);
+            assert_eq!(o.status.code(), Some(2), "{cmd} {dt}: {}", stderr(&o));
+            let e = stderr(&o);
+            assert!(
+                e.contains("output_dt") && e.contains("rows") && e.contains("limit of 10000000"),
+                "{e}"
+            );
+            assert!(!out.exists());
+        }
+    }
+}
+
+/// Case 4: interrupted (as by kill -9) at every stage of the final
+/// assembly, `--resume` finishes to the same bytes; without it the run
+/// says what to do, or reports the finished sweep.
+#[test]
+fn case4_resume_finishes_from_every_stage_of_the_assembly() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(tmp.path(), "s.toml", SWEEP);
+    let whole = reference(tmp.path(), &spec);
+    let stages = [
+        "chunks-saved",
+        "cells-joining",
+        "cells-written",
+        "map-written",
+        "marker-written",
+        "chunks-removing",
+    ];
+    for (i, at) in stages.iter().enumerate() {
+        let cut = tmp.path().join(format!("cut-{at}"));
+        let o = landshark_env(
+            &["sweep", &spec, "--out", cut.to_str().unwrap(), "-q"],
+            &[("LANDSHARK_TEST_STOP_AT", at)],
+        );
+        assert_eq!(o.status.code(), Some(86), "{at}: {}", stderr(&o));
+        // kill -9 semantics: a half-written join stays behind as a temporary.
+        assert_eq!(
+            temporaries(&cut).len(),
+            usize::from(*at == "cells-joining"),
+            "{at}: {:?}",
+            temporaries(&cut)
+        );
+        let marked = cut.join("complete.sha256").exists();
+        assert_eq!(marked, i >= 4, "{at}");
+        // Without --resume: advice before the marker, a summary after.
+        let o = sweep(&spec, &cut, &[]);
+        if marked {
+            assert!(o.status.success(), "{at}: {}", stderr(&o));
+            assert!(
+                stdout(&o).contains("already complete") && stdout(&o).contains("--force"),
+                "{at}: {}",
+                stdout(&o)
+            );
+        } else {
+            assert_eq!(o.status.code(), Some(2), "{at}");
+            assert!(stderr(&o).contains("--resume"), "{at}: {}", stderr(&o));
+        }
+        let o = sweep(&spec, &cut, &["--resume"]);
+        assert!(o.status.success(), "{at}: {}", stderr(&o));
+        same_results(&whole, &cut);
+        assert!(!cut.join("chunks").exists(), "{at}: chunks left");
+        assert!(
+            temporaries(&cut).is_empty(),
+            "{at}: {:?}",
+            temporaries(&cut)
+        );
+    }
+}
+
+/// Case 5: SIGTERM removes the temporaries of the run it stops, and a
+/// stale temporary of a killed run is removed by the next run there.
+#[test]
+fn case5_sigterm_and_stale_temporaries() {
+    let tmp = tempfile::tempdir().unwrap();
+    let long = SIM
+        .replace("OUTPUT_DT", "1e-4")
+        .replace("t_end = 6.0", "t_end = 900.0");
+    let spec = write(tmp.path(), "long.toml", &long);
+    let out = tmp.path().join("long.parquet");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_landshark"))
+        .args(["simulate", &spec, "--out", out.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait (on a condition, not a clock) until it is writing.
+    let started = Instant::now();
+    while temporaries(tmp.path()).is_empty() && started.elapsed() < Duration::from_secs(60) {
+        assert!(child.try_wait().unwrap().is_none(), "finished too soon");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    assert_eq!(temporaries(tmp.path()).len(), 1);
+    let k = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130));
+    assert!(
+        temporaries(tmp.path()).is_empty(),
+        "{:?}",
+        temporaries(tmp.path())
+    );
+    assert!(!out.exists());
+    // A stale temporary (nobody holds its lock) is removed by the next run.
+    let stale = tmp.path().join(".landshark-tmp-o.parquet-XYZ123");
+    fs::write(&stale, vec![0u8; 4096]).unwrap();
+    let spec = write(tmp.path(), "s.toml", &SIM.replace("OUTPUT_DT", "0.01"));
+    let o = landshark(&[
+        "simulate",
+        &spec,
+        "--out",
+        tmp.path().join("o.parquet").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("temporary file left"), "{}", stderr(&o));
+    assert!(!stale.exists());
+}
+
+/// Case 6: a second run on a locked directory is refused, naming the first.
+#[test]
+fn case6_a_locked_directory_is_refused_naming_the_other_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(tmp.path(), "s.toml", SWEEP);
+    let dir = tmp.path().join("out");
+    fs::create_dir_all(&dir).unwrap();
+    // This test process stands for the other run: it holds the lock.
+    let held = landshark_store::lock::DirLock::acquire(
+        &dir,
+        landshark_store::lock::LOCK_FILE,
+        landshark_store::lock::LockMode::Exclusive,
+        "pid 4242 on node7: landshark sweep other.toml",
+    )
+    .unwrap();
+    for extra in [&[][..], &["--resume"], &["--force"], &["--shard", "0/2"]] {
+        let o = sweep(&spec, &dir, extra);
+        assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+        assert!(stderr(&o).contains("pid 4242 on node7"), "{}", stderr(&o));
+    }
+    let o = landshark(&["merge", dir.to_str().unwrap()]);
+    assert_ne!(o.status.code(), Some(0));
+    drop(held);
+    let o = sweep(&spec, &dir, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// Cases 7, 8, 10 and 12: what cannot be computed is refused before any
+/// work, with the field and the limit.
+#[test]
+fn cases7_8_10_12_unbounded_or_meaningless_input_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("o");
+    let cases = [
+        (
+            SWEEP.replace(
+                "length_ratio = { logspace = [0.1, 10.0, 10] }",
+                "length_ratio = { values = [5e-324] }",
+            ),
+            "length_ratio",
+        ),
+        (SWEEP.replace("cycles = 1", "t_end = 1e308"), "t_end"),
+        (SWEEP.replace("cycles = 1", "t_end = 1e9"), "t_end"),
+        (
+            SWEEP.replace("omega = [2.0]", "omega = [2.0]\nphase = [3e19]"),
+            "modulo 2 pi",
+        ),
+        (
+            SWEEP
+                .replace(
+                    "{ logspace = [0.1, 10.0, 12] }",
+                    "{ logspace = [0.1, 10.0, 1000000] }",
+                )
+                .replace(
+                    "{ logspace = [0.1, 10.0, 10] }",
+                    "{ logspace = [0.1, 10.0, 1000000] }",
+                ),
+            "more than the limit",
+        ),
+        (SWEEP.replace("cycles = 1", "cycles = 1e6"), "at most 10000"),
+        (
+            SWEEP.replace("cycles = 1", "cycles = 1e308"),
+            "at most 10000",
+        ),
+        (
+            SWEEP.replace("amplitude = [0.3, 1.2]", "amplitude = [0.3, 1.2, 0.3]"),
+            "listed twice",
+        ),
+        (format!("{SWEEP}[output]\ndir = \"\"\n"), "[output] dir"),
+    ];
+    for (text, needle) in cases {
+        let spec = write(tmp.path(), "bad.toml", &text);
+        let o = landshark(&["sweep", &spec, "--out", out.to_str().unwrap(), "-q"]);
+        assert_eq!(o.status.code(), Some(2), "{needle}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{needle}: {}", stderr(&o));
+        assert!(!out.exists(), "{needle}: nothing written");
+    }
+    let spec = write(tmp.path(), "s.toml", SWEEP);
+    let o = landshark(&[
+        "sweep",
+        &spec,
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        "100000",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("give 1 to 1024"), "{}", stderr(&o));
+    let o = landshark(&[
+        "sweep",
+        &spec,
+        "--out",
+        out.to_str().unwrap(),
+        "--shard",
+        "18446744073709551614/18446744073709551615",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    // Simulate: t_end and the rows of the output.
+    for (t_end, dt, needle) in [
+        ("1e9", "1.0", "t_end"),
+        ("1e308", "1.0", "t_end"),
+        ("1e4", "1e-4", "rows"),
+    ] {
+        let text = SIM
+            .replace("OUTPUT_DT", dt)
+            .replace("t_end = 6.0", &format!("t_end = {t_end}"));
+        let spec = write(tmp.path(), "sim.toml", &text);
+        let o = landshark(&[
+            "simulate",
+            &spec,
+            "--out",
+            tmp.path().join("x.parquet").to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{}", stderr(&o));
+    }
+}
+
+/// Case 9: a spec that never ends is refused at the size cap.
+#[test]
+fn case9_an_endless_spec_is_refused_at_the_size_cap() {
+    let o = landshark(&["sweep", "/dev/zero", "--out", "never"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("larger than 4 MiB"), "{}", stderr(&o));
+    assert!(!Path::new("never").exists());
+}
+
+/// Case 11: --force never replaces a symlink, FIFO or device.
+#[cfg(unix)]
+#[test]
+fn case11_force_replaces_only_regular_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(tmp.path(), "s.toml", &SIM.replace("OUTPUT_DT", "0.1"));
+    let target = tmp.path().join("precious.txt");
+    fs::write(&target, "keep").unwrap();
+    let link = tmp.path().join("link.parquet");
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    let fifo = tmp.path().join("fifo.csv");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    for (out, kind) in [
+        (link.to_str().unwrap(), "symbolic link"),
+        (fifo.to_str().unwrap(), "FIFO"),
+        ("/dev/null", "character device"),
+    ] {
+        let o = landshark(&[
+            "simulate", &spec, "--out", out, "--force", "--format", "csv",
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(kind), "{}", stderr(&o));
+    }
+    assert_eq!(fs::read_to_string(&target).unwrap(), "keep");
+    assert!(fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+}
+
+/// Case 12: exit statuses that say what happened.
+#[test]
+fn case12_exit_statuses() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Every cell fails (omega far beyond what the step budget allows).
+    let all_fail = SWEEP
+        .replace("omega = [2.0]", "omega = [1e6]")
+        .replace("chunk_cells = 40", "chunk_cells = 40\nmax_steps = 10");
+    let spec = write(tmp.path(), "fail.toml", &all_fail);
+    let o = sweep(&spec, &tmp.path().join("fail"), &[]);
+    assert_eq!(o.status.code(), Some(1), "{}{}", stdout(&o), stderr(&o));
+    assert!(stderr(&o).contains("every one of the"), "{}", stderr(&o));
+    // --out at an existing file is an input fault.
+    let file = tmp.path().join("a-file");
+    fs::write(&file, "x").unwrap();
+    let spec = write(tmp.path(), "s.toml", SWEEP);
+    let o = sweep(&spec, &file, &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    // The statuses are documented.
+    let help = stdout(&landshark(&["--help"]));
+    for s in ["130", "another landshark run", "failed verification"] {
+        assert!(help.contains(s), "{s} missing from --help");
+    }
+}
+
+/// Issue 11: merge speaks of merging and leaves no empty chunks/.
+#[test]
+fn merge_says_merged_and_removes_the_empty_chunks_directory() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(tmp.path(), "s.toml", SWEEP);
+    let whole = reference(tmp.path(), &spec);
+    let dir = tmp.path().join("sharded");
+    shards(&dir, &spec, 2);
+    let o = landshark(&["merge", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).starts_with("merged 2 shards"), "{}", stdout(&o));
+    assert!(!stdout(&o).contains("chunks computed"), "{}", stdout(&o));
+    assert!(!dir.join("chunks").exists());
+    same_results(&whole, &dir);
+}
