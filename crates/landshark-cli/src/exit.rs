@@ -65,7 +65,8 @@ fn classify(c: &(dyn std::error::Error + 'static)) -> Option<(u8, &'static str)>
     }
     if let Some(e) = c.downcast_ref::<SweepError>() {
         return Some(match e {
-            SweepError::Spec(_) | SweepError::Merge(_) => (INPUT, ""),
+            SweepError::Spec(_) | SweepError::Merge(_) | SweepError::Point { .. } => (INPUT, ""),
+            SweepError::Label { .. } => (CORRUPT, ""),
             SweepError::OtherSpec { .. } => (
                 INPUT,
                 "; use another --out DIR, or pass --force to replace them",

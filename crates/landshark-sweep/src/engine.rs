@@ -36,9 +36,7 @@ use crate::layout::{
     chunk_state, results_state, shard_state, CHUNKS_KEY, CHUNK_KEY, FAILED_KEY, HASH_KEY, SHARD_KEY,
 };
 use crate::spec::SweepSpec;
-use crate::tables::{
-    cell_columns, map_columns, CELLS_DESCRIPTION, CELL_FIELDS, MAP_DESCRIPTION, MAP_FIELDS,
-};
+use crate::tables::{CELLS, MAP};
 use crate::SweepError;
 
 /// Chunks per row group of the final files: about 32k cells, a usual
@@ -127,9 +125,9 @@ pub struct Outcome {
 /// Footer metadata of the final `cells`/`map` files.
 pub fn final_metadata(spec: &SweepSpec, grid: &Grid, table: &str) -> Vec<(String, String)> {
     let description = if table == "cells" {
-        CELLS_DESCRIPTION
+        CELLS.footer_description()
     } else {
-        MAP_DESCRIPTION
+        MAP.footer_description()
     };
     vec![
         ("landshark.command".into(), "sweep".into()),
@@ -149,7 +147,7 @@ pub fn final_metadata(spec: &SweepSpec, grid: &Grid, table: &str) -> Vec<(String
                 grid.chunks()
             ),
         ),
-        ("landshark.description".into(), description.into()),
+        ("landshark.description".into(), description),
     ]
 }
 
@@ -444,7 +442,7 @@ pub fn run(
             Ok(())
         });
         for &k in &todo {
-            let chunk = compute_chunk(spec, &grid, k, progress);
+            let chunk = compute_chunk(spec, &grid, k, progress)?;
             if tx.send(chunk).is_err() {
                 break; // the writer failed; its error is reported below
             }
@@ -561,8 +559,8 @@ pub(crate) fn write_results(
 ) -> Result<Vec<(PathBuf, String)>, SweepError> {
     let mut digests = Vec::new();
     for (files, out, fields, table) in [
-        (cell_files, cells_out, &CELL_FIELDS[..], "cells"),
-        (map_files, map_out, &MAP_FIELDS[..], "map"),
+        (cell_files, cells_out, CELLS.fields(), "cells"),
+        (map_files, map_out, MAP.fields(), "map"),
     ] {
         let mut md = final_metadata(spec, grid, table);
         md.extend(
@@ -577,7 +575,7 @@ pub(crate) fn write_results(
                 progress.stage(stage::CELLS_JOINING);
             }
         };
-        let w = concat(files, out, fields, &md, true, group, &mut after_group)?;
+        let w = concat(files, out, &fields, &md, true, group, &mut after_group)?;
         digests.push((out.to_path_buf(), w.sha256));
         progress.stage(if table == "cells" {
             stage::CELLS_WRITTEN
@@ -608,30 +606,32 @@ fn compute_chunk(
     grid: &Grid,
     k: usize,
     progress: &dyn Progress,
-) -> ComputedChunk {
+) -> Result<ComputedChunk, SweepError> {
     let g = grid.gaits.len();
     let per_point: Vec<(Vec<CellResult>, MapRow)> = grid
         .chunk_points(k)
         .into_par_iter()
         .map(|p| {
+            // The analysis of the point, once for its cells and its row.
+            let part = grid.partition(p)?;
             let cells: Vec<CellResult> = (p * g..(p + 1) * g)
                 .map(|c| {
-                    let r = simulate_cell(spec, grid.cell(c));
+                    let r = simulate_cell(spec, &part, grid.cell(c));
                     progress.advance(1);
                     r
                 })
                 .collect();
-            let row = classify_point(grid, p, &cells);
-            (cells, row)
+            let row = classify_point(grid, p, &part, &cells);
+            Ok((cells, row))
         })
-        .collect();
+        .collect::<Result<_, SweepError>>()?;
     let mut cells = Vec::with_capacity(per_point.len() * g);
     let mut rows = Vec::with_capacity(per_point.len());
     for (c, r) in per_point {
         cells.extend(c);
         rows.push(r);
     }
-    ComputedChunk { k, cells, rows }
+    Ok(ComputedChunk { k, cells, rows })
 }
 
 /// Saves a computed chunk: its two files, then its marker.
@@ -646,20 +646,15 @@ fn save_chunk(
     let mut md = final_metadata(spec, grid, "cells");
     md.push((CHUNK_KEY.into(), k.to_string()));
     md.push((FAILED_KEY.into(), failed.to_string()));
-    let max_amp = grid
-        .gaits
-        .iter()
-        .map(|g| g.amplitude.abs())
-        .fold(0.0, f64::max);
     let cells_path = chunk_path(dir, "cells", k);
-    let mut w = TableWriter::create(&cells_path, &CELL_FIELDS, &md, true)?;
-    w.write(&cell_columns(&cells))?;
+    let mut w = TableWriter::create(&cells_path, &CELLS.fields(), &md, true)?;
+    w.write(&CELLS.columns(&cells))?;
     let cells_digest = w.finish()?;
     let mut md = final_metadata(spec, grid, "map");
     md.push((CHUNK_KEY.into(), k.to_string()));
     let map_path = chunk_path(dir, "map", k);
-    let mut w = TableWriter::create(&map_path, &MAP_FIELDS, &md, true)?;
-    w.write(&map_columns(&rows, max_amp))?;
+    let mut w = TableWriter::create(&map_path, &MAP.fields(), &md, true)?;
+    w.write(&MAP.columns(&rows))?;
     let map_digest = w.finish()?;
     write_marker(
         &chunk_marker(dir, k),

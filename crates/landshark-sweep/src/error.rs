@@ -43,6 +43,22 @@ pub enum SweepError {
     /// The directory is in use by another run.
     #[error("{dir} is in use by another landshark run ({holder})")]
     Locked { dir: PathBuf, holder: String },
+    /// A grid point is not a valid robot (the spec's ratio bounds make this
+    /// unreachable for a validated spec).
+    #[error("grid point M2/M1 = {mass_ratio}, L2/L1 = {length_ratio}: {source}")]
+    Point {
+        mass_ratio: f64,
+        length_ratio: f64,
+        #[source]
+        source: landshark_dynamics::ParamError,
+    },
+    /// A column of a sweep output holds a value no sweep writes.
+    #[error("{path}: column `{column}` holds \"{value}\", which is not a region label; was it written by landshark sweep?")]
+    Label {
+        path: PathBuf,
+        column: &'static str,
+        value: String,
+    },
     /// Shards cannot be merged.
     #[error("{0}")]
     Merge(String),
