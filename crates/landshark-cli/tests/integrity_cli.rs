@@ -516,3 +516,89 @@ fn merge_says_merged_and_removes_the_empty_chunks_directory() {
     assert!(!dir.join("chunks").exists());
     same_results(&whole, &dir);
 }
+
+/// Case 6 with two real landshark processes: while one sweeps, a second on
+/// the same directory is refused naming the first; once the first is
+/// killed (its lock goes with it), the second finishes its work.
+#[test]
+fn case6_two_concurrent_sweeps_on_one_directory() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Long enough (tens of seconds on one thread) to be running throughout.
+    let long = SWEEP
+        .replace(
+            "{ logspace = [0.1, 10.0, 12] }",
+            "{ logspace = [0.1, 10.0, 120] }",
+        )
+        .replace("cycles = 1", "cycles = 20");
+    let spec = write(tmp.path(), "long.toml", &long);
+    let dir = tmp.path().join("shared");
+    let mut first = Command::new(env!("CARGO_BIN_EXE_landshark"))
+        .args([
+            "sweep",
+            &spec,
+            "--out",
+            dir.to_str().unwrap(),
+            "-q",
+            "--threads",
+            "1",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let pid = format!("pid {}", first.id());
+    // Wait (on a condition) until the first run holds the lock.
+    let lock = dir.join(".landshark.lock");
+    let started = Instant::now();
+    while !fs::read_to_string(&lock).is_ok_and(|t| t.contains(&pid)) {
+        assert!(started.elapsed() < Duration::from_secs(60), "never locked");
+        assert!(first.try_wait().unwrap().is_none(), "finished too soon");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let o = sweep(&spec, &dir, &["--resume"]);
+    let still_running = first.try_wait().unwrap().is_none();
+    first.kill().unwrap();
+    first.wait().unwrap();
+    assert!(still_running, "the first run ended before the check");
+    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+    assert!(stderr(&o).contains(&pid), "{}", stderr(&o));
+    // The first run's chunks are intact: nothing of it was disturbed.
+    let inv =
+        landshark_sweep::inspect(&dir, &landshark_sweep::SweepSpec::parse(&long).unwrap()).unwrap();
+    assert!(inv.chunks_corrupt.is_empty(), "{inv:?}");
+}
+
+/// Case 12: a write that fails for lack of room (a file-size limit, as a
+/// full disk would) says "cannot write", exits 1, and leaves nothing.
+#[cfg(unix)]
+#[test]
+fn case12_a_full_disk_is_a_write_error_and_leaves_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = SIM
+        .replace("OUTPUT_DT", "1e-3")
+        .replace("t_end = 6.0", "t_end = 60.0");
+    let spec = write(tmp.path(), "s.toml", &text);
+    let out = tmp.path().join("o.csv");
+    // SIGXFSZ ignored: writes beyond 64 KiB fail with EFBIG.
+    let o = Command::new("bash")
+        .arg("-c")
+        .arg(format!(
+            "trap '' XFSZ; ulimit -f 64; exec '{}' simulate '{spec}' --out '{}'",
+            env!("CARGO_BIN_EXE_landshark"),
+            out.display()
+        ))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("cannot write") && !stderr(&o).contains("not a readable Parquet"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists());
+    assert!(
+        temporaries(tmp.path()).is_empty(),
+        "{:?}",
+        temporaries(tmp.path())
+    );
+}

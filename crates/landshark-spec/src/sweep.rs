@@ -457,7 +457,7 @@ impl SweepSpec {
             if o.dir.trim().is_empty() {
                 return Err(invalid(
                     "[output] dir",
-                    "is empty; name a directory, or remove [output] and pass --out DIR",
+                    "is empty; name a directory, or remove [output] and give the directory on the command line",
                 ));
             }
         }
@@ -671,7 +671,8 @@ dir = "results/fig2"
             (FIG2.replace("cycles = 3", "t_end = 1e5"), "periods"),
             (FIG2.replace("omega = [2.0]", "omega = [1e-300]"), "faster gait"),
             (
-                FIG2.replace("cycles = 3", "cycles = 9000\nsamples_per_cycle = 1000"),
+                FIG2.replace("cycles = 3", "cycles = 9000")
+                    .replace("rtol = 1e-8", "rtol = 1e-8\nsamples_per_cycle = 1000"),
                 "samples per cell",
             ),
             (
