@@ -412,6 +412,11 @@ fn cases7_8_10_12_unbounded_or_meaningless_input_is_refused() {
         "18446744073709551614/18446744073709551615",
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    // Stop: the rest after the stop is bounded with the simulation.
+    let sim = write(tmp.path(), "sim.toml", &SIM.replace("OUTPUT_DT", "0.1"));
+    let o = landshark(&["stop", &sim, "--rest", "1e308"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--rest"), "{}", stderr(&o));
     // Simulate: t_end and the rows of the output.
     for (t_end, dt, needle) in [
         ("1e9", "1.0", "t_end"),

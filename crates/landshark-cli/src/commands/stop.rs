@@ -47,10 +47,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let text = read_spec(&args.spec)?;
     let sim = landshark_spec::parse_simulation(&text)
         .with_context(|| format!("invalid spec {}", args.spec.display()))?;
-    if !(args.rest.is_finite() && args.rest >= 0.0) {
+    let max_rest = landshark_dynamics::simulate::MAX_T_END - sim.t_end;
+    if !(args.rest.is_finite() && args.rest >= 0.0 && args.rest <= max_rest) {
         return Err(crate::exit::input(format!(
-            "--rest {}: give a time >= 0 (s)",
-            args.rest
+            "--rest {}: give a time >= 0 and at most {max_rest} s (t_end + rest is at most {} s)",
+            args.rest,
+            landshark_dynamics::simulate::MAX_T_END
         )));
     }
     let plan = plan_stop(&sim, args.rest).context("simulation failed")?;
