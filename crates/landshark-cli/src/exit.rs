@@ -66,12 +66,20 @@ fn classify(c: &(dyn std::error::Error + 'static)) -> Option<(u8, &'static str)>
     if let Some(e) = c.downcast_ref::<SweepError>() {
         return Some(match e {
             SweepError::Spec(_) | SweepError::Merge(_) | SweepError::Point { .. } => (INPUT, ""),
+            SweepError::NoShards { .. } => (
+                INPUT,
+                "; run `landshark sweep SPEC --out DIR --shard I/N` for I = 0..N-1 first",
+            ),
+            SweepError::MissingShards { .. } => (
+                INPUT,
+                "; run `landshark sweep SPEC --out DIR --shard I/N` for each",
+            ),
             SweepError::Label { .. } => (CORRUPT, ""),
             SweepError::OtherSpec { .. } => (
                 INPUT,
                 "; use another --out DIR, or pass --force to replace them",
             ),
-            SweepError::SavedChunks { .. } => (
+            SweepError::Interrupted { .. } => (
                 INPUT,
                 "; pass --resume to finish that run, or --force to start over",
             ),

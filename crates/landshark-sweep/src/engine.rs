@@ -395,7 +395,7 @@ pub fn run(
         .cloned();
     if !opts.resume && !opts.force {
         if !done.is_empty() || !corrupt.is_empty() {
-            return Err(SweepError::SavedChunks {
+            return Err(SweepError::Interrupted {
                 saved: done.len() + corrupt.len(),
                 total: range.len(),
                 shard,

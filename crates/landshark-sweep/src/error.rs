@@ -23,7 +23,7 @@ pub enum SweepError {
     OtherSpec { dir: PathBuf, spec_file: PathBuf },
     /// Chunks saved by an interrupted run are in the way of a fresh start.
     #[error("{saved} of {total} chunks of this sweep{} are already saved in {chunks_dir} by an interrupted run", shard_words(*.shard))]
-    SavedChunks {
+    Interrupted {
         saved: usize,
         total: usize,
         shard: Option<Shard>,
@@ -59,6 +59,16 @@ pub enum SweepError {
         column: &'static str,
         value: String,
     },
+    /// The shards directory is missing or holds no shard files.
+    #[error("{} holds no shard files (shard-IIII-of-NNNN.cells.parquet)", dir.display())]
+    NoShards { dir: PathBuf },
+    /// Some shards of the split are missing.
+    #[error(
+        "missing shard(s) {} of {}",
+        missing.iter().map(ToString::to_string).collect::<Vec<_>>().join(", "),
+        dir.display()
+    )]
+    MissingShards { dir: PathBuf, missing: Vec<Shard> },
     /// Shards cannot be merged.
     #[error("{0}")]
     Merge(String),
@@ -93,9 +103,11 @@ impl SweepError {
             self,
             SweepError::Spec(_)
                 | SweepError::OtherSpec { .. }
-                | SweepError::SavedChunks { .. }
+                | SweepError::Interrupted { .. }
                 | SweepError::Unfinished { .. }
                 | SweepError::Merge(_)
+                | SweepError::NoShards { .. }
+                | SweepError::MissingShards { .. }
                 | SweepError::Store(S::Exists { .. } | S::NotRegular { .. })
         )
     }

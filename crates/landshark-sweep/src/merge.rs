@@ -33,11 +33,7 @@ pub fn merge(dir: &Path) -> Result<Outcome, SweepError> {
 pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepError> {
     let shards_dir = dir.join(SHARDS_DIR);
     if !shards_dir.is_dir() {
-        return Err(SweepError::Merge(format!(
-            "{} has no shards to merge (no {} directory)",
-            dir.display(),
-            shards_dir.display()
-        )));
+        return Err(SweepError::NoShards { dir: shards_dir });
     }
     // Exclusive: no shard may still be writing.
     let (_locks, cleaned) = open_dir(dir, None, None, false)?;
@@ -53,10 +49,7 @@ pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepE
         }
     }
     if counts.is_empty() {
-        return Err(SweepError::Merge(format!(
-            "no shard files (shard-IIII-of-NNNN.cells.parquet) in {}",
-            shards_dir.display()
-        )));
+        return Err(SweepError::NoShards { dir: shards_dir });
     }
     if counts.len() > 1 {
         return Err(SweepError::Merge(format!(
@@ -66,16 +59,15 @@ pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepE
         )));
     }
     let count = counts.iter().next().copied().unwrap_or(1);
-    let missing: Vec<String> = (0..count)
+    let missing: Vec<Shard> = (0..count)
         .filter(|i| !found.contains_key(i))
-        .map(|i| format!("{i}/{count}"))
+        .map(|index| Shard { index, count })
         .collect();
     if !missing.is_empty() {
-        return Err(SweepError::Merge(format!(
-            "missing shard(s) {} of {}",
-            missing.join(", "),
-            dir.display()
-        )));
+        return Err(SweepError::MissingShards {
+            dir: dir.to_path_buf(),
+            missing,
+        });
     }
     // The spec: DIR/sweep.toml when present, else the first shard's.
     let spec_file = dir.join(SPEC_FILE);

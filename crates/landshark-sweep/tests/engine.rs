@@ -115,7 +115,10 @@ fn merge_refuses_missing_or_foreign_shards() {
     )
     .unwrap();
     let e = merge(dir.path()).unwrap_err();
-    assert!(matches!(e, SweepError::Merge(_)));
+    assert!(
+        matches!(&e, SweepError::MissingShards { missing, .. } if missing == &[Shard { index: 1, count: 3 }]),
+        "{e}"
+    );
     assert!(e.to_string().contains("missing shard(s) 1/3"), "{e}");
     // A shard of another spec, dropped into the same directory.
     let other = tempfile::tempdir().unwrap();
@@ -139,10 +142,10 @@ fn merge_refuses_missing_or_foreign_shards() {
     assert!(!dir.path().join(CELLS_FILE).exists());
     // No shards at all.
     let empty = tempfile::tempdir().unwrap();
-    assert!(merge(empty.path())
-        .unwrap_err()
-        .to_string()
-        .contains("no shards"));
+    assert!(matches!(
+        merge(empty.path()),
+        Err(SweepError::NoShards { .. })
+    ));
 }
 
 /// Progress that aborts the run (by panicking in a worker) after `n` cells,
@@ -183,7 +186,7 @@ fn resume_finishes_an_interrupted_run_without_recomputing() {
     // Without --resume the saved chunks are not silently discarded.
     let e = run(&s, &opts(cut.path(), Shard::WHOLE), &NoProgress).unwrap_err();
     assert!(
-        matches!(e, SweepError::SavedChunks { saved: 2, .. }) && e.is_input_error(),
+        matches!(e, SweepError::Interrupted { saved: 2, .. }) && e.is_input_error(),
         "{e}"
     );
     let mut o = opts(cut.path(), Shard::WHOLE);

@@ -255,7 +255,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )));
     }
     let shard = match &args.shard {
-        Some(s) => s.parse::<Shard>().map_err(input)?,
+        Some(s) => s
+            .parse::<Shard>()
+            .map_err(|e| input(format!("--shard {e}")))?,
         None => Shard::WHOLE,
     };
     if let Some(n) = args.threads {
