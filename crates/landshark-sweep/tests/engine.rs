@@ -479,3 +479,52 @@ fn a_locked_directory_is_refused_naming_the_holder() {
     .unwrap();
     assert!(matches!(merge(dir.path()), Err(SweepError::Locked { .. })));
 }
+
+#[test]
+fn every_one_of_forty_bit_flips_in_a_shard_is_caught() {
+    let dir = tempfile::tempdir().unwrap();
+    sharded(dir.path(), 3);
+    for file in [
+        "shard-0001-of-0003.cells.parquet",
+        "shard-0000-of-0003.map.parquet",
+    ] {
+        let path = dir.path().join(SHARDS_DIR).join(file);
+        let good = fs::read(&path).unwrap();
+        for i in 0..40 {
+            // Spread over the whole file: magic, data pages, footer.
+            let at = i * (good.len() - 1) / 39;
+            let mut b = good.clone();
+            b[at] ^= 1 << (i % 8);
+            fs::write(&path, &b).unwrap();
+            let e = merge(dir.path()).unwrap_err();
+            assert!(
+                matches!(&e, SweepError::Corrupt { path: p, .. } if *p == path),
+                "flip {i} at byte {at}: {e}"
+            );
+            assert!(!dir.path().join(CELLS_FILE).exists());
+        }
+        fs::write(&path, &good).unwrap();
+    }
+    merge(dir.path()).unwrap();
+}
+
+#[test]
+fn results_without_their_marker_are_an_unfinished_run() {
+    let (full, dir) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let s = spec();
+    run(&s, &opts(full.path(), Shard::WHOLE), &NoProgress).unwrap();
+    run(&s, &opts(dir.path(), Shard::WHOLE), &NoProgress).unwrap();
+    fs::remove_file(dir.path().join(COMPLETE_FILE)).unwrap();
+    let e = run(&s, &opts(dir.path(), Shard::WHOLE), &NoProgress).unwrap_err();
+    assert!(
+        matches!(e, SweepError::Unfinished { .. }) && e.is_input_error(),
+        "{e}"
+    );
+    let mut o = opts(dir.path(), Shard::WHOLE);
+    o.resume = true;
+    let out = run(&s, &o, &NoProgress).unwrap();
+    assert!(!out.already_complete && out.computed_chunks > 0);
+    for f in [CELLS_FILE, MAP_FILE, COMPLETE_FILE] {
+        assert_eq!(bytes(full.path(), f), bytes(dir.path(), f), "{f}");
+    }
+}
