@@ -520,6 +520,14 @@ fn merge_says_merged_and_removes_the_empty_chunks_directory() {
     assert!(!stdout(&o).contains("chunks computed"), "{}", stdout(&o));
     assert!(!dir.join("chunks").exists());
     same_results(&whole, &dir);
+    // A finished shard run again: verified and summarised, not recomputed.
+    let o = sweep(&spec, &dir, &["--shard", "1/2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).starts_with("shard already complete (verified)"),
+        "{}",
+        stdout(&o)
+    );
 }
 
 /// Case 6 with two real landshark processes: while one sweeps, a second on
