@@ -34,7 +34,8 @@ static LIVE: Mutex<BTreeSet<PathBuf>> = Mutex::new(BTreeSet::new());
 
 fn live() -> std::sync::MutexGuard<'static, BTreeSet<PathBuf>> {
     // A panic while holding the lock leaves a usable set.
-    LIVE.lock().unwrap_or_else(|p| p.into_inner())
+    LIVE.lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 /// Removes every temporary file this process is writing. Meant for signal
@@ -225,6 +226,7 @@ impl AtomicFile {
         })
     }
 
+    /// The destination path.
     pub fn dest(&self) -> &Path {
         &self.dest
     }

@@ -6,35 +6,76 @@ use thiserror::Error;
 /// file; what to do about it (which option to pass) is the caller's to say.
 #[derive(Debug, Error)]
 pub enum StoreError {
+    /// Reading or writing a file failed.
     #[error("{path}: {source}")]
     Io {
+        /// The file.
         path: PathBuf,
+        /// What the system said.
         #[source]
         source: std::io::Error,
     },
     /// Writing failed (a full disk, a lost mount); nothing was replaced.
     #[error("cannot write {path}: {message} (nothing was replaced)")]
-    Write { path: PathBuf, message: String },
-    /// The destination exists and replacing it was not asked for.
+    Write {
+        /// The destination.
+        path: PathBuf,
+        /// What the system or the Parquet writer said.
+        message: String,
+    },
+    /// The destination exists and overwriting was not asked for.
     #[error("{path} already exists (it was left untouched)")]
-    Exists { path: PathBuf },
+    Exists {
+        /// The file left untouched.
+        path: PathBuf,
+    },
     /// The destination is not a regular file; it is never replaced.
     #[error("{path} is a {kind}, not a regular file; landshark replaces only regular files (it was left untouched)")]
-    NotRegular { path: PathBuf, kind: &'static str },
+    NotRegular {
+        /// The destination.
+        path: PathBuf,
+        /// What it is (symbolic link, FIFO, character device, ...).
+        kind: &'static str,
+    },
     /// The directory of a destination does not exist.
     #[error("{path}: the output directory does not exist")]
-    NoDirectory { path: PathBuf },
+    NoDirectory {
+        /// The missing directory.
+        path: PathBuf,
+    },
+    /// The file is not Parquet that can be read.
     #[error("{path}: not a readable Parquet file ({message})")]
-    Parquet { path: PathBuf, message: String },
+    Parquet {
+        /// The file.
+        path: PathBuf,
+        /// What the Parquet reader said.
+        message: String,
+    },
+    /// The file's columns are not those expected.
     #[error("{path}: {message}")]
-    Schema { path: PathBuf, message: String },
+    Schema {
+        /// The file.
+        path: PathBuf,
+        /// Which column and what is wrong with it.
+        message: String,
+    },
     /// A saved file is not what was written (its digest differs, it is
     /// missing from its set, or it belongs to another set).
     #[error("{path} is corrupt: {reason}")]
-    Corrupt { path: PathBuf, reason: String },
+    Corrupt {
+        /// The file that fails verification.
+        path: PathBuf,
+        /// How it fails.
+        reason: String,
+    },
     /// Another process holds the lock of a directory.
     #[error("{path} is in use by another landshark run ({holder})")]
-    Locked { path: PathBuf, holder: String },
+    Locked {
+        /// The locked directory.
+        path: PathBuf,
+        /// What the holder wrote about itself (pid, host, command).
+        holder: String,
+    },
 }
 
 impl StoreError {

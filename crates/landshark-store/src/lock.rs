@@ -19,7 +19,9 @@ pub const LOCK_FILE: &str = ".landshark.lock";
 /// Shared (many holders) or exclusive (one holder).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LockMode {
+    /// Many holders at once (the shards of one job array).
     Shared,
+    /// One holder (a whole run, a merge, one shard's own lock).
     Exclusive,
 }
 

@@ -20,7 +20,9 @@ const MAX_MANIFEST_BYTES: u64 = 1 << 20;
 /// One line of a manifest.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Entry {
+    /// The file's name, relative to the manifest's directory.
     pub name: String,
+    /// Its SHA-256, hex.
     pub sha256: String,
 }
 
@@ -83,7 +85,12 @@ pub enum Verified {
     Intact(Vec<Entry>),
     /// A listed file is missing or differs from its digest (or the manifest
     /// itself is damaged): `path` is the first such file.
-    Corrupt { path: PathBuf, reason: String },
+    Corrupt {
+        /// The first file that fails (or the manifest).
+        path: PathBuf,
+        /// How it fails.
+        reason: String,
+    },
 }
 
 /// Checks a manifest against the files it lists, which must be exactly

@@ -79,7 +79,9 @@ pub mod stage {
 pub trait Progress: Sync {
     /// `total` cells are in this run, `done` of them were already saved.
     fn start(&self, _total: u64, _done: u64) {}
+    /// `cells` more cells are done.
     fn advance(&self, _cells: u64) {}
+    /// The run is over.
     fn finish(&self) {}
     /// The run reached one of the [`stage`]s of its final assembly.
     fn stage(&self, _name: &str) {}
@@ -92,7 +94,9 @@ impl Progress for NoProgress {}
 /// How to run a sweep.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunOptions {
+    /// The output directory.
     pub dir: PathBuf,
+    /// The slice of the sweep to compute.
     pub shard: Shard,
     /// Finish an interrupted run, keeping its saved chunks.
     pub resume: bool,
@@ -103,14 +107,19 @@ pub struct RunOptions {
 /// What a run produced.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
+    /// The cells table written.
     pub cells: PathBuf,
+    /// The map table written.
     pub map: PathBuf,
     /// True for a whole sweep (or a merge): `cells`/`map` are the results.
     pub complete: bool,
     /// Chunks computed now and chunks reused from an earlier run.
     pub computed_chunks: usize,
+    /// Chunks reused from an earlier run.
     pub reused_chunks: usize,
+    /// Cells of the sweep (or shard).
     pub total_cells: usize,
+    /// Cells that failed (recorded, not fatal).
     pub failed_cells: usize,
     /// The run found the results already there (and verified them).
     pub already_complete: bool,
@@ -404,7 +413,7 @@ pub fn run(
         }
         if let Some(file) = unfinished {
             return Err(SweepError::Unfinished {
-                dir: dir.to_path_buf(),
+                dir: dir.clone(),
                 file,
                 marker,
             });

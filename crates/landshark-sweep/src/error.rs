@@ -2,80 +2,120 @@ use std::path::PathBuf;
 
 use thiserror::Error;
 
-use crate::grid::Shard;
-
-/// A sweep could not be set up, run or merged. Messages say what is in the
-/// way; the options that get past it are named by the caller (the CLI).
+/// A sweep could not be set up, run or merged.
 #[derive(Debug, Error)]
 pub enum SweepError {
+    /// The spec is not valid.
     #[error(transparent)]
     Spec(#[from] landshark_spec::SpecError),
+    /// A table could not be written or read.
     #[error(transparent)]
     Store(#[from] landshark_store::StoreError),
+    /// A file or directory operation failed.
     #[error("{path}: {source}")]
     Io {
+        /// The file or directory.
         path: PathBuf,
+        /// What the system said.
         #[source]
         source: std::io::Error,
     },
-    /// The directory holds the outputs of another spec.
-    #[error("{dir} holds the outputs of another sweep spec (see {spec_file})")]
-    OtherSpec { dir: PathBuf, spec_file: PathBuf },
-    /// Chunks saved by an interrupted run are in the way of a fresh start.
-    #[error("{saved} of {total} chunks of this sweep{} are already saved in {chunks_dir} by an interrupted run", shard_words(*.shard))]
-    Interrupted {
-        saved: usize,
-        total: usize,
-        shard: Option<Shard>,
-        chunks_dir: PathBuf,
-    },
-    /// Results without a completion marker (an interrupted final assembly,
-    /// or files not written by this version) are in the way.
-    #[error("{dir} holds {file} without its completion marker {marker}: an unfinished run")]
-    Unfinished {
-        dir: PathBuf,
-        file: PathBuf,
-        marker: PathBuf,
-    },
-    /// A saved file (results, shard or chunk) fails verification.
-    #[error("{path} is corrupt: {reason}")]
-    Corrupt { path: PathBuf, reason: String },
-    /// The directory is in use by another run.
-    #[error("{dir} is in use by another landshark run ({holder})")]
-    Locked { dir: PathBuf, holder: String },
-    /// A grid point is not a valid robot (the spec's ratio bounds make this
-    /// unreachable for a validated spec).
+    /// A grid point is not a valid robot (a ratio so large or small that a
+    /// mass, length or inertia is not a finite positive number).
     #[error("grid point M2/M1 = {mass_ratio}, L2/L1 = {length_ratio}: {source}")]
     Point {
+        /// M2/M1 of the point.
         mass_ratio: f64,
+        /// L2/L1 of the point.
         length_ratio: f64,
+        /// Which parameter is out of range.
         #[source]
         source: landshark_dynamics::ParamError,
     },
     /// A column of a sweep output holds a value no sweep writes.
     #[error("{path}: column `{column}` holds \"{value}\", which is not a region label; was it written by landshark sweep?")]
     Label {
+        /// The file.
         path: PathBuf,
+        /// The column.
         column: &'static str,
+        /// The value found.
         value: String,
+    },
+    /// The output directory holds the outputs of another spec (and
+    /// [`crate::RunOptions::force`] is off).
+    #[error("{} holds the outputs of another sweep spec (see {})", dir.display(), spec_file.display())]
+    OtherSpec {
+        /// The output directory.
+        dir: PathBuf,
+        /// Its spec file.
+        spec_file: PathBuf,
+    },
+    /// Chunks of an interrupted run are saved (and neither `resume` nor
+    /// `force` is set, so they are kept).
+    #[error(
+        "{saved} of {total} chunks of this sweep{} are already saved in {} from an interrupted run",
+        shard.map_or(String::new(), |s| format!(" (shard {s})")),
+        chunks_dir.display()
+    )]
+    Interrupted {
+        /// Where the chunks are.
+        chunks_dir: PathBuf,
+        /// Chunks saved.
+        saved: usize,
+        /// Chunks of the run.
+        total: usize,
+        /// The shard, unless the run is the whole sweep.
+        shard: Option<crate::Shard>,
     },
     /// The shards directory is missing or holds no shard files.
     #[error("{} holds no shard files (shard-IIII-of-NNNN.cells.parquet)", dir.display())]
-    NoShards { dir: PathBuf },
+    NoShards {
+        /// The shards directory.
+        dir: PathBuf,
+    },
     /// Some shards of the split are missing.
     #[error(
         "missing shard(s) {} of {}",
         missing.iter().map(ToString::to_string).collect::<Vec<_>>().join(", "),
         dir.display()
     )]
-    MissingShards { dir: PathBuf, missing: Vec<Shard> },
+    MissingShards {
+        /// The output directory.
+        dir: PathBuf,
+        /// The shards not found.
+        missing: Vec<crate::Shard>,
+    },
+    /// Results without a completion marker (an interrupted final assembly,
+    /// or files not written by this version) are in the way.
+    #[error("{} holds {} without its completion marker {}: an unfinished run", dir.display(), file.display(), marker.display())]
+    Unfinished {
+        /// The output directory.
+        dir: PathBuf,
+        /// The unmarked result file.
+        file: PathBuf,
+        /// The marker that is missing.
+        marker: PathBuf,
+    },
+    /// A saved file (results, shard or chunk) fails verification.
+    #[error("{} is corrupt: {reason}", path.display())]
+    Corrupt {
+        /// The file that fails verification.
+        path: PathBuf,
+        /// How it fails.
+        reason: String,
+    },
+    /// The directory is in use by another run.
+    #[error("{} is in use by another landshark run ({holder})", dir.display())]
+    Locked {
+        /// The locked directory.
+        dir: PathBuf,
+        /// What the holder wrote about itself (pid, host, command).
+        holder: String,
+    },
     /// Shards cannot be merged.
     #[error("{0}")]
     Merge(String),
-}
-
-fn shard_words(shard: Option<Shard>) -> String {
-    shard.map_or(String::new(), |s| format!(" (shard {s})"))
 }
 
 impl SweepError {
@@ -98,17 +138,19 @@ impl SweepError {
 
     /// True when the user can fix it by changing input or options.
     pub fn is_input_error(&self) -> bool {
-        use landshark_store::StoreError as S;
         matches!(
             self,
             SweepError::Spec(_)
                 | SweepError::OtherSpec { .. }
-                | SweepError::Interrupted { .. }
                 | SweepError::Unfinished { .. }
-                | SweepError::Merge(_)
+                | SweepError::Interrupted { .. }
                 | SweepError::NoShards { .. }
                 | SweepError::MissingShards { .. }
-                | SweepError::Store(S::Exists { .. } | S::NotRegular { .. })
+                | SweepError::Merge(_)
+                | SweepError::Store(
+                    landshark_store::StoreError::Exists { .. }
+                        | landshark_store::StoreError::NotRegular { .. }
+                )
         )
     }
 }

@@ -31,12 +31,17 @@ use crate::grid::{Grid, Shard};
 use crate::spec::SweepSpec;
 use crate::SweepError;
 
+/// The canonical spec in an output directory.
 pub const SPEC_FILE: &str = "sweep.toml";
+/// The cells table of a finished sweep.
 pub const CELLS_FILE: &str = "cells.parquet";
+/// The map table of a finished sweep.
 pub const MAP_FILE: &str = "map.parquet";
 /// The completion marker of the results.
 pub const COMPLETE_FILE: &str = "complete.sha256";
+/// Chunks of a running or interrupted sweep, with their markers.
 pub const CHUNKS_DIR: &str = "chunks";
+/// The outputs of `--shard` runs, with their markers, for [`crate::merge`].
 pub const SHARDS_DIR: &str = "shards";
 
 /// Footer key: SHA-256 of the canonical spec.
@@ -89,10 +94,16 @@ pub enum State {
     /// No marker: never finished (its files, if any, are leftovers).
     Missing,
     /// The marker is there but `path` fails verification.
-    Corrupt { path: PathBuf, reason: String },
+    Corrupt {
+        /// The file that fails verification (or the marker).
+        path: PathBuf,
+        /// How it fails.
+        reason: String,
+    },
 }
 
 impl State {
+    /// True for [`State::Complete`].
     pub fn is_complete(&self) -> bool {
         *self == State::Complete
     }

@@ -264,7 +264,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if n == 0 || n > MAX_THREADS {
             return Err(input(format!(
                 "--threads {n}: give 1 to {MAX_THREADS} (this machine has {} cores; the default uses them all)",
-                std::thread::available_parallelism().map_or(1, |n| n.get())
+                std::thread::available_parallelism().map_or(1, std::num::NonZero::get)
             )));
         }
         rayon::ThreadPoolBuilder::new()
