@@ -207,8 +207,17 @@ impl AtomicFile {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "out".into());
-        let tmp = tempfile::Builder::new()
-            .prefix(&format!("{TEMP_PREFIX}{name}-"))
+        let prefix = format!("{TEMP_PREFIX}{name}-");
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(&prefix);
+        // Results are shared: the permissions of an ordinary new file
+        // (0666 less the umask), not the 0600 of a private temporary.
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            builder.permissions(fs::Permissions::from_mode(0o666));
+        }
+        let tmp = builder
             .tempfile_in(&dir)
             .map_err(|e| StoreError::io(&dir, e))?;
         // Held until the file is persisted or dropped: tells a later run
@@ -354,6 +363,19 @@ mod tests {
             d,
             "2cf24dba5fb0a30e26e83b2ac5b9e29e1b161e5c1fa7425e73043362938b9824"
         );
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn results_get_the_permissions_of_an_ordinary_new_file() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let ours = dir.path().join("ours.txt");
+        write_bytes(&ours, b"x", false).unwrap();
+        let plain = dir.path().join("plain.txt");
+        fs::write(&plain, b"x").unwrap();
+        let mode = |p: &Path| fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode(&ours), mode(&plain));
     }
 
     #[test]
