@@ -2,7 +2,8 @@ use std::path::{Path, PathBuf};
 
 use thiserror::Error;
 
-/// A storage operation failed.
+/// A storage operation failed. The messages say what happened to which
+/// file; what to do about it (which option to pass) is the caller's to say.
 #[derive(Debug, Error)]
 pub enum StoreError {
     /// Reading or writing a file failed.
@@ -14,27 +15,66 @@ pub enum StoreError {
         #[source]
         source: std::io::Error,
     },
-    #[error("{path} already exists; pass --force to overwrite it (it was left untouched)")]
+    /// Writing failed (a full disk, a lost mount); nothing was replaced.
+    #[error("cannot write {path}: {message} (nothing was replaced)")]
+    Write {
+        /// The destination.
+        path: PathBuf,
+        /// What the system or the Parquet writer said.
+        message: String,
+    },
     /// The destination exists and overwriting was not asked for.
+    #[error("{path} already exists (it was left untouched)")]
     Exists {
         /// The file left untouched.
         path: PathBuf,
     },
-    #[error("{path}: not a readable Parquet file ({message})")]
+    /// The destination is not a regular file; it is never replaced.
+    #[error("{path} is a {kind}, not a regular file; landshark replaces only regular files (it was left untouched)")]
+    NotRegular {
+        /// The destination.
+        path: PathBuf,
+        /// What it is (symbolic link, FIFO, character device, ...).
+        kind: &'static str,
+    },
+    /// The directory of a destination does not exist.
+    #[error("{path}: the output directory does not exist")]
+    NoDirectory {
+        /// The missing directory.
+        path: PathBuf,
+    },
     /// The file is not Parquet that can be read.
+    #[error("{path}: not a readable Parquet file ({message})")]
     Parquet {
         /// The file.
         path: PathBuf,
-        /// What the Parquet reader or writer said.
+        /// What the Parquet reader said.
         message: String,
     },
-    #[error("{path}: {message}")]
     /// The file's columns are not those expected.
+    #[error("{path}: {message}")]
     Schema {
         /// The file.
         path: PathBuf,
         /// Which column and what is wrong with it.
         message: String,
+    },
+    /// A saved file is not what was written (its digest differs, it is
+    /// missing from its set, or it belongs to another set).
+    #[error("{path} is corrupt: {reason}")]
+    Corrupt {
+        /// The file that fails verification.
+        path: PathBuf,
+        /// How it fails.
+        reason: String,
+    },
+    /// Another process holds the lock of a directory.
+    #[error("{path} is in use by another landshark run ({holder})")]
+    Locked {
+        /// The locked directory.
+        path: PathBuf,
+        /// What the holder wrote about itself (pid, host, command).
+        holder: String,
     },
 }
 
@@ -43,6 +83,13 @@ impl StoreError {
         StoreError::Io {
             path: path.to_path_buf(),
             source,
+        }
+    }
+
+    pub(crate) fn write(path: &Path, e: impl std::fmt::Display) -> Self {
+        StoreError::Write {
+            path: path.to_path_buf(),
+            message: e.to_string(),
         }
     }
 
