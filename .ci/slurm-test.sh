@@ -151,7 +151,7 @@ st_rc=$?
 merge_out=$("$bin" merge "$run2" 2>&1)
 merge_rc=$?
 set -e
-[ "$st_rc" -eq 3 ] || fail "status exited $st_rc on an incomplete sweep" "$a2"
+[ "$st_rc" -eq 5 ] || fail "status exited $st_rc on an incomplete sweep" "$a2"
 missing=$(python3 -c 'import json,sys; print(",".join(map(str, json.loads(sys.argv[1])["missing"])))' "$st")
 [ "$missing" = "$k" ] || fail "status names missing shards '$missing', expected '$k'" "$a2"
 [ "$merge_rc" -eq 2 ] && grep -q "$k/4" <<<"$merge_out" || fail "merge did not refuse naming shard $k/4: $merge_out" "$a2"

@@ -155,13 +155,13 @@ fn a_job_array_run_by_its_scripts_gives_the_single_machine_bytes() {
     // Tasks in any order, as the scheduler pleases; status follows them.
     for (done, i) in [3, 0, 2, 1].into_iter().enumerate() {
         let o = landshark(&["status", d, "--json"]);
-        assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+        assert_eq!(o.status.code(), Some(5), "{}", text(&o));
         assert_eq!(json(&o)["missing"].as_array().unwrap().len(), 4 - done);
         let o = run_task(&array, Some((i, 4)));
         assert!(o.status.success(), "task {i}: {}", text(&o));
     }
     let o = landshark(&["status", d]);
-    assert_eq!(o.status.code(), Some(3));
+    assert_eq!(o.status.code(), Some(5));
     assert!(text(&o).contains("landshark merge"), "{}", text(&o));
     let o = run_task(&merge, None);
     assert!(o.status.success(), "{}", text(&o));
@@ -212,7 +212,7 @@ fn missing_shards_are_named_and_resubmitted_alone() {
         assert!(run_task(&array, Some((i, 4))).status.success());
     }
     let o = landshark(&["status", d, "--json"]);
-    assert_eq!(o.status.code(), Some(3));
+    assert_eq!(o.status.code(), Some(5));
     let v = json(&o);
     assert_eq!(v["missing"], serde_json::json!([1, 3]));
     assert_eq!(v["missing_array"], "1,3");

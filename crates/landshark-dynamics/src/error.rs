@@ -127,6 +127,32 @@ pub enum SimError {
         /// The end time (s).
         t_end: f64,
     },
+    /// `t_end` is beyond [`crate::simulate::MAX_T_END`].
+    #[error("t_end = {t_end} s is beyond the limit of {max} s of one simulation; simulate a shorter time")]
+    EndTooLate {
+        /// The end time given (s).
+        t_end: f64,
+        /// The limit (s).
+        max: f64,
+    },
+    /// The output grid would have more than
+    /// [`crate::simulate::MAX_OUTPUT_ROWS`] rows.
+    #[error(
+        "output_dt = {dt} s over t_end = {t_end} s asks for {rows:.3e} output rows, more than the \
+         limit of {max}; give output_dt >= {min_dt:e} s (or a shorter t_end)"
+    )]
+    TooManyRows {
+        /// The output interval given (s).
+        dt: f64,
+        /// The end time (s).
+        t_end: f64,
+        /// The rows asked for.
+        rows: f64,
+        /// The limit.
+        max: u64,
+        /// The smallest output interval within the limit (s).
+        min_dt: f64,
+    },
     /// The integrator could not go on (step size underflow, too many steps,
     /// a non-finite derivative).
     #[error("the integrator failed at t = {t:.6} s: {reason}")]

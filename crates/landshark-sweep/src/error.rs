@@ -51,13 +51,6 @@ pub enum SweepError {
         /// Its spec file.
         spec_file: PathBuf,
     },
-    /// The output directory already holds this sweep's results (and neither
-    /// `force` nor `resume` is set).
-    #[error("{} already holds the results of this sweep", dir.display())]
-    AlreadyComplete {
-        /// The output directory.
-        dir: PathBuf,
-    },
     /// Chunks of an interrupted run are saved (and neither `resume` nor
     /// `force` is set, so they are kept).
     #[error(
@@ -131,6 +124,33 @@ pub enum SweepError {
         /// The file.
         path: PathBuf,
     },
+    /// Results without a completion marker (an interrupted final assembly,
+    /// or files not written by this version) are in the way.
+    #[error("{} holds {} without its completion marker {}: an unfinished run", dir.display(), file.display(), marker.display())]
+    Unfinished {
+        /// The output directory.
+        dir: PathBuf,
+        /// The unmarked result file.
+        file: PathBuf,
+        /// The marker that is missing.
+        marker: PathBuf,
+    },
+    /// A saved file (results, shard or chunk) fails verification.
+    #[error("{} is corrupt: {reason}", path.display())]
+    Corrupt {
+        /// The file that fails verification.
+        path: PathBuf,
+        /// How it fails.
+        reason: String,
+    },
+    /// The directory is in use by another run.
+    #[error("{} is in use by another landshark run ({holder})", dir.display())]
+    Locked {
+        /// The locked directory.
+        dir: PathBuf,
+        /// What the holder wrote about itself (pid, host, command).
+        holder: String,
+    },
     /// Shards cannot be merged.
     #[error("{0}")]
     Merge(String),
@@ -144,13 +164,23 @@ impl SweepError {
         }
     }
 
+    /// A store error, with its corruption and lock cases lifted to ours.
+    pub(crate) fn lift(e: landshark_store::StoreError) -> Self {
+        use landshark_store::StoreError as S;
+        match e {
+            S::Corrupt { path, reason } => SweepError::Corrupt { path, reason },
+            S::Locked { path, holder } => SweepError::Locked { dir: path, holder },
+            e => SweepError::Store(e),
+        }
+    }
+
     /// True when the user can fix it by changing input or options.
     pub fn is_input_error(&self) -> bool {
         matches!(
             self,
             SweepError::Spec(_)
                 | SweepError::OtherSpec { .. }
-                | SweepError::AlreadyComplete { .. }
+                | SweepError::Unfinished { .. }
                 | SweepError::Interrupted { .. }
                 | SweepError::NoShards { .. }
                 | SweepError::MissingShards { .. }
@@ -159,7 +189,10 @@ impl SweepError {
                 | SweepError::Merge(_)
                 | SweepError::Split { .. }
                 | SweepError::NoSweep { .. }
-                | SweepError::Store(landshark_store::StoreError::Exists { .. })
+                | SweepError::Store(
+                    landshark_store::StoreError::Exists { .. }
+                        | landshark_store::StoreError::NotRegular { .. }
+                )
         )
     }
 }

@@ -233,6 +233,10 @@ impl Grid {
     }
 }
 
+/// Most shards a sweep is split into (a job array of a million tasks is
+/// already beyond any scheduler's limit).
+pub const MAX_SHARDS: usize = 1_000_000;
+
 /// A slice `index` of `count` of a sweep, for job arrays.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Shard {
@@ -288,6 +292,11 @@ impl FromStr for Shard {
         let count: usize = n.trim().parse().map_err(|_| err())?;
         if count == 0 || index >= count {
             return Err(err());
+        }
+        if count > MAX_SHARDS {
+            return Err(format!(
+                "\"{s}\": N = {count} is more than {MAX_SHARDS} shards; split into fewer"
+            ));
         }
         Ok(Shard { index, count })
     }
@@ -369,6 +378,13 @@ mod tests {
             Shard { index: 3, count: 8 }
         );
         assert!("8/8".parse::<Shard>().is_err());
+        let huge = "18446744073709551614/18446744073709551615";
+        assert!(huge.parse::<Shard>().unwrap_err().contains("fewer"));
+        let s = Shard {
+            index: usize::MAX - 1,
+            count: usize::MAX,
+        };
+        assert_eq!(s.points(10), 9..10);
         assert!("x".parse::<Shard>().unwrap_err().contains("I/N"));
     }
 }

@@ -2,17 +2,20 @@
 //! in progress or missing, how many cells failed and why, and whether the
 //! final files are there and belong to the spec.
 //!
-//! The files are judged by [`read_shard`] and [`read_final`], the only
-//! functions here that look inside them.
+//! The files are judged by [`read_shard`] and [`read_final`], through the
+//! verification of [`crate::layout`] (markers with SHA-256 digests,
+//! footers checked against names and spec).
 
 use std::path::Path;
 
-use landshark_store::{for_each_row_group, read_footer, ColumnKind, Field, Values};
+use landshark_store::{for_each_row_group, ColumnKind, Field, Values};
 
-use crate::engine::{
-    chunk_saved, failed_in, has_hash, shard_paths, CELLS_FILE, MAP_FILE, SHARDS_DIR, SPEC_FILE,
-};
+use crate::engine::failed_in;
 use crate::grid::{Grid, Shard};
+use crate::layout::{
+    chunk_state, results_state, shard_paths, shard_state, State, CELLS_FILE, COMPLETE_FILE,
+    MAP_FILE, SHARDS_DIR, SPEC_FILE,
+};
 use crate::spec::SweepSpec;
 use crate::SweepError;
 
@@ -199,77 +202,52 @@ pub fn dir_status(dir: &Path, count: Option<usize>) -> Result<DirStatus, SweepEr
     })
 }
 
-/// Judges the final files of `dir` against the spec.
+/// Judges the final files of `dir` against the spec: verified against
+/// their completion marker by [`crate::layout::results_state`].
 pub fn read_final(dir: &Path, spec: &SweepSpec, grid: &Grid) -> FinalState {
     let (cells, map) = (dir.join(CELLS_FILE), dir.join(MAP_FILE));
-    if !cells.exists() && !map.exists() {
-        return FinalState::Absent;
-    }
-    let hash = spec.hash();
-    for (path, rows) in [(&cells, grid.cells()), (&map, grid.points())] {
-        match read_footer(path) {
-            Err(e) => return FinalState::Mismatch(format!("{}: {e}", path.display())),
-            Ok((md, n)) => {
-                if md.get("landshark.spec_sha256") != Some(&hash) {
-                    return FinalState::Mismatch(format!(
-                        "{} was made from another spec than {}",
-                        path.display(),
-                        dir.join(SPEC_FILE).display()
-                    ));
-                }
-                if n != rows {
-                    return FinalState::Mismatch(format!(
-                        "{} has {n} rows, {rows} expected",
-                        path.display()
-                    ));
-                }
-            }
+    match results_state(dir, spec, grid) {
+        Ok(State::Complete) => match failed_in(&cells) {
+            Ok(failed_cells) => FinalState::Matches { failed_cells },
+            Err(e) => FinalState::Mismatch(e.to_string()),
+        },
+        Ok(State::Missing) if !cells.exists() && !map.exists() => FinalState::Absent,
+        Ok(State::Missing) => FinalState::Mismatch(format!(
+            "{} or {} is there without its completion marker {} (an unfinished assembly)",
+            cells.display(),
+            map.display(),
+            dir.join(COMPLETE_FILE).display()
+        )),
+        Ok(State::Corrupt { path, reason }) => {
+            FinalState::Mismatch(format!("{}: {reason}", path.display()))
         }
-    }
-    match failed_cells_in(&map) {
-        Ok(failed_cells) => FinalState::Matches { failed_cells },
         Err(e) => FinalState::Mismatch(e.to_string()),
     }
 }
 
-/// Judges the files of one shard.
+/// Judges the files of one shard: verified against its marker by
+/// [`crate::layout::shard_state`].
 pub fn read_shard(dir: &Path, spec: &SweepSpec, grid: &Grid, shard: Shard) -> ShardState {
-    let (cells, map) = shard_paths(dir, shard);
-    if !cells.exists() && !map.exists() {
-        return chunk_progress(dir, spec, grid, shard);
-    }
-    let hash = spec.hash();
-    let expected = shard.cells(grid).len();
-    for path in [&cells, &map] {
-        if !path.exists() {
-            return ShardState::Invalid(format!("{} is missing", path.display()));
-        }
-        if !has_hash(path, &hash) {
-            return ShardState::Invalid(format!(
-                "{} is unreadable or from another spec",
-                path.display()
-            ));
-        }
-    }
-    match read_footer(&cells) {
-        Ok((_, rows)) if rows == expected => match failed_in(&cells) {
+    match shard_state(dir, spec, shard) {
+        Ok(State::Complete) => match failed_in(&shard_paths(dir, shard).0) {
             Ok(failed_cells) => ShardState::Complete { failed_cells },
             Err(e) => ShardState::Invalid(e.to_string()),
         },
-        Ok((_, rows)) => ShardState::Invalid(format!(
-            "{} has {rows} cells, {expected} expected",
-            cells.display()
-        )),
+        Ok(State::Missing) => chunk_progress(dir, spec, grid, shard),
+        Ok(State::Corrupt { path, reason }) => {
+            ShardState::Invalid(format!("{}: {reason}", path.display()))
+        }
         Err(e) => ShardState::Invalid(e.to_string()),
     }
 }
 
-/// A shard without its files: how many of its chunks are saved.
+/// A shard without its files: how many of its chunks are saved (and verify).
 fn chunk_progress(dir: &Path, spec: &SweepSpec, grid: &Grid, shard: Shard) -> ShardState {
-    let hash = spec.hash();
     let range = grid.shard_chunks(shard.index);
     let chunks = range.len();
-    let saved_chunks = range.filter(|&k| chunk_saved(dir, grid, &hash, k)).count();
+    let saved_chunks = range
+        .filter(|&k| matches!(chunk_state(dir, spec, grid, k), Ok(State::Complete)))
+        .count();
     if saved_chunks == 0 {
         ShardState::Missing
     } else {
@@ -278,20 +256,6 @@ fn chunk_progress(dir: &Path, spec: &SweepSpec, grid: &Grid, shard: Shard) -> Sh
             chunks,
         }
     }
-}
-
-/// Failed cells of a final sweep: the sum of the map's `cells_failed`
-/// (one row per grid point, so much less to read than the cells).
-fn failed_cells_in(map: &Path) -> Result<usize, SweepError> {
-    let fields = [Field::new("cells_failed", ColumnKind::I64)];
-    let mut failed = 0;
-    for_each_row_group(map, &fields, |t| {
-        if let Some(Values::I64(v)) = t.column("cells_failed") {
-            failed += v.iter().sum::<i64>() as usize;
-        }
-        Ok(())
-    })?;
-    Ok(failed)
 }
 
 /// The first `n` failed cells of a cells file, with their reasons.

@@ -9,7 +9,6 @@ use landshark_sweep::{Grid, SweepSpec};
 use serde_json::json;
 
 use super::read_spec;
-use super::sweep::sweep_error;
 use crate::exit::input;
 
 /// Validate a sweep spec and show what running it would take.
@@ -78,7 +77,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         shares(&grid, args.shards).map_err(|e| input(format!("--shards {}: {e}", args.shards)))?;
     let calibration = if args.calibrate > 0 {
         let scratch = std::env::temp_dir().join(format!("landshark-plan-{}", std::process::id()));
-        Some(calibrate(&spec, &grid, args.calibrate, &scratch).map_err(sweep_error)?)
+        Some(calibrate(&spec, &grid, args.calibrate, &scratch)?)
     } else {
         None
     };

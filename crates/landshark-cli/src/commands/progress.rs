@@ -90,6 +90,9 @@ impl Progress for Bar {
     fn finish(&self) {
         self.0.finish_and_clear();
     }
+    fn stage(&self, name: &str) {
+        crate::exit::test_stop(name);
+    }
 }
 
 #[cfg(test)]

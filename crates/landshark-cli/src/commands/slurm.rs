@@ -357,7 +357,8 @@ impl RecordedPlan {
             format!("{}\n", serde_json::to_string_pretty(&v)?).as_bytes(),
             true,
         )
-        .with_context(|| format!("cannot write {}", path.display()))
+        .with_context(|| format!("cannot write {}", path.display()))?;
+        Ok(())
     }
 }
 
@@ -597,7 +598,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.dry_run,
         );
     }
-    write_spec_file(&dir, &spec).map_err(super::sweep::sweep_error)?;
+    write_spec_file(&dir, &spec)?;
     let array = layout.slurm_dir().join(ARRAY_SCRIPT);
     let merge = layout.slurm_dir().join(MERGE_SCRIPT);
     write_bytes(

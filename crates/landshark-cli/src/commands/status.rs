@@ -12,11 +12,10 @@ use super::slurm::{
     array_list, on_path, print_submitted, shell_quote, submit, Layout, RecordedPlan, ARRAY_SCRIPT,
     RESUBMIT_ENV,
 };
-use super::sweep::sweep_error;
 use crate::exit::input;
 
 /// Exit status of `status` when the sweep is not complete yet.
-pub const NOT_COMPLETE: u8 = 3;
+pub const NOT_COMPLETE: u8 = crate::exit::status::NOT_COMPLETE;
 
 /// Show what is done and what is missing in a sweep's output directory.
 ///
@@ -28,7 +27,8 @@ pub const NOT_COMPLETE: u8 = 3;
 /// is asked about the recorded jobs.
 ///
 /// Exit status: 0 when the sweep is complete (final files match the spec),
-/// 3 when it is not complete yet, 2 when DIR holds no sweep.
+/// 5 when it is not complete yet, 3 when a saved file is damaged, 2 when DIR
+/// holds no sweep.
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
@@ -90,7 +90,7 @@ fn queued_tasks(plan: Option<&RecordedPlan>) -> BTreeMap<usize, String> {
 /// The status of DIR, with the plan recorded there (if any) deciding the split.
 pub fn read(dir: &Path) -> anyhow::Result<(DirStatus, Option<RecordedPlan>)> {
     let plan = RecordedPlan::read(dir)?;
-    let status = dir_status(dir, plan.as_ref().map(|p| p.tasks)).map_err(sweep_error)?;
+    let status = dir_status(dir, plan.as_ref().map(|p| p.tasks))?;
     Ok((status, plan))
 }
 
@@ -149,8 +149,15 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     } else {
         print_text(&st, plan.as_ref(), &groups, &missing, &dir);
     }
+    let damaged = matches!(st.finals, FinalState::Mismatch(_))
+        || st
+            .shards
+            .iter()
+            .any(|(_, s)| matches!(s, ShardState::Invalid(_)));
     Ok(if st.complete() {
         ExitCode::SUCCESS
+    } else if damaged {
+        ExitCode::from(crate::exit::status::CORRUPT)
     } else {
         ExitCode::from(NOT_COMPLETE)
     })
@@ -276,7 +283,7 @@ pub fn resubmit_missing(
             dir.display()
         )));
     }
-    let st = dir_status(dir, Some(plan.tasks)).map_err(sweep_error)?;
+    let st = dir_status(dir, Some(plan.tasks))?;
     if st.complete() {
         return Err(input(format!(
             "--resubmit-missing: the sweep in {} is complete (cells.parquet and map.parquet match the spec); nothing to resubmit. \
