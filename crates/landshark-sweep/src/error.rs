@@ -113,6 +113,12 @@ pub enum SweepError {
         /// What the holder wrote about itself (pid, host, command).
         holder: String,
     },
+    /// A sweep output carries no spec in its footer.
+    #[error("{}: its footer holds no sweep spec (`landshark.spec`); was it written by a landshark sweep?", path.display())]
+    NoSpec {
+        /// The file.
+        path: PathBuf,
+    },
     /// Shards cannot be merged.
     #[error("{0}")]
     Merge(String),
@@ -146,6 +152,7 @@ impl SweepError {
                 | SweepError::Interrupted { .. }
                 | SweepError::NoShards { .. }
                 | SweepError::MissingShards { .. }
+                | SweepError::NoSpec { .. }
                 | SweepError::Merge(_)
                 | SweepError::Store(
                     landshark_store::StoreError::Exists { .. }

@@ -78,9 +78,8 @@ pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepE
             let meta = read_metadata(&first).map_err(SweepError::lift)?;
             let text = meta
                 .get("landshark.spec")
-                .ok_or_else(|| SweepError::Corrupt {
+                .ok_or_else(|| SweepError::NoSpec {
                     path: first.clone(),
-                    reason: "its footer carries no spec".into(),
                 })?;
             SweepSpec::parse(text)?
         }
