@@ -74,11 +74,7 @@ fn classify(c: &(dyn std::error::Error + 'static)) -> Option<(u8, &'static str)>
                 INPUT,
                 "; run `landshark sweep SPEC --out DIR --shard I/N` for each",
             ),
-            SweepError::Label { .. } => (CORRUPT, ""),
-            SweepError::NoSpec { .. } => (
-                INPUT,
-                "; give the directory of a landshark sweep (its cells.parquet, map.parquet or shards)",
-            ),
+            SweepError::Label { .. } | SweepError::NoSpec { .. } => (CORRUPT, ""),
             SweepError::OtherSpec { .. } => (
                 INPUT,
                 "; use another --out DIR, or pass --force to replace them",
