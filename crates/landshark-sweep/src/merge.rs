@@ -34,12 +34,8 @@ fn parse_stem(name: &str) -> Option<Shard> {
 /// Merges `DIR/shards/*` into `DIR/cells.parquet` and `DIR/map.parquet`.
 pub fn merge(dir: &Path) -> Result<Outcome, SweepError> {
     let shards_dir = dir.join(SHARDS_DIR);
-    let entries = fs::read_dir(&shards_dir).map_err(|_| {
-        SweepError::Merge(format!(
-            "{} has no shards; run `landshark sweep SPEC --out {} --shard I/N` for I = 0..N-1 first",
-            shards_dir.display(),
-            dir.display()
-        ))
+    let entries = fs::read_dir(&shards_dir).map_err(|_| SweepError::NoShards {
+        dir: shards_dir.clone(),
     })?;
     let mut found: BTreeMap<usize, (Shard, PathBuf)> = BTreeMap::new();
     let mut counts = std::collections::BTreeSet::new();
@@ -50,10 +46,7 @@ pub fn merge(dir: &Path) -> Result<Outcome, SweepError> {
         }
     }
     if found.is_empty() {
-        return Err(SweepError::Merge(format!(
-            "no shard files (shard-IIII-of-NNNN.cells.parquet) in {}",
-            shards_dir.display()
-        )));
+        return Err(SweepError::NoShards { dir: shards_dir });
     }
     if counts.len() > 1 {
         return Err(SweepError::Merge(format!(
@@ -66,12 +59,11 @@ pub fn merge(dir: &Path) -> Result<Outcome, SweepError> {
     // The spec: from the first shard, checked against all others and DIR/sweep.toml.
     let first = &found.values().next().expect("non-empty").1;
     let meta = read_metadata(first)?;
-    let spec_text = meta.get("landshark.spec").ok_or_else(|| {
-        SweepError::Merge(format!(
-            "{} carries no spec; was it written by landshark sweep?",
-            first.display()
-        ))
-    })?;
+    let spec_text = meta
+        .get("landshark.spec")
+        .ok_or_else(|| SweepError::NoSpec {
+            path: first.clone(),
+        })?;
     let spec = SweepSpec::parse(spec_text)?;
     let hash = spec.hash();
     let spec_file = dir.join(SPEC_FILE);
@@ -84,18 +76,15 @@ pub fn merge(dir: &Path) -> Result<Outcome, SweepError> {
             )));
         }
     }
-    let missing: Vec<String> = (0..count)
+    let missing: Vec<Shard> = (0..count)
         .filter(|i| !found.contains_key(i))
-        .map(|i| format!("{i}/{count}"))
+        .map(|index| Shard { index, count })
         .collect();
     if !missing.is_empty() {
-        return Err(SweepError::Merge(format!(
-            "missing shard(s) {} of {}; run `landshark sweep {} --out {} --shard I/{count}` for each",
-            missing.join(", "),
-            dir.display(),
-            spec_file.display(),
-            dir.display()
-        )));
+        return Err(SweepError::MissingShards {
+            dir: dir.to_path_buf(),
+            missing,
+        });
     }
     let grid = Grid::new(&spec);
     let mut cell_files = Vec::new();
