@@ -76,15 +76,11 @@ fn classify(c: &(dyn std::error::Error + 'static)) -> Option<(u8, &'static str)>
                 INPUT,
                 "; run `landshark sweep SPEC --out DIR --shard I/N` for each",
             ),
-            SweepError::Label { .. } => (CORRUPT, ""),
+            SweepError::Label { .. } | SweepError::NoSpec { .. } => (CORRUPT, ""),
             SweepError::Split { .. } => (INPUT, ""),
             SweepError::NoSweep { .. } => (
                 INPUT,
                 "; give the --out DIR of a `landshark sweep` or `landshark slurm` run",
-            ),
-            SweepError::NoSpec { .. } => (
-                INPUT,
-                "; give the directory of a landshark sweep (its cells.parquet, map.parquet or shards)",
             ),
             SweepError::OtherSpec { .. } => (
                 INPUT,

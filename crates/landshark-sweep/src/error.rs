@@ -118,12 +118,6 @@ pub enum SweepError {
         /// The spec file that is not there.
         spec_file: PathBuf,
     },
-    /// A sweep output carries no spec in its footer.
-    #[error("{}: its footer holds no sweep spec (`landshark.spec`); was it written by a landshark sweep?", path.display())]
-    NoSpec {
-        /// The file.
-        path: PathBuf,
-    },
     /// Results without a completion marker (an interrupted final assembly,
     /// or files not written by this version) are in the way.
     #[error("{} holds {} without its completion marker {}: an unfinished run", dir.display(), file.display(), marker.display())]
@@ -150,6 +144,12 @@ pub enum SweepError {
         dir: PathBuf,
         /// What the holder wrote about itself (pid, host, command).
         holder: String,
+    },
+    /// A sweep output carries no spec in its footer.
+    #[error("{}: its footer holds no sweep spec (`landshark.spec`); was it written by a landshark sweep?", path.display())]
+    NoSpec {
+        /// The file.
+        path: PathBuf,
     },
     /// Shards cannot be merged.
     #[error("{0}")]
@@ -184,7 +184,6 @@ impl SweepError {
                 | SweepError::Interrupted { .. }
                 | SweepError::NoShards { .. }
                 | SweepError::MissingShards { .. }
-                | SweepError::Label { .. }
                 | SweepError::NoSpec { .. }
                 | SweepError::Merge(_)
                 | SweepError::Split { .. }
