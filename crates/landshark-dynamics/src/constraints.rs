@@ -100,6 +100,32 @@ impl Constraints {
         [dot4(&r[0], &q), dot4(&r[1], &q)]
     }
 
+    /// The `theta` and `phi` columns of the rolling rows: the speed of
+    /// wheel pair `i` along its own heading is `u_i = e(alpha_i) . X_dot +
+    /// c_i0 theta_dot + c_i1 phi_dot`. From `v1 = X_dot - mu2 d_dot`, `v2 =
+    /// X_dot + mu1 d_dot` and `e(alpha) . e_perp(beta) = -sin 2phi`,
+    /// `e(beta) . e_perp(alpha) = sin 2phi`. They depend on `phi` only.
+    #[inline]
+    pub fn rolling_columns(&self, s2: f64) -> [[f64; 2]; 2] {
+        let r1 = self.mu2 * self.l2 * s2;
+        let r2 = self.mu1 * self.l1 * s2;
+        [[r1, r1], [r2, -r2]]
+    }
+
+    /// The rolling speeds `(u1, u2)` of the two wheel pairs along their
+    /// headings (the complement of [`Constraints::residual`], which gives
+    /// the lateral speeds).
+    #[inline]
+    pub fn rolling(&self, theta: f64, phi: f64, v: [f64; 3], phi_dot: f64) -> [f64; 2] {
+        let trig = PhiTrig::new(phi);
+        let ((sa, ca), (sb, cb)) = trig.link_headings(theta.sin_cos());
+        let rc = self.rolling_columns(trig.s2);
+        [
+            ca * v[0] + sa * v[1] + rc[0][0] * v[2] + rc[0][1] * phi_dot,
+            cb * v[0] + sb * v[1] + rc[1][0] * v[2] + rc[1][1] * phi_dot,
+        ]
+    }
+
     /// The reduced constraint `omega~(phi)`: `a xi + b phi_dot = 0`.
     #[inline]
     pub fn reduced(&self, phi: f64) -> ReducedConstraint {
@@ -154,6 +180,26 @@ mod tests {
         let res = c.residual(q[2], q[3], [qd[0], qd[1], qd[2]], qd[3]);
         assert!((res[0] - lat1).abs() < 1e-8, "{} vs {lat1}", res[0]);
         assert!((res[1] - lat2).abs() < 1e-8, "{} vs {lat2}", res[1]);
+    }
+
+    #[test]
+    fn rolling_speeds_are_the_wheel_velocities_along_the_headings() {
+        let r = Robot::new(1.4, 0.6, 1.1, 0.8, None, None).unwrap();
+        let c = Constraints::new(&r);
+        let q = [0.3, -0.2, 0.7, -0.45];
+        let qd = [0.4, 0.9, -0.6, 1.3];
+        let h = 1e-6;
+        let at = |s: f64| std::array::from_fn::<f64, 4, _>(|i| q[i] + s * qd[i]);
+        let (a1, a2) = wheels(&r, at(-h));
+        let (b1, b2) = wheels(&r, at(h));
+        let v1 = [(b1[0] - a1[0]) / (2.0 * h), (b1[1] - a1[1]) / (2.0 * h)];
+        let v2 = [(b2[0] - a2[0]) / (2.0 * h), (b2[1] - a2[1]) / (2.0 * h)];
+        let (al, be) = (q[2] - q[3], q[2] + q[3]);
+        let u1 = al.cos() * v1[0] + al.sin() * v1[1];
+        let u2 = be.cos() * v2[0] + be.sin() * v2[1];
+        let got = c.rolling(q[2], q[3], [qd[0], qd[1], qd[2]], qd[3]);
+        assert!((got[0] - u1).abs() < 1e-8, "{} vs {u1}", got[0]);
+        assert!((got[1] - u2).abs() < 1e-8, "{} vs {u2}", got[1]);
     }
 
     #[test]

@@ -78,4 +78,26 @@ pub enum SimError {
     Gait(#[from] GaitError),
     #[error(transparent)]
     Param(#[from] ParamError),
+    #[error("[slip] {0}")]
+    Slip(#[from] SlipError),
+}
+
+/// A slip-model parameter is out of range.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("`{field}` = {value}: {fix}")]
+pub struct SlipError {
+    /// The key in the `[slip]` table.
+    pub field: &'static str,
+    pub value: f64,
+    pub fix: String,
+}
+
+impl SlipError {
+    pub fn new(field: &'static str, value: f64, fix: impl Into<String>) -> Self {
+        Self {
+            field,
+            value,
+            fix: fix.into(),
+        }
+    }
 }

@@ -34,6 +34,57 @@ pub trait Dynamics<const N: usize>: Sync {
     fn absolute_tolerance(&self, rtol: f64, scales: &Scales) -> [f64; N];
 }
 
+/// An integration method: steps one at a time towards an end, with a dense
+/// interpolant on the last accepted step. The driver ([`integrate_with`])
+/// owns segments, switches and observers; a method owns only its steps, so
+/// a second method (a stiff one for the slip models, see `docs/design.md`)
+/// plugs in here without touching models or observers.
+pub trait Stepper<const N: usize>: Sized {
+    /// A method positioned at `(t0, y0)`, heading for `t_end`.
+    fn start(rhs: &impl Rhs<N>, t0: f64, y0: [f64; N], t_end: f64, tol: &Tolerance<N>) -> Self;
+    /// Attempts one step, landing exactly on `t_end` when close.
+    fn step(&mut self, rhs: &impl Rhs<N>, t_end: f64) -> Result<Attempt, StepError>;
+    fn t(&self) -> f64;
+    fn t_prev(&self) -> f64;
+    fn y(&self) -> &[f64; N];
+    /// The state at `t` in `[t_prev, t]` of the last accepted step.
+    fn dense(&mut self, rhs: &impl Rhs<N>, t: f64) -> [f64; N];
+    fn stats(&self) -> Stats;
+}
+
+impl<const N: usize> Stepper<N> for Dop853<N> {
+    fn start(rhs: &impl Rhs<N>, t0: f64, y0: [f64; N], t_end: f64, tol: &Tolerance<N>) -> Self {
+        Dop853::new(rhs, t0, y0, t_end, tol.rtol, tol.atol, tol.max_steps)
+    }
+    #[inline]
+    fn step(&mut self, rhs: &impl Rhs<N>, t_end: f64) -> Result<Attempt, StepError> {
+        Dop853::step(self, rhs, t_end)
+    }
+    #[inline]
+    fn t(&self) -> f64 {
+        Dop853::t(self)
+    }
+    #[inline]
+    fn t_prev(&self) -> f64 {
+        Dop853::t_prev(self)
+    }
+    #[inline]
+    fn y(&self) -> &[f64; N] {
+        Dop853::y(self)
+    }
+    #[inline]
+    fn dense(&mut self, rhs: &impl Rhs<N>, t: f64) -> [f64; N] {
+        Dop853::dense(self, rhs, t)
+    }
+    fn stats(&self) -> Stats {
+        Stats {
+            accepted: self.accepted,
+            rejected: self.rejected,
+            evaluations: self.evaluations,
+        }
+    }
+}
+
 /// Natural scales of a problem, used for absolute tolerances.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Scales {
@@ -186,12 +237,12 @@ impl<const N: usize, D: Dynamics<N>> Rhs<N> for SegmentRhs<'_, D> {
     }
 }
 
-struct MethodDense<'a, const N: usize, F> {
-    method: &'a mut Dop853<N>,
+struct MethodDense<'a, S, F> {
+    method: &'a mut S,
     rhs: &'a F,
 }
 
-impl<const N: usize, F: Rhs<N>> Dense<N> for MethodDense<'_, N, F> {
+impl<const N: usize, S: Stepper<N>, F: Rhs<N>> Dense<N> for MethodDense<'_, S, F> {
     #[inline]
     fn at(&mut self, t: f64) -> [f64; N] {
         let t = t.clamp(self.method.t_prev(), self.method.t());
@@ -199,8 +250,21 @@ impl<const N: usize, F: Rhs<N>> Dense<N> for MethodDense<'_, N, F> {
     }
 }
 
-/// Integrates `model` along `gait` from `(t0, y0)` to `t_end`.
+/// Integrates `model` along `gait` from `(t0, y0)` to `t_end` with DOP853.
 pub fn integrate<const N: usize, D: Dynamics<N>, O: Observer<N>>(
+    model: &D,
+    gait: &Gait,
+    start: (f64, [f64; N]),
+    t_end: f64,
+    tol: &Tolerance<N>,
+    observer: &mut O,
+) -> Result<Integrated<N>, SimError> {
+    integrate_with::<Dop853<N>, N, D, O>(model, gait, start, t_end, tol, observer)
+}
+
+/// Integrates `model` along `gait` from `(t0, y0)` to `t_end` with the
+/// method `S`.
+pub fn integrate_with<S: Stepper<N>, const N: usize, D: Dynamics<N>, O: Observer<N>>(
     model: &D,
     gait: &Gait,
     (t0, y0): (f64, [f64; N]),
@@ -227,7 +291,7 @@ pub fn integrate<const N: usize, D: Dynamics<N>, O: Observer<N>>(
         let seg_end = gait.segment_end(k).min(t_end);
         let shape = gait.segments()[k].shape;
         let rhs = SegmentRhs { model, shape };
-        match integrate_segment(&rhs, (t, y), seg_end, tol, k, observer, &mut stats)? {
+        match integrate_segment::<S, N, _>(&rhs, (t, y), seg_end, tol, k, observer, &mut stats)? {
             SegmentEnd::Reached(yy) => y = yy,
             SegmentEnd::Stopped(ts, yy) => {
                 return Ok(Integrated {
@@ -268,7 +332,7 @@ enum SegmentEnd<const N: usize> {
     Stopped(f64, [f64; N]),
 }
 
-fn integrate_segment<const N: usize, O: Observer<N>>(
+fn integrate_segment<S: Stepper<N>, const N: usize, O: Observer<N>>(
     rhs: &impl Rhs<N>,
     (t0, y0): (f64, [f64; N]),
     t1: f64,
@@ -280,7 +344,7 @@ fn integrate_segment<const N: usize, O: Observer<N>>(
     if t1 <= t0 {
         return Ok(SegmentEnd::Reached(y0));
     }
-    let mut method = Dop853::new(rhs, t0, y0, t1, tol.rtol, tol.atol, tol.max_steps);
+    let mut method = S::start(rhs, t0, y0, t1, tol);
     let result = loop {
         if method.t() >= t1 {
             break Ok(SegmentEnd::Reached(*method.y()));
@@ -306,9 +370,10 @@ fn integrate_segment<const N: usize, O: Observer<N>>(
             break Ok(SegmentEnd::Stopped(ts, step.dense.at(ts)));
         }
     };
-    stats.accepted += method.accepted;
-    stats.rejected += method.rejected;
-    stats.evaluations += method.evaluations;
+    let s = method.stats();
+    stats.accepted += s.accepted;
+    stats.rejected += s.rejected;
+    stats.evaluations += s.evaluations;
     result
 }
 

@@ -17,7 +17,9 @@
 //!   output;
 //! * [`partition`]: the sign of `rho_dot` over the parameter space, the MTI
 //!   and the critical amplitude;
-//! * [`stop`]: bringing the robot to rest by halting the joint.
+//! * [`stop`]: bringing the robot to rest by halting the joint;
+//! * [`slip`]: wheel skid (section 4): the paper's linear skid-angle law and
+//!   a Pacejka tyre model in place of the ideal constraints.
 //!
 //! Coordinates follow the paper: `q = (x, y, theta, phi)`, `(x, y)` the
 //! centre of mass, `phi` half the inter-link angle, `alpha = theta - phi`
@@ -41,12 +43,16 @@ pub mod reduced;
 pub mod roots;
 pub mod se2;
 pub mod simulate;
+pub mod slip;
 pub mod stop;
 
-pub use error::{GaitError, ParamError, SimError};
+pub use error::{GaitError, ParamError, SimError, SlipError};
 pub use full::FullModel;
 pub use gait::{Gait, JointState, Segment, Shape};
 pub use params::{RatioOptions, Robot};
 pub use partition::{Partition, Region};
 pub use reduced::ReducedModel;
-pub use simulate::{Initial, ModelKind, Sample, Simulation, SAMPLE_COLUMNS};
+pub use simulate::{
+    Initial, ModelKind, Sample, Simulation, SlipSample, SAMPLE_COLUMNS, SLIP_COLUMNS,
+};
+pub use slip::{MagicFormula, SlipLaw, SlipModel, Surface};

@@ -19,14 +19,49 @@ use crate::integrate::{
 use crate::params::Robot;
 use crate::reduced::{ReducedModel, REDUCED_DIM};
 use crate::se2;
+use crate::slip::{SlipLaw, SlipModel};
 
 /// Which equations to integrate.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ModelKind {
     /// Euler-Lagrange equations with Lagrange multipliers (6 states).
     Full,
     /// Reconstruction equation and scaled momentum (4 states).
     Reduced,
+    /// Euler-Lagrange equations with a wheel slip law in place of the
+    /// ideal constraints (7 states, see [`crate::slip`]).
+    Slip(SlipLaw),
+}
+
+// Validated slip parameters are finite and positive, so `==` is an
+// equivalence on them and equal values have equal bits to hash.
+impl Eq for ModelKind {}
+
+impl std::hash::Hash for ModelKind {
+    fn hash<H: std::hash::Hasher>(&self, h: &mut H) {
+        self.as_str().hash(h);
+        if let ModelKind::Slip(law) = self {
+            let bits: Vec<u64> = match law {
+                SlipLaw::Linear { a, v_eps } => {
+                    vec![a[0].to_bits(), a[1].to_bits(), v_eps.to_bits()]
+                }
+                SlipLaw::Pacejka { tyre, g, v_eps } => [tyre.b, tyre.c, tyre.d, tyre.e, *g, *v_eps]
+                    .iter()
+                    .map(|v| v.to_bits())
+                    .collect(),
+            };
+            bits.hash(h);
+        }
+    }
+}
+
+/// Something to do with whichever model a [`ModelKind`] names. This is the
+/// one place where a kind becomes a concrete model
+/// ([`ModelKind::with_model`]); simulation, stopping and the sweep's cells
+/// all go through it.
+pub trait ModelTask {
+    type Output;
+    fn run<const N: usize, P: Probe<N>>(self, model: &P) -> Self::Output;
 }
 
 impl ModelKind {
@@ -34,6 +69,33 @@ impl ModelKind {
         match self {
             ModelKind::Full => "full",
             ModelKind::Reduced => "reduced",
+            ModelKind::Slip(law) => law.name(),
+        }
+    }
+
+    /// Runs `task` with this kind's model of `robot`.
+    pub fn with_model<T: ModelTask>(&self, robot: &Robot, task: T) -> T::Output {
+        match self {
+            ModelKind::Full => task.run(&FullModel::new(robot)),
+            ModelKind::Reduced => task.run(&ReducedModel::new(robot)),
+            ModelKind::Slip(law) => task.run(&SlipModel::new(robot, *law)),
+        }
+    }
+
+    /// The output columns of this model's samples, in order.
+    pub fn columns(&self) -> Vec<&'static str> {
+        let mut c = SAMPLE_COLUMNS.to_vec();
+        if let ModelKind::Slip(_) = self {
+            c.extend_from_slice(&SLIP_COLUMNS);
+        }
+        c
+    }
+
+    /// The slip law, if any.
+    pub fn slip(&self) -> Option<&SlipLaw> {
+        match self {
+            ModelKind::Slip(law) => Some(law),
+            _ => None,
         }
     }
 }
@@ -100,6 +162,30 @@ pub const SAMPLE_COLUMNS: [&str; 17] = [
     "joint_y",
 ];
 
+/// The columns a slip model adds after [`SAMPLE_COLUMNS`].
+pub const SLIP_COLUMNS: [&str; 6] = [
+    "delta",
+    "gamma",
+    "slip_speed1",
+    "slip_speed2",
+    "dissipated_energy",
+    "joint_work",
+];
+
+/// What a slip model reports besides the ideal model's columns.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SlipSample {
+    /// Skid angles (linear law) or slip angles (Pacejka) of the wheel pairs
+    /// of link 1 (`delta`) and link 2 (`gamma`), rad.
+    pub angle: [f64; 2],
+    /// Lateral speeds of the wheel pairs along their axles (m/s).
+    pub slip_speed: [f64; 2],
+    /// Energy dissipated by the wheels since the start (J).
+    pub dissipated_energy: f64,
+    /// Work done by the joint since the start, `int tau phi_dot dt` (J).
+    pub joint_work: f64,
+}
+
 /// One output row.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Sample {
@@ -118,6 +204,8 @@ pub struct Sample {
     pub kinetic_energy: f64,
     /// Position of the revolute joint (the paper's "linkage point").
     pub joint: [f64; 2],
+    /// Slip models only.
+    pub slip: Option<SlipSample>,
 }
 
 impl Sample {
@@ -142,6 +230,24 @@ impl Sample {
             self.joint[0],
             self.joint[1],
         ]
+    }
+
+    /// All values of the row, in the order of its model's
+    /// [`ModelKind::columns`]: [`SAMPLE_COLUMNS`], then [`SLIP_COLUMNS`] for
+    /// a slip model.
+    pub fn row(&self) -> Vec<f64> {
+        let mut v = self.values().to_vec();
+        if let Some(s) = &self.slip {
+            v.extend_from_slice(&[
+                s.angle[0],
+                s.angle[1],
+                s.slip_speed[0],
+                s.slip_speed[1],
+                s.dissipated_energy,
+                s.joint_work,
+            ]);
+        }
+        v
     }
 
     /// Centre-of-mass velocity in the plane.
@@ -175,7 +281,7 @@ pub trait Probe<const N: usize>: Dynamics<N> {
 }
 
 /// Position of the joint: `X + mu1 L1 e(alpha) - mu2 L2 e(beta)`.
-fn joint_position(
+pub(crate) fn joint_position(
     c: &crate::constraints::Constraints,
     x: f64,
     y: f64,
@@ -221,6 +327,7 @@ fn sample_from_full(
         tau: sol.tau,
         kinetic_energy: full.kinetic_energy(st, joint),
         joint: joint_position(&full.constraints, st[0], st[1], st[2], joint.phi),
+        slip: None,
     }
 }
 
@@ -384,15 +491,25 @@ impl Simulation {
     pub fn validate(&self) -> Result<OutputGrid, SimError> {
         let grid = OutputGrid::new(self.output_dt, self.t_end)?;
         check_rtol(self.rtol)?;
+        if let Some(law) = self.model.slip() {
+            law.validate()?;
+        }
         Ok(grid)
     }
 
     /// Runs the simulation, handing every sample to `sink` in time order.
     pub fn run(&self, sink: impl FnMut(&Sample)) -> Result<RunSummary, SimError> {
-        match self.model {
-            ModelKind::Full => self.run_with(&FullModel::new(&self.robot), sink),
-            ModelKind::Reduced => self.run_with(&ReducedModel::new(&self.robot), sink),
+        struct Run<'a, F> {
+            sim: &'a Simulation,
+            sink: F,
         }
+        impl<F: FnMut(&Sample)> ModelTask for Run<'_, F> {
+            type Output = Result<RunSummary, SimError>;
+            fn run<const N: usize, P: Probe<N>>(self, model: &P) -> Self::Output {
+                self.sim.run_with(model, self.sink)
+            }
+        }
+        self.model.with_model(&self.robot, Run { sim: self, sink })
     }
 
     /// Runs and collects all samples.

@@ -8,12 +8,10 @@
 //! the stop is computed without one.
 
 use crate::error::SimError;
-use crate::full::FullModel;
 use crate::gait::Gait;
 use crate::integrate::{integrate, Flow, Observer, Scales, Step, Tolerance};
-use crate::reduced::ReducedModel;
 use crate::roots::brent;
-use crate::simulate::{ModelKind, Probe, Sample, Simulation};
+use crate::simulate::{ModelTask, Probe, Sample, Simulation};
 
 /// Sub-samples of `rho` per integrator step when looking for its zero: a
 /// zero crossed twice within one step would be missed, so steps are probed
@@ -96,10 +94,17 @@ impl<const N: usize, P: Probe<N>> Observer<N> for ZeroReturn<'_, P> {
 /// (to `max(t_end, t_stop + rest)`), to show the robot at rest.
 pub fn plan_stop(sim: &Simulation, rest: f64) -> Result<StopPlan, SimError> {
     sim.validate()?;
-    match sim.model {
-        ModelKind::Full => plan_with(&FullModel::new(&sim.robot), sim, rest),
-        ModelKind::Reduced => plan_with(&ReducedModel::new(&sim.robot), sim, rest),
+    struct Plan<'a> {
+        sim: &'a Simulation,
+        rest: f64,
     }
+    impl ModelTask for Plan<'_> {
+        type Output = Result<StopPlan, SimError>;
+        fn run<const N: usize, P: Probe<N>>(self, model: &P) -> Self::Output {
+            plan_with(model, self.sim, self.rest)
+        }
+    }
+    sim.model.with_model(&sim.robot, Plan { sim, rest })
 }
 
 fn plan_with<const N: usize, P: Probe<N>>(
@@ -141,7 +146,7 @@ mod tests {
     use super::*;
     use crate::gait::{Segment, Shape};
     use crate::params::Robot;
-    use crate::simulate::Initial;
+    use crate::simulate::{Initial, ModelKind};
 
     /// Table 1 row 3 with a second gait past the critical amplitude.
     fn reversing(model: ModelKind, dt: f64) -> Simulation {

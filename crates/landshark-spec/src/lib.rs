@@ -7,9 +7,11 @@
 
 mod error;
 mod simulate;
+pub mod slip;
 
 pub use error::SpecError;
 pub use simulate::{parse_simulation, SimulateSpec};
+pub use slip::SlipSpec;
 
 /// Parses TOML into `T`, turning the parser's error into a [`SpecError`]
 /// that carries the line and column.

@@ -24,6 +24,10 @@
 //! rtol = 1e-10
 //!
 //! [initial]             # optional: x, y, theta, rho (default 0)
+//!
+//! [slip]                # optional: wheel skid (see `crate::slip`)
+//! model = "pacejka"
+//! surface = "ice"
 //! ```
 
 use serde::Deserialize;
@@ -32,6 +36,7 @@ use landshark_dynamics::{
     Gait, GaitError, Initial, ModelKind, ParamError, Robot, Segment, Shape, SimError, Simulation,
 };
 
+use crate::slip::SlipSpec;
 use crate::{from_toml, SpecError};
 
 /// Default relative tolerance of `simulate`: reference quality.
@@ -100,6 +105,8 @@ pub struct SimulateSpec {
     pub sim: SimSpec,
     #[serde(default)]
     pub initial: InitialSpec,
+    /// Wheel skid; absent means the ideal constraints.
+    pub slip: Option<SlipSpec>,
 }
 
 /// Parses and validates a `simulate` spec.
@@ -198,6 +205,17 @@ impl SimulateSpec {
             .model
             .parse()
             .map_err(|m: String| SpecError::invalid("[sim] model", m))?;
+        let model = match self.slip.as_ref().map(SlipSpec::to_law).transpose()? {
+            Some(Some(_)) if model == ModelKind::Reduced => {
+                return Err(SpecError::invalid(
+                    "[slip] model",
+                    "there is no reduced model under slip (the reduction needs the ideal \
+                     constraints); set [sim] model = \"full\" or remove [slip]",
+                ))
+            }
+            Some(Some(law)) => ModelKind::Slip(law),
+            _ => model,
+        };
         let t_end = self.sim.t_end;
         let output_dt = self.sim.output_dt.unwrap_or(DEFAULT_OUTPUT_DT.min(t_end));
         let rtol = self.sim.rtol.unwrap_or(DEFAULT_RTOL);
@@ -283,6 +301,85 @@ rtol = 1e-10
         assert!(e.contains("modle") && e.contains("line 17"), "{e}");
         let e = err(&format!("{GOOD}\n[extra]\nx = 1\n"));
         assert!(e.contains("extra"), "{e}");
+    }
+
+    #[test]
+    fn slip_tables_parse_into_their_laws() {
+        use landshark_dynamics::{SlipLaw, Surface};
+        let s =
+            parse_simulation(&format!("{GOOD}\n[slip]\nmodel = \"linear\"\na = 0.05\n")).unwrap();
+        assert!(matches!(s.model, ModelKind::Slip(SlipLaw::Linear { a, .. }) if a == [0.05, 0.05]));
+        let s = parse_simulation(&format!(
+            "{GOOD}\n[slip]\nmodel = \"linear\"\na1 = 0.05\na2 = 0.1\nv_eps = 1e-5\n"
+        ))
+        .unwrap();
+        assert!(
+            matches!(s.model, ModelKind::Slip(SlipLaw::Linear { a, v_eps }) if a == [0.05, 0.1] && v_eps == 1e-5)
+        );
+        let s = parse_simulation(&format!(
+            "{GOOD}\n[slip]\nmodel = \"pacejka\"\nsurface = \"ice\"\n"
+        ))
+        .unwrap();
+        assert!(
+            matches!(s.model, ModelKind::Slip(SlipLaw::Pacejka { tyre, g, .. }) if tyre == Surface::Ice.coefficients() && g == 9.81)
+        );
+        let s = parse_simulation(&format!(
+            "{GOOD}\n[slip]\nmodel = \"pacejka\"\nB = 8\nC = 1.5\nD = 0.5\n"
+        ))
+        .unwrap();
+        assert!(matches!(s.model, ModelKind::Slip(SlipLaw::Pacejka { tyre, .. }) if tyre.e == 1.0));
+        // "none" is the ideal model, bit for bit the same simulation.
+        let s = parse_simulation(&format!("{GOOD}\n[slip]\nmodel = \"none\"\n")).unwrap();
+        assert_eq!(s, parse_simulation(GOOD).unwrap());
+    }
+
+    #[test]
+    fn bad_slip_input_names_the_field() {
+        let slip = |body: &str| err(&format!("{GOOD}\n[slip]\n{body}\n"));
+        for (body, key) in [
+            ("model = \"linear\"\na = 0.0", "[slip] a1"),
+            ("model = \"linear\"\na = -1", "[slip] a1"),
+            ("model = \"linear\"\na = nan", "[slip] a1"),
+            ("model = \"linear\"\na1 = 0.1\na2 = inf", "[slip] a2"),
+            ("model = \"linear\"\na1 = 0.1", "[slip] a2"),
+            ("model = \"linear\"", "[slip] a"),
+            ("model = \"linear\"\na = 0.1\nv_eps = 0", "[slip] v_eps"),
+            (
+                "model = \"linear\"\na = 0.1\nsurface = \"ice\"",
+                "[slip] surface",
+            ),
+            (
+                "model = \"pacejka\"\nsurface = \"gravel\"",
+                "[slip] surface",
+            ),
+            ("model = \"pacejka\"\nB = 0\nC = 2\nD = 1", "[slip] B"),
+            ("model = \"pacejka\"\nB = 4\nC = -2\nD = 1", "[slip] C"),
+            ("model = \"pacejka\"\nB = 4\nC = 2\nD = 0", "[slip] D"),
+            ("model = \"pacejka\"\nB = 4\nC = 2", "[slip] D"),
+            (
+                "model = \"pacejka\"\nsurface = \"ice\"\nv_eps = -1e-3",
+                "[slip] v_eps",
+            ),
+            (
+                "model = \"pacejka\"\nsurface = \"ice\"\na = 0.1",
+                "[slip] a",
+            ),
+            ("model = \"skid\"", "[slip] model"),
+            ("model = \"none\"\na = 0.1", "[slip] a"),
+        ] {
+            let e = slip(body);
+            assert!(e.starts_with(&format!("`{key}`")), "{body}: {e}");
+        }
+        let e = slip("model = \"pacejka\"\nsurface = \"ice\"\nmu = 1");
+        assert!(e.contains("mu"), "{e}");
+        let e = err(&format!(
+            "{}\n[slip]\nmodel = \"linear\"\na = 0.1\n",
+            GOOD.replace("\"full\"", "\"reduced\"")
+        ));
+        assert!(
+            e.starts_with("`[slip] model`") && e.contains("no reduced model"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -31,9 +31,15 @@ impl FromStr for Format {
     }
 }
 
-/// The fields of a trajectory table.
+/// The fields of a trajectory table of the ideal models.
 pub fn trajectory_fields() -> Vec<Field> {
-    SAMPLE_COLUMNS
+    trajectory_fields_for(&SAMPLE_COLUMNS)
+}
+
+/// The fields of a trajectory table with the given columns (a model's
+/// `ModelKind::columns`).
+pub fn trajectory_fields_for(columns: &[&'static str]) -> Vec<Field> {
+    columns
         .iter()
         .map(|&n| Field::new(n, ColumnKind::F64))
         .collect()
@@ -42,7 +48,8 @@ pub fn trajectory_fields() -> Vec<Field> {
 enum Sink {
     Parquet {
         writer: Box<TableWriter>,
-        buffer: Vec<[f64; 17]>,
+        /// Row-major values, `width` to a row.
+        buffer: Vec<f64>,
     },
     Csv {
         file: AtomicFile,
@@ -53,49 +60,72 @@ enum Sink {
 pub struct TrajectoryWriter {
     sink: Sink,
     rows: u64,
+    /// Number of columns.
+    width: usize,
 }
 
 impl TrajectoryWriter {
-    /// Starts `path`; `metadata` goes into the Parquet footer (CSV has none).
+    /// Starts `path` with the ideal models' columns; `metadata` goes into
+    /// the Parquet footer (CSV has none).
     pub fn create(
         path: &Path,
         format: Format,
         metadata: &[(String, String)],
         overwrite: bool,
     ) -> Result<Self, StoreError> {
+        Self::create_with_columns(path, format, &SAMPLE_COLUMNS, metadata, overwrite)
+    }
+
+    /// Starts `path` with the given columns: the first `columns.len()`
+    /// values of each [`Sample::row`].
+    pub fn create_with_columns(
+        path: &Path,
+        format: Format,
+        columns: &[&'static str],
+        metadata: &[(String, String)],
+        overwrite: bool,
+    ) -> Result<Self, StoreError> {
+        let width = columns.len();
         let sink = match format {
             Format::Parquet => Sink::Parquet {
                 writer: Box::new(TableWriter::create(
                     path,
-                    &trajectory_fields(),
+                    &trajectory_fields_for(columns),
                     metadata,
                     overwrite,
                 )?),
-                buffer: Vec::with_capacity(ROWS_PER_GROUP),
+                buffer: Vec::with_capacity(ROWS_PER_GROUP * width),
             },
             Format::Csv => {
                 let mut file = AtomicFile::create(path, overwrite)?;
-                let header = SAMPLE_COLUMNS.join(",");
+                let header = columns.join(",");
                 writeln!(file.writer(), "{header}").map_err(|e| StoreError::io(path, e))?;
                 Sink::Csv { file }
             }
         };
-        Ok(Self { sink, rows: 0 })
+        Ok(Self {
+            sink,
+            rows: 0,
+            width,
+        })
     }
 
     pub fn push(&mut self, s: &Sample) -> Result<(), StoreError> {
         self.rows += 1;
+        let width = self.width;
+        // A row has exactly the writer's columns (missing values are NaN).
+        let mut row = s.row();
+        row.resize(width, f64::NAN);
         match &mut self.sink {
             Sink::Parquet { writer, buffer } => {
-                buffer.push(s.values());
-                if buffer.len() == ROWS_PER_GROUP {
-                    flush(writer, buffer)?;
+                buffer.extend_from_slice(&row);
+                if buffer.len() == ROWS_PER_GROUP * width {
+                    flush(writer, buffer, width)?;
                 }
                 Ok(())
             }
             Sink::Csv { file } => {
-                let line = s
-                    .values()
+                let line = row
                     .iter()
                     .map(|v| format!("{v:?}"))
                     .collect::<Vec<_>>()
@@ -117,7 +147,7 @@ impl TrajectoryWriter {
                 mut buffer,
             } => {
                 if !buffer.is_empty() || writer.rows() == 0 {
-                    flush(&mut writer, &mut buffer)?;
+                    flush(&mut writer, &mut buffer, self.width)?;
                 }
                 (*writer).finish()
             }
@@ -126,9 +156,9 @@ impl TrajectoryWriter {
     }
 }
 
-fn flush(writer: &mut TableWriter, buffer: &mut Vec<[f64; 17]>) -> Result<(), StoreError> {
-    let columns: Vec<Values> = (0..17)
-        .map(|j| Values::F64(buffer.iter().map(|r| r[j]).collect()))
+fn flush(writer: &mut TableWriter, buffer: &mut Vec<f64>, width: usize) -> Result<(), StoreError> {
+    let columns: Vec<Values> = (0..width)
+        .map(|j| Values::F64(buffer.iter().skip(j).step_by(width).copied().collect()))
         .collect();
     buffer.clear();
     writer.write(&columns)
@@ -158,6 +188,7 @@ pub fn read_trajectory(path: &Path) -> Result<Vec<Sample>, StoreError> {
                 tau: v(13),
                 kinetic_energy: v(14),
                 joint: [v(15), v(16)],
+                slip: None,
             }
         })
         .collect())

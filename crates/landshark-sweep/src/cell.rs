@@ -18,8 +18,8 @@
 //! as zero.
 
 use landshark_dynamics::integrate::{integrate, Flow, Observer, Scales, Step, Tolerance};
-use landshark_dynamics::simulate::Probe;
-use landshark_dynamics::{FullModel, Gait, Initial, ModelKind, ReducedModel, Robot, SimError};
+use landshark_dynamics::simulate::{ModelTask, Probe};
+use landshark_dynamics::{Gait, Initial, Robot, SimError};
 
 use crate::grid::{CellParams, GaitParams};
 use crate::spec::SweepSpec;
@@ -155,19 +155,16 @@ pub fn simulate_cell(spec: &SweepSpec, params: CellParams) -> CellResult {
             let periods = t_end * params.gait.omega / std::f64::consts::TAU;
             let n = ((periods * spec.samples_per_cycle as f64).ceil() as usize).max(2);
             let times = sample_times(&params.gait, t_end, n);
-            let run = match spec.model {
-                ModelKind::Full => {
-                    measure(&FullModel::new(&robot), &robot, &gait, t_end, times, spec)
-                }
-                ModelKind::Reduced => measure(
-                    &ReducedModel::new(&robot),
-                    &robot,
-                    &gait,
+            let run = spec.model.with_model(
+                &robot,
+                Measure {
+                    robot: &robot,
+                    gait: &gait,
                     t_end,
                     times,
                     spec,
-                ),
-            };
+                },
+            );
             let (samples, end) = run.map_err(|e| e.to_string())?;
             let floor = rho_dot_scale(&robot, &params.gait) * NOISE_FLOOR;
             Ok(summarise(&samples, floor, end))
@@ -188,6 +185,24 @@ struct End {
     theta: f64,
     speed: f64,
     steps: u64,
+}
+
+/// [`measure`] for whichever model the spec names.
+struct Measure<'a> {
+    robot: &'a Robot,
+    gait: &'a Gait,
+    t_end: f64,
+    times: Vec<f64>,
+    spec: &'a SweepSpec,
+}
+
+impl ModelTask for Measure<'_> {
+    type Output = Result<(Vec<(f64, f64)>, End), SimError>;
+    fn run<const N: usize, P: Probe<N>>(self, model: &P) -> Self::Output {
+        measure(
+            model, self.robot, self.gait, self.t_end, self.times, self.spec,
+        )
+    }
 }
 
 fn measure<const N: usize, P: Probe<N>>(
