@@ -11,19 +11,19 @@ use std::time::Instant;
 
 use landshark_dynamics::slip::{DEFAULT_G, DEFAULT_V_EPS_LINEAR, DEFAULT_V_EPS_PACEJKA};
 use landshark_dynamics::{
-    Gait, Initial, ModelKind, Robot, Segment, Shape, Simulation, SlipLaw, Surface,
+    Gait, Initial, ModelKind, Robot, Segment, Simulation, SlipLaw, Surface, Waveform,
 };
 
 fn robots() -> Vec<(&'static str, Robot, Gait)> {
-    let single = |a: f64, w: f64| Gait::single(Shape::sine(a, w)).unwrap();
+    let single = |a: f64, w: f64| Gait::single(Waveform::sine(a, w)).unwrap();
     let switching = || {
         Gait::new(vec![
             Segment {
-                shape: Shape::sine(0.1, 9.2),
+                waveform: Waveform::sine(0.1, 9.2),
                 until: Some(10.0 * PI),
             },
             Segment {
-                shape: Shape::sine(0.46, 2.0),
+                waveform: Waveform::sine(0.46, 2.0),
                 until: None,
             },
         ])

@@ -11,7 +11,7 @@
 
 use crate::dop853::{Attempt, Dop853, Rhs, StepError};
 use crate::error::SimError;
-use crate::gait::{Gait, JointState, Shape};
+use crate::gait::{Gait, JointState, Waveform};
 
 /// A model that can be integrated along a gait.
 pub trait Dynamics<const N: usize>: Sync {
@@ -101,11 +101,11 @@ impl Scales {
         let rate = gait
             .segments()
             .iter()
-            .map(|s| match s.shape {
-                Shape::Sinusoid {
+            .map(|s| match s.waveform {
+                Waveform::Sinusoid {
                     amplitude, omega, ..
                 } => (amplitude * omega).abs(),
-                Shape::Hold { .. } => 0.0,
+                Waveform::Hold { .. } => 0.0,
             })
             .fold(0.0, f64::max);
         Self {
@@ -119,7 +119,7 @@ impl Scales {
 /// Error-control settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tolerance<const N: usize> {
-    /// Relative tolerance, honoured down to 1e-13.
+    /// Relative tolerance, within [`RTOL_RANGE`].
     pub rtol: f64,
     /// Absolute tolerance per state component.
     pub atol: [f64; N],
@@ -127,11 +127,18 @@ pub struct Tolerance<const N: usize> {
     pub max_steps: usize,
 }
 
-/// Checks a relative tolerance.
+/// The relative tolerances the integrator honours, the one range every spec
+/// accepts (the simulate spec, the sweep spec and [`Tolerance::for_model`]).
+/// The lower end keeps the tolerance a few hundred units of f64 roundoff
+/// (2.2e-16) away, where DOP853's error estimate is still meaningful.
+pub const RTOL_RANGE: (f64, f64) = (1e-13, 1e-2);
+
+/// Checks a relative tolerance against [`RTOL_RANGE`].
 pub fn check_rtol(rtol: f64) -> Result<f64, SimError> {
-    if !rtol.is_finite() || !(1e-14..=1e-2).contains(&rtol) {
+    let (lo, hi) = RTOL_RANGE;
+    if !rtol.is_finite() || !(lo..=hi).contains(&rtol) {
         return Err(SimError::Tolerance(format!(
-            "rtol = {rtol} is outside [1e-14, 1e-2]; use e.g. 1e-8 for sweeps, 1e-10 for reference runs"
+            "rtol = {rtol} is outside [{lo:e}, {hi:e}]; use e.g. 1e-8 for sweeps, 1e-10 for reference runs"
         )));
     }
     Ok(rtol)
@@ -220,7 +227,7 @@ pub struct Integrated<const N: usize> {
 /// is the auxiliary part.
 struct SegmentRhs<'a, D> {
     model: &'a D,
-    shape: Shape,
+    waveform: Waveform,
 }
 
 impl<const N: usize, D: Dynamics<N>> Rhs<N> for SegmentRhs<'_, D> {
@@ -228,7 +235,7 @@ impl<const N: usize, D: Dynamics<N>> Rhs<N> for SegmentRhs<'_, D> {
 
     #[inline(always)]
     fn aux(&self, t: f64) -> Self::Aux {
-        self.model.joint_terms(&self.shape.eval(t))
+        self.model.joint_terms(&self.waveform.eval(t))
     }
 
     #[inline]
@@ -289,8 +296,8 @@ pub fn integrate_with<S: Stepper<N>, const N: usize, D: Dynamics<N>, O: Observer
     }
     loop {
         let seg_end = gait.segment_end(k).min(t_end);
-        let shape = gait.segments()[k].shape;
-        let rhs = SegmentRhs { model, shape };
+        let waveform = gait.segments()[k].waveform;
+        let rhs = SegmentRhs { model, waveform };
         match integrate_segment::<S, N, _>(&rhs, (t, y), seg_end, tol, k, observer, &mut stats)? {
             SegmentEnd::Reached(yy) => y = yy,
             SegmentEnd::Stopped(ts, yy) => {
@@ -306,8 +313,8 @@ pub fn integrate_with<S: Stepper<N>, const N: usize, D: Dynamics<N>, O: Observer
         if t >= t_end {
             break;
         }
-        let before = shape.eval(t);
-        let after = gait.segments()[k + 1].shape.eval(t);
+        let before = waveform.eval(t);
+        let after = gait.segments()[k + 1].waveform.eval(t);
         y = model.on_switch(&y, &before, &after);
         k += 1;
         if let Flow::StopAt(ts) = observer.segment_start(t, &y, k) {

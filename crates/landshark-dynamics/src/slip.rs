@@ -273,7 +273,7 @@ pub struct WheelForce {
     /// The multiplier in eq. 13's convention, the force being `-lambda`
     /// along the (rotated) axle normal: linear, `delta / a` (regularised);
     /// Pacejka, minus the lateral force.
-    pub lambda: f64,
+    pub multiplier: f64,
 }
 
 /// The linear law at one wheel pair. With `psi = atan2(w, u)` the direction
@@ -302,7 +302,7 @@ pub fn linear_force(a: f64, v_eps: f64, u: f64, w: f64) -> WheelForce {
         rolling: c * w,
         lateral: -c * u,
         angle: delta,
-        lambda: delta / a * (r2.sqrt() / reg),
+        multiplier: delta / a * (r2.sqrt() / reg),
     }
 }
 
@@ -315,7 +315,7 @@ pub fn pacejka_force(tyre: &MagicFormula, load: f64, v_eps: f64, u: f64, w: f64)
         rolling: 0.0,
         lateral: -f,
         angle: s,
-        lambda: f,
+        multiplier: f,
     }
 }
 
@@ -384,7 +384,7 @@ impl SlipModel {
             joint: *joint,
             trig,
             k,
-            inv_k11: 1.0 / k.k11,
+            inv_k11: 1.0 / k.s11,
             lateral: [[red.a[0][2], red.b[0]], [red.a[1][2], red.b[1]]],
             rolling: self.constraints.rolling_columns(trig.s2),
         }
@@ -428,10 +428,10 @@ impl SlipModel {
         let qdd = [
             q[0] * self.inv_m,
             q[1] * self.inv_m,
-            (q[2] - k.k12 * pdd - k.dk11 * pd * thd) * j.inv_k11,
+            (q[2] - k.s12 * pdd - k.ds11 * pd * thd) * j.inv_k11,
         ];
         let tau =
-            k.k12 * qdd[2] + k.k22 * pdd + 0.5 * k.dk22 * pd * pd - 0.5 * k.dk11 * thd * thd - q[3];
+            k.s12 * qdd[2] + k.s22 * pdd + 0.5 * k.ds22 * pd * pd - 0.5 * k.ds11 * thd * thd - q[3];
         SlipSolution {
             qdd,
             rolling_speed: u,
@@ -489,7 +489,7 @@ impl Dynamics<SLIP_DIM> for SlipModel {
     ) -> [f64; SLIP_DIM] {
         let k = self.inertia.shape(after.phi);
         let mut y = *state;
-        y[5] -= k.k12 * (after.phi_dot - before.phi_dot) / k.k11;
+        y[5] -= k.s12 * (after.phi_dot - before.phi_dot) / k.s11;
         y[7] += self.kinetic_energy(&y, after) - self.kinetic_energy(state, before);
         y
     }
@@ -533,7 +533,7 @@ impl Probe<SLIP_DIM> for SlipModel {
             xi: se2::body_from_spatial(st[2], v),
             rho,
             rho_dot,
-            lambda: [sol.wheel[0].lambda, sol.wheel[1].lambda],
+            multipliers: [sol.wheel[0].multiplier, sol.wheel[1].multiplier],
             tau: sol.tau,
             kinetic_energy: self.kinetic_energy(st, joint),
             joint: joint_position(&self.constraints, st[0], st[1], st[2], joint.phi),
@@ -698,10 +698,10 @@ mod tests {
         let m = model.inertia.m;
         let (thd, pd) = (st[5], j.phi_dot);
         let dke = m * (st[3] * sol.qdd[0] + st[4] * sol.qdd[1])
-            + k.k11 * thd * sol.qdd[2]
-            + k.k12 * (sol.qdd[2] * pd + thd * j.phi_ddot)
-            + k.k22 * pd * j.phi_ddot
-            + 0.5 * pd * (k.dk11 * thd * thd + k.dk22 * pd * pd);
+            + k.s11 * thd * sol.qdd[2]
+            + k.s12 * (sol.qdd[2] * pd + thd * j.phi_ddot)
+            + k.s22 * pd * j.phi_ddot
+            + 0.5 * pd * (k.ds11 * thd * thd + k.ds22 * pd * pd);
         assert!((dke - (sol.tau * pd - sol.dissipation)).abs() < 1e-12);
         assert!(sol.dissipation.abs() < 1e-12, "linear law is workless");
         // The wheel speeds are those of the constraint module.

@@ -9,18 +9,18 @@ use std::f64::consts::PI;
 use landshark_dynamics::constraints::Constraints;
 use landshark_dynamics::slip::{SlipModel, DEFAULT_G, DEFAULT_V_EPS_LINEAR, DEFAULT_V_EPS_PACEJKA};
 use landshark_dynamics::{
-    Gait, Initial, MagicFormula, ModelKind, Robot, Sample, Segment, Shape, Simulation, SlipLaw,
-    Surface,
+    Gait, Initial, MagicFormula, ModelKind, Robot, Sample, Segment, Simulation, SlipLaw, Surface,
+    Waveform,
 };
 
 fn switching() -> Gait {
     Gait::new(vec![
         Segment {
-            shape: Shape::sine(0.1, 9.2),
+            waveform: Waveform::sine(0.1, 9.2),
             until: Some(10.0 * PI),
         },
         Segment {
-            shape: Shape::sine(0.46, 2.0),
+            waveform: Waveform::sine(0.46, 2.0),
             until: None,
         },
     ])
@@ -32,11 +32,11 @@ fn table1() -> Vec<(Robot, Gait)> {
     vec![
         (
             Robot::paper(2.0, 2.0).unwrap(),
-            Gait::single(Shape::sine(0.05, 1.0)).unwrap(),
+            Gait::single(Waveform::sine(0.05, 1.0)).unwrap(),
         ),
         (
             Robot::paper(1.0, 0.5).unwrap(),
-            Gait::single(Shape::sine(0.1, 1.0)).unwrap(),
+            Gait::single(Waveform::sine(0.1, 1.0)).unwrap(),
         ),
         (Robot::paper(2.1, 0.5).unwrap(), switching()),
         (Robot::paper(0.48, 2.0).unwrap(), switching()),
