@@ -15,8 +15,11 @@ use crate::exit::input;
 /// or m2, length_ratio or l2, optional j1, j2), one [[gait]] table per
 /// segment (amplitude, omega, phase, offset in rad and rad/s; `until` on all
 /// but the last, in global time), [sim] (t_end, model = "full" or
-/// "reduced", output_dt, rtol) and an optional [initial] (x, y, theta,
-/// rho). See sweeps/table1-row3.toml.
+/// "reduced", output_dt, rtol), an optional [initial] (x, y, theta,
+/// rho) and an optional [slip] (wheel skid: model = "none", "linear" with a
+/// or a1, a2 in rad/N, or "pacejka" with surface = "dry", "wet", "snow",
+/// "ice" or B, C, D, E, and g; both take v_eps in m/s). See
+/// sweeps/table1-row3.toml and sweeps/table1-row3-ice.toml.
 ///
 /// The output has one row per output instant and a final row at t_end,
 /// with f64 columns t, x, y, theta, phi, phi_dot, xi_x, xi_y, xi_theta,
@@ -24,6 +27,15 @@ use crate::exit::input;
 /// (x, y) is the centre of mass, xi the body velocity, rho the scaled
 /// nonholonomic momentum, multiplier1, multiplier2 the wheel constraint forces, tau the joint
 /// torque, joint the position of the revolute joint.
+///
+/// With [slip] the rows also have delta, gamma (skid angle of the linear
+/// law or slip angle of the tyres, rad, wheel pairs 1 and 2), slip_speed1,
+/// slip_speed2 (lateral wheel speeds, m/s), dissipated_energy and
+/// joint_work (J, cumulative). multiplier1, multiplier2 are then the
+/// linear law's multipliers delta/a (the force is -multiplier along the
+/// rotated axle normal) or minus the Pacejka lateral forces. rho keeps its
+/// ideal definition: the momentum along the direction the ideal
+/// constraints leave free; under slip it no longer fixes the velocity.
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
@@ -46,6 +58,22 @@ phi [rad]: half the inter-link angle; phi_dot [rad/s]; xi_x, xi_y [m/s], xi_thet
 rho [kg m^2/s]: scaled nonholonomic momentum (eqs. 21-22); rho_dot: its rate; \
 multiplier1, multiplier2 [N]: wheel constraint multipliers (eq. 13 sign convention); tau [N m]: joint torque; \
 kinetic_energy [J]; joint_x, joint_y [m]: the revolute joint (linkage point)";
+
+/// What the slip models' columns mean (appended to [`UNITS`] for them).
+pub const SLIP_UNITS: &str = "; with slip: multiplier1, multiplier2 [N]: linear law, the multiplier delta/a \
+(force -multiplier along the rotated axle normal); pacejka, minus the lateral tyre force; \
+delta, gamma [rad]: skid angle (linear, principal value, jumps by pi where a wheel reverses) or slip angle \
+(pacejka) of wheel pairs 1 and 2; slip_speed1, slip_speed2 [m/s]: lateral wheel speeds; \
+dissipated_energy [J]: cumulative, zero up to rounding for the workless linear law; \
+joint_work [J]: cumulative int tau phi_dot dt; rho: ideal definition, no longer fixes the velocity";
+
+/// The column descriptions of `sim`'s model.
+pub fn units(sim: &Simulation) -> String {
+    match sim.model.slip() {
+        Some(_) => format!("{UNITS}{SLIP_UNITS}"),
+        None => UNITS.to_string(),
+    }
+}
 
 /// The format named by the extension of `out` (`.csv`, `.parquet`, `.pq`).
 pub fn format_from_extension(out: &std::path::Path) -> Option<Format> {
@@ -77,7 +105,8 @@ pub fn write_trajectory(
     force: bool,
 ) -> anyhow::Result<landshark_dynamics::simulate::RunSummary> {
     ensure_parent(out)?;
-    let mut writer = TrajectoryWriter::create(out, format, metadata, force)?;
+    let mut writer =
+        TrajectoryWriter::create_with_columns(out, format, &sim.model.columns(), metadata, force)?;
     let mut failure: Option<StoreError> = None;
     let summary = sim
         .run(|s| {
@@ -102,7 +131,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let format = format_of(&args)?;
     let mut metadata = base_metadata("simulate", &text);
     metadata.push(("landshark.model".into(), sim.model.to_string()));
-    metadata.push(("landshark.units".into(), UNITS.into()));
+    metadata.push(("landshark.units".into(), units(&sim)));
+    if let Some(law) = sim.model.slip() {
+        metadata.push(("landshark.slip".into(), format!("{law:?}")));
+    }
     let summary = write_trajectory(&sim, &args.out, format, &metadata, args.force)?;
     let last = summary.last;
     println!(
@@ -116,5 +148,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         last.y,
         last.rho
     );
+    if let Some(slip) = last.slip {
+        println!(
+            "slip: {:.6} J dissipated of {:.6} J done by the joint; kinetic energy {:.6} J",
+            slip.dissipated_energy, slip.joint_work, last.kinetic_energy
+        );
+    }
     Ok(())
 }

@@ -7,7 +7,7 @@ use landshark_dynamics::stop::{plan_stop, StopPlan};
 use landshark_dynamics::{Partition, Waveform};
 use landshark_store::Format;
 
-use super::simulate::{format_from_extension, write_trajectory, UNITS};
+use super::simulate::{format_from_extension, units, write_trajectory};
 use super::{base_metadata, read_spec};
 
 /// Run a simulate spec and stop the robot the way the paper's section 3.4
@@ -23,6 +23,14 @@ use super::{base_metadata, read_spec};
 /// show the robot at rest. Where rho never returns to zero before t_end it
 /// says so and, in a gait-dependent region, names the critical amplitude
 /// past which the last segment's sinusoid would reverse the momentum.
+///
+/// With [slip] rho is still found and halted at its zero, but rho = 0 no
+/// longer means rest: the wheels' lateral motion is not part of rho. The
+/// robot then moves on after the halt (the Pacejka tyres dissipate the
+/// remaining kinetic energy, the workless linear law never does), and
+/// rho may never return exactly to zero. The report gives the kinetic
+/// energy at the stop and how far the centre of mass drifts in the rest
+/// period (--json: kinetic_energy_after_halt, drift_after_stop).
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
@@ -56,27 +64,59 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (x0, y0) = (sim.initial.x, sim.initial.y);
     let mut metadata = base_metadata("stop", &text);
     metadata.push(("landshark.model".into(), sim.model.to_string()));
-    metadata.push(("landshark.units".into(), UNITS.into()));
+    metadata.push(("landshark.units".into(), units(&sim)));
     // Parquet unless the name says .csv.
     let format = |p: &PathBuf| format_from_extension(p).unwrap_or(Format::Parquet);
     match plan {
         StopPlan::Stops { event, halted } => {
             let s = event.sample;
             let distance = (s.x - x0).hypot(s.y - y0);
+            let mut end = None;
             if let Some(out) = &args.out {
                 metadata.push(("landshark.t_stop".into(), format!("{:?}", event.t)));
-                write_trajectory(&halted, out, format(out), &metadata, args.force)?;
+                end =
+                    Some(write_trajectory(&halted, out, format(out), &metadata, args.force)?.last);
             }
+            // Under slip rho = 0 is not rest: follow the halted robot.
+            let drift = match sim.model.slip() {
+                Some(_) => {
+                    let mut after = None;
+                    let run = halted
+                        .run(|x| {
+                            if x.t > event.t && after.is_none() {
+                                after = Some(*x);
+                            }
+                        })
+                        .context("simulation failed")?;
+                    let last = end.unwrap_or(run.last);
+                    let ke = after.map_or(last.kinetic_energy, |a| a.kinetic_energy);
+                    Some(((last.x - s.x).hypot(last.y - s.y), ke))
+                }
+                None => None,
+            };
             if args.json {
-                let v = serde_json::json!({
+                let mut v = serde_json::json!({
                     "t_stop": event.t, "x": s.x, "y": s.y, "theta": s.theta, "rho": s.rho, "distance": distance,
                 });
+                if let Some((d, ke)) = drift {
+                    v["kinetic_energy_after_halt"] = ke.into();
+                    v["drift_after_stop"] = d.into();
+                }
                 println!("{v}");
+            } else if let Some((d, ke)) = drift {
+                println!(
+                    "rho returns to zero at t_stop = {:.9} s, at x = {:.6} m, y = {:.6} m, theta = {:.6} rad ({:.6} m from its start). \
+                     With slip this is not rest: just after halting the joint {:.6e} J of kinetic energy remain, and the centre of mass \
+                     moves on by {:.6} m until t = {}",
+                    event.t, s.x, s.y, s.theta, distance, ke, d, halted.t_end
+                );
             } else {
                 println!(
                     "rho returns to zero at t_stop = {:.9} s; halting the joint there leaves the robot at rest at x = {:.6} m, y = {:.6} m, theta = {:.6} rad ({:.6} m from its start)",
                     event.t, s.x, s.y, s.theta, distance
                 );
+            }
+            if !args.json {
                 if let Some(out) = &args.out {
                     println!(
                         "wrote the halted trajectory to {} (until t = {})",
