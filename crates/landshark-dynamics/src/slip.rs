@@ -51,12 +51,12 @@ pub const SLIP_DIM: usize = 8;
 /// Default regularisation speed `v_eps` (m/s) of the linear law. The
 /// convergence measurement that chose it is in `docs/design.md` (`cargo run
 /// --release -p landshark-dynamics --example slip_measurements veps`): on
-/// the Table 1 robots the final x moves by at most 0.3 % from 1e-4 to 1e-5
-/// (1 % from 1e-3 to 1e-5).
+/// the Table 1 robots the final x moves by at most 0.27 % from 1e-4 to 1e-5
+/// (1.6 % from 1e-3 to 1e-5).
 pub const DEFAULT_V_EPS_LINEAR: f64 = 1e-4;
 
 /// Default regularisation speed `v_eps` (m/s) of the Pacejka slip angle:
-/// the final x moves by at most 2e-5 (relative) from 1e-3 to 1e-5 on the
+/// the final x moves by at most 3.2e-5 (relative) from 1e-3 to 1e-5 on the
 /// Table 1 robots on ice (same measurement).
 pub const DEFAULT_V_EPS_PACEJKA: f64 = 1e-3;
 
