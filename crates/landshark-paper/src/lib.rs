@@ -5,6 +5,7 @@
 //! as printed, [`reproduce`] runs them and judges each claim, [`write`]
 //! writes the time series, Figs. 3 and 4, `claims.json` and `report.md`.
 
+pub mod fig6;
 mod report;
 pub mod reproduce;
 pub mod table1;

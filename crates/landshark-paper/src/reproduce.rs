@@ -90,6 +90,8 @@ pub struct Reproduction {
     pub runs: Vec<RowRun>,
     pub claims: Vec<Claim>,
     pub intents: Vec<Intent>,
+    /// Fig. 6 (slip), when run ([`Reproduction::add_fig6`]).
+    pub fig6: Option<crate::fig6::Fig6>,
 }
 
 fn sign_word(s: i8) -> &'static str {
@@ -365,10 +367,17 @@ pub fn reproduce(rtol: f64, output_dt: f64) -> Result<Reproduction, SimError> {
         runs,
         claims,
         intents,
+        fig6: None,
     })
 }
 
 impl Reproduction {
+    /// Adds Fig. 6 and its claims.
+    pub fn add_fig6(&mut self, f: crate::fig6::Fig6) {
+        self.claims.extend(f.claims.iter().cloned());
+        self.fig6 = Some(f);
+    }
+
     /// The region analysis of each row, by row number.
     pub fn regions(&self) -> Vec<(usize, Region, &Analysis)> {
         self.runs

@@ -207,16 +207,95 @@ pub fn write(repro: &Reproduction, dir: &Path, output_dt: f64) -> Result<Vec<Pat
     let (p, s) = (dir.join("fig4.png"), dir.join("fig4.svg"));
     fig4.render(&p, &s)?;
     written.extend([p, s]);
+    if let Some(f) = &repro.fig6 {
+        written.extend(write_fig6(f, dir)?);
+    }
     let claims = serde_json::to_string_pretty(&repro.claims).expect("claims serialise");
     let p = dir.join("claims.json");
     landshark_store::atomic::write_bytes(&p, format!("{claims}\n").as_bytes(), true)?;
     written.push(p);
     let p = dir.join("report.md");
-    landshark_store::atomic::write_bytes(
-        &p,
-        crate::report::markdown(repro, output_dt).as_bytes(),
-        true,
-    )?;
+    let mut report = crate::report::markdown(repro, output_dt);
+    if let Some(f) = &repro.fig6 {
+        report += &crate::fig6::markdown(f);
+    }
+    landshark_store::atomic::write_bytes(&p, report.as_bytes(), true)?;
     written.push(p);
+    Ok(written)
+}
+
+/// Fig. 6: x(t) of the four robots under the ideal, linear (matched and
+/// fitted) and Pacejka models; and each slip run's time series.
+fn write_fig6(f: &crate::fig6::Fig6, dir: &Path) -> Result<Vec<PathBuf>, PaperError> {
+    let mut written = Vec::new();
+    let colors = [(0, 0, 0), (21, 101, 192), (144, 164, 174), (198, 40, 40)];
+    let panels = f
+        .robots
+        .iter()
+        .map(|r| Panel {
+            title: format!(
+                "Row {}: M2/M1 = {}, L2/L1 = {} ({})",
+                r.row.number,
+                r.row.mass_ratio,
+                r.row.length_ratio,
+                r.row.region.label()
+            ),
+            x_label: "t [s]".into(),
+            y_label: "x [m]".into(),
+            lines: [&r.ideal, &r.linear, &r.fitted, &r.pacejka]
+                .iter()
+                .zip(colors)
+                .map(|(m, color)| Line {
+                    label: m.label.clone(),
+                    points: m.samples.iter().map(|s| (s.t, s.x)).collect(),
+                    color,
+                })
+                .collect(),
+            vlines: if r.row.segments.len() > 1 {
+                vec![(SWITCH, "gait switch (t = 10pi)".into())]
+            } else {
+                vec![]
+            },
+            markers: vec![],
+            equal_aspect: false,
+        })
+        .collect();
+    let fig = PanelFigure {
+        title: format!(
+            "Fig. 6, reproduced: x of the centre of mass with wheel skid ({} surface)",
+            f.surface
+        ),
+        panels,
+        cols: 2,
+        size: (1500, 950),
+    };
+    let (p, s) = (dir.join("fig6.png"), dir.join("fig6.svg"));
+    fig.render(&p, &s)?;
+    written.extend([p, s]);
+    for r in &f.robots {
+        for (name, m, model) in [
+            ("linear", &r.linear, "linear"),
+            ("pacejka", &r.pacejka, "pacejka"),
+        ] {
+            let p = dir.join(format!("fig6-row{}-{name}.parquet", r.row.number));
+            let md = vec![
+                ("landshark.command".to_string(), "reproduce".to_string()),
+                (
+                    "landshark.version".to_string(),
+                    env!("CARGO_PKG_VERSION").to_string(),
+                ),
+                ("landshark.model".to_string(), model.to_string()),
+            ];
+            let mut columns = landshark_dynamics::SAMPLE_COLUMNS.to_vec();
+            columns.extend(landshark_dynamics::SLIP_COLUMNS);
+            let mut w =
+                TrajectoryWriter::create_with_columns(&p, Format::Parquet, &columns, &md, true)?;
+            for s in &m.samples {
+                w.push(s)?;
+            }
+            w.finish()?;
+            written.push(p);
+        }
+    }
     Ok(written)
 }

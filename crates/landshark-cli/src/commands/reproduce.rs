@@ -14,6 +14,8 @@ use crate::exit::input;
 ///   table1-row{1,2,3,4}.parquet  the time series (simulate columns)
 ///   fig3.png, fig3.svg           x_dot against t for the four robots
 ///   fig4.png, fig4.svg           the x-y path of the row 3 robot's joint
+///   fig6.png, fig6.svg           x against t with slip: ideal, linear (a matched
+///                                and fitted), Pacejka on ice; fig6-*.parquet
 ///   claims.json                  each claim: paper vs simulation, agrees
 ///   report.md                    the reproduction in words and pictures
 /// Verdicts are computed from the simulated numbers; where the model
@@ -46,8 +48,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.output_dt
         )));
     }
-    let repro =
+    let mut repro =
         landshark_paper::reproduce(args.rtol, args.output_dt).context("simulation failed")?;
+    repro.add_fig6(
+        landshark_paper::fig6::fig6(args.rtol, args.output_dt)
+            .context("Fig. 6 simulation failed")?,
+    );
     let files = landshark_paper::write(&repro, &args.out, args.output_dt)?;
     for c in &repro.claims {
         println!(
