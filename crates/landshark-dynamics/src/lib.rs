@@ -52,7 +52,5 @@ pub use gait::{Gait, JointState, Segment, Waveform};
 pub use params::{RatioOptions, Robot};
 pub use partition::{Partition, Region};
 pub use reduced::ReducedModel;
-pub use simulate::{
-    Initial, ModelKind, Sample, Simulation, SlipSample, SAMPLE_COLUMNS, SLIP_COLUMNS,
-};
+pub use simulate::{Initial, ModelKind, Sample, Simulation, SlipSample};
 pub use slip::{MagicFormula, SlipLaw, SlipModel, Surface};

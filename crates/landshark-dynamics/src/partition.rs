@@ -42,6 +42,7 @@ pub enum Region {
 }
 
 impl Region {
+    /// The five regions.
     pub const ALL: [Region; 5] = [
         Region::Increasing,
         Region::Decreasing,
@@ -68,10 +69,21 @@ impl Region {
     pub fn from_end_signs(low: i8, high: i8) -> Region {
         match (low.signum(), high.signum()) {
             (0, 0) => Region::Neutral,
-            (1, 1) | (1, 0) | (0, 1) => Region::Increasing,
-            (-1, -1) | (-1, 0) | (0, -1) => Region::Decreasing,
+            (1 | 0, 1) | (1, 0) => Region::Increasing,
+            (-1 | 0, -1) | (-1, 0) => Region::Decreasing,
             (1, -1) => Region::GaitDependentPlus,
             _ => Region::GaitDependentMinus,
+        }
+    }
+
+    /// The lemma of section 3 that names this region (1, 2 or 3); `None`
+    /// for the neutral point, which no lemma covers.
+    pub fn lemma(&self) -> Option<u8> {
+        match self {
+            Region::Increasing => Some(1),
+            Region::Decreasing => Some(2),
+            Region::GaitDependentPlus | Region::GaitDependentMinus => Some(3),
+            Region::Neutral => None,
         }
     }
 
@@ -117,6 +129,7 @@ fn sign_of(value: f64, scale: f64) -> i8 {
 }
 
 impl Partition {
+    /// The analysis of `robot`.
     pub fn new(robot: &Robot) -> Self {
         Self {
             robot: *robot,
@@ -125,6 +138,7 @@ impl Partition {
         }
     }
 
+    /// The robot analysed.
     pub fn robot(&self) -> &Robot {
         &self.robot
     }
@@ -150,6 +164,18 @@ impl Partition {
     fn g_scale(&self) -> f64 {
         let r = &self.robot;
         r.l1 * r.l2 * (r.m1 + r.m2) + r.l1 * r.l1 * r.m1 + r.l2 * r.l2 * r.m2
+    }
+
+    /// The natural scale `K0 (a omega)^2` of `rho_dot` for a joint
+    /// oscillation of amplitude `a` and frequency `omega`, with `K0 = 2 L1
+    /// L2 (L1 L2 (M1 + M2) + L1^2 M1 + L2^2 M2) / (L1 + L2)^3`: eq. 24 with
+    /// `G` replaced by the sum of its terms' magnitudes (no cancellations)
+    /// and `D` by its value at `phi = 0`. Sweeps measure the noise floor of
+    /// `rho_dot` against it.
+    pub fn rho_dot_scale(&self, amplitude: f64, omega: f64) -> f64 {
+        let r = &self.robot;
+        let k0 = 2.0 * r.l1 * r.l2 * self.g_scale() / (r.l1 + r.l2).powi(3);
+        k0 * (amplitude * omega).powi(2)
     }
 
     /// `K(phi)` with `rho_dot = K phi_dot^2`.

@@ -60,11 +60,14 @@ impl std::hash::Hash for ModelKind {
 /// ([`ModelKind::with_model`]); simulation, stopping and the sweep's cells
 /// all go through it.
 pub trait ModelTask {
+    /// What the task gives.
     type Output;
+    /// The task on one concrete model.
     fn run<const N: usize, P: Probe<N>>(self, model: &P) -> Self::Output;
 }
 
 impl ModelKind {
+    /// The name used in specs and output files (`full`, `reduced`).
     pub fn as_str(&self) -> &'static str {
         match self {
             ModelKind::Full => "full",
@@ -80,15 +83,6 @@ impl ModelKind {
             ModelKind::Reduced => task.run(&ReducedModel::new(robot)),
             ModelKind::Slip(law) => task.run(&SlipModel::new(robot, *law)),
         }
-    }
-
-    /// The output columns of this model's samples, in order.
-    pub fn columns(&self) -> Vec<&'static str> {
-        let mut c = SAMPLE_COLUMNS.to_vec();
-        if let ModelKind::Slip(_) = self {
-            c.extend_from_slice(&SLIP_COLUMNS);
-        }
-        c
     }
 
     /// The slip law, if any.
@@ -123,54 +117,34 @@ impl FromStr for ModelKind {
 /// constraints, `phi_dot(0)` and `rho`.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Initial {
+    /// x of the centre of mass (m).
     pub x: f64,
+    /// y of the centre of mass (m).
     pub y: f64,
+    /// Heading of the links' bisector (rad).
     pub theta: f64,
+    /// Scaled nonholonomic momentum (kg m/s).
     pub rho: f64,
 }
 
 /// Everything needed to run one trajectory.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Simulation {
+    /// The robot.
     pub robot: Robot,
+    /// The joint's schedule.
     pub gait: Gait,
+    /// End time (s).
     pub t_end: f64,
+    /// Which model to integrate.
     pub model: ModelKind,
+    /// Interval between output samples (s).
     pub output_dt: f64,
+    /// Relative tolerance, within [`crate::integrate::RTOL_RANGE`].
     pub rtol: f64,
+    /// The state at `t = 0`.
     pub initial: Initial,
 }
-
-/// The output columns, in order.
-pub const SAMPLE_COLUMNS: [&str; 17] = [
-    "t",
-    "x",
-    "y",
-    "theta",
-    "phi",
-    "phi_dot",
-    "xi_x",
-    "xi_y",
-    "xi_theta",
-    "rho",
-    "rho_dot",
-    "multiplier1",
-    "multiplier2",
-    "tau",
-    "kinetic_energy",
-    "joint_x",
-    "joint_y",
-];
-
-/// The columns a slip model adds after [`SAMPLE_COLUMNS`].
-pub const SLIP_COLUMNS: [&str; 6] = [
-    "delta",
-    "gamma",
-    "slip_speed1",
-    "slip_speed2",
-    "dissipated_energy",
-    "joint_work",
-];
 
 /// What a slip model reports besides the ideal model's columns.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -186,21 +160,32 @@ pub struct SlipSample {
     pub joint_work: f64,
 }
 
-/// One output row.
+/// One output row (its columns: `landshark_store::trajectory::TRAJECTORY`).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Sample {
+    /// Time (s).
     pub t: f64,
+    /// x of the centre of mass (m).
     pub x: f64,
+    /// y of the centre of mass (m).
     pub y: f64,
+    /// Heading of the links' bisector (rad).
     pub theta: f64,
+    /// Joint angle: half the angle between the links (rad).
     pub phi: f64,
+    /// Joint rate (rad/s).
     pub phi_dot: f64,
     /// Body velocity (eq. 17).
     pub xi: [f64; 3],
+    /// Scaled nonholonomic momentum (kg m/s).
     pub rho: f64,
+    /// Its rate (kg m/s^2): measured from the full model's accelerations, or eq. 24 for the reduced model.
     pub rho_dot: f64,
+    /// The Lagrange multipliers of the two wheel constraints (N).
     pub multipliers: [f64; 2],
+    /// Joint torque (N m).
     pub tau: f64,
+    /// Kinetic energy (J).
     pub kinetic_energy: f64,
     /// Position of the revolute joint (the paper's "linkage point").
     pub joint: [f64; 2],
@@ -209,47 +194,6 @@ pub struct Sample {
 }
 
 impl Sample {
-    /// Values in the order of [`SAMPLE_COLUMNS`].
-    pub fn values(&self) -> [f64; 17] {
-        [
-            self.t,
-            self.x,
-            self.y,
-            self.theta,
-            self.phi,
-            self.phi_dot,
-            self.xi[0],
-            self.xi[1],
-            self.xi[2],
-            self.rho,
-            self.rho_dot,
-            self.multipliers[0],
-            self.multipliers[1],
-            self.tau,
-            self.kinetic_energy,
-            self.joint[0],
-            self.joint[1],
-        ]
-    }
-
-    /// All values of the row, in the order of its model's
-    /// [`ModelKind::columns`]: [`SAMPLE_COLUMNS`], then [`SLIP_COLUMNS`] for
-    /// a slip model.
-    pub fn row(&self) -> Vec<f64> {
-        let mut v = self.values().to_vec();
-        if let Some(s) = &self.slip {
-            v.extend_from_slice(&[
-                s.angle[0],
-                s.angle[1],
-                s.slip_speed[0],
-                s.slip_speed[1],
-                s.dissipated_energy,
-                s.joint_work,
-            ]);
-        }
-        v
-    }
-
     /// Centre-of-mass velocity in the plane.
     pub fn velocity(&self) -> [f64; 2] {
         let v = se2::spatial_from_body(self.theta, self.xi);
@@ -404,13 +348,16 @@ impl Probe<REDUCED_DIM> for ReducedModel {
 /// The output grid: `k dt` for `k dt < t_end` (up to a sliver), then `t_end`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OutputGrid {
+    /// Interval between instants (s).
     pub dt: f64,
+    /// The last instant (s).
     pub t_end: f64,
     /// Number of regular instants `k dt` before `t_end`.
     regular: u64,
 }
 
 impl OutputGrid {
+    /// The grid for `dt` and `t_end`, both checked.
     pub fn new(dt: f64, t_end: f64) -> Result<Self, SimError> {
         if !(t_end.is_finite() && t_end > 0.0) {
             return Err(SimError::BadEnd(t_end));
@@ -428,6 +375,7 @@ impl OutputGrid {
         self.regular + 1
     }
 
+    /// Never: the grid always holds `t_end`.
     pub fn is_empty(&self) -> bool {
         false
     }
@@ -481,8 +429,11 @@ impl<const N: usize, P: Probe<N>, F: FnMut(&Sample)> Observer<N> for Sampler<'_,
 /// Summary of a finished simulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunSummary {
+    /// Samples written.
     pub rows: u64,
+    /// Work done by the integrator.
     pub stats: Stats,
+    /// The last sample (at `t_end`).
     pub last: Sample,
 }
 

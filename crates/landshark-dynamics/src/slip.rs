@@ -132,15 +132,21 @@ impl MagicFormula {
 /// Road surfaces with published Magic-Formula coefficients (B, C, D, E).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Surface {
+    /// Dry asphalt: (10, 1.9, 1, 0.97).
     Dry,
+    /// Wet asphalt: (12, 2.3, 0.82, 1).
     Wet,
+    /// Snow: (5, 2, 0.3, 1).
     Snow,
+    /// Ice: (4, 2, 0.1, 1).
     Ice,
 }
 
 impl Surface {
+    /// Every preset.
     pub const ALL: [Surface; 4] = [Surface::Dry, Surface::Wet, Surface::Snow, Surface::Ice];
 
+    /// The preset's (B, C, D, E).
     pub fn coefficients(&self) -> MagicFormula {
         let (b, c, d, e) = match self {
             Surface::Dry => (10.0, 1.9, 1.0, 0.97),
@@ -151,6 +157,7 @@ impl Surface {
         MagicFormula { b, c, d, e }
     }
 
+    /// The name used in specs.
     pub fn as_str(&self) -> &'static str {
         match self {
             Surface::Dry => "dry",
@@ -188,13 +195,21 @@ pub enum SlipLaw {
     /// a_i lambda_i` (`a` in rad/N per wheel pair). `v_eps` (m/s) is the
     /// wheel speed below which the skid compliance is raised so that the
     /// force vanishes continuously at zero wheel velocity.
-    Linear { a: [f64; 2], v_eps: f64 },
+    Linear {
+        /// Skid compliance of wheel pairs 1 and 2 (rad/N).
+        a: [f64; 2],
+        /// Regularisation speed (m/s).
+        v_eps: f64,
+    },
     /// Sidek & Sarkar's lateral tyre force with the Magic Formula, normal
     /// load `N_i = M_i g`; `v_eps` (m/s) regularises the slip angle at zero
     /// rolling speed.
     Pacejka {
+        /// The tyre's Magic-Formula coefficients.
         tyre: MagicFormula,
+        /// Gravitational acceleration for the normal loads (m/s^2).
         g: f64,
+        /// Regularisation speed of the slip angle (m/s).
         v_eps: f64,
     },
 }
@@ -322,9 +337,13 @@ pub fn pacejka_force(tyre: &MagicFormula, load: f64, v_eps: f64, u: f64, w: f64)
 /// The full model with a slip law in place of the wheel constraints.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SlipModel {
+    /// The Lagrangian's constants.
     pub inertia: Inertia,
+    /// The wheel rows (lateral and rolling).
     pub constraints: Constraints,
+    /// For reporting `rho` of slip states.
     pub momentum: Momentum,
+    /// The force law at the wheels.
     pub law: SlipLaw,
     /// Normal loads `M_i g` (Pacejka only; zero for the linear law).
     load: [f64; 2],
@@ -334,6 +353,7 @@ pub struct SlipModel {
 /// The joint-only parts of the equations.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SlipJointTerms {
+    /// The joint state these terms are for.
     pub joint: JointState,
     trig: PhiTrig,
     k: ShapeInertia,
@@ -349,9 +369,11 @@ pub struct SlipJointTerms {
 pub struct SlipSolution {
     /// `(x_ddot, y_ddot, theta_ddot)`.
     pub qdd: [f64; 3],
-    /// Rolling speeds `u_i` and lateral speeds `w_i` of the wheel pairs.
+    /// Rolling speeds `u_i` of the wheel pairs (m/s).
     pub rolling_speed: [f64; 2],
+    /// Lateral speeds `w_i` (m/s).
     pub lateral_speed: [f64; 2],
+    /// The wheel forces.
     pub wheel: [WheelForce; 2],
     /// Joint torque realising the prescribed `phi_ddot`.
     pub tau: f64,
@@ -360,6 +382,7 @@ pub struct SlipSolution {
 }
 
 impl SlipModel {
+    /// The slip model of `robot` with `law`.
     pub fn new(robot: &Robot, law: SlipLaw) -> Self {
         let load = match law {
             SlipLaw::Pacejka { g, .. } => [robot.m1 * g, robot.m2 * g],
@@ -375,6 +398,7 @@ impl SlipModel {
         }
     }
 
+    /// The joint-only terms at `joint`.
     #[inline]
     pub fn joint_terms(&self, joint: &JointState) -> SlipJointTerms {
         let trig = PhiTrig::new(joint.phi);
@@ -442,6 +466,7 @@ impl SlipModel {
         }
     }
 
+    /// [`SlipModel::solve_terms`] at `joint`.
     pub fn solve(&self, state: &[f64; SLIP_DIM], joint: &JointState) -> SlipSolution {
         self.solve_terms(state, &self.joint_terms(joint))
     }

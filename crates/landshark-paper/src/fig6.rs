@@ -27,7 +27,9 @@ pub const SLIP_RTOL: f64 = 1e-9;
 /// One model's run of one robot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelRun {
+    /// The legend label.
     pub label: String,
+    /// Samples on the output grid.
     pub samples: Vec<Sample>,
     /// The exact state at every segment boundary (0, [10 pi,] 20 pi).
     pub boundaries: Vec<Sample>,
@@ -56,22 +58,30 @@ impl ModelRun {
 /// The four models of one robot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotRuns {
+    /// The Table 1 row.
     pub row: Row,
+    /// Ideal constraints.
     pub ideal: ModelRun,
+    /// The linear law with `a` matched.
     pub linear: ModelRun,
+    /// The Pacejka tyres.
     pub pacejka: ModelRun,
     /// The linear model with the fitted compliance.
     pub fitted: ModelRun,
     /// `a_i` matched, and the fitted factor `c` on them.
     pub a_matched: [f64; 2],
+    /// The least-squares factor `c`.
     pub fit_factor: f64,
 }
 
 /// Everything Fig. 6 reports.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fig6 {
+    /// The Pacejka surface.
     pub surface: Surface,
+    /// The four robots.
     pub robots: Vec<RobotRuns>,
+    /// The section 4.2 claims, judged.
     pub claims: Vec<Claim>,
 }
 

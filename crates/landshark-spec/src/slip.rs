@@ -25,20 +25,31 @@ use crate::SpecError;
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SlipSpec {
+    /// `"none"`, `"linear"` or `"pacejka"`.
     pub model: String,
+    /// Skid compliance of both wheel pairs (rad/N, linear).
     pub a: Option<f64>,
+    /// Skid compliance of wheel pair 1 (rad/N, linear).
     pub a1: Option<f64>,
+    /// Skid compliance of wheel pair 2 (rad/N, linear).
     pub a2: Option<f64>,
+    /// Surface preset (pacejka).
     pub surface: Option<String>,
+    /// Magic-Formula stiffness factor (pacejka).
     #[serde(rename = "B")]
     pub b: Option<f64>,
+    /// Magic-Formula shape factor (pacejka).
     #[serde(rename = "C")]
     pub c: Option<f64>,
+    /// Magic-Formula peak factor (pacejka).
     #[serde(rename = "D")]
     pub d: Option<f64>,
+    /// Magic-Formula curvature factor (pacejka, default 1).
     #[serde(rename = "E")]
     pub e: Option<f64>,
+    /// Gravitational acceleration for the normal loads (m/s^2, pacejka).
     pub g: Option<f64>,
+    /// Regularisation speed (m/s).
     pub v_eps: Option<f64>,
 }
 

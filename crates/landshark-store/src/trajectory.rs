@@ -1,13 +1,15 @@
-//! Time series of samples, as Parquet (one f64 column per quantity) or CSV.
+//! Time series of samples, as Parquet (one f64 column per quantity) or CSV,
+//! laid out by the one definition [`TRAJECTORY`].
 
 use std::io::Write;
 use std::path::Path;
 use std::str::FromStr;
 
-use landshark_dynamics::{Sample, SAMPLE_COLUMNS};
+use landshark_dynamics::Sample;
 
 use crate::atomic::AtomicFile;
-use crate::table::{read_table, ColumnKind, Field, TableWriter, Values};
+use crate::schema::{ColumnDef, Extract, TableDef};
+use crate::table::{read_table, Field, TableWriter};
 use crate::StoreError;
 
 /// Rows per Parquet row group.
@@ -16,7 +18,9 @@ const ROWS_PER_GROUP: usize = 16384;
 /// Output file format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
+    /// Apache Parquet, with the spec and column descriptions in the footer.
     Parquet,
+    /// Comma-separated values with a header line.
     Csv,
 }
 
@@ -31,25 +35,252 @@ impl FromStr for Format {
     }
 }
 
-/// The fields of a trajectory table of the ideal models.
-pub fn trajectory_fields() -> Vec<Field> {
-    trajectory_fields_for(&SAMPLE_COLUMNS)
+const fn col(
+    name: &'static str,
+    unit: &'static str,
+    description: &'static str,
+    value: fn(&Sample) -> f64,
+) -> ColumnDef<Sample> {
+    ColumnDef {
+        name,
+        unit,
+        description,
+        value: Extract::F64(value),
+    }
 }
 
-/// The fields of a trajectory table with the given columns (a model's
-/// `ModelKind::columns`).
-pub fn trajectory_fields_for(columns: &[&'static str]) -> Vec<Field> {
-    columns
+/// The output of `landshark simulate` and `landshark stop` (Parquet or CSV):
+/// every column, its unit and meaning, and how it is read off a [`Sample`].
+pub const TRAJECTORY: TableDef<Sample> = TableDef {
+    file: "simulate output (Parquet or CSV)",
+    row: "output instant: every `output_dt` seconds from 0, and a last row at `t_end`",
+    notes: "All columns are float64 and never null. `(x, y)` is the centre of mass of the two \
+links; `alpha = theta - phi` and `beta = theta + phi` are the headings of link 1 and link 2. \
+The CSV file has the same columns in the same order, with a header line and no metadata; the \
+Parquet footer holds the spec (`landshark.spec`) and this description (`landshark.description`).",
+    columns: &[
+        col("t", "s", "time", |s| s.t),
+        col("x", "m", "x of the centre of mass", |s| s.x),
+        col("y", "m", "y of the centre of mass", |s| s.y),
+        col(
+            "theta",
+            "rad",
+            "heading of the bisector of the links (`(alpha + beta) / 2`)",
+            |s| s.theta,
+        ),
+        col(
+            "phi",
+            "rad",
+            "joint angle: half the angle between the links, prescribed by the gait",
+            |s| s.phi,
+        ),
+        col("phi_dot", "rad/s", "joint rate `d phi / dt`", |s| s.phi_dot),
+        col(
+            "xi_x",
+            "m/s",
+            "body velocity along the bisector (eq. 17: the centre-of-mass velocity turned by `-theta`)",
+            |s| s.xi[0],
+        ),
+        col(
+            "xi_y",
+            "m/s",
+            "body velocity across the bisector (eq. 17)",
+            |s| s.xi[1],
+        ),
+        col("xi_theta", "rad/s", "turning rate `d theta / dt`", |s| {
+            s.xi[2]
+        }),
+        col(
+            "rho",
+            "kg m/s",
+            "scaled nonholonomic momentum (eqs. 19-22); with the full model computed from its state",
+            |s| s.rho,
+        ),
+        col(
+            "rho_dot",
+            "kg m/s^2",
+            "`d rho / dt`: with the full model measured from its accelerations, with the reduced model eq. 24",
+            |s| s.rho_dot,
+        ),
+        col(
+            "multiplier1",
+            "N",
+            "Lagrange multiplier of the no-sideslip constraint of wheel pair 1 (the lateral wheel force, eq. 13 sign convention); with the reduced model, the multiplier the full model needs to follow the same motion",
+            |s| s.multipliers[0],
+        ),
+        col(
+            "multiplier2",
+            "N",
+            "Lagrange multiplier of the no-sideslip constraint of wheel pair 2 (as multiplier1)",
+            |s| s.multipliers[1],
+        ),
+        col(
+            "tau",
+            "N m",
+            "joint torque that makes the joint follow the gait (eq. 14); with the reduced model, the torque the full model needs for the same motion",
+            |s| s.tau,
+        ),
+        col("kinetic_energy", "J", "kinetic energy (eq. 8)", |s| {
+            s.kinetic_energy
+        }),
+        col(
+            "joint_x",
+            "m",
+            "x of the revolute joint (the paper's linkage point)",
+            |s| s.joint[0],
+        ),
+        col("joint_y", "m", "y of the revolute joint", |s| s.joint[1]),
+    ],
+};
+
+/// The output of `simulate` and `stop` with a `[slip]` table: the columns of
+/// [`TRAJECTORY`] (with the slip meaning of the multipliers and of rho),
+/// then the slip model's own.
+pub const SLIP_TRAJECTORY: TableDef<Sample> = TableDef {
+    file: "simulate output with wheel skid (Parquet or CSV)",
+    row: "output instant: every `output_dt` seconds from 0, and a last row at `t_end`",
+    notes: "All columns are float64. The slip models replace the two no-sideslip constraints by a force law at each wheel pair (docs/derivation.md, \"Wheel skid\"); `u_i`, `w_i` are the rolling and lateral speeds of wheel pair i.",
+    columns: &[
+        col("t", "s", "time", |s| s.t),
+        col("x", "m", "x of the centre of mass", |s| s.x),
+        col("y", "m", "y of the centre of mass", |s| s.y),
+        col(
+            "theta",
+            "rad",
+            "heading of the bisector of the links (`(alpha + beta) / 2`)",
+            |s| s.theta,
+        ),
+        col(
+            "phi",
+            "rad",
+            "joint angle: half the angle between the links, prescribed by the gait",
+            |s| s.phi,
+        ),
+        col("phi_dot", "rad/s", "joint rate `d phi / dt`", |s| s.phi_dot),
+        col(
+            "xi_x",
+            "m/s",
+            "body velocity along the bisector (eq. 17: the centre-of-mass velocity turned by `-theta`)",
+            |s| s.xi[0],
+        ),
+        col(
+            "xi_y",
+            "m/s",
+            "body velocity across the bisector (eq. 17)",
+            |s| s.xi[1],
+        ),
+        col("xi_theta", "rad/s", "turning rate `d theta / dt`", |s| {
+            s.xi[2]
+        }),
+        col(
+            "rho",
+            "kg m/s",
+            "scaled nonholonomic momentum (eqs. 19-22) computed from the state with its ideal definition: the momentum along the direction the ideal constraints leave free; under slip it no longer fixes the velocity, and rho = 0 is not rest",
+            |s| s.rho,
+        ),
+        col(
+            "rho_dot",
+            "kg m/s^2",
+            "`d rho / dt` measured from the slip model's accelerations",
+            |s| s.rho_dot,
+        ),
+        col(
+            "multiplier1",
+            "N",
+            "wheel pair 1: with the linear skid law its multiplier delta / a (the force on the robot is -multiplier1 along the axle normal rotated by delta, eqs. 26-29); with the Pacejka law minus its lateral tyre force",
+            |s| s.multipliers[0],
+        ),
+        col(
+            "multiplier2",
+            "N",
+            "wheel pair 2 (as multiplier1)",
+            |s| s.multipliers[1],
+        ),
+        col(
+            "tau",
+            "N m",
+            "joint torque that makes the joint follow the gait (eq. 14); with the reduced model, the torque the full model needs for the same motion",
+            |s| s.tau,
+        ),
+        col("kinetic_energy", "J", "kinetic energy (eq. 8)", |s| {
+            s.kinetic_energy
+        }),
+        col(
+            "joint_x",
+            "m",
+            "x of the revolute joint (the paper's linkage point)",
+            |s| s.joint[0],
+        ),
+        col("joint_y", "m", "y of the revolute joint", |s| s.joint[1]),
+        col(
+            "delta",
+            "rad",
+            "wheel pair 1 (link 1): linear law, the skid angle (principal value, jumps by pi where the wheel reverses); Pacejka, the slip angle atan(w / sqrt(u^2 + v_eps^2))",
+            |s| s.slip.map_or(f64::NAN, |x| x.angle[0]),
+        ),
+        col("gamma", "rad", "wheel pair 2 (link 2): as delta", |s| {
+            s.slip.map_or(f64::NAN, |x| x.angle[1])
+        }),
+        col(
+            "slip_speed1",
+            "m/s",
+            "lateral speed of wheel pair 1 along its axle",
+            |s| s.slip.map_or(f64::NAN, |x| x.slip_speed[0]),
+        ),
+        col(
+            "slip_speed2",
+            "m/s",
+            "lateral speed of wheel pair 2 along its axle",
+            |s| s.slip.map_or(f64::NAN, |x| x.slip_speed[1]),
+        ),
+        col(
+            "dissipated_energy",
+            "J",
+            "energy dissipated by the wheels since t = 0 (integrated power -sum F_i . v_i); zero up to rounding for the workless linear law",
+            |s| s.slip.map_or(f64::NAN, |x| x.dissipated_energy),
+        ),
+        col(
+            "joint_work",
+            "J",
+            "work done by the joint since t = 0, int tau phi_dot dt (integrated); kinetic_energy - kinetic_energy(0) = joint_work - dissipated_energy",
+            |s| s.slip.map_or(f64::NAN, |x| x.joint_work),
+        ),
+    ],
+};
+
+/// The table of a model's output.
+pub fn trajectory_for(model: &landshark_dynamics::ModelKind) -> &'static TableDef<Sample> {
+    match model.slip() {
+        Some(_) => &SLIP_TRAJECTORY,
+        None => &TRAJECTORY,
+    }
+}
+/// The fields of a trajectory table.
+pub fn trajectory_fields() -> Vec<Field> {
+    TRAJECTORY.fields()
+}
+
+/// One sample's values, in the order of [`TRAJECTORY`].
+pub fn trajectory_row(s: &Sample) -> Vec<f64> {
+    table_row(&TRAJECTORY, s)
+}
+
+/// One sample's values, in the order of `def`.
+pub fn table_row(def: &TableDef<Sample>, s: &Sample) -> Vec<f64> {
+    def.columns
         .iter()
-        .map(|&n| Field::new(n, ColumnKind::F64))
+        .map(|c| match c.value {
+            Extract::F64(f) => f(s),
+            // Every trajectory column is defined by `col`, as F64.
+            _ => f64::NAN,
+        })
         .collect()
 }
 
 enum Sink {
     Parquet {
         writer: Box<TableWriter>,
-        /// Row-major values, `width` to a row.
-        buffer: Vec<f64>,
+        buffer: Vec<Sample>,
     },
     Csv {
         file: AtomicFile,
@@ -60,72 +291,62 @@ enum Sink {
 pub struct TrajectoryWriter {
     sink: Sink,
     rows: u64,
-    /// Number of columns.
-    width: usize,
+    def: &'static TableDef<Sample>,
 }
 
 impl TrajectoryWriter {
-    /// Starts `path` with the ideal models' columns; `metadata` goes into
-    /// the Parquet footer (CSV has none).
+    /// Starts `path` with the ideal models' table; `metadata` goes into the
+    /// Parquet footer (CSV has none).
     pub fn create(
         path: &Path,
         format: Format,
         metadata: &[(String, String)],
         overwrite: bool,
     ) -> Result<Self, StoreError> {
-        Self::create_with_columns(path, format, &SAMPLE_COLUMNS, metadata, overwrite)
+        Self::create_for(&TRAJECTORY, path, format, metadata, overwrite)
     }
 
-    /// Starts `path` with the given columns: the first `columns.len()`
-    /// values of each [`Sample::row`].
-    pub fn create_with_columns(
+    /// Starts `path` with the table `def` (see [`trajectory_for`]).
+    pub fn create_for(
+        def: &'static TableDef<Sample>,
         path: &Path,
         format: Format,
-        columns: &[&'static str],
         metadata: &[(String, String)],
         overwrite: bool,
     ) -> Result<Self, StoreError> {
-        let width = columns.len();
         let sink = match format {
             Format::Parquet => Sink::Parquet {
                 writer: Box::new(TableWriter::create(
                     path,
-                    &trajectory_fields_for(columns),
-                    metadata,
+                    &def.fields(),
+                    &with_description(def, metadata),
                     overwrite,
                 )?),
-                buffer: Vec::with_capacity(ROWS_PER_GROUP * width),
+                buffer: Vec::with_capacity(ROWS_PER_GROUP),
             },
             Format::Csv => {
                 let mut file = AtomicFile::create(path, overwrite)?;
-                let header = columns.join(",");
+                let header = def.names().join(",");
                 writeln!(file.writer(), "{header}").map_err(|e| StoreError::io(path, e))?;
                 Sink::Csv { file }
             }
         };
-        Ok(Self {
-            sink,
-            rows: 0,
-            width,
-        })
+        Ok(Self { sink, rows: 0, def })
     }
 
+    /// Appends one sample.
     pub fn push(&mut self, s: &Sample) -> Result<(), StoreError> {
         self.rows += 1;
-        let width = self.width;
-        // A row has exactly the writer's columns (missing values are NaN).
-        let mut row = s.row();
-        row.resize(width, f64::NAN);
         match &mut self.sink {
             Sink::Parquet { writer, buffer } => {
-                buffer.extend_from_slice(&row);
-                if buffer.len() == ROWS_PER_GROUP * width {
-                    flush(writer, buffer, width)?;
+                buffer.push(*s);
+                if buffer.len() == ROWS_PER_GROUP {
+                    flush(self.def, writer, buffer)?;
                 }
                 Ok(())
             }
             Sink::Csv { file } => {
-                let line = row
+                let line = table_row(self.def, s)
                     .iter()
                     .map(|v| format!("{v:?}"))
                     .collect::<Vec<_>>()
@@ -136,10 +357,12 @@ impl TrajectoryWriter {
         }
     }
 
+    /// Samples pushed so far.
     pub fn rows(&self) -> u64 {
         self.rows
     }
 
+    /// Writes the rest and moves the file into place.
     pub fn finish(self) -> Result<(), StoreError> {
         match self.sink {
             Sink::Parquet {
@@ -147,7 +370,7 @@ impl TrajectoryWriter {
                 mut buffer,
             } => {
                 if !buffer.is_empty() || writer.rows() == 0 {
-                    flush(&mut writer, &mut buffer, self.width)?;
+                    flush(self.def, &mut writer, &mut buffer)?;
                 }
                 (*writer).finish()
             }
@@ -156,10 +379,24 @@ impl TrajectoryWriter {
     }
 }
 
-fn flush(writer: &mut TableWriter, buffer: &mut Vec<f64>, width: usize) -> Result<(), StoreError> {
-    let columns: Vec<Values> = (0..width)
-        .map(|j| Values::F64(buffer.iter().skip(j).step_by(width).copied().collect()))
-        .collect();
+/// `metadata` with the table's description appended (unless given).
+fn with_description(
+    def: &TableDef<Sample>,
+    metadata: &[(String, String)],
+) -> Vec<(String, String)> {
+    let mut md = metadata.to_vec();
+    if !md.iter().any(|(k, _)| k == "landshark.description") {
+        md.push(("landshark.description".into(), def.footer_description()));
+    }
+    md
+}
+
+fn flush(
+    def: &TableDef<Sample>,
+    writer: &mut TableWriter,
+    buffer: &mut Vec<Sample>,
+) -> Result<(), StoreError> {
+    let columns = def.columns(buffer);
     buffer.clear();
     writer.write(&columns)
 }
@@ -167,29 +404,51 @@ fn flush(writer: &mut TableWriter, buffer: &mut Vec<f64>, width: usize) -> Resul
 /// Reads a trajectory written by [`TrajectoryWriter`] (Parquet).
 pub fn read_trajectory(path: &Path) -> Result<Vec<Sample>, StoreError> {
     let t = read_table(path, &trajectory_fields())?;
-    let cols: Vec<&[f64]> = SAMPLE_COLUMNS
-        .iter()
-        .map(|n| t.f64s(n).expect("checked by read_table"))
-        .collect();
+    let col = |name: &str| -> Result<&[f64], StoreError> {
+        t.f64s(name).ok_or_else(|| {
+            StoreError::schema(path, format!("column `{name}` is missing or not float64"))
+        })
+    };
+    let [t_, x, y, theta, phi, phi_dot, xi_x, xi_y, xi_theta, rho, rho_dot, m1, m2, tau, ke, jx, jy] =
+        [
+            "t",
+            "x",
+            "y",
+            "theta",
+            "phi",
+            "phi_dot",
+            "xi_x",
+            "xi_y",
+            "xi_theta",
+            "rho",
+            "rho_dot",
+            "multiplier1",
+            "multiplier2",
+            "tau",
+            "kinetic_energy",
+            "joint_x",
+            "joint_y",
+        ]
+        .map(col);
+    let (t_, x, y, theta, phi, phi_dot) = (t_?, x?, y?, theta?, phi?, phi_dot?);
+    let (xi_x, xi_y, xi_theta, rho, rho_dot) = (xi_x?, xi_y?, xi_theta?, rho?, rho_dot?);
+    let (m1, m2, tau, ke, jx, jy) = (m1?, m2?, tau?, ke?, jx?, jy?);
     Ok((0..t.rows())
-        .map(|i| {
-            let v = |j: usize| cols[j][i];
-            Sample {
-                t: v(0),
-                x: v(1),
-                y: v(2),
-                theta: v(3),
-                phi: v(4),
-                phi_dot: v(5),
-                xi: [v(6), v(7), v(8)],
-                rho: v(9),
-                rho_dot: v(10),
-                multipliers: [v(11), v(12)],
-                tau: v(13),
-                kinetic_energy: v(14),
-                joint: [v(15), v(16)],
-                slip: None,
-            }
+        .map(|i| Sample {
+            t: t_[i],
+            x: x[i],
+            y: y[i],
+            theta: theta[i],
+            phi: phi[i],
+            phi_dot: phi_dot[i],
+            xi: [xi_x[i], xi_y[i], xi_theta[i]],
+            rho: rho[i],
+            rho_dot: rho_dot[i],
+            multipliers: [m1[i], m2[i]],
+            tau: tau[i],
+            kinetic_energy: ke[i],
+            joint: [jx[i], jy[i]],
+            slip: None,
         })
         .collect())
 }
@@ -198,13 +457,25 @@ pub fn read_trajectory(path: &Path) -> Result<Vec<Sample>, StoreError> {
 mod tests {
     use super::*;
 
+    /// A sample whose every field differs from every other, so that a
+    /// column written or read under another column's name shows.
     fn sample(i: usize) -> Sample {
+        let v = |k: usize| (i * 17 + k) as f64 + 0.5;
         Sample {
-            t: i as f64 * 0.1,
-            x: i as f64,
-            rho: -(i as f64),
-            joint: [1.0, 2.0],
-            ..Default::default()
+            t: v(0),
+            x: v(1),
+            y: v(2),
+            theta: v(3),
+            phi: v(4),
+            phi_dot: v(5),
+            xi: [v(6), v(7), v(8)],
+            rho: v(9),
+            rho_dot: v(10),
+            multipliers: [v(11), v(12)],
+            tau: v(13),
+            kinetic_energy: v(14),
+            joint: [v(15), v(16)],
+            slip: None,
         }
     }
 
@@ -231,10 +502,7 @@ mod tests {
         w.finish().unwrap();
         let text = std::fs::read_to_string(p).unwrap();
         let mut lines = text.lines();
-        assert_eq!(lines.next().unwrap(), SAMPLE_COLUMNS.join(","));
-        assert!(lines
-            .next()
-            .unwrap()
-            .starts_with("0.30000000000000004,3.0,"));
+        assert_eq!(lines.next().unwrap(), TRAJECTORY.names().join(","));
+        assert!(lines.next().unwrap().starts_with("51.5,52.5,53.5,"));
     }
 }

@@ -51,9 +51,12 @@ fn bench(c: &mut Criterion) {
     g.bench_function("bare loop, 1 thread", |b| {
         b.iter(|| {
             (0..grid.cells())
-                .map(|i| simulate_cell(&spec, grid.cell(i)))
+                .map(|i| {
+                    let point = grid.partition(grid.cell(i).point).unwrap();
+                    simulate_cell(&spec, &point, grid.cell(i))
+                })
                 .collect::<Vec<_>>()
-        })
+        });
     });
     g.bench_function("engine, 1 thread", |b| b.iter(|| engine(&spec, 1)));
     g.bench_function("engine, 2 threads", |b| b.iter(|| engine(&spec, 2)));

@@ -17,7 +17,7 @@
 //! boundary is the curve `G(hi) = 0`, not the line: that is what `agree`
 //! compares against.
 
-use landshark_dynamics::{Partition, Region, Robot};
+use landshark_dynamics::{Partition, Region};
 
 use crate::cell::CellResult;
 use crate::grid::Grid;
@@ -25,36 +25,52 @@ use crate::grid::Grid;
 /// One row of the map.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MapRow {
+    /// Grid point number.
     pub point: usize,
+    /// M2/M1.
     pub mass_ratio: f64,
+    /// L2/L1.
     pub length_ratio: f64,
+    /// The paper's Lambda; `None` when M1 = M2.
     pub lambda: Option<f64>,
+    /// Region by Lemmas 1-3.
     pub region_analytic: Region,
+    /// Region by Lemmas 1-3 for the `|phi|` range the family reaches.
     pub region_analytic_in_range: Region,
     /// `None` when no cell succeeded.
     pub region_empirical: Option<Region>,
+    /// `region_empirical == Some(region_analytic_in_range)`.
     pub agree: bool,
+    /// The MTI angle (rad), when `-1 < Lambda < 1`.
     pub mti_angle: Option<f64>,
+    /// The critical amplitude (rad), where there is one.
     pub critical_amplitude: Option<f64>,
+    /// The critical amplitude exists and the family reaches it.
+    pub critical_amplitude_in_family: bool,
+    /// Smallest `|phi|` the family reaches (rad).
     pub phi_abs_min: f64,
+    /// Largest `|phi|` the family reaches (rad).
     pub phi_abs_max: f64,
+    /// Sign of `rho_dot` at the smallest significant `|phi|` over the cells (0: none).
     pub rho_dot_sign_low: i8,
+    /// Sign of `rho_dot` at the largest significant `|phi|` over the cells (0: none).
     pub rho_dot_sign_high: i8,
+    /// Mean net x displacement of the successful cells (m).
     pub mean_net_dx: Option<f64>,
+    /// Mean net distance of the successful cells (m).
     pub mean_net_distance: Option<f64>,
+    /// Mean `delta_rho` of the successful cells (kg m/s).
     pub mean_delta_rho: Option<f64>,
+    /// Cells that succeeded.
     pub cells_ok: u64,
+    /// Cells that failed.
     pub cells_failed: u64,
 }
 
-/// The label written for a missing empirical region.
-pub const UNDETERMINED: &str = "undetermined";
-
-/// Aggregates the cells of grid point `point`.
-pub fn classify_point(grid: &Grid, point: usize, cells: &[CellResult]) -> MapRow {
+/// Aggregates the cells of grid point `point`, whose analysis is `part`
+/// (from [`Grid::partition`]).
+pub fn classify_point(grid: &Grid, point: usize, part: &Partition, cells: &[CellResult]) -> MapRow {
     let (mass_ratio, length_ratio) = grid.point(point);
-    let robot = Robot::paper(mass_ratio, length_ratio).expect("grid ratios are validated");
-    let part = Partition::new(&robot);
     let (phi_lo, phi_hi) = grid.phi_range();
     let ok: Vec<_> = cells
         .iter()
@@ -82,6 +98,7 @@ pub fn classify_point(grid: &Grid, point: usize, cells: &[CellResult]) -> MapRow
     let mean = |f: &dyn Fn(&&crate::cell::CellMeasures) -> f64| {
         (!ok.is_empty()).then(|| ok.iter().map(f).sum::<f64>() / ok.len() as f64)
     };
+    let critical_amplitude = part.critical_amplitude();
     MapRow {
         point,
         mass_ratio,
@@ -92,7 +109,8 @@ pub fn classify_point(grid: &Grid, point: usize, cells: &[CellResult]) -> MapRow
         region_empirical,
         agree: region_empirical == Some(region_analytic_in_range),
         mti_angle: part.mti_angle(),
-        critical_amplitude: part.critical_amplitude(),
+        critical_amplitude,
+        critical_amplitude_in_family: critical_amplitude.is_some_and(|a| a <= grid.max_amplitude()),
         phi_abs_min: phi_lo,
         phi_abs_max: phi_hi,
         rho_dot_sign_low,

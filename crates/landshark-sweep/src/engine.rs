@@ -27,15 +27,18 @@ use crate::cell::{simulate_cell, CellResult};
 use crate::classify::{classify_point, MapRow};
 use crate::grid::{Grid, Shard};
 use crate::spec::SweepSpec;
-use crate::tables::{
-    cell_columns, map_columns, CELLS_DESCRIPTION, CELL_FIELDS, MAP_DESCRIPTION, MAP_FIELDS,
-};
+use crate::tables::{CELLS, MAP};
 use crate::SweepError;
 
+/// The canonical spec in an output directory.
 pub const SPEC_FILE: &str = "sweep.toml";
+/// The cells table of a finished sweep.
 pub const CELLS_FILE: &str = "cells.parquet";
+/// The map table of a finished sweep.
 pub const MAP_FILE: &str = "map.parquet";
+/// Finished chunks of a running or interrupted sweep.
 pub const CHUNKS_DIR: &str = "chunks";
+/// The outputs of `--shard` runs, for [`crate::merge`].
 pub const SHARDS_DIR: &str = "shards";
 /// Chunks per row group of the final files: about 32k cells, a usual
 /// Parquet row-group size. Larger row groups keep the footer, which the
@@ -54,7 +57,9 @@ const FAILED_KEY: &str = "landshark.failed_cells";
 pub trait Progress: Sync {
     /// `total` cells are in this run, `done` of them were already saved.
     fn start(&self, _total: u64, _done: u64) {}
+    /// `cells` more cells are done.
     fn advance(&self, _cells: u64) {}
+    /// The run is over.
     fn finish(&self) {}
 }
 
@@ -65,7 +70,9 @@ impl Progress for NoProgress {}
 /// How to run a sweep.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunOptions {
+    /// The output directory.
     pub dir: PathBuf,
+    /// The slice of the sweep to compute.
     pub shard: Shard,
     /// Finish an interrupted run, keeping its saved chunks.
     pub resume: bool,
@@ -76,14 +83,19 @@ pub struct RunOptions {
 /// What a run produced.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
+    /// The cells table written.
     pub cells: PathBuf,
+    /// The map table written.
     pub map: PathBuf,
     /// True for a whole sweep (or a merge): `cells`/`map` are the results.
     pub complete: bool,
     /// Chunks computed now and chunks reused from an earlier run.
     pub computed_chunks: usize,
+    /// Chunks reused from an earlier run.
     pub reused_chunks: usize,
+    /// Cells of the sweep (or shard).
     pub total_cells: usize,
+    /// Cells that failed (recorded, not fatal).
     pub failed_cells: usize,
     /// The run found the results already there (with `--resume`).
     pub already_complete: bool,
@@ -92,9 +104,9 @@ pub struct Outcome {
 /// Footer metadata of the final `cells`/`map` files.
 pub fn final_metadata(spec: &SweepSpec, grid: &Grid, table: &str) -> Vec<(String, String)> {
     let description = if table == "cells" {
-        CELLS_DESCRIPTION
+        CELLS.footer_description()
     } else {
-        MAP_DESCRIPTION
+        MAP.footer_description()
     };
     vec![
         ("landshark.command".into(), "sweep".into()),
@@ -114,7 +126,7 @@ pub fn final_metadata(spec: &SweepSpec, grid: &Grid, table: &str) -> Vec<(String
                 grid.chunks()
             ),
         ),
-        ("landshark.description".into(), description.into()),
+        ("landshark.description".into(), description),
     ]
 }
 
@@ -182,11 +194,10 @@ fn prepare_dir(spec: &SweepSpec, opts: &RunOptions) -> Result<bool, SweepError> 
         let same = SweepSpec::parse(&text).is_ok_and(|s| s.hash() == hash);
         if !same {
             if !opts.force {
-                return Err(SweepError::State(format!(
-                    "{} holds the outputs of another sweep spec (see {}); use another --out DIR, or --force to replace them",
-                    dir.display(),
-                    spec_file.display()
-                )));
+                return Err(SweepError::OtherSpec {
+                    dir: dir.clone(),
+                    spec_file,
+                });
             }
             clear_outputs(dir)?;
         }
@@ -200,10 +211,7 @@ fn prepare_dir(spec: &SweepSpec, opts: &RunOptions) -> Result<bool, SweepError> 
             } else if opts.resume && complete {
                 return Ok(true);
             } else {
-                return Err(SweepError::State(format!(
-                    "{} already holds the results of this sweep; pass --force to compute them again",
-                    dir.display()
-                )));
+                return Err(SweepError::AlreadyComplete { dir: dir.clone() });
             }
         }
     }
@@ -263,18 +271,12 @@ pub fn run(
     let mut done: Vec<usize> = range.clone().filter(|&k| is_done(k)).collect();
     if !done.is_empty() && !opts.resume {
         if !opts.force {
-            return Err(SweepError::State(format!(
-                "{} of {} chunks of this sweep{} are already saved in {} from an interrupted run; \
-                 pass --resume to finish it, or --force to start over",
-                done.len(),
-                range.len(),
-                if opts.shard.is_whole() {
-                    String::new()
-                } else {
-                    format!(" (shard {})", opts.shard)
-                },
-                chunks_dir.display()
-            )));
+            return Err(SweepError::Interrupted {
+                chunks_dir,
+                saved: done.len(),
+                total: range.len(),
+                shard: (!opts.shard.is_whole()).then_some(opts.shard),
+            });
         }
         for &k in &done {
             remove_if_exists(&chunk_path(dir, "map", k))?;
@@ -306,7 +308,7 @@ pub fn run(
             Ok(failed)
         });
         for &k in &todo {
-            let chunk = compute_chunk(spec, &grid, k, progress);
+            let chunk = compute_chunk(spec, &grid, k, progress)?;
             if tx.send(chunk).is_err() {
                 break; // the writer failed; its error is reported below
             }
@@ -383,12 +385,12 @@ pub(crate) fn write_results(
     group: usize,
 ) -> Result<(), SweepError> {
     for (files, out, fields, table) in [
-        (cell_files, cells_out, &CELL_FIELDS[..], "cells"),
-        (map_files, map_out, &MAP_FIELDS[..], "map"),
+        (cell_files, cells_out, CELLS.fields(), "cells"),
+        (map_files, map_out, MAP.fields(), "map"),
     ] {
         let mut md = final_metadata(spec, grid, table);
         md.extend_from_slice(extra);
-        concat(files, out, fields, &md, true, group)?;
+        concat(files, out, &fields, &md, true, group)?;
     }
     Ok(())
 }
@@ -413,30 +415,32 @@ fn compute_chunk(
     grid: &Grid,
     k: usize,
     progress: &dyn Progress,
-) -> ComputedChunk {
+) -> Result<ComputedChunk, SweepError> {
     let g = grid.gaits.len();
     let per_point: Vec<(Vec<CellResult>, MapRow)> = grid
         .chunk_points(k)
         .into_par_iter()
         .map(|p| {
+            // The analysis of the point, once for its cells and its row.
+            let part = grid.partition(p)?;
             let cells: Vec<CellResult> = (p * g..(p + 1) * g)
                 .map(|c| {
-                    let r = simulate_cell(spec, grid.cell(c));
+                    let r = simulate_cell(spec, &part, grid.cell(c));
                     progress.advance(1);
                     r
                 })
                 .collect();
-            let row = classify_point(grid, p, &cells);
-            (cells, row)
+            let row = classify_point(grid, p, &part, &cells);
+            Ok((cells, row))
         })
-        .collect();
+        .collect::<Result<_, SweepError>>()?;
     let mut cells = Vec::with_capacity(per_point.len() * g);
     let mut rows = Vec::with_capacity(per_point.len());
     for (c, r) in per_point {
         cells.extend(c);
         rows.push(r);
     }
-    ComputedChunk { k, cells, rows }
+    Ok(ComputedChunk { k, cells, rows })
 }
 
 /// Saves a computed chunk; returns its number of failed cells.
@@ -451,18 +455,13 @@ fn save_chunk(
     let mut md = final_metadata(spec, grid, "cells");
     md.push(("landshark.chunk".into(), k.to_string()));
     md.push((FAILED_KEY.into(), failed.to_string()));
-    let max_amp = grid
-        .gaits
-        .iter()
-        .map(|g| g.amplitude.abs())
-        .fold(0.0, f64::max);
-    let mut w = TableWriter::create(&chunk_path(dir, "cells", k), &CELL_FIELDS, &md, true)?;
-    w.write(&cell_columns(&cells))?;
+    let mut w = TableWriter::create(&chunk_path(dir, "cells", k), &CELLS.fields(), &md, true)?;
+    w.write(&CELLS.columns(&cells))?;
     w.finish()?;
     let mut md = final_metadata(spec, grid, "map");
     md.push(("landshark.chunk".into(), k.to_string()));
-    let mut w = TableWriter::create(&chunk_path(dir, "map", k), &MAP_FIELDS, &md, true)?;
-    w.write(&map_columns(&rows, max_amp))?;
+    let mut w = TableWriter::create(&chunk_path(dir, "map", k), &MAP.fields(), &md, true)?;
+    w.write(&MAP.columns(&rows))?;
     w.finish()?;
     Ok(failed)
 }

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use landshark_dynamics::Simulation;
+use landshark_store::trajectory::trajectory_for;
 use landshark_store::{Format, StoreError, TrajectoryWriter};
 
 use super::{base_metadata, ensure_parent, read_spec};
@@ -36,6 +37,7 @@ use crate::exit::input;
 /// rotated axle normal) or minus the Pacejka lateral forces. rho keeps its
 /// ideal definition: the momentum along the direction the ideal
 /// constraints leave free; under slip it no longer fixes the velocity.
+/// Units and meanings: docs/SCHEMA.md (also in the Parquet footer).
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
@@ -52,34 +54,11 @@ pub struct Args {
     format: Option<String>,
 }
 
-/// What each column means, stored in the Parquet footer.
-pub const UNITS: &str = "t [s]; x, y [m]: centre of mass; theta [rad]: heading (bisector of the links); \
-phi [rad]: half the inter-link angle; phi_dot [rad/s]; xi_x, xi_y [m/s], xi_theta [rad/s]: body velocity; \
-rho [kg m^2/s]: scaled nonholonomic momentum (eqs. 21-22); rho_dot: its rate; \
-multiplier1, multiplier2 [N]: wheel constraint multipliers (eq. 13 sign convention); tau [N m]: joint torque; \
-kinetic_energy [J]; joint_x, joint_y [m]: the revolute joint (linkage point)";
-
-/// What the slip models' columns mean (appended to [`UNITS`] for them).
-pub const SLIP_UNITS: &str = "; with slip: multiplier1, multiplier2 [N]: linear law, the multiplier delta/a \
-(force -multiplier along the rotated axle normal); pacejka, minus the lateral tyre force; \
-delta, gamma [rad]: skid angle (linear, principal value, jumps by pi where a wheel reverses) or slip angle \
-(pacejka) of wheel pairs 1 and 2; slip_speed1, slip_speed2 [m/s]: lateral wheel speeds; \
-dissipated_energy [J]: cumulative, zero up to rounding for the workless linear law; \
-joint_work [J]: cumulative int tau phi_dot dt; rho: ideal definition, no longer fixes the velocity";
-
-/// The column descriptions of `sim`'s model.
-pub fn units(sim: &Simulation) -> String {
-    match sim.model.slip() {
-        Some(_) => format!("{UNITS}{SLIP_UNITS}"),
-        None => UNITS.to_string(),
-    }
-}
-
 /// The format named by the extension of `out` (`.csv`, `.parquet`, `.pq`).
 pub fn format_from_extension(out: &std::path::Path) -> Option<Format> {
     match out.extension().and_then(|e| e.to_str()) {
         Some("csv") => Some(Format::Csv),
-        Some("parquet") | Some("pq") => Some(Format::Parquet),
+        Some("parquet" | "pq") => Some(Format::Parquet),
         _ => None,
     }
 }
@@ -106,7 +85,7 @@ pub fn write_trajectory(
 ) -> anyhow::Result<landshark_dynamics::simulate::RunSummary> {
     ensure_parent(out)?;
     let mut writer =
-        TrajectoryWriter::create_with_columns(out, format, &sim.model.columns(), metadata, force)?;
+        TrajectoryWriter::create_for(trajectory_for(&sim.model), out, format, metadata, force)?;
     let mut failure: Option<StoreError> = None;
     let summary = sim
         .run(|s| {
@@ -131,7 +110,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let format = format_of(&args)?;
     let mut metadata = base_metadata("simulate", &text);
     metadata.push(("landshark.model".into(), sim.model.to_string()));
-    metadata.push(("landshark.units".into(), units(&sim)));
     if let Some(law) = sim.model.slip() {
         metadata.push(("landshark.slip".into(), format!("{law:?}")));
     }

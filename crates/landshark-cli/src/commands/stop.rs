@@ -7,7 +7,7 @@ use landshark_dynamics::stop::{plan_stop, StopPlan};
 use landshark_dynamics::{Partition, Waveform};
 use landshark_store::Format;
 
-use super::simulate::{format_from_extension, units, write_trajectory};
+use super::simulate::{format_from_extension, write_trajectory};
 use super::{base_metadata, read_spec};
 
 /// Run a simulate spec and stop the robot the way the paper's section 3.4
@@ -64,7 +64,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (x0, y0) = (sim.initial.x, sim.initial.y);
     let mut metadata = base_metadata("stop", &text);
     metadata.push(("landshark.model".into(), sim.model.to_string()));
-    metadata.push(("landshark.units".into(), units(&sim)));
     // Parquet unless the name says .csv.
     let format = |p: &PathBuf| format_from_extension(p).unwrap_or(Format::Parquet);
     match plan {
@@ -112,7 +111,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 );
             } else {
                 println!(
-                    "rho returns to zero at t_stop = {:.9} s; halting the joint there leaves the robot at rest at x = {:.6} m, y = {:.6} m, theta = {:.6} rad ({:.6} m from its start)",
+                    "rho returns to zero at t_stop = {:.9} s; halting the joint there leaves the robot at rest with its centre of mass at x = {:.6} m, y = {:.6} m, theta = {:.6} rad ({:.6} m from its start in a straight line)",
                     event.t, s.x, s.y, s.theta, distance
                 );
             }
@@ -147,7 +146,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 println!("{v}");
             } else {
                 println!(
-                    "rho never returns to zero before t_end = {} s (rho = {:.6} there; the centre of mass is {:.6} m from its start).",
+                    "rho never returns to zero before t_end = {} s (rho = {:.6} there; the centre of mass is {:.6} m from its start in a straight line).",
                     sim.t_end, last.rho, distance
                 );
                 match a_star {
