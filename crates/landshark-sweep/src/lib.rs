@@ -18,6 +18,7 @@ pub mod classify;
 pub mod engine;
 mod error;
 pub mod grid;
+pub mod layout;
 pub mod merge;
 pub mod tables;
 
@@ -27,5 +28,6 @@ pub use landshark_spec::sweep as spec;
 pub use engine::{run, Outcome, Progress, RunOptions};
 pub use error::SweepError;
 pub use grid::{Grid, Shard};
+pub use layout::{inspect, Inventory, State};
 pub use merge::merge;
 pub use spec::SweepSpec;

@@ -84,6 +84,18 @@ pub fn write_trajectory(
     force: bool,
 ) -> anyhow::Result<landshark_dynamics::simulate::RunSummary> {
     ensure_parent(out)?;
+    // Temporaries of killed runs beside the output (their writers' locks
+    // are free); those being written by live runs stay.
+    let dir = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => std::path::Path::new("."),
+    };
+    for p in landshark_store::atomic::clean_stale_temporaries(dir)? {
+        eprintln!(
+            "note: removed {}, a temporary file left by an interrupted run",
+            p.display()
+        );
+    }
     let mut writer =
         TrajectoryWriter::create_for(trajectory_for(&sim.model), out, format, metadata, force)?;
     let mut failure: Option<StoreError> = None;
@@ -104,6 +116,7 @@ pub fn write_trajectory(
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    crate::exit::on_interrupt(String::new());
     let text = read_spec(&args.spec)?;
     let sim = landshark_spec::parse_simulation(&text)
         .with_context(|| format!("invalid spec {}", args.spec.display()))?;
