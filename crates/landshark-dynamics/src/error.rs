@@ -176,4 +176,30 @@ pub enum SimError {
     /// A robot parameter is out of range.
     #[error(transparent)]
     Param(#[from] ParamError),
+    /// A slip-model parameter is out of range.
+    #[error("[slip] {0}")]
+    Slip(#[from] SlipError),
+}
+
+/// A slip-model parameter is out of range.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("`{field}` = {value}: {fix}")]
+pub struct SlipError {
+    /// The key in the `[slip]` table.
+    pub field: &'static str,
+    /// The value given.
+    pub value: f64,
+    /// What to do.
+    pub fix: String,
+}
+
+impl SlipError {
+    /// The error for `field` = `value`, with the fix.
+    pub fn new(field: &'static str, value: f64, fix: impl Into<String>) -> Self {
+        Self {
+            field,
+            value,
+            fix: fix.into(),
+        }
+    }
 }

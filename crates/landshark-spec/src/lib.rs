@@ -10,10 +10,12 @@
 
 mod error;
 pub mod simulate;
+pub mod slip;
 pub mod sweep;
 
 pub use error::SpecError;
 pub use simulate::{parse_simulation, SimulateSpec};
+pub use slip::SlipSpec;
 pub use sweep::SweepSpec;
 
 /// The model both spec formats use when `model` is not given.

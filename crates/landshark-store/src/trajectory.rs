@@ -133,6 +133,128 @@ Parquet footer holds the spec (`landshark.spec`) and this description (`landshar
     ],
 };
 
+/// The output of `simulate` and `stop` with a `[slip]` table: the columns of
+/// [`TRAJECTORY`] (with the slip meaning of the multipliers and of rho),
+/// then the slip model's own.
+pub const SLIP_TRAJECTORY: TableDef<Sample> = TableDef {
+    file: "simulate output with wheel skid (Parquet or CSV)",
+    row: "output instant: every `output_dt` seconds from 0, and a last row at `t_end`",
+    notes: "All columns are float64. The slip models replace the two no-sideslip constraints by a force law at each wheel pair (docs/derivation.md, \"Wheel skid\"); `u_i`, `w_i` are the rolling and lateral speeds of wheel pair i.",
+    columns: &[
+        col("t", "s", "time", |s| s.t),
+        col("x", "m", "x of the centre of mass", |s| s.x),
+        col("y", "m", "y of the centre of mass", |s| s.y),
+        col(
+            "theta",
+            "rad",
+            "heading of the bisector of the links (`(alpha + beta) / 2`)",
+            |s| s.theta,
+        ),
+        col(
+            "phi",
+            "rad",
+            "joint angle: half the angle between the links, prescribed by the gait",
+            |s| s.phi,
+        ),
+        col("phi_dot", "rad/s", "joint rate `d phi / dt`", |s| s.phi_dot),
+        col(
+            "xi_x",
+            "m/s",
+            "body velocity along the bisector (eq. 17: the centre-of-mass velocity turned by `-theta`)",
+            |s| s.xi[0],
+        ),
+        col(
+            "xi_y",
+            "m/s",
+            "body velocity across the bisector (eq. 17)",
+            |s| s.xi[1],
+        ),
+        col("xi_theta", "rad/s", "turning rate `d theta / dt`", |s| {
+            s.xi[2]
+        }),
+        col(
+            "rho",
+            "kg m/s",
+            "scaled nonholonomic momentum (eqs. 19-22) computed from the state with its ideal definition: the momentum along the direction the ideal constraints leave free; under slip it no longer fixes the velocity, and rho = 0 is not rest",
+            |s| s.rho,
+        ),
+        col(
+            "rho_dot",
+            "kg m/s^2",
+            "`d rho / dt` measured from the slip model's accelerations",
+            |s| s.rho_dot,
+        ),
+        col(
+            "multiplier1",
+            "N",
+            "wheel pair 1: with the linear skid law its multiplier delta / a (the force on the robot is -multiplier1 along the axle normal rotated by delta, eqs. 26-29); with the Pacejka law minus its lateral tyre force",
+            |s| s.multipliers[0],
+        ),
+        col(
+            "multiplier2",
+            "N",
+            "wheel pair 2 (as multiplier1)",
+            |s| s.multipliers[1],
+        ),
+        col(
+            "tau",
+            "N m",
+            "joint torque that makes the joint follow the gait (eq. 14); with the reduced model, the torque the full model needs for the same motion",
+            |s| s.tau,
+        ),
+        col("kinetic_energy", "J", "kinetic energy (eq. 8)", |s| {
+            s.kinetic_energy
+        }),
+        col(
+            "joint_x",
+            "m",
+            "x of the revolute joint (the paper's linkage point)",
+            |s| s.joint[0],
+        ),
+        col("joint_y", "m", "y of the revolute joint", |s| s.joint[1]),
+        col(
+            "delta",
+            "rad",
+            "wheel pair 1 (link 1): linear law, the skid angle (principal value, jumps by pi where the wheel reverses); Pacejka, the slip angle atan(w / sqrt(u^2 + v_eps^2))",
+            |s| s.slip.map_or(f64::NAN, |x| x.angle[0]),
+        ),
+        col("gamma", "rad", "wheel pair 2 (link 2): as delta", |s| {
+            s.slip.map_or(f64::NAN, |x| x.angle[1])
+        }),
+        col(
+            "slip_speed1",
+            "m/s",
+            "lateral speed of wheel pair 1 along its axle",
+            |s| s.slip.map_or(f64::NAN, |x| x.slip_speed[0]),
+        ),
+        col(
+            "slip_speed2",
+            "m/s",
+            "lateral speed of wheel pair 2 along its axle",
+            |s| s.slip.map_or(f64::NAN, |x| x.slip_speed[1]),
+        ),
+        col(
+            "dissipated_energy",
+            "J",
+            "energy dissipated by the wheels since t = 0 (integrated power -sum F_i . v_i); zero up to rounding for the workless linear law",
+            |s| s.slip.map_or(f64::NAN, |x| x.dissipated_energy),
+        ),
+        col(
+            "joint_work",
+            "J",
+            "work done by the joint since t = 0, int tau phi_dot dt (integrated); kinetic_energy - kinetic_energy(0) = joint_work - dissipated_energy",
+            |s| s.slip.map_or(f64::NAN, |x| x.joint_work),
+        ),
+    ],
+};
+
+/// The table of a model's output.
+pub fn trajectory_for(model: &landshark_dynamics::ModelKind) -> &'static TableDef<Sample> {
+    match model.slip() {
+        Some(_) => &SLIP_TRAJECTORY,
+        None => &TRAJECTORY,
+    }
+}
 /// The fields of a trajectory table.
 pub fn trajectory_fields() -> Vec<Field> {
     TRAJECTORY.fields()
@@ -140,8 +262,12 @@ pub fn trajectory_fields() -> Vec<Field> {
 
 /// One sample's values, in the order of [`TRAJECTORY`].
 pub fn trajectory_row(s: &Sample) -> Vec<f64> {
-    TRAJECTORY
-        .columns
+    table_row(&TRAJECTORY, s)
+}
+
+/// One sample's values, in the order of `def`.
+pub fn table_row(def: &TableDef<Sample>, s: &Sample) -> Vec<f64> {
+    def.columns
         .iter()
         .map(|c| match c.value {
             Extract::F64(f) => f(s),
@@ -165,11 +291,24 @@ enum Sink {
 pub struct TrajectoryWriter {
     sink: Sink,
     rows: u64,
+    def: &'static TableDef<Sample>,
 }
 
 impl TrajectoryWriter {
-    /// Starts `path`; `metadata` goes into the Parquet footer (CSV has none).
+    /// Starts `path` with the ideal models' table; `metadata` goes into the
+    /// Parquet footer (CSV has none).
     pub fn create(
+        path: &Path,
+        format: Format,
+        metadata: &[(String, String)],
+        overwrite: bool,
+    ) -> Result<Self, StoreError> {
+        Self::create_for(&TRAJECTORY, path, format, metadata, overwrite)
+    }
+
+    /// Starts `path` with the table `def` (see [`trajectory_for`]).
+    pub fn create_for(
+        def: &'static TableDef<Sample>,
         path: &Path,
         format: Format,
         metadata: &[(String, String)],
@@ -179,20 +318,20 @@ impl TrajectoryWriter {
             Format::Parquet => Sink::Parquet {
                 writer: Box::new(TableWriter::create(
                     path,
-                    &trajectory_fields(),
-                    &with_description(metadata),
+                    &def.fields(),
+                    &with_description(def, metadata),
                     overwrite,
                 )?),
                 buffer: Vec::with_capacity(ROWS_PER_GROUP),
             },
             Format::Csv => {
                 let mut file = AtomicFile::create(path, overwrite)?;
-                let header = TRAJECTORY.names().join(",");
+                let header = def.names().join(",");
                 writeln!(file.writer()?, "{header}").map_err(|e| StoreError::write(path, e))?;
                 Sink::Csv { file }
             }
         };
-        Ok(Self { sink, rows: 0 })
+        Ok(Self { sink, rows: 0, def })
     }
 
     /// Appends one sample.
@@ -202,12 +341,12 @@ impl TrajectoryWriter {
             Sink::Parquet { writer, buffer } => {
                 buffer.push(*s);
                 if buffer.len() == ROWS_PER_GROUP {
-                    flush(writer, buffer)?;
+                    flush(self.def, writer, buffer)?;
                 }
                 Ok(())
             }
             Sink::Csv { file } => {
-                let line = trajectory_row(s)
+                let line = table_row(self.def, s)
                     .iter()
                     .map(|v| format!("{v:?}"))
                     .collect::<Vec<_>>()
@@ -231,7 +370,7 @@ impl TrajectoryWriter {
                 mut buffer,
             } => {
                 if !buffer.is_empty() || writer.rows() == 0 {
-                    flush(&mut writer, &mut buffer)?;
+                    flush(self.def, &mut writer, &mut buffer)?;
                 }
                 (*writer).finish()?;
             }
@@ -244,19 +383,23 @@ impl TrajectoryWriter {
 }
 
 /// `metadata` with the table's description appended (unless given).
-fn with_description(metadata: &[(String, String)]) -> Vec<(String, String)> {
+fn with_description(
+    def: &TableDef<Sample>,
+    metadata: &[(String, String)],
+) -> Vec<(String, String)> {
     let mut md = metadata.to_vec();
     if !md.iter().any(|(k, _)| k == "landshark.description") {
-        md.push((
-            "landshark.description".into(),
-            TRAJECTORY.footer_description(),
-        ));
+        md.push(("landshark.description".into(), def.footer_description()));
     }
     md
 }
 
-fn flush(writer: &mut TableWriter, buffer: &mut Vec<Sample>) -> Result<(), StoreError> {
-    let columns = TRAJECTORY.columns(buffer);
+fn flush(
+    def: &TableDef<Sample>,
+    writer: &mut TableWriter,
+    buffer: &mut Vec<Sample>,
+) -> Result<(), StoreError> {
+    let columns = def.columns(buffer);
     buffer.clear();
     writer.write(&columns)
 }
@@ -308,6 +451,7 @@ pub fn read_trajectory(path: &Path) -> Result<Vec<Sample>, StoreError> {
             tau: tau[i],
             kinetic_energy: ke[i],
             joint: [jx[i], jy[i]],
+            slip: None,
         })
         .collect())
 }
@@ -334,6 +478,7 @@ mod tests {
             tau: v(13),
             kinetic_energy: v(14),
             joint: [v(15), v(16)],
+            slip: None,
         }
     }
 

@@ -372,13 +372,14 @@ The `region_*` columns hold one of these labels \
 }
 
 /// docs/SCHEMA.md: every column of every output, generated from [`CELLS`],
-/// [`MAP`] and [`landshark_store::trajectory::TRAJECTORY`]. A test checks
+/// [`MAP`], [`landshark_store::trajectory::TRAJECTORY`] and
+/// [`landshark_store::trajectory::SLIP_TRAJECTORY`]. A test checks
 /// that the committed file equals this; regenerate it with
 /// `LANDSHARK_BLESS=1 cargo test --release -p landshark-sweep --test schema_doc`.
 pub fn schema_markdown() -> String {
     let mut out = String::from(
         "<!-- Generated from the table definitions (landshark_sweep::tables::{CELLS, MAP}, \
-landshark_store::trajectory::TRAJECTORY); do not edit. Regenerate with \
+landshark_store::trajectory::{TRAJECTORY, SLIP_TRAJECTORY}); do not edit. Regenerate with \
 `LANDSHARK_BLESS=1 cargo test --release -p landshark-sweep --test schema_doc`. -->\n\n\
 # Output schema\n\n\
 What every column of landshark's outputs holds: its type (as Arrow, pandas, polars and DuckDB \
@@ -395,6 +396,7 @@ and `description`) and the spec it was made from (`landshark.spec`).\n\n",
         MAP.markdown(),
         region_labels_markdown(),
         landshark_store::trajectory::TRAJECTORY.markdown(),
+        landshark_store::trajectory::SLIP_TRAJECTORY.markdown(),
     ] {
         out.push_str(&section);
         out.push('\n');

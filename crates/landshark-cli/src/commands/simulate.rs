@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use landshark_dynamics::Simulation;
+use landshark_store::trajectory::trajectory_for;
 use landshark_store::{Format, StoreError, TrajectoryWriter};
 
 use super::{base_metadata, ensure_parent, read_spec};
@@ -15,15 +16,27 @@ use crate::exit::input;
 /// or m2, length_ratio or l2, optional j1, j2), one [[gait]] table per
 /// segment (amplitude, omega, phase, offset in rad and rad/s; `until` on all
 /// but the last, in global time), [sim] (t_end, model = "full" or
-/// "reduced", output_dt, rtol) and an optional [initial] (x, y, theta,
-/// rho). See sweeps/table1-row3.toml.
+/// "reduced", output_dt, rtol), an optional [initial] (x, y, theta,
+/// rho) and an optional [slip] (wheel skid: model = "none", "linear" with a
+/// or a1, a2 in rad/N, or "pacejka" with surface = "dry", "wet", "snow",
+/// "ice" or B, C, D, E, and g; both take v_eps in m/s). See
+/// sweeps/table1-row3.toml and sweeps/table1-row3-ice.toml.
 ///
 /// The output has one row per output instant and a final row at t_end,
 /// with f64 columns t, x, y, theta, phi, phi_dot, xi_x, xi_y, xi_theta,
 /// rho, rho_dot, multiplier1, multiplier2, tau, kinetic_energy, joint_x, joint_y.
 /// (x, y) is the centre of mass, xi the body velocity, rho the scaled
-/// nonholonomic momentum, multiplier1, multiplier2 the wheel constraint
-/// forces, tau the joint torque, joint the position of the revolute joint.
+/// nonholonomic momentum, multiplier1, multiplier2 the wheel constraint forces, tau the joint
+/// torque, joint the position of the revolute joint.
+///
+/// With [slip] the rows also have delta, gamma (skid angle of the linear
+/// law or slip angle of the tyres, rad, wheel pairs 1 and 2), slip_speed1,
+/// slip_speed2 (lateral wheel speeds, m/s), dissipated_energy and
+/// joint_work (J, cumulative). multiplier1, multiplier2 are then the
+/// linear law's multipliers delta/a (the force is -multiplier along the
+/// rotated axle normal) or minus the Pacejka lateral forces. rho keeps its
+/// ideal definition: the momentum along the direction the ideal
+/// constraints leave free; under slip it no longer fixes the velocity.
 /// Units and meanings: docs/SCHEMA.md (also in the Parquet footer).
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
@@ -83,7 +96,8 @@ pub fn write_trajectory(
             p.display()
         );
     }
-    let mut writer = TrajectoryWriter::create(out, format, metadata, force)?;
+    let mut writer =
+        TrajectoryWriter::create_for(trajectory_for(&sim.model), out, format, metadata, force)?;
     let mut failure: Option<StoreError> = None;
     let summary = sim
         .run(|s| {
@@ -109,6 +123,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let format = format_of(&args)?;
     let mut metadata = base_metadata("simulate", &text);
     metadata.push(("landshark.model".into(), sim.model.to_string()));
+    if let Some(law) = sim.model.slip() {
+        metadata.push(("landshark.slip".into(), format!("{law:?}")));
+    }
     let summary = write_trajectory(&sim, &args.out, format, &metadata, args.force)?;
     let last = summary.last;
     println!(
@@ -122,5 +139,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         last.y,
         last.rho
     );
+    if let Some(slip) = last.slip {
+        println!(
+            "slip: {:.6} J dissipated of {:.6} J done by the joint; kinetic energy {:.6} J",
+            slip.dissipated_energy, slip.joint_work, last.kinetic_energy
+        );
+    }
     Ok(())
 }
