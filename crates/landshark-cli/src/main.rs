@@ -32,7 +32,7 @@ mod exit;
   landshark plan sweeps/fig2.toml --shards 8             # cells, cost estimate, shard shares
   landshark slurm sweeps/fig2.toml --tasks 8 --out DIR   # job array + merge job on Slurm
   landshark status DIR                                   # complete / running / missing shards
-  landshark reproduce                                    # Table 1, Figs. 3-4 -> results/paper/
+  landshark reproduce                                    # Table 1, Figs. 3, 4, 6 -> results/paper/
   landshark stop SPEC.toml --json                        # halt the joint where rho returns to zero
   landshark completions bash > ~/.local/share/bash-completion/completions/landshark
   landshark man | man -l -                               # this help as a manual page
@@ -45,6 +45,7 @@ Exit status:
        (an existing file, another spec's outputs, an unfinished run)
   3    a saved file (results, shard, chunk) failed verification; it is named
   4    another landshark run holds the output directory
+  5    `landshark status`: the sweep is not complete yet (shards missing or running)
   130  interrupted (SIGINT, SIGTERM, SIGHUP); its temporary files are removed"
 )]
 struct Cli {

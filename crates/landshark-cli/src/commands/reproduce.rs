@@ -1,4 +1,4 @@
-//! `landshark reproduce`: the paper's Table 1, Figs. 3 and 4, and its claims.
+//! `landshark reproduce`: the paper's Table 1, Figs. 3, 4 and 6, and its claims.
 
 use std::path::PathBuf;
 
