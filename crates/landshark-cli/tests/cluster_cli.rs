@@ -98,11 +98,17 @@ fn plan_counts_splits_and_estimates_without_writing() {
         t.contains("ESTIMATE") && t.contains("24 cells") && t.contains("shard    2"),
         "{t}"
     );
-    for bad in ["0", "13", "25"] {
+    for bad in ["0", "25"] {
         let o = landshark(&["plan", &spec, "--shards", bad, "--calibrate", "0"]);
         assert_eq!(o.status.code(), Some(2), "{}", text(&o));
         assert!(text(&o).contains("--shards"), "{}", text(&o));
     }
+    let o = landshark(&["plan", &spec, "--shards", "25", "--calibrate", "0"]);
+    assert!(
+        text(&o).contains("only 24 cells") && text(&o).contains("at most 24"),
+        "{}",
+        text(&o)
+    );
 }
 
 #[test]
@@ -319,16 +325,11 @@ fn bad_cluster_input_is_refused_with_the_fix() {
     );
     refused(
         &["slurm", &spec, "--tasks", "25", "--out", d, "--dry-run"],
-        &["only 24 cells", "at most 12"],
-    );
-    // Between points and cells: a shard computes whole grid points.
-    refused(
-        &["slurm", &spec, "--tasks", "13", "--out", d, "--dry-run"],
-        &["12 grid points", "whole grid points", "at most 12"],
+        &["only 24 cells", "at most 24"],
     );
     refused(
-        &["sweep", &spec, "--out", d, "--shard", "12/13"],
-        &["whole grid points", "at most 12"],
+        &["sweep", &spec, "--out", d, "--shard", "24/25"],
+        &["only 24 cells", "at most 24"],
     );
     refused(
         &[

@@ -638,8 +638,11 @@ struct ComputedChunk {
     rows: Vec<MapRow>,
 }
 
-/// Simulates chunk `k`: each grid point (its gaits one after the other,
-/// then its map row) is one task for the pool.
+/// Simulates chunk `k`: each grid point it touches (its gaits one after
+/// the other, then its map row) is one task for the pool. A chunk of a
+/// split into cells owns only some cells of a point: it keeps those, and
+/// writes the map row only of a point whose last cell it owns, simulating
+/// that point's earlier cells again to classify it.
 fn compute_chunk(
     spec: &SweepSpec,
     grid: &Grid,
@@ -647,28 +650,43 @@ fn compute_chunk(
     progress: &dyn Progress,
 ) -> Result<ComputedChunk, SweepError> {
     let g = grid.gaits.len();
-    let per_point: Vec<(Vec<CellResult>, MapRow)> = grid
-        .chunk_points(k)
+    let owned = grid.chunk_cells(k);
+    let rows_of = grid.chunk_points(k);
+    let per_point: Vec<(Vec<CellResult>, Option<MapRow>)> = grid
+        .chunk_touched_points(k)
         .into_par_iter()
         .map(|p| {
             // The analysis of the point, once for its cells and its row.
             let part = grid.partition(p)?;
-            let cells: Vec<CellResult> = (p * g..(p + 1) * g)
+            let classify = rows_of.contains(&p);
+            let first = if classify {
+                p * g
+            } else {
+                owned.start.max(p * g)
+            };
+            let last = ((p + 1) * g).min(owned.end);
+            let all: Vec<CellResult> = (first..last)
                 .map(|c| {
                     let r = simulate_cell(spec, &part, grid.cell(c));
-                    progress.advance(1);
+                    if owned.contains(&c) {
+                        progress.advance(1);
+                    }
                     r
                 })
                 .collect();
-            let row = classify_point(grid, p, &part, &cells);
-            Ok((cells, row))
+            let row = classify.then(|| classify_point(grid, p, &part, &all));
+            let mine = all
+                .into_iter()
+                .filter(|r| owned.contains(&r.params.index))
+                .collect();
+            Ok((mine, row))
         })
         .collect::<Result<_, SweepError>>()?;
-    let mut cells = Vec::with_capacity(per_point.len() * g);
-    let mut rows = Vec::with_capacity(per_point.len());
+    let mut cells = Vec::with_capacity(owned.len());
+    let mut rows = Vec::with_capacity(rows_of.len());
     for (c, r) in per_point {
         cells.extend(c);
-        rows.push(r);
+        rows.extend(r);
     }
     Ok(ComputedChunk { k, cells, rows })
 }

@@ -86,20 +86,14 @@ pub enum SweepError {
         /// The shards not found.
         missing: Vec<crate::Shard>,
     },
-    /// A split into `count` shards would leave some empty: a shard
-    /// computes whole grid points, so at most `points` shards.
+    /// A split into `count` shards would leave some empty: at most one
+    /// shard per cell.
     #[error(
-        "{count} shards for this sweep would leave some empty: {}; give at most {points}",
+        "{count} shards for this sweep would leave some empty: {}; give at most {cells} (one shard per cell)",
         if *count == 0 {
             "give at least 1".to_string()
-        } else if *count > *cells {
-            format!("it has only {cells} cells")
         } else {
-            format!(
-                "it has {cells} cells but only {points} grid points, and a shard computes whole grid points \
-                 (the {} gaits of a point are classified together)",
-                cells / points.max(&1)
-            )
+            format!("it has only {cells} cells ({points} grid points x {} gaits)", cells / points.max(&1))
         }
     )]
     Split {

@@ -7,7 +7,17 @@
 //! same number of cells, so shards differ by at most one point); a chunk is
 //! a run of at most `chunk_cells` cells (a spec key) of whole grid points
 //! of one shard, numbered across the shards of the split: the unit saved
-//! and resumed. An unsharded sweep is the split into one shard. The final
+//! and resumed.
+//!
+//! A split into more shards than grid points (but at most one per cell)
+//! cuts the cells instead: shard `I/N` is then the contiguous, balanced run
+//! of cells `I C / N .. (I + 1) C / N`, saved as one chunk (it holds fewer
+//! cells than a point has gaits, so fewer than any chunk). It writes the
+//! cell rows of its cells and the map row of every point whose last cell
+//! it owns; to classify the first such point it recomputes that point's
+//! cells owned by the shards before it (cells are pure functions of their
+//! parameters, so the bits are the same). The extra work is at most one
+//! point's cells less one per shard. An unsharded sweep is the split into one shard. The final
 //! files' layout (one row group per [`crate::engine::CHUNKS_PER_ROW_GROUP`]
 //! chunks of the unsharded split) depends on the spec alone, whatever the
 //! split the rows were computed in.
@@ -67,6 +77,9 @@ pub struct Grid {
     /// The first chunk of each shard of the split, and the number of
     /// chunks: `[0, chunks]` for an unsharded sweep.
     first_chunks: Vec<usize>,
+    /// The split cuts cells, not points (more shards than points): each
+    /// shard is one chunk.
+    by_cells: bool,
 }
 
 /// One cell: a grid point and a gait.
@@ -110,6 +123,7 @@ impl Grid {
             gaits,
             points_per_chunk,
             first_chunks: Vec::new(),
+            by_cells: false,
         };
         grid.first_chunks = vec![0, grid.points().div_ceil(points_per_chunk)];
         grid
@@ -120,6 +134,12 @@ impl Grid {
     pub fn split(spec: &SweepSpec, count: usize) -> Self {
         let mut grid = Self::new(spec);
         let count = count.max(1);
+        if count > grid.points() {
+            // One chunk per shard, each a run of cells (see the module).
+            grid.by_cells = true;
+            grid.first_chunks = (0..=count).collect();
+            return grid;
+        }
         let mut first = Vec::with_capacity(count + 1);
         first.push(0);
         for index in 0..count {
@@ -175,8 +195,33 @@ impl Grid {
         self.first_chunks[self.shards()]
     }
 
-    /// Grid points of chunk `k`.
+    /// True when the split cuts cells rather than points (it has more
+    /// shards than grid points).
+    pub fn splits_cells(&self) -> bool {
+        self.by_cells
+    }
+
+    /// The grid points whose map rows chunk `k` writes: those whose last
+    /// cell it holds (for chunks of whole points, its points).
     pub fn chunk_points(&self, k: usize) -> std::ops::Range<usize> {
+        if !self.by_cells {
+            return self.whole_chunk_points(k);
+        }
+        let c = self.chunk_cells(k);
+        let g = self.gaits.len();
+        c.start / g..c.end / g
+    }
+
+    /// The grid points chunk `k` simulates cells of: those of its map rows
+    /// and the one its last cells start, if it does not end there.
+    pub fn chunk_touched_points(&self, k: usize) -> std::ops::Range<usize> {
+        let c = self.chunk_cells(k);
+        let g = self.gaits.len();
+        c.start / g..c.end.div_ceil(g)
+    }
+
+    /// Grid points of chunk `k` of a split into whole points.
+    fn whole_chunk_points(&self, k: usize) -> std::ops::Range<usize> {
         // The shard holding chunk k (the last whose first chunk is <= k).
         let s = self.first_chunks.partition_point(|&f| f <= k).max(1) - 1;
         let s = s.min(self.shards() - 1);
@@ -191,7 +236,14 @@ impl Grid {
 
     /// Cells of chunk `k`.
     pub fn chunk_cells(&self, k: usize) -> std::ops::Range<usize> {
-        let p = self.chunk_points(k);
+        if self.by_cells {
+            let shard = Shard {
+                index: k,
+                count: self.shards(),
+            };
+            return shard.cells(self);
+        }
+        let p = self.whole_chunk_points(k);
         let g = self.gaits.len();
         p.start * g..p.end * g
     }
@@ -262,11 +314,29 @@ impl Shard {
         at(self.index)..at(self.index + 1)
     }
 
-    /// The cells of this shard: those of its grid points.
+    /// The cells of this shard: those of its grid points or, for a split
+    /// into more shards than points, a balanced run of cells.
     pub fn cells(&self, grid: &Grid) -> std::ops::Range<usize> {
+        if self.count > grid.points() {
+            let total = grid.cells();
+            let at = |i: usize| (i as u128 * total as u128 / self.count as u128) as usize;
+            return at(self.index)..at(self.index + 1);
+        }
         let p = self.points(grid.points());
         let g = grid.gaits.len();
         p.start * g..p.end * g
+    }
+
+    /// Cells this shard simulates beyond its own, to classify the point
+    /// whose last cell it owns: that point's cells before the shard's
+    /// first (none for a split into whole points).
+    pub fn recomputed_cells(&self, grid: &Grid) -> usize {
+        let c = self.cells(grid);
+        let g = grid.gaits.len();
+        if c.is_empty() || c.start.is_multiple_of(g) || c.end / g == c.start / g {
+            return 0;
+        }
+        c.start % g
     }
 
     /// File stem of this shard's outputs.

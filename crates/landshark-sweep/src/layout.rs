@@ -56,10 +56,18 @@ pub const CHUNKS_KEY: &str = "landshark.chunks";
 pub const FAILED_KEY: &str = "landshark.failed_cells";
 
 /// The value of [`CHUNK_KEY`] in chunk `k`'s footers: its number and its
-/// grid points, so that a chunk saved by a run of another split (where
-/// chunk `k` holds other points) is never taken for this run's.
+/// grid points (and, for a split into cells, its cells), so that a chunk
+/// saved by a run of another split (where chunk `k` holds other points or
+/// cells) is never taken for this run's.
 pub fn chunk_key(grid: &Grid, k: usize) -> String {
     let p = grid.chunk_points(k);
+    if grid.splits_cells() {
+        let c = grid.chunk_cells(k);
+        return format!(
+            "{k} (points {}..{}, cells {}..{})",
+            p.start, p.end, c.start, c.end
+        );
+    }
     format!("{k} (points {}..{})", p.start, p.end)
 }
 

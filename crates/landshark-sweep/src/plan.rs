@@ -34,14 +34,19 @@ pub struct ShardShare {
     pub shard: Shard,
     /// Cells it writes.
     pub cells: std::ops::Range<usize>,
+    /// Map rows it writes (the points whose last cell it owns).
+    pub points: std::ops::Range<usize>,
+    /// Cells of another shard it simulates again to classify a point it
+    /// shares (only when there are more shards than grid points).
+    pub recomputed: usize,
 }
 
 /// Refuses a split into `count` shards that would leave a shard empty:
-/// zero shards, or more shards than grid points (a shard computes whole
-/// grid points, since the gaits of a point are classified together).
+/// zero shards, or more shards than cells. (Up to as many shards as grid
+/// points, a shard holds whole points; beyond, it holds a run of cells.)
 pub fn check_split(grid: &Grid, count: usize) -> Result<(), SweepError> {
     let (cells, points) = (grid.cells(), grid.points());
-    if count == 0 || count > points {
+    if count == 0 || count > cells {
         return Err(SweepError::Split {
             count,
             points,
@@ -57,9 +62,13 @@ pub fn shares(grid: &Grid, count: usize) -> Result<Vec<ShardShare>, SweepError> 
     Ok((0..count)
         .map(|index| {
             let shard = Shard { index, count };
+            let cells = shard.cells(grid);
+            let g = grid.gaits.len();
             ShardShare {
                 shard,
-                cells: shard.cells(grid),
+                points: cells.start / g..cells.end / g,
+                cells,
+                recomputed: shard.recomputed_cells(grid),
             }
         })
         .collect())
@@ -245,33 +254,49 @@ mod tests {
     fn shares_tile_the_cells_and_refuse_impossible_counts() {
         let g = grid((5, 4), 3, 6);
         let gaits = g.gaits.len();
-        for n in 1..=g.points() {
+        for n in 1..=g.cells() {
             let s = shares(&g, n).unwrap();
             assert_eq!(s.len(), n);
-            let mut next = 0;
+            let (mut next, mut next_point) = (0, 0);
             for share in &s {
                 assert_eq!(share.cells.start, next);
+                assert_eq!(share.points.start, next_point);
                 next = share.cells.end;
-                // Balanced: whole points, within one point of the mean.
+                next_point = share.points.end;
+                assert!(!share.cells.is_empty(), "{n}: {share:?}");
                 let ideal = g.cells() as f64 / n as f64;
-                assert!(
-                    (share.cells.len() as f64 - ideal).abs() <= gaits as f64,
-                    "{n}: {share:?}"
-                );
-                assert_eq!(share.cells.len() % gaits, 0);
+                if n <= g.points() {
+                    // Whole points, within one point of the mean.
+                    assert!(
+                        (share.cells.len() as f64 - ideal).abs() <= gaits as f64,
+                        "{n}: {share:?}"
+                    );
+                    assert_eq!(share.cells.len() % gaits, 0);
+                    assert_eq!(share.recomputed, 0);
+                } else {
+                    // Runs of cells, within one cell of the mean; the extra
+                    // work is less than one point.
+                    assert!(
+                        (share.cells.len() as f64 - ideal).abs() < 1.0,
+                        "{n}: {share:?}"
+                    );
+                    assert!(share.recomputed < gaits, "{n}: {share:?}");
+                    // It recomputes exactly the earlier cells of the first
+                    // point whose row it writes.
+                    if share.recomputed > 0 {
+                        let p = share.points.start;
+                        assert_eq!(share.cells.start - share.recomputed, p * gaits);
+                    }
+                }
             }
             assert_eq!(next, g.cells());
+            assert_eq!(next_point, g.points());
         }
         let e = shares(&g, 0).unwrap_err().to_string();
-        assert!(e.contains("at least 1") && e.contains("at most 20"), "{e}");
-        let e = shares(&g, g.points() + 1).unwrap_err().to_string();
-        assert!(
-            e.contains("at most 20") && e.contains("whole grid points"),
-            "{e}"
-        );
+        assert!(e.contains("at least 1") && e.contains("at most 60"), "{e}");
         let e = shares(&g, g.cells() + 1).unwrap_err().to_string();
         assert!(
-            e.contains("only 60 cells") && e.contains("at most 20"),
+            e.contains("only 60 cells") && e.contains("at most 60"),
             "{e}"
         );
     }

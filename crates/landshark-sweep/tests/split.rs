@@ -72,7 +72,7 @@ fn every_split_merges_to_the_unsharded_bytes_without_empty_shards() {
             "the split into {count} gives other bytes"
         );
     }
-    // More shards than grid points: refused, naming the limit.
+    // More shards than cells: refused, naming the limit.
     let dir = tempfile::tempdir().unwrap();
     let e = run(
         &spec,
@@ -80,16 +80,142 @@ fn every_split_merges_to_the_unsharded_bytes_without_empty_shards() {
             dir.path(),
             Shard {
                 index: 0,
-                count: 13,
+                count: 25,
             },
         ),
         &NoProgress,
     )
     .unwrap_err();
     assert!(
-        e.is_input_error() && e.to_string().contains("at most 12"),
+        e.is_input_error() && e.to_string().contains("at most 24"),
         "{e}"
     );
+}
+
+/// `points` grid points (mass ratios) x `gaits` amplitudes.
+fn small_spec(points: usize, gaits: usize) -> SweepSpec {
+    let amps: Vec<String> = (0..gaits)
+        .map(|i| format!("{}", 0.15 + 0.1 * i as f64))
+        .collect();
+    let masses = if points == 1 {
+        "values = [2.0]".to_string()
+    } else {
+        format!("logspace = [0.3, 3.0, {points}]")
+    };
+    SweepSpec::parse(
+        &SPEC
+            .replace("logspace = [0.3, 3.0, 4]", &masses)
+            .replace("values = [0.5, 1.0, 2.0]", "values = [0.7]")
+            .replace(
+                "amplitude = [0.2, 1.0]",
+                &format!("amplitude = [{}]", amps.join(", ")),
+            ),
+    )
+    .unwrap()
+}
+
+#[test]
+fn more_shards_than_points_split_the_cells_and_merge_to_the_unsharded_bytes() {
+    for (points, gaits) in [(1, 9), (2, 3)] {
+        let spec = small_spec(points, gaits);
+        let cells = points * gaits;
+        assert_eq!(Grid::new(&spec).cells(), cells);
+        let whole = tempfile::tempdir().unwrap();
+        run(&spec, &opts(whole.path(), Shard::WHOLE), &NoProgress).unwrap();
+        let expected = bytes(whole.path());
+        for count in [2, 3, 5, 9] {
+            if count > cells {
+                continue;
+            }
+            let dir = tempfile::tempdir().unwrap();
+            let mut total = 0;
+            for index in (0..count).rev() {
+                let o = run(
+                    &spec,
+                    &opts(dir.path(), Shard { index, count }),
+                    &NoProgress,
+                )
+                .unwrap();
+                // No empty shard; balanced by cells within one cell.
+                assert!(o.total_cells > 0, "shard {index}/{count} is empty");
+                let ideal = cells as f64 / count as f64;
+                assert!(
+                    (o.total_cells as f64 - ideal).abs() < 1.0,
+                    "{points}x{gaits}, {index}/{count}: {o:?}"
+                );
+                total += o.total_cells;
+            }
+            assert_eq!(total, cells);
+            merge(dir.path()).unwrap();
+            assert!(
+                bytes(dir.path()) == expected,
+                "{points}x{gaits}: the split into {count} gives other bytes"
+            );
+        }
+        // One shard more than cells: refused, naming the limit.
+        let dir = tempfile::tempdir().unwrap();
+        let e = run(
+            &spec,
+            &opts(
+                dir.path(),
+                Shard {
+                    index: 0,
+                    count: cells + 1,
+                },
+            ),
+            &NoProgress,
+        )
+        .unwrap_err();
+        assert!(
+            e.is_input_error() && e.to_string().contains(&format!("at most {cells}")),
+            "{e}"
+        );
+    }
+}
+
+/// Progress that aborts the run once its chunks are saved.
+struct StopAtChunksSaved;
+
+impl landshark_sweep::Progress for StopAtChunksSaved {
+    fn stage(&self, name: &str) {
+        if name == landshark_sweep::engine::stage::CHUNKS_SAVED {
+            panic!("stopped at {name}");
+        }
+    }
+}
+
+#[test]
+fn a_chunk_of_another_cell_split_is_not_reused() {
+    // 9 cells of one point: split into 2, shard 0 is cells 0..4; split
+    // into 3, cells 0..3. A resumed run of the second split must not take
+    // the first split's chunk 0.
+    let spec = small_spec(1, 9);
+    assert_eq!(Grid::split(&spec, 2).chunk_cells(0), 0..4);
+    assert_eq!(Grid::split(&spec, 3).chunk_cells(0), 0..3);
+    let whole = tempfile::tempdir().unwrap();
+    run(&spec, &opts(whole.path(), Shard::WHOLE), &NoProgress).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    // Shard 0/2 stops with its chunk saved, before its assembly.
+    let stopped = std::panic::catch_unwind(|| {
+        run(
+            &spec,
+            &opts(dir.path(), Shard { index: 0, count: 2 }),
+            &StopAtChunksSaved,
+        )
+    });
+    assert!(stopped.is_err());
+    assert!(dir.path().join("chunks/cells-000000.parquet").exists());
+    let mut o = opts(dir.path(), Shard { index: 0, count: 3 });
+    o.resume = true;
+    let out = run(&spec, &o, &NoProgress).unwrap();
+    assert_eq!(out.reused_chunks, 0, "{out:?}");
+    for index in 1..3 {
+        let mut o = opts(dir.path(), Shard { index, count: 3 });
+        o.resume = true;
+        run(&spec, &o, &NoProgress).unwrap();
+    }
+    merge(dir.path()).unwrap();
+    assert!(bytes(dir.path()) == bytes(whole.path()));
 }
 
 #[test]
