@@ -111,6 +111,67 @@ fn plan_counts_splits_and_estimates_without_writing() {
     );
 }
 
+/// 1 point x 9 gaits = 9 cells.
+const ONE_POINT: &str = r#"
+name = "one-point"
+model = "full"
+max_steps = 5000
+[grid]
+mass_ratio = { values = [2.0] }
+length_ratio = { values = [0.7] }
+[gait]
+amplitude = [0.15, 0.25, 0.35, 0.45, 0.55, 0.65, 0.75, 0.85, 0.95]
+omega = [2.0]
+cycles = 1
+"#;
+
+#[test]
+fn plan_shows_every_shard_of_a_split_into_more_shards_than_points() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(tmp.path(), "one.toml", ONE_POINT);
+    for n in [2usize, 3, 5, 9] {
+        let o = landshark(&["plan", &spec, "--shards", &n.to_string(), "--json"]);
+        assert!(o.status.success(), "{}", text(&o));
+        let v = json(&o);
+        let shards = v["shards"].as_array().unwrap();
+        assert_eq!(shards.len(), n);
+        let (mut next, mut rows, mut extra) = (0, 0, 0);
+        for s in shards {
+            assert_eq!(s["first_cell"], next);
+            let c = s["cells"].as_u64().unwrap();
+            assert!(c > 0, "{n}: {s}");
+            next += c;
+            rows += s["map_rows"].as_u64().unwrap();
+            extra += s["recomputed_cells"].as_u64().unwrap();
+        }
+        assert_eq!((next, rows), (9, 1));
+        // The one map row is written by the last shard, which recomputes
+        // the point's cells of the shards before it.
+        let last = &shards[n - 1];
+        assert_eq!(last["map_rows"], 1);
+        assert_eq!(extra, last["first_cell"].as_u64().unwrap());
+        let o = landshark(&[
+            "plan",
+            &spec,
+            "--shards",
+            &n.to_string(),
+            "--calibrate",
+            "0",
+        ]);
+        let t = text(&o);
+        for i in 0..n {
+            assert!(t.contains(&format!("shard {i:>4}: cells")), "{t}");
+        }
+        assert!(
+            t.contains("recomputed") && t.contains("at most 8 extra cells"),
+            "{t}"
+        );
+    }
+    let o = landshark(&["plan", &spec, "--shards", "10", "--calibrate", "0"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("at most 9"), "{}", text(&o));
+}
+
 #[test]
 fn a_job_array_run_by_its_scripts_gives_the_single_machine_bytes() {
     let tmp = tempfile::tempdir().unwrap();

@@ -142,8 +142,11 @@ fn to_json(
             "first_cell": s.cells.start,
             "cells": s.cells.len(),
             "fraction": s.cells.len() as f64 / grid.cells() as f64,
-            "estimated_core_seconds": per_cell.map(|p| p * s.cells.len() as f64),
-            "estimated_wall_seconds": per_cell.map(|p| p * s.cells.len() as f64 / cpus as f64),
+            "first_point": s.points.start,
+            "map_rows": s.points.len(),
+            "recomputed_cells": s.recomputed,
+            "estimated_core_seconds": per_cell.map(|p| p * (s.cells.len() + s.recomputed) as f64),
+            "estimated_wall_seconds": per_cell.map(|p| p * (s.cells.len() + s.recomputed) as f64 / cpus as f64),
         })).collect::<Vec<_>>(),
         "cpus_per_task": cpus,
     })
@@ -215,6 +218,13 @@ fn print_text(
         return;
     }
     println!("{n} shards (balanced by cells):");
+    if n > grid.points() {
+        let extra: usize = shards.iter().map(|s| s.recomputed).sum();
+        println!(
+            "  more shards than grid points: each shard is a run of cells; the shard owning a point's last cell writes its map row and simulates that point's earlier cells again to classify it (at most {} extra cells per shard, {extra} in all)",
+            grid.gaits.len() - 1
+        );
+    }
     let show: Vec<&ShardShare> = if n <= 12 {
         shards.iter().collect()
     } else {
@@ -229,15 +239,22 @@ fn print_text(
             println!("  ... ({} more)", n - 10);
         }
         println!(
-            "  shard {:>4}: cells {}..{} ({} cells, {:.1}%){}",
+            "  shard {:>4}: cells {}..{} ({} cells, {:.1}%), {} map row{}{}{}",
             s.shard.index,
             s.cells.start,
             s.cells.end,
             s.cells.len(),
             100.0 * s.cells.len() as f64 / grid.cells() as f64,
+            s.points.len(),
+            if s.points.len() == 1 { "" } else { "s" },
+            if s.recomputed > 0 {
+                format!(", +{} cells recomputed", s.recomputed)
+            } else {
+                String::new()
+            },
             per_cell.map_or(String::new(), |p| format!(
                 ", about {} on {cpus} core{} (estimate)",
-                human_seconds(p * s.cells.len() as f64 / cpus as f64),
+                human_seconds(p * (s.cells.len() + s.recomputed) as f64 / cpus as f64),
                 if cpus == 1 { "" } else { "s" }
             ))
         );
