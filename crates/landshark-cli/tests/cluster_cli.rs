@@ -468,3 +468,59 @@ fn bad_cluster_input_is_refused_with_the_fix() {
         &["holds no sweep"],
     );
 }
+
+#[test]
+fn a_job_array_of_more_tasks_than_points_gives_the_single_machine_bytes() {
+    // 1 point x 9 gaits in 5 tasks (points < 5 <= cells).
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(tmp.path(), "one.toml", ONE_POINT);
+    let (whole, dir) = (tmp.path().join("whole"), tmp.path().join("array"));
+    let o = landshark(&["sweep", &spec, "--out", whole.to_str().unwrap(), "-q"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let d = dir.to_str().unwrap();
+    // Ten tasks for nine cells: refused, naming the limit.
+    let o = landshark(&["slurm", &spec, "--tasks", "10", "--out", d, "--dry-run"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("only 9 cells") && text(&o).contains("at most 9"),
+        "{}",
+        text(&o)
+    );
+    let o = landshark(&["slurm", &spec, "--tasks", "5", "--out", d, "--dry-run"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let array = dir.join("slurm/array.sbatch");
+    for i in [4, 1, 0, 3, 2] {
+        let o = run_task(&array, Some((i, 5)));
+        assert!(o.status.success(), "task {i}: {}", text(&o));
+    }
+    let o = run_task(&dir.join("slurm/merge.sbatch"), None);
+    assert!(o.status.success(), "{}", text(&o));
+    for f in ["cells.parquet", "map.parquet"] {
+        assert_eq!(
+            std::fs::read(whole.join(f)).unwrap(),
+            std::fs::read(dir.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let o = landshark(&["status", d]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    // --shard auto in an array of more tasks than cells is refused too.
+    let other = tmp.path().join("other");
+    let o = Command::new(env!("CARGO_BIN_EXE_landshark"))
+        .args([
+            "sweep",
+            &spec,
+            "--out",
+            other.to_str().unwrap(),
+            "--shard",
+            "auto",
+        ])
+        .env("SLURM_ARRAY_TASK_ID", "0")
+        .env("SLURM_ARRAY_TASK_COUNT", "10")
+        .env("SLURM_ARRAY_TASK_MIN", "0")
+        .env("SLURM_ARRAY_TASK_MAX", "9")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("at most 9"), "{}", text(&o));
+}
