@@ -308,7 +308,8 @@ impl Shard {
     }
 
     /// The grid points of this shard among `total`: a contiguous range,
-    /// the shards' sizes differing by at most one point.
+    /// the shards' sizes differing by at most one point (for a split into
+    /// at most `total` shards; beyond, see [`Shard::cells`]).
     pub fn points(&self, total: usize) -> std::ops::Range<usize> {
         let at = |i: usize| (i as u128 * total as u128 / self.count.max(1) as u128) as usize;
         at(self.index)..at(self.index + 1)
@@ -438,6 +439,52 @@ mod tests {
                     start..(start + whole.points_per_chunk).min(p)
                 );
             }
+        }
+    }
+
+    #[test]
+    fn a_split_into_more_shards_than_points_tiles_the_cells() {
+        for (points, gaits) in [((1, 1), 9), ((1, 2), 3), ((2, 2), 5)] {
+            let s = spec(points, gaits, 4);
+            let whole = Grid::new(&s);
+            let (p, c) = (whole.points(), whole.cells());
+            for count in p + 1..=c {
+                let grid = Grid::split(&s, count);
+                assert!(grid.splits_cells());
+                assert_eq!((grid.shards(), grid.chunks()), (count, count));
+                let (mut next_cell, mut next_point) = (0, 0);
+                for k in 0..count {
+                    assert_eq!(grid.shard_chunks(k), k..k + 1);
+                    let cells = grid.chunk_cells(k);
+                    assert_eq!(cells, Shard { index: k, count }.cells(&grid));
+                    // No empty shard, sizes within one cell.
+                    assert!(cells.len() == c / count || cells.len() == c / count + 1);
+                    assert_eq!(cells.start, next_cell);
+                    next_cell = cells.end;
+                    // Map rows: exactly the points whose last cell it owns.
+                    let rows = grid.chunk_points(k);
+                    assert_eq!(rows.start, next_point);
+                    next_point = rows.end;
+                    for q in rows.clone() {
+                        assert!(cells.contains(&((q + 1) * gaits - 1)));
+                    }
+                    // It simulates its cells and the earlier cells of its
+                    // first row's point, no more.
+                    let touched = grid.chunk_touched_points(k);
+                    assert!(touched.start <= rows.start && rows.end <= touched.end);
+                    assert!(touched.len() <= 2);
+                    let extra = Shard { index: k, count }.recomputed_cells(&grid);
+                    assert!(extra < gaits);
+                    if let Some(q) = rows.clone().next() {
+                        assert_eq!(extra, cells.start.saturating_sub(q * gaits));
+                    } else {
+                        assert_eq!(extra, 0);
+                    }
+                }
+                assert_eq!((next_cell, next_point), (c, p));
+            }
+            // Up to one shard per point, the split is the one by points.
+            assert!(!Grid::split(&s, p).splits_cells());
         }
     }
 
