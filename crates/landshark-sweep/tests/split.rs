@@ -302,3 +302,38 @@ fn chunks_saved_by_another_split_are_not_taken_for_this_ones() {
     merge(dir.path()).unwrap();
     assert!(bytes(dir.path()) == bytes(whole.path()));
 }
+
+#[test]
+fn a_stopped_shard_of_a_cell_split_resumes_from_its_saved_chunk() {
+    // Shard 1/2 of 9 cells of one point (cells 4..9) writes the map row
+    // and recomputes cells 0..4; stopped once its chunk is saved, it
+    // resumes without computing anything again.
+    let spec = small_spec(1, 9);
+    let whole = tempfile::tempdir().unwrap();
+    run(&spec, &opts(whole.path(), Shard::WHOLE), &NoProgress).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let stopped = std::panic::catch_unwind(|| {
+        run(
+            &spec,
+            &opts(dir.path(), Shard { index: 1, count: 2 }),
+            &StopAtChunksSaved,
+        )
+    });
+    assert!(stopped.is_err());
+    let mut o = opts(dir.path(), Shard { index: 1, count: 2 });
+    o.resume = true;
+    let out = run(&spec, &o, &NoProgress).unwrap();
+    assert_eq!(
+        (out.computed_chunks, out.reused_chunks, out.total_cells),
+        (0, 1, 5),
+        "{out:?}"
+    );
+    run(
+        &spec,
+        &opts(dir.path(), Shard { index: 0, count: 2 }),
+        &NoProgress,
+    )
+    .unwrap();
+    merge(dir.path()).unwrap();
+    assert!(bytes(dir.path()) == bytes(whole.path()));
+}
