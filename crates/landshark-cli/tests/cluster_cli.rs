@@ -98,11 +98,78 @@ fn plan_counts_splits_and_estimates_without_writing() {
         t.contains("ESTIMATE") && t.contains("24 cells") && t.contains("shard    2"),
         "{t}"
     );
-    for bad in ["0", "13", "25"] {
+    for bad in ["0", "25"] {
         let o = landshark(&["plan", &spec, "--shards", bad, "--calibrate", "0"]);
         assert_eq!(o.status.code(), Some(2), "{}", text(&o));
         assert!(text(&o).contains("--shards"), "{}", text(&o));
     }
+    let o = landshark(&["plan", &spec, "--shards", "25", "--calibrate", "0"]);
+    assert!(
+        text(&o).contains("only 24 cells") && text(&o).contains("at most 24"),
+        "{}",
+        text(&o)
+    );
+}
+
+/// 1 point x 9 gaits = 9 cells.
+const ONE_POINT: &str = r#"
+name = "one-point"
+model = "full"
+max_steps = 5000
+[grid]
+mass_ratio = { values = [2.0] }
+length_ratio = { values = [0.7] }
+[gait]
+amplitude = [0.15, 0.25, 0.35, 0.45, 0.55, 0.65, 0.75, 0.85, 0.95]
+omega = [2.0]
+cycles = 1
+"#;
+
+#[test]
+fn plan_shows_every_shard_of_a_split_into_more_shards_than_points() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(tmp.path(), "one.toml", ONE_POINT);
+    for n in [2usize, 3, 5, 9] {
+        let o = landshark(&["plan", &spec, "--shards", &n.to_string(), "--json"]);
+        assert!(o.status.success(), "{}", text(&o));
+        let v = json(&o);
+        let shards = v["shards"].as_array().unwrap();
+        assert_eq!(shards.len(), n);
+        let (mut next, mut rows, mut extra) = (0, 0, 0);
+        for s in shards {
+            assert_eq!(s["first_cell"], next);
+            let c = s["cells"].as_u64().unwrap();
+            assert!(c > 0, "{n}: {s}");
+            next += c;
+            rows += s["map_rows"].as_u64().unwrap();
+            extra += s["recomputed_cells"].as_u64().unwrap();
+        }
+        assert_eq!((next, rows), (9, 1));
+        // The one map row is written by the last shard, which recomputes
+        // the point's cells of the shards before it.
+        let last = &shards[n - 1];
+        assert_eq!(last["map_rows"], 1);
+        assert_eq!(extra, last["first_cell"].as_u64().unwrap());
+        let o = landshark(&[
+            "plan",
+            &spec,
+            "--shards",
+            &n.to_string(),
+            "--calibrate",
+            "0",
+        ]);
+        let t = text(&o);
+        for i in 0..n {
+            assert!(t.contains(&format!("shard {i:>4}: cells")), "{t}");
+        }
+        assert!(
+            t.contains("recomputed") && t.contains("at most 8 extra cells"),
+            "{t}"
+        );
+    }
+    let o = landshark(&["plan", &spec, "--shards", "10", "--calibrate", "0"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("at most 9"), "{}", text(&o));
 }
 
 #[test]
@@ -319,16 +386,11 @@ fn bad_cluster_input_is_refused_with_the_fix() {
     );
     refused(
         &["slurm", &spec, "--tasks", "25", "--out", d, "--dry-run"],
-        &["only 24 cells", "at most 12"],
-    );
-    // Between points and cells: a shard computes whole grid points.
-    refused(
-        &["slurm", &spec, "--tasks", "13", "--out", d, "--dry-run"],
-        &["12 grid points", "whole grid points", "at most 12"],
+        &["only 24 cells", "at most 24"],
     );
     refused(
-        &["sweep", &spec, "--out", d, "--shard", "12/13"],
-        &["whole grid points", "at most 12"],
+        &["sweep", &spec, "--out", d, "--shard", "24/25"],
+        &["only 24 cells", "at most 24"],
     );
     refused(
         &[
@@ -405,4 +467,60 @@ fn bad_cluster_input_is_refused_with_the_fix() {
         &["status", tmp.path().to_str().unwrap()],
         &["holds no sweep"],
     );
+}
+
+#[test]
+fn a_job_array_of_more_tasks_than_points_gives_the_single_machine_bytes() {
+    // 1 point x 9 gaits in 5 tasks (points < 5 <= cells).
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(tmp.path(), "one.toml", ONE_POINT);
+    let (whole, dir) = (tmp.path().join("whole"), tmp.path().join("array"));
+    let o = landshark(&["sweep", &spec, "--out", whole.to_str().unwrap(), "-q"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let d = dir.to_str().unwrap();
+    // Ten tasks for nine cells: refused, naming the limit.
+    let o = landshark(&["slurm", &spec, "--tasks", "10", "--out", d, "--dry-run"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("only 9 cells") && text(&o).contains("at most 9"),
+        "{}",
+        text(&o)
+    );
+    let o = landshark(&["slurm", &spec, "--tasks", "5", "--out", d, "--dry-run"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let array = dir.join("slurm/array.sbatch");
+    for i in [4, 1, 0, 3, 2] {
+        let o = run_task(&array, Some((i, 5)));
+        assert!(o.status.success(), "task {i}: {}", text(&o));
+    }
+    let o = run_task(&dir.join("slurm/merge.sbatch"), None);
+    assert!(o.status.success(), "{}", text(&o));
+    for f in ["cells.parquet", "map.parquet"] {
+        assert_eq!(
+            std::fs::read(whole.join(f)).unwrap(),
+            std::fs::read(dir.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let o = landshark(&["status", d]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    // --shard auto in an array of more tasks than cells is refused too.
+    let other = tmp.path().join("other");
+    let o = Command::new(env!("CARGO_BIN_EXE_landshark"))
+        .args([
+            "sweep",
+            &spec,
+            "--out",
+            other.to_str().unwrap(),
+            "--shard",
+            "auto",
+        ])
+        .env("SLURM_ARRAY_TASK_ID", "0")
+        .env("SLURM_ARRAY_TASK_COUNT", "10")
+        .env("SLURM_ARRAY_TASK_MIN", "0")
+        .env("SLURM_ARRAY_TASK_MAX", "9")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("at most 9"), "{}", text(&o));
 }
