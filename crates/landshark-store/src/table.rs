@@ -337,11 +337,8 @@ impl TableWriter {
         let arrays: Vec<ArrayRef> = columns.iter().map(Values::to_array).collect();
         let batch = RecordBatch::try_new(self.schema.clone(), arrays)
             .map_err(|e| StoreError::schema(&path, e.to_string()))?;
-        self.rows += batch.num_rows();
-        self.writer
-            .write(&batch)
-            .map_err(|e| StoreError::write(&path, e))?;
-        self.writer.flush().map_err(|e| StoreError::write(&path, e))
+        self.write_batch(&batch)?;
+        self.end_row_group()
     }
 
     /// Rows written so far.
@@ -511,6 +508,63 @@ pub fn for_each_row_group(
     Ok(())
 }
 
+/// What [`for_each_input_batch`] hands on: a batch, or the end of an input
+/// row group.
+enum Input {
+    Batch(RecordBatch),
+    RowGroupEnd,
+}
+
+/// Reads `inputs` in order, row group by row group, and hands each record
+/// batch (typed to `schema`) and each row-group end to `f`. An input whose
+/// columns differ from `fields` is refused by name.
+fn for_each_input_batch(
+    inputs: &[std::path::PathBuf],
+    fields: &[Field],
+    schema: &SchemaRef,
+    f: &mut dyn FnMut(Input) -> Result<(), StoreError>,
+) -> Result<(), StoreError> {
+    for input in inputs {
+        let opened = Opened::new(input)?;
+        let file_schema = opened.meta.schema();
+        if file_schema.fields().len() != schema.fields().len()
+            || fields.iter().any(|f| file_schema.index_of(f.name).is_err())
+        {
+            return Err(StoreError::schema(
+                input,
+                "its columns differ from the other inputs",
+            ));
+        }
+        for rg in 0..opened.row_groups() {
+            for batch in opened.row_group(input, rg, None)? {
+                let batch = batch.map_err(|e| StoreError::parquet(input, e))?;
+                let batch = RecordBatch::try_new(schema.clone(), batch.columns().to_vec())
+                    .map_err(|e| StoreError::schema(input, e.to_string()))?;
+                f(Input::Batch(batch))?;
+            }
+            f(Input::RowGroupEnd)?;
+        }
+    }
+    Ok(())
+}
+
+impl TableWriter {
+    /// Writes `batch` into the current row group.
+    fn write_batch(&mut self, batch: &RecordBatch) -> Result<(), StoreError> {
+        self.rows += batch.num_rows();
+        self.writer
+            .write(batch)
+            .map_err(|e| StoreError::write(self.file.dest(), e))
+    }
+
+    /// Ends the current row group.
+    fn end_row_group(&mut self) -> Result<(), StoreError> {
+        self.writer
+            .flush()
+            .map_err(|e| StoreError::write(self.file.dest(), e))
+    }
+}
+
 /// Concatenates Parquet files written by [`TableWriter`] with the same
 /// columns into `output`, with new footer metadata. Every `group`
 /// consecutive input row groups (counted across all inputs) become one
@@ -529,44 +583,21 @@ pub fn concat(
     let group = group.max(1);
     let mut pending = 0usize;
     let mut writer = TableWriter::create(output, fields, metadata, overwrite)?;
-    for input in inputs {
-        let opened = Opened::new(input)?;
-        let schema = opened.meta.schema();
-        if schema.fields().len() != writer.schema.fields().len()
-            || fields.iter().any(|f| schema.index_of(f.name).is_err())
-        {
-            return Err(StoreError::schema(
-                input,
-                "its columns differ from the other inputs",
-            ));
-        }
-        for rg in 0..opened.row_groups() {
-            for batch in opened.row_group(input, rg, None)? {
-                let batch = batch.map_err(|e| StoreError::parquet(input, e))?;
-                let batch = RecordBatch::try_new(writer.schema.clone(), batch.columns().to_vec())
-                    .map_err(|e| StoreError::schema(input, e.to_string()))?;
-                writer.rows += batch.num_rows();
-                writer
-                    .writer
-                    .write(&batch)
-                    .map_err(|e| StoreError::write(output, e))?;
-            }
+    let schema = writer.schema.clone();
+    for_each_input_batch(inputs, fields, &schema, &mut |item| match item {
+        Input::Batch(batch) => writer.write_batch(&batch),
+        Input::RowGroupEnd => {
             pending += 1;
             if pending == group {
-                writer
-                    .writer
-                    .flush()
-                    .map_err(|e| StoreError::write(output, e))?;
+                writer.end_row_group()?;
                 pending = 0;
                 after_group();
             }
+            Ok(())
         }
-    }
+    })?;
     if pending > 0 {
-        writer
-            .writer
-            .flush()
-            .map_err(|e| StoreError::write(output, e))?;
+        writer.end_row_group()?;
         after_group();
     }
     let rows = writer.rows;
@@ -592,6 +623,7 @@ pub fn concat_regrouped(
 ) -> Result<Written, StoreError> {
     let (batch_rows, per_group) = (batch_rows.max(1), batches_per_group.max(1));
     let mut writer = TableWriter::create(output, fields, metadata, overwrite)?;
+    let schema = writer.schema.clone();
     let mut pending: Vec<RecordBatch> = Vec::new();
     let mut pending_rows = 0usize;
     let mut in_group = 0usize;
@@ -604,60 +636,36 @@ pub fn concat_regrouped(
         let batch = arrow_select::concat::concat_batches(&writer.schema, pending.iter())
             .map_err(|e| StoreError::schema(output, e.to_string()))?;
         pending.clear();
-        writer.rows += batch.num_rows();
-        writer
-            .writer
-            .write(&batch)
-            .map_err(|e| StoreError::write(output, e))?;
+        writer.write_batch(&batch)?;
         in_group += 1;
         if in_group == per_group {
-            writer
-                .writer
-                .flush()
-                .map_err(|e| StoreError::write(output, e))?;
+            writer.end_row_group()?;
             in_group = 0;
             after_group();
         }
         Ok(())
     };
-    for input in inputs {
-        let opened = Opened::new(input)?;
-        let schema = opened.meta.schema();
-        if schema.fields().len() != writer.schema.fields().len()
-            || fields.iter().any(|f| schema.index_of(f.name).is_err())
-        {
-            return Err(StoreError::schema(
-                input,
-                "its columns differ from the other inputs",
-            ));
-        }
-        for rg in 0..opened.row_groups() {
-            for batch in opened.row_group(input, rg, None)? {
-                let batch = batch.map_err(|e| StoreError::parquet(input, e))?;
-                let mut batch =
-                    RecordBatch::try_new(writer.schema.clone(), batch.columns().to_vec())
-                        .map_err(|e| StoreError::schema(input, e.to_string()))?;
-                while batch.num_rows() > 0 {
-                    let take = (batch_rows - pending_rows).min(batch.num_rows());
-                    pending.push(batch.slice(0, take));
-                    pending_rows += take;
-                    batch = batch.slice(take, batch.num_rows() - take);
-                    if pending_rows == batch_rows {
-                        emit(&mut writer, &mut pending, after_group)?;
-                        pending_rows = 0;
-                    }
-                }
+    for_each_input_batch(inputs, fields, &schema, &mut |item| {
+        let Input::Batch(mut batch) = item else {
+            return Ok(()); // input row groups do not shape the output
+        };
+        while batch.num_rows() > 0 {
+            let take = (batch_rows - pending_rows).min(batch.num_rows());
+            pending.push(batch.slice(0, take));
+            pending_rows += take;
+            batch = batch.slice(take, batch.num_rows() - take);
+            if pending_rows == batch_rows {
+                emit(&mut writer, &mut pending, &mut *after_group)?;
+                pending_rows = 0;
             }
         }
-    }
+        Ok(())
+    })?;
     if pending_rows > 0 {
         emit(&mut writer, &mut pending, after_group)?;
     }
     if in_group > 0 {
-        writer
-            .writer
-            .flush()
-            .map_err(|e| StoreError::write(output, e))?;
+        writer.end_row_group()?;
         after_group();
     }
     let rows = writer.rows;
