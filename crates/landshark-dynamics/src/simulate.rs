@@ -10,12 +10,14 @@
 use std::fmt;
 use std::str::FromStr;
 
+use crate::constraints::Constraints;
 use crate::error::SimError;
 use crate::full::{FullModel, FULL_DIM};
 use crate::gait::{Gait, JointState};
 use crate::integrate::{
     check_rtol, integrate, Dynamics, Flow, Observer, Scales, Stats, Step, Tolerance,
 };
+use crate::momentum::Momentum;
 use crate::params::Robot;
 use crate::reduced::{ReducedModel, REDUCED_DIM};
 use crate::se2;
@@ -240,23 +242,34 @@ pub(crate) fn joint_position(
     ]
 }
 
-fn sample_from_full(
-    full: &FullModel,
+/// What a model whose state begins with `(x, y, theta, x_dot, y_dot,
+/// theta_dot)` contributes to a [`Sample`] beyond its state: the full and
+/// the slip model share the rest of the sample.
+pub(crate) struct Mechanics {
+    /// `(x_ddot, y_ddot, theta_ddot)`.
+    pub qdd: [f64; 3],
+    /// The wheel pairs' multipliers (or lateral forces under slip).
+    pub multipliers: [f64; 2],
+    /// Joint torque.
+    pub tau: f64,
+    /// Kinetic energy.
+    pub kinetic_energy: f64,
+}
+
+/// The [`Sample`] of a state `st` whose first six components are
+/// `(x, y, theta, x_dot, y_dot, theta_dot)`; rho and rho_dot are measured
+/// from the state and `m.qdd` with the ideal definition of rho.
+pub(crate) fn mechanical_sample(
+    momentum: &Momentum,
+    constraints: &Constraints,
     t: f64,
-    st: &[f64; FULL_DIM],
+    st: &[f64],
     joint: &JointState,
-    rho_dot_override: Option<f64>,
+    m: Mechanics,
 ) -> Sample {
-    let sol = full.solve(st, joint);
     let v = [st[3], st[4], st[5]];
-    let (rho, rho_dot) = full.momentum.rho_and_rate_from_full(
-        st[2],
-        v,
-        sol.qdd,
-        joint.phi,
-        joint.phi_dot,
-        joint.phi_ddot,
-    );
+    let (rho, rho_dot) =
+        momentum.rho_and_rate_from_full(st[2], v, m.qdd, joint.phi, joint.phi_dot, joint.phi_ddot);
     Sample {
         t,
         x: st[0],
@@ -266,22 +279,57 @@ fn sample_from_full(
         phi_dot: joint.phi_dot,
         xi: se2::body_from_spatial(st[2], v),
         rho,
-        rho_dot: rho_dot_override.unwrap_or(rho_dot),
-        multipliers: sol.multipliers,
-        tau: sol.tau,
-        kinetic_energy: full.kinetic_energy(st, joint),
-        joint: joint_position(&full.constraints, st[0], st[1], st[2], joint.phi),
+        rho_dot,
+        multipliers: m.multipliers,
+        tau: m.tau,
+        kinetic_energy: m.kinetic_energy,
+        joint: joint_position(constraints, st[0], st[1], st[2], joint.phi),
         slip: None,
     }
 }
 
+/// `(x, y, theta, x_dot, y_dot, theta_dot)` on the ideal constraints with
+/// scaled momentum `init.rho`: where the full and the slip model start.
+pub(crate) fn state_on_constraints(
+    momentum: &Momentum,
+    init: &Initial,
+    joint: &JointState,
+) -> [f64; 6] {
+    let xi = momentum.reconstruct(joint.phi, joint.phi_dot, init.rho);
+    let v = se2::spatial_from_body(init.theta, xi);
+    [init.x, init.y, init.theta, v[0], v[1], v[2]]
+}
+
+fn sample_from_full(
+    full: &FullModel,
+    t: f64,
+    st: &[f64; FULL_DIM],
+    joint: &JointState,
+    rho_dot_override: Option<f64>,
+) -> Sample {
+    let sol = full.solve(st, joint);
+    let mut sample = mechanical_sample(
+        &full.momentum,
+        &full.constraints,
+        t,
+        st,
+        joint,
+        Mechanics {
+            qdd: sol.qdd,
+            multipliers: sol.multipliers,
+            tau: sol.tau,
+            kinetic_energy: full.kinetic_energy(st, joint),
+        },
+    );
+    if let Some(r) = rho_dot_override {
+        sample.rho_dot = r;
+    }
+    sample
+}
+
 impl Probe<FULL_DIM> for FullModel {
     fn initial_state(&self, init: &Initial, joint: &JointState) -> [f64; FULL_DIM] {
-        let xi = self
-            .momentum
-            .reconstruct(joint.phi, joint.phi_dot, init.rho);
-        let v = se2::spatial_from_body(init.theta, xi);
-        [init.x, init.y, init.theta, v[0], v[1], v[2]]
+        state_on_constraints(&self.momentum, init, joint)
     }
 
     fn sample(&self, t: f64, st: &[f64; FULL_DIM], joint: &JointState) -> Sample {

@@ -43,7 +43,9 @@ use crate::lagrangian::{Inertia, ShapeInertia};
 use crate::momentum::Momentum;
 use crate::params::Robot;
 use crate::se2;
-use crate::simulate::{joint_position, Initial, Probe, Sample, SlipSample};
+use crate::simulate::{
+    mechanical_sample, state_on_constraints, Initial, Mechanics, Probe, Sample, SlipSample,
+};
 
 /// Dimension of a slip-model state.
 pub const SLIP_DIM: usize = 8;
@@ -530,45 +532,32 @@ impl Probe<SLIP_DIM> for SlipModel {
     /// The state the ideal model would have (on the constraints, with
     /// scaled momentum `init.rho`) and nothing dissipated yet.
     fn initial_state(&self, init: &Initial, joint: &JointState) -> [f64; SLIP_DIM] {
-        let xi = self
-            .momentum
-            .reconstruct(joint.phi, joint.phi_dot, init.rho);
-        let v = se2::spatial_from_body(init.theta, xi);
-        [init.x, init.y, init.theta, v[0], v[1], v[2], 0.0, 0.0]
+        let [x, y, theta, vx, vy, w] = state_on_constraints(&self.momentum, init, joint);
+        [x, y, theta, vx, vy, w, 0.0, 0.0]
     }
 
     fn sample(&self, t: f64, st: &[f64; SLIP_DIM], joint: &JointState) -> Sample {
         let sol = self.solve(st, joint);
-        let v = [st[3], st[4], st[5]];
-        let (rho, rho_dot) = self.momentum.rho_and_rate_from_full(
-            st[2],
-            v,
-            sol.qdd,
-            joint.phi,
-            joint.phi_dot,
-            joint.phi_ddot,
-        );
-        Sample {
+        let mut sample = mechanical_sample(
+            &self.momentum,
+            &self.constraints,
             t,
-            x: st[0],
-            y: st[1],
-            theta: st[2],
-            phi: joint.phi,
-            phi_dot: joint.phi_dot,
-            xi: se2::body_from_spatial(st[2], v),
-            rho,
-            rho_dot,
-            multipliers: [sol.wheel[0].multiplier, sol.wheel[1].multiplier],
-            tau: sol.tau,
-            kinetic_energy: self.kinetic_energy(st, joint),
-            joint: joint_position(&self.constraints, st[0], st[1], st[2], joint.phi),
-            slip: Some(SlipSample {
-                angle: [sol.wheel[0].angle, sol.wheel[1].angle],
-                slip_speed: sol.lateral_speed,
-                dissipated_energy: st[6],
-                joint_work: st[7],
-            }),
-        }
+            st,
+            joint,
+            Mechanics {
+                qdd: sol.qdd,
+                multipliers: [sol.wheel[0].multiplier, sol.wheel[1].multiplier],
+                tau: sol.tau,
+                kinetic_energy: self.kinetic_energy(st, joint),
+            },
+        );
+        sample.slip = Some(SlipSample {
+            angle: [sol.wheel[0].angle, sol.wheel[1].angle],
+            slip_speed: sol.lateral_speed,
+            dissipated_energy: st[6],
+            joint_work: st[7],
+        });
+        sample
     }
 
     fn rho(&self, st: &[f64; SLIP_DIM], joint: &JointState) -> f64 {
