@@ -134,9 +134,10 @@ k=1
 t0=$SECONDS
 until [ "$(squeue -h -r -j "${a2}_$k" -o %T 2>/dev/null)" = RUNNING ]; do
     ((SECONDS - t0 < wait_limit)) || fail "task ${a2}_$k never ran" "$a2"
-    sleep 0.2
+    sleep 0.1
 done
-sleep 1
+# Cancel at once: a task computes for about 2.5 s on one core, so waiting
+# here would race its completion.
 scancel "${a2}_$k"
 say "cancelled task ${a2}_$k while it ran"
 s=$(wait_job "$a2")
