@@ -27,6 +27,7 @@ fn main() {
                     output_dt: 0.01,
                     rtol,
                     initial: Initial::default(),
+                    method: landshark_dynamics::Method::Auto,
                 };
                 let m = Momentum::new(&robot);
                 let (l1, l2, m1, m2) = (robot.l1, robot.l2, robot.m1, robot.m2);

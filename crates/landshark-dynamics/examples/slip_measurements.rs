@@ -62,6 +62,7 @@ fn run(robot: Robot, gait: &Gait, model: ModelKind, rtol: f64) -> (f64, f64, f64
         output_dt: 20.0 * PI,
         rtol,
         initial: Initial::default(),
+        method: landshark_dynamics::Method::Auto,
     };
     let t = Instant::now();
     let mut first = None;

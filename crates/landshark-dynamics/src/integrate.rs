@@ -9,6 +9,8 @@
 //! change the steps the integrator takes: the trajectory is the same whatever
 //! is recorded from it.
 
+use std::marker::PhantomData;
+
 use crate::dop853::{Attempt, Dop853, Rhs, StepError};
 use crate::error::SimError;
 use crate::gait::{Gait, JointState, Waveform};
@@ -288,8 +290,61 @@ pub fn integrate<const N: usize, D: Dynamics<N>, O: Observer<N>>(
 }
 
 /// Integrates `model` along `gait` from `(t0, y0)` to `t_end` with the
-/// method `S`.
+/// stepper `S`.
 pub fn integrate_with<S: Stepper<N>, const N: usize, D: Dynamics<N>, O: Observer<N>>(
+    model: &D,
+    gait: &Gait,
+    start: (f64, [f64; N]),
+    t_end: f64,
+    tol: &Tolerance<N>,
+    observer: &mut O,
+) -> Result<Integrated<N>, SimError> {
+    integrate_using(
+        &Stepping::<S>(PhantomData),
+        model,
+        gait,
+        start,
+        t_end,
+        tol,
+        observer,
+    )
+}
+
+/// A method that integrates one gait segment, handing the observer every
+/// accepted step. This is the seam between the driver ([`integrate_using`]:
+/// segments, switches) and a method. A [`Stepper`] is one through
+/// [`Stepping`]; a method whose solver borrows its problem (diffsol's BDF,
+/// [`crate::stiff::Bdf`]) cannot be an owned [`Stepper`] and implements
+/// this directly, its solver living inside the call.
+pub trait SegmentMethod<const N: usize> {
+    /// Integrates `rhs` from `start` to `t1`, handing `observer` every
+    /// accepted step of segment `segment`, and adds the work to `stats`.
+    #[allow(clippy::too_many_arguments)]
+    fn integrate_segment<R: Rhs<N>, O: Observer<N>>(
+        &self,
+        rhs: &R,
+        start: (f64, [f64; N]),
+        t1: f64,
+        tol: &Tolerance<N>,
+        segment: usize,
+        observer: &mut O,
+        stats: &mut Stats,
+    ) -> Result<SegmentEnd<N>, SimError>;
+}
+
+/// The [`SegmentMethod`] of a [`Stepper`].
+pub struct Stepping<S>(pub PhantomData<S>);
+
+impl<S> Default for Stepping<S> {
+    fn default() -> Self {
+        Self(PhantomData)
+    }
+}
+
+/// Integrates `model` along `gait` from `(t0, y0)` to `t_end` with the
+/// segment method `method`.
+pub fn integrate_using<M: SegmentMethod<N>, const N: usize, D: Dynamics<N>, O: Observer<N>>(
+    method: &M,
     model: &D,
     gait: &Gait,
     (t0, y0): (f64, [f64; N]),
@@ -316,7 +371,7 @@ pub fn integrate_with<S: Stepper<N>, const N: usize, D: Dynamics<N>, O: Observer
         let seg_end = gait.segment_end(k).min(t_end);
         let waveform = gait.segments()[k].waveform;
         let rhs = SegmentRhs { model, waveform };
-        match integrate_segment::<S, N, _>(&rhs, (t, y), seg_end, tol, k, observer, &mut stats)? {
+        match method.integrate_segment(&rhs, (t, y), seg_end, tol, k, observer, &mut stats)? {
             SegmentEnd::Reached(yy) => y = yy,
             SegmentEnd::Stopped(ts, yy) => {
                 return Ok(Integrated {
@@ -352,57 +407,63 @@ pub fn integrate_with<S: Stepper<N>, const N: usize, D: Dynamics<N>, O: Observer
     })
 }
 
-enum SegmentEnd<const N: usize> {
+/// How a segment ended.
+pub enum SegmentEnd<const N: usize> {
+    /// At its end time, with this state.
     Reached([f64; N]),
+    /// Where an observer asked to stop, with the state there.
     Stopped(f64, [f64; N]),
 }
 
-fn integrate_segment<S: Stepper<N>, const N: usize, O: Observer<N>>(
-    rhs: &impl Rhs<N>,
-    (t0, y0): (f64, [f64; N]),
-    t1: f64,
-    tol: &Tolerance<N>,
-    segment: usize,
-    observer: &mut O,
-    stats: &mut Stats,
-) -> Result<SegmentEnd<N>, SimError> {
-    if t1 <= t0 {
-        return Ok(SegmentEnd::Reached(y0));
+impl<const N: usize, S: Stepper<N>> SegmentMethod<N> for Stepping<S> {
+    fn integrate_segment<R: Rhs<N>, O: Observer<N>>(
+        &self,
+        rhs: &R,
+        (t0, y0): (f64, [f64; N]),
+        t1: f64,
+        tol: &Tolerance<N>,
+        segment: usize,
+        observer: &mut O,
+        stats: &mut Stats,
+    ) -> Result<SegmentEnd<N>, SimError> {
+        if t1 <= t0 {
+            return Ok(SegmentEnd::Reached(y0));
+        }
+        let mut method = S::start(rhs, t0, y0, t1, tol);
+        let result = loop {
+            if method.t() >= t1 {
+                break Ok(SegmentEnd::Reached(*method.y()));
+            }
+            match method.step(rhs, t1) {
+                Err(e) => break Err(describe(e)),
+                Ok(Attempt::Rejected) => continue,
+                Ok(Attempt::Accepted) => {}
+            }
+            let (t_prev, t_now, y_now) = (method.t_prev(), method.t(), *method.y());
+            let mut dense = MethodDense {
+                method: &mut method,
+                rhs,
+            };
+            let mut step = Step {
+                segment,
+                t_prev,
+                t: t_now,
+                state: y_now,
+                dense: &mut dense,
+            };
+            if let Flow::StopAt(ts) = observer.step(&mut step) {
+                break Ok(SegmentEnd::Stopped(ts, step.dense.at(ts)));
+            }
+        };
+        let s = method.stats();
+        stats.accepted += s.accepted;
+        stats.rejected += s.rejected;
+        stats.evaluations += s.evaluations;
+        result
     }
-    let mut method = S::start(rhs, t0, y0, t1, tol);
-    let result = loop {
-        if method.t() >= t1 {
-            break Ok(SegmentEnd::Reached(*method.y()));
-        }
-        match method.step(rhs, t1) {
-            Err(e) => break Err(describe(e)),
-            Ok(Attempt::Rejected) => continue,
-            Ok(Attempt::Accepted) => {}
-        }
-        let (t_prev, t_now, y_now) = (method.t_prev(), method.t(), *method.y());
-        let mut dense = MethodDense {
-            method: &mut method,
-            rhs,
-        };
-        let mut step = Step {
-            segment,
-            t_prev,
-            t: t_now,
-            state: y_now,
-            dense: &mut dense,
-        };
-        if let Flow::StopAt(ts) = observer.step(&mut step) {
-            break Ok(SegmentEnd::Stopped(ts, step.dense.at(ts)));
-        }
-    };
-    let s = method.stats();
-    stats.accepted += s.accepted;
-    stats.rejected += s.rejected;
-    stats.evaluations += s.evaluations;
-    result
 }
 
-fn describe(e: StepError) -> SimError {
+pub(crate) fn describe(e: StepError) -> SimError {
     match e {
         StepError::TooManySteps { t } => SimError::Integration {
             t,

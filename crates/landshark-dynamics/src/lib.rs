@@ -44,6 +44,7 @@ pub mod roots;
 pub mod se2;
 pub mod simulate;
 pub mod slip;
+pub mod stiff;
 pub mod stop;
 
 pub use error::{GaitError, ParamError, SimError, SlipError};
@@ -54,3 +55,4 @@ pub use partition::{Partition, Region};
 pub use reduced::ReducedModel;
 pub use simulate::{Initial, ModelKind, Sample, Simulation, SlipSample};
 pub use slip::{MagicFormula, SlipLaw, SlipModel, Surface};
+pub use stiff::Method;

@@ -14,14 +14,13 @@ use crate::constraints::Constraints;
 use crate::error::SimError;
 use crate::full::{FullModel, FULL_DIM};
 use crate::gait::{Gait, JointState};
-use crate::integrate::{
-    check_rtol, integrate, Dynamics, Flow, Observer, Scales, Stats, Step, Tolerance,
-};
+use crate::integrate::{check_rtol, Dynamics, Flow, Observer, Scales, Stats, Step, Tolerance};
 use crate::momentum::Momentum;
 use crate::params::Robot;
 use crate::reduced::{ReducedModel, REDUCED_DIM};
 use crate::se2;
 use crate::slip::{SlipLaw, SlipModel};
+use crate::stiff::Method;
 
 /// Which equations to integrate.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -146,6 +145,9 @@ pub struct Simulation {
     pub rtol: f64,
     /// The state at `t = 0`.
     pub initial: Initial,
+    /// The integration method ([`Method::Auto`]: DOP853 for the ideal
+    /// models, BDF under slip).
+    pub method: Method,
 }
 
 /// What a slip model reports besides the ideal model's columns.
@@ -567,7 +569,14 @@ impl Simulation {
             segment: 0,
             sink: &mut counting,
         };
-        let end = integrate(probe, &self.gait, (0.0, y0), self.t_end, &tol, &mut sampler)?;
+        let end = self.method.for_model(&self.model).integrate(
+            probe,
+            &self.gait,
+            (0.0, y0),
+            self.t_end,
+            &tol,
+            &mut sampler,
+        )?;
         // The final row(s) at t_end, from the exact end state.
         let seg = sampler.segment;
         while sampler.next < grid.len() {

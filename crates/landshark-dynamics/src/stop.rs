@@ -9,7 +9,7 @@
 
 use crate::error::SimError;
 use crate::gait::Gait;
-use crate::integrate::{integrate, Flow, Observer, Scales, Step, Tolerance};
+use crate::integrate::{Flow, Observer, Scales, Step, Tolerance};
 use crate::roots::brent;
 use crate::simulate::{ModelTask, Probe, Sample, Simulation};
 
@@ -129,7 +129,14 @@ fn plan_with<const N: usize, P: Probe<N>>(
         eps: 1e3 * sim.rtol * rho_scale,
         last: (0.0, 0.0),
     };
-    let end = integrate(probe, &sim.gait, (0.0, y0), sim.t_end, &tol, &mut obs)?;
+    let end = sim.method.for_model(&sim.model).integrate(
+        probe,
+        &sim.gait,
+        (0.0, y0),
+        sim.t_end,
+        &tol,
+        &mut obs,
+    )?;
     let seg = sim.gait.segment_index(end.t.min(sim.t_end));
     let joint = sim.gait.segments()[seg].waveform.eval(end.t);
     let sample = probe.sample(end.t, &end.state, &joint);
@@ -174,6 +181,7 @@ mod tests {
             output_dt: dt,
             rtol: 1e-10,
             initial: Initial::default(),
+            method: crate::stiff::Method::Auto,
         }
     }
 

@@ -15,6 +15,7 @@ fn sim(robot: Robot, gait: Gait, t_end: f64, model: ModelKind, dt: f64, rtol: f6
         output_dt: dt,
         rtol,
         initial: Initial::default(),
+        method: landshark_dynamics::Method::Auto,
     }
 }
 

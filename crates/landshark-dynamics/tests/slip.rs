@@ -52,6 +52,9 @@ fn sim(robot: Robot, gait: Gait, model: ModelKind, t_end: f64, dt: f64, rtol: f6
         output_dt: dt,
         rtol,
         initial: Initial::default(),
+        // The measurements these tests pin down were made with DOP853; the
+        // BDF method is checked against it in tests/stiff.rs.
+        method: landshark_dynamics::Method::Dop853,
     }
 }
 

@@ -21,6 +21,7 @@ fn sim(robot: Robot, a: f64, rho0: f64, dt: f64, t_end: f64) -> Simulation {
             rho: rho0,
             ..Initial::default()
         },
+        method: landshark_dynamics::Method::Auto,
     }
 }
 

@@ -117,6 +117,7 @@ impl Row {
             output_dt,
             rtol,
             initial: Initial::default(),
+            method: landshark_dynamics::Method::Auto,
         }
     }
 }

@@ -22,6 +22,7 @@
 //! model = "full"        # or "reduced"
 //! output_dt = 0.01
 //! rtol = 1e-10
+//! method = "auto"       # or "dop853", "bdf" (see landshark_dynamics::stiff)
 //!
 //! [initial]             # optional: x, y, theta, rho (default 0)
 //!
@@ -33,7 +34,8 @@
 use serde::Deserialize;
 
 use landshark_dynamics::{
-    Gait, GaitError, Initial, ModelKind, ParamError, Robot, Segment, SimError, Simulation, Waveform,
+    Gait, GaitError, Initial, Method, ModelKind, ParamError, Robot, Segment, SimError, Simulation,
+    Waveform,
 };
 
 use crate::slip::SlipSpec;
@@ -97,6 +99,8 @@ pub struct SimSpec {
     pub output_dt: Option<f64>,
     /// Relative tolerance, default [`DEFAULT_RTOL`].
     pub rtol: Option<f64>,
+    /// Integration method: `auto` (default), `dop853` or `bdf`.
+    pub method: Option<String>,
 }
 
 /// `[initial]` as written.
@@ -249,6 +253,12 @@ impl SimulateSpec {
             Some(Some(law)) => ModelKind::Slip(law),
             _ => model,
         };
+        let method = match &self.sim.method {
+            None => Method::Auto,
+            Some(m) => m
+                .parse()
+                .map_err(|e: String| SpecError::invalid("[sim] method", e))?,
+        };
         let t_end = self.sim.t_end;
         let output_dt = self.sim.output_dt.unwrap_or(DEFAULT_OUTPUT_DT.min(t_end));
         let rtol = self.sim.rtol.unwrap_or(DEFAULT_RTOL);
@@ -274,6 +284,7 @@ impl SimulateSpec {
                 theta: i.theta,
                 rho: i.rho,
             },
+            method,
         };
         // The simulation's own checks of t_end, output_dt and rtol, with the
         // field they concern.
@@ -413,6 +424,18 @@ rtol = 1e-10
             e.starts_with("`[slip] model`") && e.contains("no reduced model"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn method_is_parsed_and_bad_names_are_refused() {
+        use landshark_dynamics::Method;
+        assert_eq!(parse_simulation(GOOD).unwrap().method, Method::Auto);
+        for m in Method::ALL {
+            let text = GOOD.replace("rtol = 1e-10", &format!("rtol = 1e-10\nmethod = \"{m}\""));
+            assert_eq!(parse_simulation(&text).unwrap().method, m);
+        }
+        let e = err(&GOOD.replace("rtol = 1e-10", "rtol = 1e-10\nmethod = \"euler\""));
+        assert!(e.starts_with("`[sim] method`") && e.contains("bdf"), "{e}");
     }
 
     #[test]
