@@ -1,0 +1,153 @@
+//! Per-cell cost of a sweep on one core, split into the bare trajectory
+//! (the integration with nothing observed) and the rest of the cell (the
+//! rho_dot classification: dense output, samples, summary).
+//!
+//!   cargo run --release -p landshark-sweep --example cell_timing [-- SPEC [PASSES]]
+//!
+//! SPEC defaults to `sweeps/bench/cell-64.toml` (issue 9's workload: 64 x 64
+//! log grid over [0.2, 5]^2, 0.5 sin(2t), two cycles, rtol 1e-8, full
+//! model). Every cell of the spec is run, one after the other on the calling
+//! thread, `PASSES` times (default 7); the best time of each batch of 16 cells
+//! is kept, which is robust to other load on a shared machine. The figure excludes the
+//! engine's chunking, Parquet and assembly (`landshark sweep --threads 1`
+//! measures those too). The peers' scripts quote the `landshark per cell`
+//! line.
+
+use std::time::Instant;
+
+use landshark_dynamics::integrate::{integrate, NoObserver, Scales, Tolerance};
+use landshark_dynamics::simulate::{ModelTask, Probe};
+use landshark_dynamics::{Gait, Initial, Partition};
+use landshark_sweep::cell::simulate_cell;
+use landshark_sweep::grid::CellParams;
+use landshark_sweep::{Grid, SweepSpec};
+
+/// The bare trajectory of a cell, as `simulate_cell` integrates it.
+struct Bare<'a> {
+    spec: &'a SweepSpec,
+    gait: &'a Gait,
+    robot: &'a landshark_dynamics::Robot,
+    t_end: f64,
+}
+
+impl ModelTask for Bare<'_> {
+    type Output = (f64, usize);
+    fn run<const N: usize, P: Probe<N>>(self, model: &P) -> Self::Output {
+        let mut tol =
+            Tolerance::for_model(model, self.spec.rtol, &Scales::new(self.robot, self.gait))
+                .expect("the spec's rtol was validated");
+        tol.max_steps = self.spec.max_steps as usize;
+        let y0 = model.initial_state(&Initial::default(), &self.gait.eval(0.0));
+        match integrate(
+            model,
+            self.gait,
+            (0.0, y0),
+            self.t_end,
+            &tol,
+            &mut NoObserver,
+        ) {
+            Ok(end) => (end.state[0], end.stats.accepted),
+            Err(_) => (f64::NAN, 0),
+        }
+    }
+}
+
+fn bare(spec: &SweepSpec, point: &Partition, params: CellParams) -> (f64, usize) {
+    let t_end = params.gait.t_end(spec.family.duration);
+    let gait = Gait::single(params.gait.waveform()).expect("the spec's gaits were validated");
+    let robot = *point.robot();
+    spec.model.with_model(
+        &robot,
+        Bare {
+            spec,
+            gait: &gait,
+            robot: &robot,
+            t_end,
+        },
+    )
+}
+
+/// Time per cell: the cells in batches of [`BATCH`], each batch timed
+/// `passes` times and its best time kept, summed over the batches. A batch
+/// takes about a millisecond, so the best of a few passes is one that no
+/// other process interrupted, even on a loaded machine.
+fn best_per_cell<T>(
+    cells: &[(Partition, CellParams)],
+    passes: usize,
+    f: impl Fn(&Partition, CellParams) -> T,
+) -> f64 {
+    let total: f64 = cells
+        .chunks(BATCH)
+        .map(|batch| {
+            (0..passes)
+                .map(|_| {
+                    let t = Instant::now();
+                    for (p, c) in batch {
+                        std::hint::black_box(f(p, *c));
+                    }
+                    t.elapsed().as_secs_f64()
+                })
+                .fold(f64::INFINITY, f64::min)
+        })
+        .sum();
+    total / cells.len() as f64
+}
+
+/// Cells per timed batch.
+const BATCH: usize = 16;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let path = args.next().unwrap_or_else(|| {
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../sweeps/bench/cell-64.toml"
+        )
+        .to_string()
+    });
+    let passes: usize = match args.next() {
+        Some(p) => p.parse().map_err(|e| format!("PASSES = {p:?}: {e}"))?,
+        None => 7,
+    };
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{path}: {e}"))?;
+    let spec = SweepSpec::parse(&text).map_err(|e| format!("{path}: {e}"))?;
+    let grid = Grid::new(&spec);
+    let cells: Vec<(Partition, CellParams)> = (0..grid.cells())
+        .map(|i| {
+            let c = grid.cell(i);
+            Ok((grid.partition(c.point)?, c))
+        })
+        .collect::<Result<_, landshark_sweep::SweepError>>()?;
+
+    let results: Vec<_> = cells
+        .iter()
+        .map(|(p, c)| simulate_cell(&spec, p, *c))
+        .collect();
+    let ok: Vec<_> = results
+        .iter()
+        .filter_map(|r| r.outcome.as_ref().ok())
+        .collect();
+    let steps = ok.iter().map(|m| m.steps as f64).sum::<f64>() / ok.len().max(1) as f64;
+
+    let cell = best_per_cell(&cells, passes, |p, c| simulate_cell(&spec, p, c));
+    let traj = best_per_cell(&cells, passes, |p, c| bare(&spec, p, c));
+    let rest = cell - traj;
+    println!(
+        "{path}: {} cells ({} failed), model {}, rtol {:e}, {steps:.1} accepted steps per cell; best of {passes} per batch of {BATCH} cells, 1 thread",
+        cells.len(),
+        cells.len() - ok.len(),
+        spec.model,
+        spec.rtol,
+    );
+    println!(
+        "  bare trajectory (integration only): {:8.2} us per cell",
+        traj * 1e6
+    );
+    println!(
+        "  classification (the rest):          {:8.2} us per cell ({:.0} % of the cell)",
+        rest * 1e6,
+        100.0 * rest / cell
+    );
+    println!("landshark per cell: {:.2} us (1 core)", cell * 1e6);
+    Ok(())
+}
