@@ -41,8 +41,9 @@ fn main() {
                     let v = landshark_dynamics::se2::spatial_from_body(s.theta, s.xi);
                     let st = [s.x, s.y, s.theta, v[0], v[1], v[2]];
                     let j = sim.gait.eval(s.t);
-                    let pr = full.velocity_jump(&st, &j, &j);
-                    let (_, rd) = landshark_dynamics::simulate::Probe::rho_and_rate(&full, &pr, &j);
+                    // What the sweep measures: the projection and the rate
+                    // in one pass.
+                    let (_, rd) = full.rho_and_rate_on_constraints(&st, &j);
                     worst_p = worst_p.max((rd - exact).abs() / scale);
                 }
             }

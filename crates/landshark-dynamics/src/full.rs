@@ -145,7 +145,17 @@ impl FullModel {
     /// [`FullModel::solve`] from precomputed joint terms.
     #[inline]
     pub fn solve_terms(&self, state: &[f64; FULL_DIM], j: &JointTerms) -> FullSolution {
-        let Headings { sa, ca, sb, cb } = Self::headings(j, state[2]);
+        self.solve_headings(state, j, &Self::headings(j, state[2]))
+    }
+
+    /// [`FullModel::solve_terms`] with the link headings at hand.
+    #[inline(always)]
+    fn solve_headings(
+        &self,
+        state: &[f64; FULL_DIM],
+        j: &JointTerms,
+        &Headings { sa, ca, sb, cb }: &Headings,
+    ) -> FullSolution {
         let (xd, yd, thd) = (state[3], state[4], state[5]);
         let (pd, pdd) = (j.joint.phi_dot, j.joint.phi_ddot);
         // omega_dot q_dot: rows [-sin, cos] rotate with the link headings.
@@ -213,6 +223,50 @@ impl FullModel {
             yd - (ca * l0 + cb * l1) * self.inv_m,
             thd + (-kick - j.w_theta[0] * l0 - j.w_theta[1] * l1) * j.inv_k11,
         ]
+    }
+
+    /// `(rho, rho_dot)` at `state` moved onto the constraints: the
+    /// kinetic-energy projection ([`FullModel::velocity_jump`] with equal
+    /// rates), the accelerations there ([`FullModel::solve_terms`]) and
+    /// rho_dot measured from them
+    /// ([`Momentum::rho_and_rate_from_full`]), never eq. 24. The same
+    /// operations as that chain, with the joint terms and the trigonometry
+    /// of `theta` and `phi` computed once instead of three times (tested
+    /// bit for bit against it).
+    #[inline]
+    pub fn rho_and_rate_on_constraints(
+        &self,
+        state: &[f64; FULL_DIM],
+        joint: &JointState,
+    ) -> (f64, f64) {
+        let j = self.joint_terms(joint);
+        let sc = sin_cos(state[2]);
+        let ((sa, ca), (sb, cb)) = j.trig.link_headings(sc);
+        let (xd, yd, thd, pd) = (state[3], state[4], state[5], joint.phi_dot);
+        // velocity_jump with no change of the joint rate (no kick).
+        let r0 = -sa * xd + ca * yd + j.w_theta[0] * thd + j.w_phi[0] * pd;
+        let r1 = -sb * xd + cb * yd + j.w_theta[1] * thd + j.w_phi[1] * pd;
+        let l0 = j.s_inv[0][0] * r0 + j.s_inv[0][1] * r1;
+        let l1 = j.s_inv[1][0] * r0 + j.s_inv[1][1] * r1;
+        let on = [
+            state[0],
+            state[1],
+            state[2],
+            xd + (sa * l0 + sb * l1) * self.inv_m,
+            yd - (ca * l0 + cb * l1) * self.inv_m,
+            thd + (-j.w_theta[0] * l0 - j.w_theta[1] * l1) * j.inv_k11,
+        ];
+        let qdd = self
+            .solve_headings(&on, &j, &Headings { sa, ca, sb, cb })
+            .qdd;
+        self.momentum.rho_and_rate_from_full_at(
+            sc,
+            &j.trig,
+            [on[3], on[4], on[5]],
+            qdd,
+            joint.phi_dot,
+            joint.phi_ddot,
+        )
     }
 
     /// Kinetic energy of a full state.
@@ -308,6 +362,37 @@ mod tests {
         assert!((m * sol.qdd[1] - force(1)).abs() < 1e-12);
         let th_row = k.s11 * sol.qdd[2] + k.s12 * j.phi_ddot + k.ds11 * j.phi_dot * st[5];
         assert!((th_row - force(2)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn fused_rate_on_constraints_is_the_projection_chain_bit_for_bit() {
+        use crate::simulate::Probe;
+        for (mu, ell) in [(2.1, 0.5), (0.48, 2.0), (1.0, 1.0), (5.0, 0.2)] {
+            let robot = Robot::paper(mu, ell).unwrap();
+            let model = FullModel::new(&robot);
+            for (k, &(phi, pd, pdd)) in [(0.37, -0.8, 1.9), (0.0, 1.0, 0.0), (-1.2, 0.1, -3.0)]
+                .iter()
+                .enumerate()
+            {
+                let j = joint(phi, pd, pdd);
+                let mut st = consistent_state(&model, 0.6 + k as f64, &j, 0.45);
+                // Off the constraints, as an integrated state drifts.
+                st[3] += 1e-7;
+                st[5] -= 3e-8;
+                let chain = model.rho_and_rate(&model.velocity_jump(&st, &j, &j), &j);
+                let fused = FullModel::rho_and_rate_on_constraints(&model, &st, &j);
+                assert_eq!(
+                    chain.0.to_bits(),
+                    fused.0.to_bits(),
+                    "rho at {mu} {ell} {k}"
+                );
+                assert_eq!(
+                    chain.1.to_bits(),
+                    fused.1.to_bits(),
+                    "rho_dot at {mu} {ell} {k}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -26,7 +26,6 @@ use crate::angles::PhiTrig;
 use crate::constraints::Constraints;
 use crate::lagrangian::Inertia;
 use crate::params::Robot;
-use crate::se2;
 
 /// Momentum bookkeeping for one robot.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -278,9 +277,35 @@ impl Momentum {
         phi_dot: f64,
         phi_ddot: f64,
     ) -> (f64, f64) {
-        let xi = se2::body_from_spatial(theta, v);
-        let xi_dot = se2::body_acceleration(theta, v, qdd);
-        let trig = PhiTrig::new(phi);
+        self.rho_and_rate_from_full_at(
+            crate::angles::sin_cos(theta),
+            &PhiTrig::new(phi),
+            v,
+            qdd,
+            phi_dot,
+            phi_ddot,
+        )
+    }
+
+    /// [`Momentum::rho_and_rate_from_full`] from `(sin theta, cos theta)`
+    /// and the trigonometry of `phi`, already at hand in the full model's
+    /// joint terms (the same operations, so the same bits).
+    #[inline]
+    pub fn rho_and_rate_from_full_at(
+        &self,
+        (s, c): (f64, f64),
+        trig: &PhiTrig,
+        v: [f64; 3],
+        qdd: [f64; 3],
+        phi_dot: f64,
+        phi_ddot: f64,
+    ) -> (f64, f64) {
+        // se2::body_from_spatial and se2::body_acceleration with the
+        // heading's trigonometry given.
+        let xi = [c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2]];
+        let (a0, a1) = (c * qdd[0] + s * qdd[1], -s * qdd[0] + c * qdd[1]);
+        let xi_dot = [a0 + v[2] * xi[1], a1 - v[2] * xi[0], qdd[2]];
+        let trig = *trig;
         let k = self.inertia.shape_at(&trig);
         let m = self.inertia.m;
         let mu = [m * xi[0], m * xi[1], k.s11 * xi[2] + k.s12 * phi_dot];

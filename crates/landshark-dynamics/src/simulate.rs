@@ -342,9 +342,9 @@ impl Probe<FULL_DIM> for FullModel {
     }
 
     fn rho_and_rate_on_constraints(&self, st: &[f64; FULL_DIM], joint: &JointState) -> (f64, f64) {
-        // The kinetic-energy-metric projection: the impulse balance with no
-        // change of the joint rate.
-        self.rho_and_rate(&self.velocity_jump(st, joint, joint), joint)
+        // The kinetic-energy-metric projection (the impulse balance with no
+        // change of the joint rate), then rho_and_rate, in one pass.
+        FullModel::rho_and_rate_on_constraints(self, st, joint)
     }
 
     fn rho_and_rate(&self, st: &[f64; FULL_DIM], joint: &JointState) -> (f64, f64) {

@@ -4,7 +4,7 @@
 //! name = "fig2"
 //! model = "full"                 # "full" | "reduced"
 //! rtol = 1e-8                    # default 1e-8
-//! samples_per_cycle = 128        # rho_dot samples per gait period, default 128
+//! samples_per_cycle = 128        # rho_dot grid per gait period (kept near the sign decisions), default 128
 //! chunk_cells = 2048             # cells per saved chunk (resume granularity), default 2048
 //! max_steps = 1000000            # integrator steps allowed per cell before it is marked failed
 //! [grid]

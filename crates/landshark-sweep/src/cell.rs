@@ -1,9 +1,13 @@
 //! One cell: a robot at one grid point driven by one gait of the family.
 //!
-//! `rho_dot` is sampled at `samples_per_cycle` evenly spaced instants per
-//! gait period, and just beside every turning point of the joint (read off
-//! the dense output, so sampling never changes the trajectory). With the full model it is measured from full-model states
-//! and accelerations, never from eq. 24.
+//! `rho_dot` is sampled where the sign decision is made ([`sample_times`]):
+//! at every zero crossing of `phi`, on a ladder of instants beside every
+//! turning point of the joint, and at the instants of the even grid of
+//! `samples_per_cycle` per period that lie within two grid steps of either
+//! (read off the dense output, so sampling never changes the trajectory; a
+//! step with no sample inside costs no dense output). With the full model
+//! it is measured from full-model states and accelerations, never from
+//! eq. 24.
 //!
 //! rho_dot is measured at the sampled state moved onto the constraints (the
 //! kinetic-energy projection, [`Probe::rho_and_rate_on_constraints`]): the
@@ -101,28 +105,72 @@ struct RhoDotSampler<'a, P> {
 /// cycle)`.
 const TURNING_OFFSETS: [f64; 4] = [1e-3, 4e-3, 1.6e-2, 6.4e-2];
 
-/// `n` even instants over `[0, t_end)` and the instants beside every
-/// turning point of the sinusoid `gait`.
+/// Instants of the even grid kept on either side of each decision point.
+const GRID_STEPS_KEPT: f64 = 2.0;
+
+/// The instants where the sign decision is made, for the sinusoid `gait`
+/// over `[0, t_end)`: the first is 0, then, increasing,
+///
+/// * every zero crossing of `phi` (the smallest `|phi|`, where `rho_dot =
+///   K(0) phi_dot^2` has the sign of the low end),
+/// * the ladder [`TURNING_OFFSETS`] beside every turning point of the joint
+///   (the largest and smallest `|phi|`, where `phi_dot` vanishes),
+/// * and the instants of the even grid of `n` instants over `[0, t_end)`
+///   (`k t_end / n`, as a full even sampling would place them) that lie
+///   within [`GRID_STEPS_KEPT`] grid steps of either kind of point.
+///
+/// `rho_dot = K(phi) phi_dot^2` on the constraints and the sign of `K` is
+/// monotone in `|phi|`, so the samples that decide a cell's `low` and
+/// `high` (the significant ones at the smallest and largest `|phi|`) lie
+/// next to these points: at a zero crossing `phi_dot` is largest, and the
+/// grid neighbours (`|phi| ~ a sin(2 pi / samples_per_cycle)`) decide where
+/// `K(0)` itself is below the floor (the line `M2 L2 = M1 L1`); beside a
+/// turning point the ladder and the grid neighbours reach 2 grid steps in.
+/// Samples farther from both would be significant only when every one of
+/// these is not, which happens only where `rho_dot` vanishes identically
+/// (tested against an evenly sampled reference in
+/// `decisions_match_the_even_sampling`).
 fn sample_times(gait: &GaitParams, t_end: f64, n: usize) -> Vec<f64> {
-    let mut times: Vec<f64> = (0..n).map(|k| k as f64 * t_end / n as f64).collect();
-    let (w, psi) = (gait.omega, gait.phase);
-    // Turning points: w t + psi = pi/2 + k pi.
-    let first = ((psi - std::f64::consts::FRAC_PI_2) / std::f64::consts::PI).floor() as i64;
-    let mut k = first;
-    loop {
-        let centre = (std::f64::consts::FRAC_PI_2 + k as f64 * std::f64::consts::PI - psi) / w;
-        if centre - TURNING_OFFSETS[3] / w >= t_end {
-            break;
+    use std::f64::consts::{FRAC_PI_2, PI, TAU};
+    let (a, w, psi, off) = (gait.amplitude, gait.omega, gait.phase, gait.offset);
+    let dt = t_end / n as f64;
+    let mut times = vec![0.0];
+    let keep_grid_around = |times: &mut Vec<f64>, centre: f64| {
+        let lo = ((centre / dt) - GRID_STEPS_KEPT).ceil().max(0.0) as usize;
+        let hi = ((centre / dt) + GRID_STEPS_KEPT).floor();
+        if hi >= 0.0 {
+            let hi = (hi as usize).min(n - 1);
+            times.extend((lo..=hi).map(|k| k as f64 * t_end / n as f64));
         }
-        for off in TURNING_OFFSETS {
-            for t in [centre - off / w, centre + off / w] {
-                if t > 0.0 && t < t_end {
-                    times.push(t);
-                }
+    };
+    // Instants t = (theta + 2 pi k - psi) / w of the gait phase theta, over
+    // the run (with a margin for the ladder and the grid neighbours).
+    let margin = (TURNING_OFFSETS[3] / w).max(GRID_STEPS_KEPT * dt);
+    let phase_instants = |theta: f64| {
+        let first = ((psi - theta - margin * w) / TAU).floor() as i64;
+        (first..)
+            .map(move |k| (theta + TAU * k as f64 - psi) / w)
+            .skip_while(move |t| *t < -margin)
+            .take_while(move |t| *t < t_end + margin)
+    };
+    for theta in [FRAC_PI_2, 3.0 * FRAC_PI_2] {
+        for centre in phase_instants(theta) {
+            keep_grid_around(&mut times, centre);
+            for off in TURNING_OFFSETS {
+                times.extend([centre - off / w, centre + off / w]);
             }
         }
-        k += 1;
     }
+    if off.abs() < a {
+        let theta0 = (-off / a).asin();
+        for theta in [theta0, PI - theta0] {
+            for centre in phase_instants(theta) {
+                keep_grid_around(&mut times, centre);
+                times.push(centre);
+            }
+        }
+    }
+    times.retain(|t| *t >= 0.0 && *t < t_end);
     times.sort_by(f64::total_cmp);
     times.dedup();
     times
@@ -315,6 +363,7 @@ fn summarise(samples: &[(f64, f64)], floor: f64, end: End) -> CellMeasures {
 mod tests {
     use super::*;
     use crate::grid::Grid;
+    use landshark_dynamics::Robot;
 
     fn spec(model: &str) -> SweepSpec {
         SweepSpec::parse(&format!(
@@ -376,6 +425,105 @@ cycles = 2
         assert!(near
             .iter()
             .all(|c| (c - TURNING_OFFSETS[0].sin()).abs() < 1e-9));
+    }
+
+    /// The sampling the decision instants replace: every instant of the
+    /// even grid, and the ladder beside every turning point.
+    fn even_sample_times(g: &GaitParams, t_end: f64, n: usize) -> Vec<f64> {
+        let mut times: Vec<f64> = (0..n).map(|k| k as f64 * t_end / n as f64).collect();
+        times.extend(sample_times(g, t_end, n));
+        times.sort_by(f64::total_cmp);
+        times.dedup();
+        times
+    }
+
+    #[test]
+    fn zero_crossings_and_turning_points_are_sampled() {
+        let g = GaitParams {
+            amplitude: 0.7,
+            omega: 2.0,
+            phase: 0.4,
+            offset: 0.1,
+        };
+        let t_end = g.t_end(crate::spec::Duration::Cycles(2.5));
+        let times = sample_times(&g, t_end, 128);
+        let phi = |t: f64| g.offset + g.amplitude * (g.omega * t + g.phase).sin();
+        // Five zero crossings of phi in 2.5 cycles, each sampled exactly.
+        assert_eq!(times.iter().filter(|t| phi(**t).abs() < 1e-12).count(), 5);
+        // A fraction of the even sampling.
+        assert!(times.len() < even_sample_times(&g, t_end, 320).len() / 3);
+    }
+
+    #[test]
+    fn decisions_match_the_even_sampling() {
+        // The signs (and where they are read) of cells across the regions,
+        // on both boundary lines (M2 L2 = M1 L1, L2 = L1), at the neutral
+        // point, and with the MTI angle just below the amplitude, against
+        // the same cell sampled at every instant of the even grid.
+        let near_mti = Partition::new(&Robot::paper(2.1, 0.5).unwrap())
+            .mti_angle()
+            .unwrap();
+        let mut checked = 0;
+        for (mu, ell) in [
+            (2.1, 0.5),
+            (0.48, 2.0),
+            (1.0, 1.0),
+            (2.0, 0.5),
+            (0.5, 1.0),
+            (3.0, 4.0),
+        ] {
+            let robot = Robot::paper(mu, ell).unwrap();
+            let point = Partition::new(&robot);
+            for (a, phase, offset) in [
+                (0.05, 0.0, 0.0),
+                (0.5, 0.0, 0.0),
+                (1.2, 0.0, 0.0),
+                (near_mti + 1e-3, 0.0, 0.0),
+                (0.6, 0.7, 0.2),
+                (0.3, 0.0, 0.5),
+            ] {
+                let gp = GaitParams {
+                    amplitude: a,
+                    omega: 2.0,
+                    phase,
+                    offset,
+                };
+                let s = spec("full");
+                let t_end = gp.t_end(crate::spec::Duration::Cycles(2.0));
+                let gait = Gait::single(gp.waveform()).unwrap();
+                let floor = point.rho_dot_scale(a, 2.0) * NOISE_FLOOR;
+                let run = |times: Vec<f64>| {
+                    let model = landshark_dynamics::FullModel::new(&robot);
+                    let (samples, end) = measure(&model, &robot, &gait, t_end, times, &s).unwrap();
+                    summarise(&samples, floor, end)
+                };
+                let n = 256;
+                let new = run(sample_times(&gp, t_end, n));
+                let reference = run(even_sample_times(&gp, t_end, n));
+                let what = format!("({mu}, {ell}) a {a} phase {phase} offset {offset}");
+                assert_eq!(new.low.map(|l| l.1), reference.low.map(|l| l.1), "{what}");
+                assert_eq!(new.high.map(|l| l.1), reference.high.map(|l| l.1), "{what}");
+                if let (Some(x), Some(y)) = (new.low, reference.low) {
+                    assert!(
+                        x.0 <= y.0 + 1e-12,
+                        "{what}: low read at {} against {}",
+                        x.0,
+                        y.0
+                    );
+                }
+                if let (Some(x), Some(y)) = (new.high, reference.high) {
+                    assert!(
+                        x.0 >= y.0 - 1e-12,
+                        "{what}: high read at {} against {}",
+                        x.0,
+                        y.0
+                    );
+                }
+                assert_eq!(new.delta_rho.to_bits(), reference.delta_rho.to_bits());
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 36);
     }
 
     #[test]
