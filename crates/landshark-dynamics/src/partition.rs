@@ -242,12 +242,17 @@ impl Partition {
     /// integrand, folded onto a quarter period (`K` is even); the node count
     /// doubles until two estimates agree to 1e-14 of the integrand's scale.
     pub fn cycle_rho_change_per_a2_omega(&self, a: f64) -> f64 {
-        let scale = PI * self.rho_dot_coefficient(0.0).abs();
+        let k0 = self.rho_dot_coefficient(0.0);
+        let scale = PI * k0.abs();
+        // The quarter-period sum of the rule with n nodes; doubling n adds
+        // the new (odd) nodes to it, so every node is evaluated once.
         let mut n = 64usize;
-        let mut prev = self.trapezoid(a, n);
+        let mut sum = 0.5 * k0 + self.node_sum(a, n, 1, 1); // s = 0 (cos^2 = 1); s = pi/2 has cos^2 = 0
+        let mut prev = 4.0 * sum * (2.0 * PI / n as f64);
         loop {
             n *= 2;
-            let next = self.trapezoid(a, n);
+            sum += self.node_sum(a, n, 1, 2);
+            let next = 4.0 * sum * (2.0 * PI / n as f64);
             if (next - prev).abs() <= 1e-14 * (scale + next.abs()) || n >= 1 << 16 {
                 return next;
             }
@@ -255,17 +260,18 @@ impl Partition {
         }
     }
 
-    /// Periodic trapezoidal rule with `n` nodes (a multiple of 4) over the
-    /// full period, evaluated on the quarter `[0, pi/2]` by symmetry.
-    fn trapezoid(&self, a: f64, n: usize) -> f64 {
-        let q = n / 4;
+    /// `sum K(a sin s_i) cos^2 s_i` over the nodes `s_i = 2 pi i / n`,
+    /// `i = first, first + stride, ...` below `n / 4` (the quarter period of
+    /// the periodic trapezoidal rule, `n` a multiple of 4).
+    fn node_sum(&self, a: f64, n: usize, first: usize, stride: usize) -> f64 {
         let h = 2.0 * PI / n as f64;
-        let mut sum = 0.5 * self.rho_dot_coefficient(0.0); // s = 0 (cos^2 = 1); s = pi/2 has cos^2 = 0
-        for i in 1..q {
-            let (s, c) = (i as f64 * h).sin_cos();
-            sum += self.rho_dot_coefficient(a * s) * c * c;
-        }
-        4.0 * sum * h
+        (first..n / 4)
+            .step_by(stride)
+            .map(|i| {
+                let (s, c) = crate::angles::sin_cos(i as f64 * h);
+                self.rho_dot_coefficient(a * s) * c * c
+            })
+            .sum()
     }
 
     /// Net change of `rho` over one period of `a sin(omega t)`.
