@@ -422,3 +422,135 @@ pub fn markdown(f: &Fig6) -> String {
           and the workless linear model cannot reduce the motion by dissipation: it dissipates nothing.\n";
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::table1::rows;
+    use landshark_dynamics::SlipSample;
+
+    /// A run whose boundary states have scaled momentum `rho[k]`, forward
+    /// speed `speed[k]` and x `x[k]`, with `e` dissipated and `w` of joint
+    /// work at the end.
+    fn synthetic(rho: &[f64], speed: &[f64], x: &[f64], e: f64, w: f64) -> ModelRun {
+        let boundaries: Vec<Sample> = (0..rho.len())
+            .map(|k| Sample {
+                rho: rho[k],
+                xi: [speed[k], 0.0, 0.0],
+                x: x[k],
+                slip: Some(SlipSample {
+                    dissipated_energy: if k + 1 == rho.len() { e } else { 0.0 },
+                    joint_work: if k + 1 == rho.len() { w } else { 0.0 },
+                    ..SlipSample::default()
+                }),
+                ..Sample::default()
+            })
+            .collect();
+        ModelRun {
+            label: "synthetic".into(),
+            samples: boundaries.clone(),
+            boundaries,
+        }
+    }
+
+    /// Every robot: the ideal run gains momentum and speed on every
+    /// segment and ends at x = 10; both slip models keep the signs and end
+    /// at x = 8 (linear, workless) and 8.4 (Pacejka, dissipating).
+    fn agreeing() -> Vec<RobotRuns> {
+        rows()
+            .into_iter()
+            .map(|row| {
+                let n = row.segments.len() + 1;
+                let up: Vec<f64> = (0..n).map(|k| k as f64).collect();
+                let xs = |end: f64| -> Vec<f64> {
+                    (0..n).map(|k| end * k as f64 / (n - 1) as f64).collect()
+                };
+                let ideal = synthetic(&up, &up, &xs(10.0), 0.0, 1.0);
+                let linear = synthetic(&up, &up, &xs(8.0), 1e-12, 1.0);
+                let pacejka = synthetic(&up, &up, &xs(8.4), 0.3, 1.0);
+                RobotRuns {
+                    row,
+                    ideal,
+                    linear: linear.clone(),
+                    pacejka,
+                    fitted: linear,
+                    a_matched: [0.1, 0.1],
+                    fit_factor: 1.0,
+                }
+            })
+            .collect()
+    }
+
+    fn verdict(rs: &[RobotRuns], id: &str) -> bool {
+        claims(rs)
+            .into_iter()
+            .find(|c| c.id == id)
+            .map(|c| c.agrees)
+            .expect("claim present")
+    }
+
+    #[test]
+    fn claims_judge_the_runs_they_are_given() {
+        let good = agreeing();
+        let ids: Vec<String> = claims(&good).into_iter().map(|c| c.id).collect();
+        assert_eq!(
+            ids,
+            [
+                "fig6-linear-follows-pacejka",
+                "fig6-sign-preserved-linear",
+                "fig6-sign-preserved-pacejka",
+                "fig6-slip-reduces-displacement-linear",
+                "fig6-slip-reduces-displacement-pacejka",
+                "fig6-linear-dissipates-energy",
+            ]
+        );
+        // 8 against 8.4: 4.8 % apart, within the 10 % of the claim.
+        assert!(verdict(&good, "fig6-linear-follows-pacejka"));
+        assert!(verdict(&good, "fig6-sign-preserved-linear"));
+        assert!(verdict(&good, "fig6-sign-preserved-pacejka"));
+        assert!(verdict(&good, "fig6-slip-reduces-displacement-linear"));
+        assert!(verdict(&good, "fig6-slip-reduces-displacement-pacejka"));
+        // Workless: 1e-12 J against 1 J of work is no dissipation.
+        assert!(!verdict(&good, "fig6-linear-dissipates-energy"));
+
+        // One robot at a time, each claim turns when its measure does.
+        let last = good.len() - 1;
+        let mut bad = good.clone();
+        let k = bad[last].linear.boundaries.len() - 1;
+        bad[last].linear.boundaries[k].x = 7.0;
+        assert!(
+            !verdict(&bad, "fig6-linear-follows-pacejka"),
+            "7 vs 8.4 is 17 %"
+        );
+
+        let mut bad = good.clone();
+        let k = bad[0].pacejka.boundaries.len() - 1;
+        bad[0].pacejka.boundaries[k].rho = bad[0].pacejka.boundaries[k - 1].rho - 0.5;
+        assert!(!verdict(&bad, "fig6-sign-preserved-pacejka"));
+        assert!(verdict(&bad, "fig6-sign-preserved-linear"));
+
+        let mut bad = good.clone();
+        // Row 4 (two segments): the speed drops over the second one.
+        let k = bad[3].linear.boundaries.len() - 1;
+        bad[3].linear.boundaries[k].xi[0] = 0.5 * bad[3].linear.boundaries[k - 1].xi[0];
+        assert!(
+            !verdict(&bad, "fig6-sign-preserved-linear"),
+            "speed change sign"
+        );
+
+        let mut bad = good.clone();
+        let k = bad[2].pacejka.boundaries.len() - 1;
+        bad[2].pacejka.boundaries[k].x = -10.5;
+        assert!(!verdict(&bad, "fig6-slip-reduces-displacement-pacejka"));
+        assert!(verdict(&bad, "fig6-slip-reduces-displacement-linear"));
+
+        let mut bad = good;
+        for r in &mut bad {
+            let k = r.linear.boundaries.len() - 1;
+            if let Some(s) = r.linear.boundaries[k].slip.as_mut() {
+                s.dissipated_energy = 0.2;
+            }
+        }
+        assert!(verdict(&bad, "fig6-linear-dissipates-energy"));
+    }
+}

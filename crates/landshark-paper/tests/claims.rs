@@ -173,3 +173,89 @@ fn distances_name_the_point_and_give_line_and_path() {
         report.contains("| 2 | 1 | 0.5 |") && report.contains("Lambda is undefined when M1 = M2")
     );
 }
+
+const FIG6_IDS: [&str; 6] = [
+    "fig6-linear-follows-pacejka",
+    "fig6-sign-preserved-linear",
+    "fig6-sign-preserved-pacejka",
+    "fig6-slip-reduces-displacement-linear",
+    "fig6-slip-reduces-displacement-pacejka",
+    "fig6-linear-dissipates-energy",
+];
+
+/// The Fig. 6 claims, from the simulation: each verdict follows from the
+/// numbers it quotes (recomputed here), does not change with the
+/// tolerance, and the physics the claims rest on holds (the linear law is
+/// workless, the tyres dissipate).
+#[test]
+fn fig6_verdicts_follow_from_the_simulation() {
+    use landshark_paper::fig6::fig6;
+    let coarse = fig6(1e-8, 0.05).unwrap();
+    let fine = fig6(1e-10, 0.05).unwrap();
+    let ids: Vec<&str> = fine.claims.iter().map(|c| c.id.as_str()).collect();
+    assert_eq!(ids, FIG6_IDS);
+    for (c, f) in coarse.claims.iter().zip(&fine.claims) {
+        assert_eq!(c.agrees, f.agrees, "{}: verdict changes with rtol", c.id);
+    }
+    let claim = |id: &str| fine.claims.iter().find(|c| c.id == id).unwrap();
+    let rows = 1..=4;
+    let n = |c: &landshark_paper::reproduce::Claim, key: String| -> f64 {
+        *c.numbers
+            .get(&key)
+            .unwrap_or_else(|| panic!("{}: {key}", c.id))
+    };
+    // Follows: every robot's final x within 10 % of the Pacejka run.
+    let c = claim("fig6-linear-follows-pacejka");
+    let worst = rows
+        .clone()
+        .map(|r| n(c, format!("row{r}_rel_diff_x_matched")))
+        .fold(0.0, f64::max);
+    assert_eq!(c.agrees, worst <= 0.1, "{worst}");
+    // Signs kept on every segment of every robot.
+    for (id, m) in [
+        ("fig6-sign-preserved-linear", 0),
+        ("fig6-sign-preserved-pacejka", 1),
+    ] {
+        let c = claim(id);
+        let mut all = true;
+        for r in &fine.robots {
+            let run = if m == 0 { &r.linear } else { &r.pacejka };
+            for k in 0..r.row.segments.len() {
+                let (b0, b1) = (&run.boundaries[k], &run.boundaries[k + 1]);
+                let (i0, i1) = (&r.ideal.boundaries[k], &r.ideal.boundaries[k + 1]);
+                let speed = |s: &landshark_dynamics::Sample| {
+                    let v = s.velocity();
+                    v[0].hypot(v[1])
+                };
+                all &= (b1.rho - b0.rho).signum() == (i1.rho - i0.rho).signum();
+                all &= (speed(b1) - speed(b0)).signum() == (speed(i1) - speed(i0)).signum();
+            }
+        }
+        assert_eq!(c.agrees, all, "{id}");
+    }
+    // Slip reduces |x| for every robot.
+    for (id, m) in [
+        ("fig6-slip-reduces-displacement-linear", 0),
+        ("fig6-slip-reduces-displacement-pacejka", 1),
+    ] {
+        let c = claim(id);
+        let all = fine.robots.iter().all(|r| {
+            let run = if m == 0 { &r.linear } else { &r.pacejka };
+            run.boundaries.last().unwrap().x.abs() < r.ideal.boundaries.last().unwrap().x.abs()
+        });
+        assert_eq!(c.agrees, all, "{id}");
+    }
+    // The linear law is workless (its force is normal to the wheel
+    // velocity): it dissipates nothing, so the claim that it reduces the
+    // motion by dissipation cannot hold; the tyres dissipate.
+    let c = claim("fig6-linear-dissipates-energy");
+    for r in rows {
+        let (e, w) = (
+            n(c, format!("row{r}_dissipated_energy_linear")),
+            n(c, format!("row{r}_joint_work_linear")),
+        );
+        assert!(e.abs() <= 1e-9 * w.max(1e-3), "row {r}: {e} of {w}");
+        assert!(n(c, format!("row{r}_dissipated_energy_pacejka")) > 0.0);
+    }
+    assert!(!c.agrees);
+}
