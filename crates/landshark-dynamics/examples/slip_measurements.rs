@@ -4,14 +4,15 @@
 //! step count against the friction stiffness; the limit a -> 0.
 //!
 //! `cargo run --release -p landshark-dynamics --example slip_measurements [what]`
-//! with `what` one of `table1`, `veps`, `stiffness`, `limit` (default: all).
+//! with `what` one of `table1`, `veps`, `stiffness`, `limit`, `directional`
+//! (default: all).
 
 use std::f64::consts::PI;
 use std::time::Instant;
 
 use landshark_dynamics::slip::{DEFAULT_G, DEFAULT_V_EPS_LINEAR, DEFAULT_V_EPS_PACEJKA};
 use landshark_dynamics::{
-    Gait, Initial, ModelKind, Robot, Segment, Simulation, SlipLaw, Surface, Waveform,
+    Gait, Initial, Method, ModelKind, Robot, Segment, Simulation, SlipLaw, Surface, Waveform,
 };
 
 fn robots() -> Vec<(&'static str, Robot, Gait)> {
@@ -54,6 +55,18 @@ fn robots() -> Vec<(&'static str, Robot, Gait)> {
 }
 
 fn run(robot: Robot, gait: &Gait, model: ModelKind, rtol: f64) -> (f64, f64, f64, usize, f64, f64) {
+    run_with(robot, gait, model, rtol, Method::Dop853)
+}
+
+/// The measurements in `docs/design.md` and `docs/derivation.md` before the
+/// BDF method were made with DOP853 (`run`); `directional` uses BDF.
+fn run_with(
+    robot: Robot,
+    gait: &Gait,
+    model: ModelKind,
+    rtol: f64,
+    method: Method,
+) -> (f64, f64, f64, usize, f64, f64) {
     let sim = Simulation {
         robot,
         gait: gait.clone(),
@@ -62,7 +75,7 @@ fn run(robot: Robot, gait: &Gait, model: ModelKind, rtol: f64) -> (f64, f64, f64
         output_dt: 20.0 * PI,
         rtol,
         initial: Initial::default(),
-        method: landshark_dynamics::Method::Auto,
+        method,
     };
     let t = Instant::now();
     let mut first = None;
@@ -180,6 +193,38 @@ fn limit() {
     }
 }
 
+fn directional() {
+    println!("# paper's linear law and the direction-aware variant as a -> 0 (BDF, rtol 1e-10): x_end and the joint work W against the ideal");
+    for (name, robot, gait) in robots() {
+        let (xi, dri, _, _, _, _) = run(robot, &gait, ModelKind::Full, 1e-10);
+        println!("{name}: ideal x = {xi:.6}, drho = {dri:.6}");
+        for a in [1e-1, 1e-2, 1e-3, 1e-4] {
+            for (label, law) in [
+                (
+                    "linear",
+                    SlipLaw::Linear {
+                        a: [a, a],
+                        v_eps: DEFAULT_V_EPS_LINEAR,
+                    },
+                ),
+                (
+                    "directional",
+                    SlipLaw::LinearDirectional {
+                        a: [a, a],
+                        v_eps: DEFAULT_V_EPS_LINEAR,
+                    },
+                ),
+            ] {
+                let (x, dr, e, n, s, _) =
+                    run_with(robot, &gait, ModelKind::Slip(law), 1e-10, Method::Bdf);
+                println!(
+                    "  a = {a:>6.0e} {label:>12}  x = {x:>12.6}  drho = {dr:>12.6}  E_diss = {e:>9.1e}  steps = {n:>7} {s:.2} s"
+                );
+            }
+        }
+    }
+}
+
 fn main() {
     let what = std::env::args().nth(1).unwrap_or_else(|| "all".into());
     if what == "table1" || what == "all" {
@@ -193,5 +238,8 @@ fn main() {
     }
     if what == "limit" || what == "all" {
         limit();
+    }
+    if what == "directional" || what == "all" {
+        directional();
     }
 }

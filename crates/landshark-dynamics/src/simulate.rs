@@ -43,7 +43,7 @@ impl std::hash::Hash for ModelKind {
         self.as_str().hash(h);
         if let ModelKind::Slip(law) = self {
             let bits: Vec<u64> = match law {
-                SlipLaw::Linear { a, v_eps } => {
+                SlipLaw::Linear { a, v_eps } | SlipLaw::LinearDirectional { a, v_eps } => {
                     vec![a[0].to_bits(), a[1].to_bits(), v_eps.to_bits()]
                 }
                 SlipLaw::Pacejka { tyre, g, v_eps } => [tyre.b, tyre.c, tyre.d, tyre.e, *g, *v_eps]

@@ -203,6 +203,17 @@ pub enum SlipLaw {
         /// Regularisation speed (m/s).
         v_eps: f64,
     },
+    /// A direction-aware variant of the linear law (not the paper's):
+    /// skid angle `delta_i = a_i lambda_i sign(u_i)`, so that the force
+    /// opposes the lateral slip whichever way the wheel rolls
+    /// ([`linear_directional_force`], `docs/derivation.md`). `v_eps` (m/s)
+    /// smooths `sign(u)` and the rest point.
+    LinearDirectional {
+        /// Skid compliance of wheel pairs 1 and 2 (rad/N).
+        a: [f64; 2],
+        /// Regularisation speed (m/s).
+        v_eps: f64,
+    },
     /// Sidek & Sarkar's lateral tyre force with the Magic Formula, normal
     /// load `N_i = M_i g`; `v_eps` (m/s) regularises the slip angle at zero
     /// rolling speed.
@@ -221,6 +232,7 @@ impl SlipLaw {
     pub fn name(&self) -> &'static str {
         match self {
             SlipLaw::Linear { .. } => "linear",
+            SlipLaw::LinearDirectional { .. } => "linear-directional",
             SlipLaw::Pacejka { .. } => "pacejka",
         }
     }
@@ -228,7 +240,7 @@ impl SlipLaw {
     /// Checks every parameter, naming the field.
     pub fn validate(&self) -> Result<(), SlipError> {
         let v_eps = match self {
-            SlipLaw::Linear { a, v_eps } => {
+            SlipLaw::Linear { a, v_eps } | SlipLaw::LinearDirectional { a, v_eps } => {
                 for (field, v) in [("a1", a[0]), ("a2", a[1])] {
                     if !(v.is_finite() && v > 0.0) {
                         return Err(SlipError::new(
@@ -323,6 +335,40 @@ pub fn linear_force(a: f64, v_eps: f64, u: f64, w: f64) -> WheelForce {
     }
 }
 
+/// The direction-aware linear law at one wheel pair: the rotated
+/// constraint of the paper (`tan delta = w / u`, force `-lambda
+/// e_perp(alpha + delta)`) with `delta = a lambda sign(u)`, so `lambda =
+/// s / a` with `s = atan(w / |u|)` the slip angle of the velocity relative
+/// to the rolling direction. The force is `(s / a) sign(u) (w, -u) / r` in
+/// (rolling, lateral) components: perpendicular to the wheel velocity
+/// (workless, like the paper's), opposing the lateral slip both ways. It
+/// jumps at `u = 0` (`sign(u)`), so `sign(u)` is smoothed to `u /
+/// sqrt(u^2 + v_eps^2)` and `1 / r` to `1 / sqrt(r^2 + v_eps^2)`; it stays
+/// perpendicular to the velocity for every `v_eps`.
+#[inline]
+pub fn linear_directional_force(a: f64, v_eps: f64, u: f64, w: f64) -> WheelForce {
+    let r2 = u * u + w * w;
+    if r2 == 0.0 {
+        return WheelForce::default();
+    }
+    let s = w.atan2(u.abs());
+    let sign = u / (u * u + v_eps * v_eps).sqrt();
+    let reg = (r2 + v_eps * v_eps).sqrt();
+    let c = s * sign / (a * reg);
+    // The principal skid angle, as for the paper's law.
+    let delta = if u == 0.0 {
+        FRAC_PI_2.copysign(w)
+    } else {
+        (w / u).atan()
+    };
+    WheelForce {
+        rolling: c * w,
+        lateral: -c * u,
+        angle: delta,
+        multiplier: s / a * (sign.abs() * r2.sqrt() / reg),
+    }
+}
+
 /// The Pacejka law at one wheel pair with normal load `load`.
 #[inline]
 pub fn pacejka_force(tyre: &MagicFormula, load: f64, v_eps: f64, u: f64, w: f64) -> WheelForce {
@@ -388,7 +434,7 @@ impl SlipModel {
     pub fn new(robot: &Robot, law: SlipLaw) -> Self {
         let load = match law {
             SlipLaw::Pacejka { g, .. } => [robot.m1 * g, robot.m2 * g],
-            SlipLaw::Linear { .. } => [0.0, 0.0],
+            SlipLaw::Linear { .. } | SlipLaw::LinearDirectional { .. } => [0.0, 0.0],
         };
         Self {
             inertia: Inertia::new(robot),
@@ -420,6 +466,7 @@ impl SlipModel {
     fn wheel_force(&self, i: usize, u: f64, w: f64) -> WheelForce {
         match &self.law {
             SlipLaw::Linear { a, v_eps } => linear_force(a[i], *v_eps, u, w),
+            SlipLaw::LinearDirectional { a, v_eps } => linear_directional_force(a[i], *v_eps, u, w),
             SlipLaw::Pacejka { tyre, v_eps, .. } => pacejka_force(tyre, self.load[i], *v_eps, u, w),
         }
     }
@@ -639,6 +686,41 @@ mod tests {
         assert!(f.lateral < 0.0);
         let b = linear_force(0.05, 1e-9, -0.5, 0.1);
         assert!(b.lateral > 0.0);
+    }
+
+    #[test]
+    fn directional_law_is_the_rotated_constraint_with_delta_a_lambda_sign_u() {
+        let a = 0.05;
+        for &(u, w) in &[(0.7, 0.2), (0.7, -0.3), (-0.4, 0.25), (-0.4, -0.1)] {
+            let f = linear_directional_force(a, 1e-12, u, w);
+            let delta = (w / u).atan();
+            // lambda from delta = a lambda sign(u); force -lambda e_perp(delta).
+            let lambda = delta * u.signum() / a;
+            assert!((f.multiplier - lambda).abs() < 1e-9, "{u} {w}: {f:?}");
+            assert!((f.rolling - lambda * delta.sin()).abs() < 1e-9, "{u} {w}");
+            assert!((f.lateral + lambda * delta.cos()).abs() < 1e-9, "{u} {w}");
+            // Workless, and opposing the slip whichever way the wheel rolls.
+            assert!((f.rolling * u + f.lateral * w).abs() < 1e-12);
+            assert!(f.lateral * w < 0.0, "{u} {w}");
+            // Rolling forwards it is the paper's law.
+            if u > 0.0 {
+                let p = linear_force(a, 1e-12, u, w);
+                assert!((p.rolling - f.rolling).abs() < 1e-12);
+                assert!((p.lateral - f.lateral).abs() < 1e-12);
+            }
+        }
+        // Regularised: continuous through u = 0 and at rest, still workless.
+        let (l, r) = (
+            linear_directional_force(a, 1e-3, -1e-12, 0.3),
+            linear_directional_force(a, 1e-3, 1e-12, 0.3),
+        );
+        assert!((l.rolling - r.rolling).abs() < 1e-6 && (l.lateral - r.lateral).abs() < 1e-6);
+        let tiny = linear_directional_force(a, 1e-3, 1e-9, -1e-9);
+        assert!(tiny.rolling.hypot(tiny.lateral) < 1e-4);
+        for &(u, w) in &[(1e-4, 3e-4), (-2e-3, 1e-3), (0.0, 0.2)] {
+            let f = linear_directional_force(a, 1e-3, u, w);
+            assert!((f.rolling * u + f.lateral * w).abs() < 1e-12);
+        }
     }
 
     #[test]

@@ -376,3 +376,51 @@ fn linear_limit_reverses_robots_that_roll_backwards() {
     assert!(xs.iter().all(|&x| x > 0.0), "{xs:?}");
     assert!((xs[1] - xs[0]).abs() < 0.05 * xs[1].abs(), "{xs:?}");
 }
+
+/// The direction-aware variant (`delta = a lambda sign(u)`, not the
+/// paper's): workless like the paper's law, but tyre-like in both rolling
+/// directions, so as a -> 0 it tends to the ideal model where the paper's
+/// law tends to the ratchet (rows 3 and 4 of Table 1; measured with BDF,
+/// `slip_measurements directional`).
+#[test]
+fn directional_law_tends_to_the_ideal_model_where_the_paper_law_does_not() {
+    let t_end = 20.0 * PI;
+    for (robot, gait) in table1().into_iter().skip(2) {
+        let run = |model: ModelKind| {
+            let mut s = sim(robot, gait.clone(), model, t_end, 0.1 * PI, 1e-10);
+            s.method = landshark_dynamics::Method::Bdf;
+            s.samples().unwrap()
+        };
+        let ideal = run(ModelKind::Full);
+        let xi = ideal.last().unwrap().x;
+        let mut errors = Vec::new();
+        for a in [1e-1, 1e-2, 1e-3] {
+            let s = run(ModelKind::Slip(SlipLaw::LinearDirectional {
+                a: [a, a],
+                v_eps: DEFAULT_V_EPS_LINEAR,
+            }));
+            let last = s.last().unwrap();
+            let slip = last.slip.unwrap();
+            // Workless.
+            let scale = work_scale(&s);
+            assert!(slip.dissipated_energy.abs() < 1e-12 * scale);
+            assert!(
+                (last.kinetic_energy - s[0].kinetic_energy - slip.joint_work).abs() < 1e-7 * scale
+            );
+            errors.push((last.x - xi).abs() / xi.abs());
+        }
+        assert!(
+            errors[1] < errors[0] / 3.0 && errors[2] < errors[1] / 3.0,
+            "{errors:?}"
+        );
+        assert!(errors[2] < 5e-3, "{errors:?}");
+        // The paper's law at the same a keeps far from the ideal (row 3) or
+        // turns the robot round (row 4).
+        let paper = run(ModelKind::Slip(SlipLaw::Linear {
+            a: [1e-2, 1e-2],
+            v_eps: DEFAULT_V_EPS_LINEAR,
+        }));
+        let xp = paper.last().unwrap().x;
+        assert!((xp - xi).abs() > 0.2 * xi.abs(), "{xp} vs {xi}");
+    }
+}

@@ -372,6 +372,14 @@ rtol = 1e-10
         ))
         .unwrap();
         assert!(matches!(s.model, ModelKind::Slip(SlipLaw::Pacejka { tyre, .. }) if tyre.e == 1.0));
+        let s = parse_simulation(&format!(
+            "{GOOD}\n[slip]\nmodel = \"linear-directional\"\na = 0.05\n"
+        ))
+        .unwrap();
+        assert!(
+            matches!(s.model, ModelKind::Slip(SlipLaw::LinearDirectional { a, .. }) if a == [0.05, 0.05])
+        );
+        assert_eq!(s.model.as_str(), "linear-directional");
         // "none" is the ideal model, bit for bit the same simulation.
         let s = parse_simulation(&format!("{GOOD}\n[slip]\nmodel = \"none\"\n")).unwrap();
         assert_eq!(s, parse_simulation(GOOD).unwrap());
@@ -388,6 +396,11 @@ rtol = 1e-10
             ("model = \"linear\"\na1 = 0.1", "[slip] a2"),
             ("model = \"linear\"", "[slip] a"),
             ("model = \"linear\"\na = 0.1\nv_eps = 0", "[slip] v_eps"),
+            ("model = \"linear-directional\"\na = 0", "[slip] a1"),
+            (
+                "model = \"linear-directional\"\na = 0.1\nsurface = \"dry\"",
+                "[slip] surface",
+            ),
             (
                 "model = \"linear\"\na = 0.1\nsurface = \"ice\"",
                 "[slip] surface",

@@ -2,7 +2,7 @@
 //!
 //! ```toml
 //! [slip]
-//! model = "linear"      # "none" | "linear" | "pacejka"
+//! model = "linear"      # "none" | "linear" | "linear-directional" | "pacejka"
 //! a = 0.05              # rad/N, both wheel pairs; or a1 = ..., a2 = ...
 //! v_eps = 1e-4          # m/s, optional: regularisation at zero wheel speed
 //! ```
@@ -25,7 +25,7 @@ use crate::SpecError;
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SlipSpec {
-    /// `"none"`, `"linear"` or `"pacejka"`.
+    /// `"none"`, `"linear"`, `"linear-directional"` or `"pacejka"`.
     pub model: String,
     /// Skid compliance of both wheel pairs (rad/N, linear).
     pub a: Option<f64>,
@@ -84,7 +84,7 @@ impl SlipSpec {
             Some(k) => Err(SpecError::invalid(
                 field(k),
                 format!(
-                    "`{k}` does not apply to model = \"{model}\"; remove it (linear takes a or a1, a2; \
+                    "`{k}` does not apply to model = \"{model}\"; remove it (linear and linear-directional take a or a1, a2; \
                      pacejka takes surface or B, C, D, E, and g; both take v_eps)"
                 ),
             )),
@@ -99,8 +99,8 @@ impl SlipSpec {
                 self.only("none", &[])?;
                 return Ok(None);
             }
-            "linear" => {
-                self.only("linear", &["a", "a1", "a2", "v_eps"])?;
+            name @ ("linear" | "linear-directional") => {
+                self.only(name, &["a", "a1", "a2", "v_eps"])?;
                 let a = match (self.a, self.a1, self.a2) {
                     (Some(a), None, None) => [a, a],
                     (None, Some(a1), Some(a2)) => [a1, a2],
@@ -124,9 +124,11 @@ impl SlipSpec {
                         ));
                     }
                 };
-                SlipLaw::Linear {
-                    a,
-                    v_eps: self.v_eps.unwrap_or(DEFAULT_V_EPS_LINEAR),
+                let v_eps = self.v_eps.unwrap_or(DEFAULT_V_EPS_LINEAR);
+                if name == "linear" {
+                    SlipLaw::Linear { a, v_eps }
+                } else {
+                    SlipLaw::LinearDirectional { a, v_eps }
                 }
             }
             "pacejka" => {
@@ -172,7 +174,8 @@ impl SlipSpec {
                     field("model"),
                     format!(
                         "unknown slip model \"{other}\"; use \"none\" (ideal constraints), \"linear\" \
-                         (the paper's skid angle delta = a lambda) or \"pacejka\" (Magic-Formula tyres)"
+                         (the paper's skid angle delta = a lambda), \"linear-directional\" (delta = a \
+                         lambda sign(u)) or \"pacejka\" (Magic-Formula tyres)"
                     ),
                 ))
             }

@@ -187,7 +187,7 @@ pub const SLIP_TRAJECTORY: TableDef<Sample> = TableDef {
         col(
             "multiplier1",
             "N",
-            "wheel pair 1: with the linear skid law its multiplier delta / a (the force on the robot is -multiplier1 along the axle normal rotated by delta, eqs. 26-29); with the Pacejka law minus its lateral tyre force",
+            "wheel pair 1: with the linear skid law its multiplier delta / a (the force on the robot is -multiplier1 along the axle normal rotated by delta, eqs. 26-29), with linear-directional delta sign(u) / a; with the Pacejka law minus its lateral tyre force",
             |s| s.multipliers[0],
         ),
         col(
@@ -215,7 +215,7 @@ pub const SLIP_TRAJECTORY: TableDef<Sample> = TableDef {
         col(
             "delta",
             "rad",
-            "wheel pair 1 (link 1): linear law, the skid angle (principal value, jumps by pi where the wheel reverses); Pacejka, the slip angle atan(w / sqrt(u^2 + v_eps^2))",
+            "wheel pair 1 (link 1): linear laws, the skid angle (principal value, jumps by pi where the wheel reverses); Pacejka, the slip angle atan(w / sqrt(u^2 + v_eps^2))",
             |s| s.slip.map_or(f64::NAN, |x| x.angle[0]),
         ),
         col("gamma", "rad", "wheel pair 2 (link 2): as delta", |s| {
@@ -236,7 +236,7 @@ pub const SLIP_TRAJECTORY: TableDef<Sample> = TableDef {
         col(
             "dissipated_energy",
             "J",
-            "energy dissipated by the wheels since t = 0 (integrated power -sum F_i . v_i); zero up to rounding for the workless linear law",
+            "energy dissipated by the wheels since t = 0 (integrated power -sum F_i . v_i); zero up to rounding for the workless linear laws",
             |s| s.slip.map_or(f64::NAN, |x| x.dissipated_energy),
         ),
         col(

@@ -16,10 +16,11 @@ use crate::exit::input;
 /// or m2, length_ratio or l2, optional j1, j2), one [[gait]] table per
 /// segment (amplitude, omega, phase, offset in rad and rad/s; `until` on all
 /// but the last, in global time), [sim] (t_end, model = "full" or
-/// "reduced", output_dt, rtol), an optional [initial] (x, y, theta,
-/// rho) and an optional [slip] (wheel skid: model = "none", "linear" with a
-/// or a1, a2 in rad/N, or "pacejka" with surface = "dry", "wet", "snow",
-/// "ice" or B, C, D, E, and g; both take v_eps in m/s). See
+/// "reduced", output_dt, rtol, method = "auto", "dop853" or "bdf"), an
+/// optional [initial] (x, y, theta, rho) and an optional [slip] (wheel
+/// skid: model = "none", "linear" or "linear-directional" with a or a1, a2
+/// in rad/N, or "pacejka" with surface = "dry", "wet", "snow", "ice" or B,
+/// C, D, E, and g; all take v_eps in m/s; see docs/SPEC.md). See
 /// sweeps/table1-row3.toml and sweeps/table1-row3-ice.toml.
 ///
 /// The output has one row per output instant and a final row at t_end,
