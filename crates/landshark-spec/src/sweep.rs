@@ -35,6 +35,9 @@ use landshark_dynamics::{ModelKind, Robot};
 
 use crate::{default_model, from_toml, SpecError};
 
+mod slip_axes;
+pub use slip_axes::{SlipSetting, SweepSlip, KEYS as SLIP_KEYS, MAX_SLIP_SETTINGS};
+
 /// Default relative tolerance of sweeps.
 pub const DEFAULT_RTOL: f64 = 1e-8;
 /// Default number of rho_dot samples per gait period.
@@ -71,6 +74,8 @@ struct RawSpec {
     max_steps: Option<u64>,
     grid: RawGrid,
     gait: RawFamily,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    slip: Option<toml::Table>,
     output: Option<RawOutput>,
 }
 
@@ -247,6 +252,9 @@ pub struct SweepSpec {
     pub length_ratio: Axis,
     /// The gait family.
     pub family: Family,
+    /// `[slip]`: the slip settings every grid point is simulated with;
+    /// `None` for the ideal constraints.
+    pub slip: Option<SweepSlip>,
     /// `[output] dir`, if given.
     pub output_dir: Option<String>,
 }
@@ -473,12 +481,22 @@ impl SweepSpec {
         let gaits = [&g.amplitude, &g.omega, &g.phase, &g.offset]
             .iter()
             .fold(1u64, |n, v| n.saturating_mul(v.len() as u64));
-        let cells = points.saturating_mul(gaits);
+        let slip = match &raw.slip {
+            Some(t) => slip_axes::parse(t, model == ModelKind::Reduced)?,
+            None => None,
+        };
+        let settings = slip.as_ref().map_or(1, |s| s.settings.len() as u64);
+        let cells = points.saturating_mul(gaits).saturating_mul(settings);
         if cells > MAX_CELLS {
+            let slips = if slip.is_some() {
+                format!(" x {settings} slip settings")
+            } else {
+                String::new()
+            };
             return Err(invalid(
                 "[grid]",
                 format!(
-                    "{points} grid points x {gaits} gaits = {cells} cells, more than the limit of {MAX_CELLS} per sweep; use fewer points or gaits (or split the sweep into several specs)"
+                    "{points} grid points x {gaits} gaits{slips} = {cells} cells, more than the limit of {MAX_CELLS} per sweep; use fewer points, gaits or slip settings (or split the sweep into several specs)"
                 ),
             ));
         }
@@ -543,6 +561,7 @@ impl SweepSpec {
                 offset: g.offset.clone(),
                 duration,
             },
+            slip,
             output_dir: raw.output.as_ref().map(|o| o.dir.clone()),
         })
     }
@@ -573,6 +592,7 @@ impl SweepSpec {
                 cycles,
                 t_end,
             },
+            slip: self.slip.as_ref().map(|s| s.table.clone()),
             output: None,
         };
         toml::to_string(&raw).expect("a spec always serialises")
@@ -721,5 +741,165 @@ dir = "results/fig2"
             let e = SweepSpec::parse(&text).unwrap_err().to_string();
             assert!(e.contains(needle), "expected `{needle}` in: {e}");
         }
+    }
+
+    fn slip(body: &str) -> Result<SweepSpec, SpecError> {
+        SweepSpec::parse(&format!("{FIG2}\n[slip]\n{body}\n"))
+    }
+
+    #[test]
+    fn slip_axes_expand_into_their_product() {
+        use landshark_dynamics::{SlipLaw, Surface};
+        let s = slip("model = \"linear\"\na = { logspace = [1e-4, 1e-1, 4] }\nv_eps = { values = [1e-5, 1e-4] }").unwrap();
+        let set = &s.slip.as_ref().unwrap().settings;
+        assert_eq!(set.len(), 8);
+        // v_eps innermost, a outermost; the axis endpoints exact.
+        let got: Vec<(f64, f64)> = set
+            .iter()
+            .map(|x| match x.law {
+                SlipLaw::Linear { a, v_eps } => {
+                    assert_eq!(a[0], a[1]);
+                    (a[0], v_eps)
+                }
+                SlipLaw::Pacejka { .. } => panic!("linear expected"),
+            })
+            .collect();
+        assert_eq!(got[0], (1e-4, 1e-5));
+        assert_eq!(got[1], (1e-4, 1e-4));
+        assert_eq!(got[7], (1e-1, 1e-4));
+        assert!((got[2].0 / 1e-3 - 1.0).abs() < 1e-12);
+        assert!(set.iter().enumerate().all(|(i, x)| x.index == i));
+        // The cell limit counts the slip settings.
+        let e = slip("model = \"linear\"\na = { logspace = [1e-4, 1e-1, 9000] }").unwrap_err();
+        assert!(e.to_string().contains("slip settings"), "{e}");
+
+        let s =
+            slip("model = \"pacejka\"\nsurface = [\"ice\", \"snow\", \"dry\"]\ng = 9.81").unwrap();
+        let set = &s.slip.as_ref().unwrap().settings;
+        let surfaces: Vec<_> = set.iter().map(|x| x.surface).collect();
+        assert_eq!(
+            surfaces,
+            [Some(Surface::Ice), Some(Surface::Snow), Some(Surface::Dry)]
+        );
+        assert!(
+            matches!(set[1].law, SlipLaw::Pacejka { tyre, .. } if tyre == Surface::Snow.coefficients())
+        );
+        let s =
+            slip("model = \"pacejka\"\nB = 4\nC = 2\nD = { linspace = [0.1, 1.0, 3] }").unwrap();
+        let set = &s.slip.as_ref().unwrap().settings;
+        assert_eq!(set.len(), 3);
+        assert!(set.iter().all(|x| x.surface.is_none()));
+    }
+
+    #[test]
+    fn slip_canonical_form_round_trips_and_none_is_the_ideal_spec() {
+        let ideal = SweepSpec::parse(FIG2).unwrap();
+        // No [slip] and model = "none" are the same spec, hash and all.
+        let none = slip("model = \"none\"").unwrap();
+        assert!(none.slip.is_none());
+        assert_eq!(none.canonical_toml(), ideal.canonical_toml());
+        for body in [
+            "model = \"linear\"\na = { logspace = [1e-4, 1e-1, 7] }",
+            "model = \"linear\"\na1 = 0.01\na2 = { values = [0.02, 0.03] }\nv_eps = 1e-4",
+            "model = \"pacejka\"\nsurface = [\"ice\", \"dry\"]",
+            "model = \"pacejka\"\nsurface = \"wet\"\nv_eps = { linspace = [1e-4, 1e-3, 3] }",
+            "model = \"pacejka\"\nB = 4\nC = 2\nD = 0.1\nE = -0.5",
+        ] {
+            let mut a = slip(body).unwrap();
+            a.output_dir = None;
+            assert_ne!(a.hash(), ideal.hash(), "{body}");
+            let b = SweepSpec::parse(&a.canonical_toml()).unwrap();
+            assert_eq!(b, a, "{body}\n{}", a.canonical_toml());
+            assert_eq!(b.canonical_toml(), a.canonical_toml());
+        }
+        let a = slip("model = \"linear\"\na = 0.05").unwrap();
+        let b = slip("model = \"linear\"\na = 0.06").unwrap();
+        assert_ne!(a.hash(), b.hash());
+    }
+
+    #[test]
+    fn bad_slip_tables_name_the_field() {
+        let cases = [
+            ("model = \"linear\"\na = 0", "[slip] a"),
+            ("model = \"linear\"\na = -0.1", "[slip] a"),
+            ("model = \"linear\"\na = nan", "[slip] a"),
+            ("model = \"linear\"\na = inf", "[slip] a"),
+            (
+                "model = \"linear\"\na = { logspace = [0.0, 1e-1, 7] }",
+                "[slip] a",
+            ),
+            (
+                "model = \"linear\"\na = { logspace = [1e-1, 1e-4, 7] }",
+                "[slip] a",
+            ),
+            (
+                "model = \"linear\"\na = { logspace = [1e-4, 1e-1] }",
+                "[slip] a",
+            ),
+            ("model = \"linear\"\na = { values = [] }", "[slip] a"),
+            ("model = \"linear\"\na = { range = [1, 2] }", "[slip] a"),
+            ("model = \"linear\"\na = [0.1, 0.2]", "[slip] a"),
+            ("model = \"linear\"\na = \"big\"", "[slip] a"),
+            (
+                "model = \"linear\"\na1 = 0.1\na2 = { values = [0.2, -1] }",
+                "[slip] a2",
+            ),
+            ("model = \"linear\"\na = 0.1\nv_eps = 0", "[slip] v_eps"),
+            (
+                "model = \"linear\"\na = 0.1\nv_eps = { values = [1e-4, 0.0] }",
+                "[slip] v_eps",
+            ),
+            ("model = \"linear\"", "[slip] a"),
+            (
+                "model = \"linear\"\na = 0.1\nsurface = \"ice\"",
+                "[slip] surface",
+            ),
+            (
+                "model = \"pacejka\"\nsurface = \"gravel\"",
+                "[slip] surface",
+            ),
+            (
+                "model = \"pacejka\"\nsurface = [\"ice\", \"mud\"]",
+                "[slip] surface",
+            ),
+            (
+                "model = \"pacejka\"\nsurface = [\"ice\", \"ice\"]",
+                "[slip] surface",
+            ),
+            ("model = \"pacejka\"\nsurface = []", "[slip] surface"),
+            ("model = \"pacejka\"\nB = 0\nC = 2\nD = 1", "[slip] B"),
+            (
+                "model = \"pacejka\"\nB = 4\nC = { values = [1, -2] }\nD = 1",
+                "[slip] C",
+            ),
+            ("model = \"pacejka\"\nB = 4\nC = 2\nD = 0", "[slip] D"),
+            ("model = \"pacejka\"\nB = 4\nC = 2", "[slip] D"),
+            ("model = \"pacejka\"\nB = 4\nC = 3.5\nD = 1", "[slip] C"),
+            ("model = \"pacejka\"\nsurface = \"ice\"\ng = 0", "[slip] g"),
+            (
+                "model = \"pacejka\"\nsurface = \"ice\"\nv_eps = -1",
+                "[slip] v_eps",
+            ),
+            (
+                "model = \"pacejka\"\nsurface = \"ice\"\nmu = 1",
+                "[slip] mu",
+            ),
+            ("model = \"skid\"", "[slip] model"),
+            ("model = [\"linear\", \"pacejka\"]\na = 0.1", "[slip] model"),
+            ("a = 0.1", "[slip] model"),
+            ("model = \"none\"\na = 0.1", "[slip] a"),
+        ];
+        for (body, needle) in cases {
+            let e = slip(body).unwrap_err().to_string();
+            assert!(e.contains(needle), "{body}: expected `{needle}` in: {e}");
+        }
+        // Slip with the reduced model: there is none.
+        let text = format!("{FIG2}\n[slip]\nmodel = \"linear\"\na = 0.1\n")
+            .replace("model = \"full\"", "model = \"reduced\"");
+        let e = SweepSpec::parse(&text).unwrap_err().to_string();
+        assert!(e.contains("[slip] model") && e.contains("reduced"), "{e}");
+        let text = format!("{FIG2}\n[slip]\nmodel = \"none\"\n")
+            .replace("model = \"full\"", "model = \"reduced\"");
+        assert!(SweepSpec::parse(&text).unwrap().slip.is_none());
     }
 }
