@@ -18,10 +18,11 @@
 //! `J_i = M_i L_i^2`; for other inertias the signs are taken from the
 //! numerically derived `K(phi)` instead, and `Lambda` is not defined.
 
-use std::f64::consts::{FRAC_PI_2, PI};
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use std::fmt;
 use std::str::FromStr;
 
+use crate::gait::Waveform;
 use crate::momentum::Momentum;
 use crate::params::Robot;
 use crate::roots::brent;
@@ -273,6 +274,43 @@ impl Partition {
         a * a * omega * self.cycle_rho_change_per_a2_omega(a)
     }
 
+    /// Net change of `rho` from `t0` to `t1` under the ideal constraints with
+    /// the joint driven by `waveform`: `int K(phi) phi_dot^2 dt` (`rho_dot`
+    /// does not depend on `rho`). This is what the partition predicts for a
+    /// whole run, gait and duration included, without integrating the
+    /// motion. Composite 5-point Gauss-Legendre on panels of at most 1/32
+    /// of a gait period: the integrand is analytic and periodic, and each
+    /// panel is exact to degree 9 (relative error below 1e-13 for the
+    /// amplitudes a gait can have).
+    pub fn rho_change(&self, waveform: &Waveform, t0: f64, t1: f64) -> f64 {
+        let omega = match *waveform {
+            Waveform::Sinusoid { omega, .. } => omega,
+            Waveform::Hold { .. } => return 0.0,
+        };
+        if !(t1 > t0) {
+            return 0.0;
+        }
+        // Nodes and weights of 5-point Gauss-Legendre on [-1, 1].
+        let r = (10.0f64 / 7.0).sqrt();
+        let (x1, x2) = ((5.0 - 2.0 * r).sqrt() / 3.0, (5.0 + 2.0 * r).sqrt() / 3.0);
+        let s = 70.0f64.sqrt();
+        let (w1, w2) = ((322.0 + 13.0 * s) / 900.0, (322.0 - 13.0 * s) / 900.0);
+        let nodes = [(0.0, 128.0 / 225.0), (x1, w1), (-x1, w1), (x2, w2), (-x2, w2)];
+        let panels = (((t1 - t0) * omega / TAU * 32.0).ceil() as usize).max(1);
+        let h = (t1 - t0) / panels as f64;
+        let mut sum = 0.0;
+        for p in 0..panels {
+            let mid = t0 + (p as f64 + 0.5) * h;
+            let mut panel = 0.0;
+            for (x, w) in nodes {
+                let j = waveform.eval(mid + 0.5 * h * x);
+                panel += w * self.rho_dot_coefficient(j.phi) * j.phi_dot * j.phi_dot;
+            }
+            sum += panel;
+        }
+        0.5 * h * sum
+    }
+
     /// The critical amplitude `a*` in `(0, pi/2)`: the smallest amplitude of
     /// `phi = a sin(omega t)` at which the net change of `rho` over a cycle
     /// changes sign. `None` where it keeps its sign up to folding (always
@@ -452,5 +490,42 @@ mod tests {
     fn no_critical_amplitude_outside_gait_dependent_regions() {
         assert_eq!(part(2.0, 2.0).critical_amplitude(), None);
         assert_eq!(part(1.0, 0.5).critical_amplitude(), None);
+    }
+
+    #[test]
+    fn rho_change_of_whole_cycles_is_the_cycle_change() {
+        // Gauss-Legendre over [0, t] against the folded periodic trapezoid
+        // of cycle_rho_change: two quadratures of one integral.
+        for (mu, ell) in [(2.1, 0.5), (0.48, 2.0), (2.0, 2.0), (1.0, 0.5)] {
+            let p = part(mu, ell);
+            for (a, omega, phase) in [(0.46, 2.0, 0.0), (1.2, 3.0, 0.7), (0.05, 9.2, -2.0)] {
+                let w = Waveform::Sinusoid {
+                    offset: 0.0,
+                    amplitude: a,
+                    omega,
+                    phase,
+                };
+                let t = 3.0 * TAU / omega;
+                let got = p.rho_change(&w, 0.0, t);
+                let want = 3.0 * p.cycle_rho_change(a, omega);
+                let scale = p.rho_dot_scale(a, omega) * t;
+                assert!((got - want).abs() < 1e-12 * scale, "{mu} {ell} {a}: {got} {want}");
+                // Additive over a cut anywhere.
+                let cut = 0.37 * t;
+                let parts = p.rho_change(&w, 0.0, cut) + p.rho_change(&w, cut, t);
+                assert!((parts - got).abs() < 1e-12 * scale);
+            }
+        }
+        // Lemma 1: positive for every gait, offset and fraction of a cycle.
+        let p = part(2.0, 2.0);
+        assert_eq!(p.region(), Region::Increasing);
+        let w = Waveform::Sinusoid {
+            offset: 0.3,
+            amplitude: 0.9,
+            omega: 2.0,
+            phase: 1.0,
+        };
+        assert!(p.rho_change(&w, 0.0, 1.234) > 0.0);
+        assert_eq!(p.rho_change(&Waveform::Hold { phi: 0.3 }, 0.0, 5.0), 0.0);
     }
 }

@@ -52,7 +52,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             (0..grid.cells())
                 .map(|i| {
-                    let point = grid.partition(grid.cell(i).point).unwrap();
+                    let point = grid.partition(grid.cell(i).row).unwrap();
                     simulate_cell(&spec, &point, grid.cell(i))
                 })
                 .collect::<Vec<_>>()

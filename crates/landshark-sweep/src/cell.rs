@@ -44,6 +44,9 @@ pub struct CellResult {
     pub lambda: Option<f64>,
     /// `Ok` or why the cell failed (a failed cell never stops the sweep).
     pub outcome: Result<CellMeasures, String>,
+    /// With slip: what the ideal partition predicts for this cell's run
+    /// (see [`crate::classify::IdealReference`]).
+    pub ideal: Option<crate::classify::IdealReference>,
 }
 
 /// The measurements of a successful cell.
@@ -167,7 +170,7 @@ pub fn simulate_cell(spec: &SweepSpec, point: &Partition, params: CellParams) ->
             let periods = t_end * params.gait.omega / std::f64::consts::TAU;
             let n = ((periods * spec.samples_per_cycle as f64).ceil() as usize).max(2);
             let times = sample_times(&params.gait, t_end, n);
-            let run = spec.model.with_model(
+            let run = params.model(spec).with_model(
                 &robot,
                 Measure {
                     robot: &robot,
@@ -189,6 +192,9 @@ pub fn simulate_cell(spec: &SweepSpec, point: &Partition, params: CellParams) ->
             .region_in_range(waveform.min_abs_phi(), waveform.max_abs_phi()),
         lambda: point.lambda(),
         outcome,
+        ideal: params
+            .slip
+            .map(|_| crate::classify::IdealReference::new(point, &params.gait, t_end)),
     }
 }
 

@@ -20,7 +20,67 @@
 use landshark_dynamics::{Partition, Region};
 
 use crate::cell::CellResult;
-use crate::grid::Grid;
+use crate::grid::{GaitParams, Grid};
+use crate::spec::SlipSetting;
+
+/// Dead band of the sign of a net momentum change, relative to `K0 (a
+/// omega)^2 t_end` (the largest change `rho_dot`'s natural scale could
+/// build over the run): a change smaller than this counts as zero. It is
+/// far above the integration error (rtol ~1e-8 of the same scale) and far
+/// below the changes of the runs away from a critical amplitude.
+pub const DELTA_RHO_FLOOR: f64 = 1e-6;
+
+/// What the ideal partition predicts for one cell's run under slip: the
+/// ideal model's net change of the scaled momentum over the cell's gait and
+/// duration, `int_0^t_end K(phi) phi_dot^2 dt` (exact for the ideal
+/// constraints, where `rho_dot = K(phi) phi_dot^2` whatever rho; computed by
+/// quadrature, [`Partition::rho_change`], not by simulation). Its sign is
+/// `+` in the increasing region and `-` in the decreasing one whatever the
+/// gait (Lemmas 1-2); in the gait-dependent regions it is the sign the
+/// critical amplitude assigns (for whole cycles about `phi = 0`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IdealReference {
+    /// The ideal net change of rho over the run (kg m/s).
+    pub delta_rho: f64,
+    /// The dead band of the signs: [`DELTA_RHO_FLOOR`] `K0 (a omega)^2
+    /// t_end` (kg m/s).
+    pub floor: f64,
+}
+
+impl IdealReference {
+    /// The prediction for a run of `gait` over `[0, t_end]` at the grid
+    /// point analysed by `point`.
+    pub fn new(point: &Partition, gait: &GaitParams, t_end: f64) -> Self {
+        Self {
+            delta_rho: point.rho_change(&gait.waveform(), 0.0, t_end),
+            floor: DELTA_RHO_FLOOR * point.rho_dot_scale(gait.amplitude, gait.omega) * t_end,
+        }
+    }
+
+    /// The sign of a net change of rho, zero within the dead band.
+    pub fn sign_of(&self, delta_rho: f64) -> i8 {
+        if delta_rho > self.floor {
+            1
+        } else if delta_rho < -self.floor {
+            -1
+        } else {
+            0
+        }
+    }
+
+    /// The predicted sign.
+    pub fn sign(&self) -> i8 {
+        self.sign_of(self.delta_rho)
+    }
+}
+
+/// A cell's measured sign of the net change of rho and the predicted one;
+/// `None` without slip or when the cell failed.
+pub fn sign_pair(c: &CellResult) -> Option<(i8, i8)> {
+    let r = c.ideal?;
+    let m = c.outcome.as_ref().ok()?;
+    Some((r.sign_of(m.delta_rho), r.sign()))
+}
 
 /// One row of the map.
 #[derive(Debug, Clone, PartialEq)]
@@ -65,12 +125,20 @@ pub struct MapRow {
     pub cells_ok: u64,
     /// Cells that failed.
     pub cells_failed: u64,
+    /// The slip setting of the row; `None` for the ideal constraints.
+    pub slip: Option<SlipSetting>,
+    /// With slip: successful cells whose net change of rho has the sign
+    /// the ideal partition predicts ([`IdealReference`]).
+    pub cells_sign_preserved: u64,
 }
 
-/// Aggregates the cells of grid point `point`, whose analysis is `part`
-/// (from [`Grid::partition`]).
+/// Aggregates the cells of map row `point` (a grid point without slip, a
+/// grid point and a slip setting with), whose analysis is `part` (from
+/// [`Grid::partition`]).
 pub fn classify_point(grid: &Grid, point: usize, part: &Partition, cells: &[CellResult]) -> MapRow {
     let (mass_ratio, length_ratio) = grid.point(point);
+    let row = point;
+    let point = grid.row(row).0;
     let (phi_lo, phi_hi) = grid.phi_range();
     let ok: Vec<_> = cells
         .iter()
@@ -120,5 +188,11 @@ pub fn classify_point(grid: &Grid, point: usize, part: &Partition, cells: &[Cell
         mean_delta_rho: mean(&|m| m.delta_rho),
         cells_ok: ok.len() as u64,
         cells_failed: (cells.len() - ok.len()) as u64,
+        slip: grid.row(row).1,
+        cells_sign_preserved: cells
+            .iter()
+            .filter_map(sign_pair)
+            .filter(|(m, p)| m == p)
+            .count() as u64,
     }
 }

@@ -36,7 +36,7 @@ use crate::layout::{
     chunk_state, results_state, shard_state, CHUNKS_KEY, CHUNK_KEY, FAILED_KEY, HASH_KEY, SHARD_KEY,
 };
 use crate::spec::SweepSpec;
-use crate::tables::{CELLS, MAP};
+use crate::tables::{cells_table, map_table};
 use crate::SweepError;
 
 /// Chunks per row group of the final files: about 32k cells, a usual
@@ -134,23 +134,39 @@ pub struct Outcome {
 /// Footer metadata of the final `cells`/`map` files.
 pub fn final_metadata(spec: &SweepSpec, grid: &Grid, table: &str) -> Vec<(String, String)> {
     let description = if table == "cells" {
-        CELLS.footer_description()
+        cells_table(spec).footer_description()
     } else {
-        MAP.footer_description()
+        map_table(spec).footer_description()
     };
     vec![
         ("landshark.command".into(), "sweep".into()),
         ("landshark.version".into(), env!("CARGO_PKG_VERSION").into()),
         ("landshark.spec".into(), spec.canonical_toml()),
         (HASH_KEY.into(), spec.hash()),
-        ("landshark.model".into(), spec.model.to_string()),
+        (
+            "landshark.model".into(),
+            match &spec.slip {
+                Some(s) => format!(
+                    "{} with slip ({}, {} settings)",
+                    spec.model,
+                    s.settings.first().map_or("none", |x| x.law.name()),
+                    s.settings.len()
+                ),
+                None => spec.model.to_string(),
+            },
+        ),
         ("landshark.table".into(), table.into()),
         (
             "landshark.grid".into(),
             format!(
-                "{} mass ratios x {} length ratios x {} gaits = {} cells in {} chunks",
+                "{} mass ratios x {} length ratios x {}{} gaits = {} cells in {} chunks",
                 grid.mass_ratio.len(),
                 grid.length_ratio.len(),
+                if grid.slips.is_empty() {
+                    String::new()
+                } else {
+                    format!("{} slip settings x ", grid.slips.len())
+                },
                 grid.gaits.len(),
                 grid.cells(),
                 grid.chunks()
@@ -584,11 +600,11 @@ pub(crate) fn write_results(
         (
             cell_files,
             cells_out,
-            CELLS.fields(),
+            cells_table(spec).fields(),
             "cells",
             ppc * grid.gaits.len(),
         ),
-        (map_files, map_out, MAP.fields(), "map", ppc),
+        (map_files, map_out, map_table(spec).fields(), "map", ppc),
     ] {
         let mut md = final_metadata(spec, grid, table);
         md.extend(
@@ -704,14 +720,14 @@ fn save_chunk(
     md.push((CHUNK_KEY.into(), crate::layout::chunk_key(grid, k)));
     md.push((FAILED_KEY.into(), failed.to_string()));
     let cells_path = chunk_path(dir, "cells", k);
-    let mut w = TableWriter::create(&cells_path, &CELLS.fields(), &md, true)?;
-    w.write(&CELLS.columns(&cells))?;
+    let mut w = TableWriter::create(&cells_path, &cells_table(spec).fields(), &md, true)?;
+    w.write(&cells_table(spec).columns(&cells))?;
     let cells_digest = w.finish()?;
     let mut md = final_metadata(spec, grid, "map");
     md.push((CHUNK_KEY.into(), crate::layout::chunk_key(grid, k)));
     let map_path = chunk_path(dir, "map", k);
-    let mut w = TableWriter::create(&map_path, &MAP.fields(), &md, true)?;
-    w.write(&MAP.columns(&rows))?;
+    let mut w = TableWriter::create(&map_path, &map_table(spec).fields(), &md, true)?;
+    w.write(&map_table(spec).columns(&rows))?;
     let map_digest = w.finish()?;
     write_marker(
         &chunk_marker(dir, k),

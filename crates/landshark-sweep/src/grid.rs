@@ -1,8 +1,17 @@
-//! The grid of a sweep: points, gaits, cells, chunks and shards.
+//! The grid of a sweep: points, gaits, slip settings, cells, chunks and
+//! shards.
 //!
 //! Cells are numbered point-major: cell `c = p G + g` for grid point `p`
 //! (mass-ratio-major: `p = i n_length + j`) and gait `g` (the cartesian
-//! product of the family lists, amplitude outermost). A shard `I/N` is a
+//! product of the family lists, amplitude outermost). With a `[slip]` table
+//! of `S` slip settings, each grid point is a run of `S` *map rows* `u = p S
+//! + s`, one per setting `s`, and cell `c = u G + g`: a map row is what a
+//! grid point is without slip (a run of `G` cells aggregated into one row of
+//! `map.parquet`), so everything below — shards, chunks, the split into
+//! cells, resume — works on map rows and is the same code with or without
+//! slip (without, `S = 1` and a map row is a grid point). The settings of
+//! one grid point are neighbours, so a shard holds all the slip levels of
+//! its grid points and shards cost about the same. A shard `I/N` is a
 //! contiguous run of grid points, balanced by cells (every point has the
 //! same number of cells, so shards differ by at most one point); a chunk is
 //! a run of at most `chunk_cells` cells (a spec key) of whole grid points
@@ -25,9 +34,9 @@
 use std::fmt;
 use std::str::FromStr;
 
-use landshark_dynamics::{Partition, Robot, Waveform};
+use landshark_dynamics::{ModelKind, Partition, Robot, Waveform};
 
-use crate::spec::{Duration, SweepSpec};
+use crate::spec::{Duration, SlipSetting, SweepSpec};
 use crate::SweepError;
 
 /// One gait of the family.
@@ -72,7 +81,9 @@ pub struct Grid {
     pub length_ratio: Vec<f64>,
     /// The gaits of the family, amplitude outermost.
     pub gaits: Vec<GaitParams>,
-    /// Grid points per chunk.
+    /// The slip settings (empty: the ideal constraints, one setting).
+    pub slips: Vec<SlipSetting>,
+    /// Map rows (grid points x slip settings) per chunk.
     pub points_per_chunk: usize,
     /// The first chunk of each shard of the split, and the number of
     /// chunks: `[0, chunks]` for an unsharded sweep.
@@ -82,19 +93,31 @@ pub struct Grid {
     by_cells: bool,
 }
 
-/// One cell: a grid point and a gait.
+/// One cell: a grid point, a slip setting and a gait.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CellParams {
     /// Cell number (point-major).
     pub index: usize,
+    /// Map row number: `point * slip settings + slip setting` (the grid
+    /// point without slip).
+    pub row: usize,
     /// Grid point number (mass-ratio-major).
     pub point: usize,
+    /// The slip setting; `None` for the ideal constraints.
+    pub slip: Option<SlipSetting>,
     /// M2/M1.
     pub mass_ratio: f64,
     /// L2/L1.
     pub length_ratio: f64,
     /// The gait.
     pub gait: GaitParams,
+}
+
+impl CellParams {
+    /// The model of this cell: the spec's, or the slip law of its setting.
+    pub fn model(&self, spec: &SweepSpec) -> ModelKind {
+        self.slip.map_or(spec.model, |s| ModelKind::Slip(s.law))
+    }
 }
 
 impl Grid {
@@ -121,6 +144,10 @@ impl Grid {
             mass_ratio: spec.mass_ratio.values(),
             length_ratio: spec.length_ratio.values(),
             gaits,
+            slips: spec
+                .slip
+                .as_ref()
+                .map_or_else(Vec::new, |s| s.settings.clone()),
             points_per_chunk,
             first_chunks: Vec::new(),
             by_cells: false,
@@ -160,18 +187,37 @@ impl Grid {
         self.first_chunks[index]..self.first_chunks[index + 1]
     }
 
-    /// Number of grid points.
+    /// Number of map rows: grid points x slip settings (the grid points
+    /// without slip). The shards, chunks and map rows of the rest of this
+    /// type count these.
     pub fn points(&self) -> usize {
+        self.grid_points() * self.slip_settings()
+    }
+
+    /// Number of grid points (M2/M1, L2/L1).
+    pub fn grid_points(&self) -> usize {
         self.mass_ratio.len() * self.length_ratio.len()
     }
 
-    /// Number of cells (grid points x gaits).
+    /// Number of slip settings (1 for the ideal constraints).
+    pub fn slip_settings(&self) -> usize {
+        self.slips.len().max(1)
+    }
+
+    /// Number of cells (map rows x gaits).
     pub fn cells(&self) -> usize {
         self.points() * self.gaits.len()
     }
 
-    /// `(mass_ratio, length_ratio)` of point `p`.
-    pub fn point(&self, p: usize) -> (f64, f64) {
+    /// The grid point and the slip setting of map row `u`.
+    pub fn row(&self, u: usize) -> (usize, Option<SlipSetting>) {
+        let s = self.slip_settings();
+        (u / s, self.slips.get(u % s).copied())
+    }
+
+    /// `(mass_ratio, length_ratio)` of map row `u`'s grid point.
+    pub fn point(&self, u: usize) -> (f64, f64) {
+        let p = self.row(u).0;
         let n = self.length_ratio.len();
         (self.mass_ratio[p / n], self.length_ratio[p % n])
     }
@@ -179,11 +225,14 @@ impl Grid {
     /// Cell `c`.
     pub fn cell(&self, c: usize) -> CellParams {
         let g = self.gaits.len();
-        let point = c / g;
-        let (mass_ratio, length_ratio) = self.point(point);
+        let row = c / g;
+        let (point, slip) = self.row(row);
+        let (mass_ratio, length_ratio) = self.point(row);
         CellParams {
             index: c,
+            row,
             point,
+            slip,
             mass_ratio,
             length_ratio,
             gait: self.gaits[c % g],
@@ -248,11 +297,11 @@ impl Grid {
         p.start * g..p.end * g
     }
 
-    /// The analysis of grid point `p` (Lemmas 1-3, Lambda, the rho_dot
-    /// scale), computed once per point by the sweep and shared by its cells
-    /// and its map row.
-    pub fn partition(&self, p: usize) -> Result<Partition, SweepError> {
-        let (mass_ratio, length_ratio) = self.point(p);
+    /// The analysis of map row `u`'s grid point (Lemmas 1-3, Lambda, the
+    /// rho_dot scale), computed once per row by the sweep and shared by its
+    /// cells and its map row.
+    pub fn partition(&self, u: usize) -> Result<Partition, SweepError> {
+        let (mass_ratio, length_ratio) = self.point(u);
         let robot = Robot::paper(mass_ratio, length_ratio).map_err(|source| SweepError::Point {
             mass_ratio,
             length_ratio,

@@ -18,7 +18,7 @@ use crate::classify::classify_point;
 use crate::engine::final_metadata;
 use crate::grid::{Grid, Shard};
 use crate::spec::SweepSpec;
-use crate::tables::{CELLS, MAP};
+use crate::tables::{cells_table, map_table};
 use crate::SweepError;
 
 /// Largest calibration sample.
@@ -156,7 +156,7 @@ pub fn calibrate(
     let mut results: Vec<CellResult> = Vec::with_capacity(sample.len());
     for i in spread_order(sample.len()) {
         let cell = grid.cell(sample[i]);
-        results.push(simulate_cell(spec, &grid.partition(cell.point)?, cell));
+        results.push(simulate_cell(spec, &grid.partition(cell.row)?, cell));
         if started.elapsed().as_secs_f64() > CALIBRATION_BUDGET_SECONDS {
             break;
         }
@@ -165,8 +165,8 @@ pub fn calibrate(
     // One map row per sampled point, from the cells sampled there: the
     // classification (critical amplitude included) is part of the cost.
     let mut rows = Vec::new();
-    for group in results.chunk_by(|a, b| a.params.point == b.params.point) {
-        let p = group[0].params.point;
+    for group in results.chunk_by(|a, b| a.params.row == b.params.row) {
+        let p = group[0].params.row;
         rows.push(classify_point(grid, p, &grid.partition(p)?, group));
     }
     let seconds = started.elapsed().as_secs_f64();
@@ -217,18 +217,24 @@ fn measure_sizes(
             .len();
         Ok(len)
     };
+    let (cells_def, map_def) = (cells_table(spec), map_table(spec));
     let cells_sizes = (
-        write("cells-empty.parquet", "cells", &CELLS.fields(), None)?,
+        write("cells-empty.parquet", "cells", &cells_def.fields(), None)?,
         write(
             "cells.parquet",
             "cells",
-            &CELLS.fields(),
-            Some(CELLS.columns(cells)),
+            &cells_def.fields(),
+            Some(cells_def.columns(cells)),
         )?,
     );
     let map_sizes = (
-        write("map-empty.parquet", "map", &MAP.fields(), None)?,
-        write("map.parquet", "map", &MAP.fields(), Some(MAP.columns(rows)))?,
+        write("map-empty.parquet", "map", &map_def.fields(), None)?,
+        write(
+            "map.parquet",
+            "map",
+            &map_def.fields(),
+            Some(map_def.columns(rows)),
+        )?,
     );
     Ok((cells_sizes, map_sizes))
 }

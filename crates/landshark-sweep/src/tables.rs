@@ -9,11 +9,12 @@
 
 use std::path::Path;
 
-use landshark_dynamics::Region;
+use landshark_dynamics::{MagicFormula, Region, SlipLaw};
 use landshark_store::{read_table, ColumnDef, Extract, TableDef, Values};
 
 use crate::cell::{CellMeasures, CellResult};
 use crate::classify::MapRow;
+use crate::spec::{SlipSetting, SweepSpec};
 use crate::SweepError;
 
 /// The label written for a grid point without an empirical region (none of
@@ -53,13 +54,83 @@ fn measured(c: &CellResult) -> Option<&CellMeasures> {
     c.outcome.as_ref().ok()
 }
 
-/// `cells.parquet`: one row per cell (grid point x gait).
-pub const CELLS: TableDef<CellResult> = TableDef {
+
+fn cell_slip(c: &CellResult) -> Option<SlipSetting> {
+    c.params.slip
+}
+
+fn row_slip(r: &MapRow) -> Option<SlipSetting> {
+    r.slip
+}
+
+fn linear_a(s: Option<SlipSetting>, i: usize) -> Option<f64> {
+    match s?.law {
+        SlipLaw::Linear { a, .. } => Some(a[i]),
+        SlipLaw::Pacejka { .. } => None,
+    }
+}
+
+fn tyre(s: Option<SlipSetting>) -> Option<MagicFormula> {
+    match s?.law {
+        SlipLaw::Pacejka { tyre, .. } => Some(tyre),
+        SlipLaw::Linear { .. } => None,
+    }
+}
+
+fn gravity(s: Option<SlipSetting>) -> Option<f64> {
+    match s?.law {
+        SlipLaw::Pacejka { g, .. } => Some(g),
+        SlipLaw::Linear { .. } => None,
+    }
+}
+
+fn v_eps(s: Option<SlipSetting>) -> f64 {
+    match s.map(|s| s.law) {
+        Some(SlipLaw::Linear { v_eps, .. } | SlipLaw::Pacejka { v_eps, .. }) => v_eps,
+        None => f64::NAN,
+    }
+}
+
+fn surface(s: Option<SlipSetting>) -> String {
+    match s {
+        Some(SlipSetting {
+            surface: Some(p), ..
+        }) => p.as_str().to_string(),
+        Some(SlipSetting {
+            law: SlipLaw::Pacejka { .. },
+            ..
+        }) => "custom".to_string(),
+        _ => String::new(),
+    }
+}
+
+/// The columns of a row's slip setting, read through `$get` (a row's
+/// `Option<SlipSetting>`).
+macro_rules! with_slip_columns {
+    ($get:ident => $table:ident!($notes:expr, $row:expr; $($extra:tt)*)) => {
+        $table!($notes, $row;
+        column("slip", "", "slip setting number, from 0: the settings are the cartesian product of the [slip] keys' values in the key order a, a1, a2, surface, B, C, D, E, g, v_eps (first key outermost)", Extract::I64(|x| $get(x).map_or(0, |s| s.index as i64))),
+        column("slip_model", "", "the slip law: `linear` (the paper's skid angle delta = a lambda, eqs. 26-29) or `pacejka` (Magic-Formula tyres after Sidek & Sarkar)", Extract::Str(|x| $get(x).map_or("none", |s| s.law.name()).to_string())),
+        column("surface", "", "pacejka: the surface preset that gave B, C, D, E (dry, wet, snow, ice), or `custom` when they were given; empty for linear", Extract::Str(|x| surface($get(x)))),
+        column("a1", "rad/N", "linear: skid compliance of wheel pair 1 (link 1); null for pacejka", Extract::OptF64(|x| linear_a($get(x), 0))),
+        column("a2", "rad/N", "linear: skid compliance of wheel pair 2 (link 2); null for pacejka", Extract::OptF64(|x| linear_a($get(x), 1))),
+        column("B", "", "pacejka: Magic-Formula stiffness factor; null for linear", Extract::OptF64(|x| tyre($get(x)).map(|t| t.b))),
+        column("C", "", "pacejka: Magic-Formula shape factor; null for linear", Extract::OptF64(|x| tyre($get(x)).map(|t| t.c))),
+        column("D", "", "pacejka: Magic-Formula peak factor (peak lateral force / normal load); null for linear", Extract::OptF64(|x| tyre($get(x)).map(|t| t.d))),
+        column("E", "", "pacejka: Magic-Formula curvature factor; null for linear", Extract::OptF64(|x| tyre($get(x)).map(|t| t.e))),
+        column("g", "m/s^2", "pacejka: gravitational acceleration of the normal loads N_i = M_i g; null for linear", Extract::OptF64(|x| gravity($get(x)))),
+        column("v_eps", "m/s", "regularisation speed of the slip law (linear: of the force at wheel rest; pacejka: of the slip angle at zero rolling speed)", Extract::F64(|x| v_eps($get(x)))),
+        $($extra)*)
+    };
+}
+
+/// The cells table with extra columns at the end.
+macro_rules! cells_table {
+    ($notes:expr, $row:expr; $($extra:tt)*) => {
+        TableDef {
     file: "cells.parquet",
-    row: "cell: one grid point (M2/M1, L2/L1) driven by one gait of the family, \
-numbered point-major (`cell = point * gaits + gait`, the gait index running over the \
-family's cartesian product with amplitude outermost)",
-    notes: CELLS_NOTES,
+    row: $row,
+    notes: $notes,
     columns: &[
         column("cell", "", "cell number, point-major: `cell = point * gaits + gait`", Extract::I64(|c| c.params.index as i64)),
         column(
@@ -198,10 +269,15 @@ family's cartesian product with amplitude outermost)",
                 Err(e) => e.clone(),
             }),
         ),
+            $($extra)*
     ],
-};
+        }
+    };
+}
 
-const CELLS_NOTES: &str = "\
+macro_rules! cells_notes {
+    () => {
+        "\
 `rho_dot` is sampled `samples_per_cycle` times per gait period at evenly spaced instants, \
 plus 8 samples beside every turning point of the joint (at gait phase offsets of 1e-3, 4e-3, \
 1.6e-2 and 6.4e-2 rad on either side) and one at `t_end`. With `model = \"full\"` it is \
@@ -216,13 +292,19 @@ spaced instants of every period fall on one, e.g. 4 of the 289 samples of a 2-cy
 128 samples per cycle, 1.4%), samples where `K(phi)` is nearly zero (near the MTI angle, and \
 near `phi = 0` or `|phi| = pi/2` on the region boundary lines, where `rho_dot` touches zero), \
 and every sample of the neutral point `M1 = M2, L1 = L2`, where `rho_dot` vanishes \
-identically (there the sum is 0).";
+identically (there the sum is 0)."
+    };
+}
 
-/// `map.parquet`: one row per grid point.
-pub const MAP: TableDef<MapRow> = TableDef {
+const CELLS_NOTES: &str = cells_notes!();
+
+/// The map table with extra columns at the end.
+macro_rules! map_table {
+    ($notes:expr, $row:expr; $($extra:tt)*) => {
+        TableDef {
     file: "map.parquet",
-    row: "grid point (M2/M1, L2/L1), numbered mass-ratio-major as in cells.parquet; it aggregates the point's cells",
-    notes: MAP_NOTES,
+    row: $row,
+    notes: $notes,
     columns: &[
         column("point", "", "grid point number (as in cells.parquet)", Extract::I64(|r| r.point as i64)),
         column("mass_ratio", "", "M2/M1", Extract::F64(|r| r.mass_ratio)),
@@ -320,17 +402,136 @@ pub const MAP: TableDef<MapRow> = TableDef {
             "critical_amplitude exists and is at most the family's largest amplitude",
             Extract::Bool(|r| r.critical_amplitude_in_family),
         ),
+            $($extra)*
     ],
-};
+        }
+    };
+}
 
-const MAP_NOTES: &str = "\
+macro_rules! map_notes {
+    () => {
+        "\
 **From signs to a region.** The sign of `rho_dot` is the sign of `G(phi)`, which is monotone \
 in `|phi|`, so the signs at the smallest and the largest `|phi|` decide the region. A grid \
 point's empirical region comes from `(rho_dot_sign_low, rho_dot_sign_high)`, its analytic \
 region from the signs of `G` at the ends of the range, by the same rule: `(+,+)` increasing, \
 `(-,-)` decreasing, `(+,-)` gait_dependent_plus, `(-,+)` gait_dependent_minus, `(0,0)` \
 neutral; a 0 at one end (a boundary line, where `rho_dot` touches zero) takes the sign of the \
-other end.";
+other end."
+    };
+}
+
+const MAP_NOTES: &str = map_notes!();
+
+/// `cells.parquet` of an ideal sweep: one row per cell (grid point x gait).
+pub const CELLS: TableDef<CellResult> = cells_table!(CELLS_NOTES, CELLS_ROW;);
+
+/// `cells.parquet` of a sweep with `[slip]`: the columns of [`CELLS`], then
+/// the cell's slip setting and the sign of its net momentum change beside
+/// the sign the ideal partition predicts.
+pub const CELLS_SLIP: TableDef<CellResult> = with_slip_columns!(cell_slip => cells_table!(CELLS_SLIP_NOTES, CELLS_SLIP_ROW;
+    column(
+        "delta_rho_ideal",
+        "kg m/s",
+        "the ideal model's net change of rho over this cell's gait and duration, int_0^t_end K(phi) phi_dot^2 dt (exact under the ideal constraints, where rho_dot = K(phi) phi_dot^2 whatever rho; by quadrature, not simulation)",
+        Extract::OptF64(|c| c.ideal.map(|r| r.delta_rho)),
+    ),
+    column(
+        "delta_rho_floor",
+        "kg m/s",
+        "dead band of the two signs below: 1e-6 K0 (amplitude omega)^2 t_end, K0 as in rho_dot_floor",
+        Extract::OptF64(|c| c.ideal.map(|r| r.floor)),
+    ),
+    column(
+        "delta_rho_sign_ideal",
+        "",
+        "the sign the ideal partition predicts for the net change of rho of this cell (+1, -1, 0 within delta_rho_floor): the sign of delta_rho_ideal; +1 in the increasing and -1 in the decreasing region whatever the gait (Lemmas 1-2), set by the critical amplitude in the gait-dependent regions",
+        Extract::OptI64(|c| c.ideal.map(|r| i64::from(r.sign()))),
+    ),
+    column(
+        "delta_rho_sign",
+        "",
+        "the sign of the simulated delta_rho under slip (+1, -1, 0 within delta_rho_floor); null when the cell failed",
+        Extract::OptI64(|c| crate::classify::sign_pair(c).map(|(m, _)| i64::from(m))),
+    ),
+));
+
+/// `map.parquet` of an ideal sweep: one row per grid point.
+pub const MAP: TableDef<MapRow> = map_table!(MAP_NOTES, MAP_ROW;);
+
+/// `map.parquet` of a sweep with `[slip]`: one row per grid point and slip
+/// setting; the columns of [`MAP`], then the setting and whether the ideal
+/// partition still predicts the sign of the net momentum change.
+pub const MAP_SLIP: TableDef<MapRow> = with_slip_columns!(row_slip => map_table!(MAP_SLIP_NOTES, MAP_SLIP_ROW;
+    column(
+        "cells_sign_preserved",
+        "",
+        "successful cells of the row whose delta_rho_sign equals delta_rho_sign_ideal (cells.parquet)",
+        Extract::I64(|r| r.cells_sign_preserved as i64),
+    ),
+    column(
+        "frac_sign_preserved",
+        "",
+        "cells_sign_preserved / cells_ok; null when no cell succeeded",
+        Extract::OptF64(|r| (r.cells_ok > 0).then(|| r.cells_sign_preserved as f64 / r.cells_ok as f64)),
+    ),
+    column(
+        "ideal_predicts_sign",
+        "",
+        "the ideal partition still predicts the sign of the net momentum change under this slip setting at this grid point: at least one cell succeeded and every successful cell (every gait of the family) has delta_rho_sign = delta_rho_sign_ideal",
+        Extract::Bool(|r| r.cells_ok > 0 && r.cells_sign_preserved == r.cells_ok),
+    ),
+));
+
+/// The cells table of `spec`'s outputs ([`CELLS_SLIP`] with a `[slip]`).
+pub fn cells_table(spec: &SweepSpec) -> &'static TableDef<CellResult> {
+    if spec.slip.is_some() {
+        &CELLS_SLIP
+    } else {
+        &CELLS
+    }
+}
+
+/// The map table of `spec`'s outputs ([`MAP_SLIP`] with a `[slip]`).
+pub fn map_table(spec: &SweepSpec) -> &'static TableDef<MapRow> {
+    if spec.slip.is_some() {
+        &MAP_SLIP
+    } else {
+        &MAP
+    }
+}
+
+const CELLS_ROW: &str = "cell: one grid point (M2/M1, L2/L1) driven by one gait of the family, \
+numbered point-major (`cell = point * gaits + gait`, the gait index running over the \
+family's cartesian product with amplitude outermost)";
+
+const CELLS_SLIP_ROW: &str = "cell of a sweep with `[slip]`: one grid point (M2/M1, L2/L1) with \
+one slip setting driven by one gait of the family, numbered `cell = (point * slips + slip) * \
+gaits + gait` (the slip settings of a grid point are neighbours)";
+
+const MAP_ROW: &str = "grid point (M2/M1, L2/L1), numbered mass-ratio-major as in cells.parquet; it aggregates the point's cells";
+
+const MAP_SLIP_ROW: &str = "grid point (M2/M1, L2/L1) and slip setting, in the order `point * slips + slip`; it aggregates the cells of that point and setting (one per gait)";
+
+macro_rules! slip_notes {
+    () => {
+        "\
+**Slip.** The cells are simulated with the slip law of their setting (docs/derivation.md, \
+\"Wheel skid\") in place of the ideal constraints; `rho` keeps its ideal-model definition, \
+computed from the state, and `delta_rho = rho(t_end) - rho(0)` is its net change from rest. \
+**Does the ideal partition still predict the sign?** For every cell the ideal prediction is \
+`delta_rho_sign_ideal`, the sign of the ideal model's net change over the same gait and \
+duration (`delta_rho_ideal`, by quadrature of `K(phi) phi_dot^2`); the measurement is \
+`delta_rho_sign`, the sign of the simulated `delta_rho` under slip; both are 0 within \
+`delta_rho_floor`. The map's `ideal_predicts_sign` holds where they agree for every gait. \
+The `rho_dot` columns are measured under slip too (without the projection onto the \
+constraints, which slip states do not satisfy), so their noise is the integration error."
+    };
+}
+
+const CELLS_SLIP_NOTES: &str = concat!(cells_notes!(), "\n\n", slip_notes!());
+const MAP_SLIP_NOTES: &str = concat!(map_notes!(), "\n\n", slip_notes!());
+
 
 /// The region labels, with their meaning, for the docs.
 fn region_labels_markdown() -> String {
