@@ -287,7 +287,7 @@ impl Partition {
             Waveform::Sinusoid { omega, .. } => omega,
             Waveform::Hold { .. } => return 0.0,
         };
-        if !(t1 > t0) {
+        if t1.partial_cmp(&t0) != Some(std::cmp::Ordering::Greater) {
             return 0.0;
         }
         // Nodes and weights of 5-point Gauss-Legendre on [-1, 1].
@@ -295,7 +295,13 @@ impl Partition {
         let (x1, x2) = ((5.0 - 2.0 * r).sqrt() / 3.0, (5.0 + 2.0 * r).sqrt() / 3.0);
         let s = 70.0f64.sqrt();
         let (w1, w2) = ((322.0 + 13.0 * s) / 900.0, (322.0 - 13.0 * s) / 900.0);
-        let nodes = [(0.0, 128.0 / 225.0), (x1, w1), (-x1, w1), (x2, w2), (-x2, w2)];
+        let nodes = [
+            (0.0, 128.0 / 225.0),
+            (x1, w1),
+            (-x1, w1),
+            (x2, w2),
+            (-x2, w2),
+        ];
         let panels = (((t1 - t0) * omega / TAU * 32.0).ceil() as usize).max(1);
         let h = (t1 - t0) / panels as f64;
         let mut sum = 0.0;
@@ -509,7 +515,10 @@ mod tests {
                 let got = p.rho_change(&w, 0.0, t);
                 let want = 3.0 * p.cycle_rho_change(a, omega);
                 let scale = p.rho_dot_scale(a, omega) * t;
-                assert!((got - want).abs() < 1e-12 * scale, "{mu} {ell} {a}: {got} {want}");
+                assert!(
+                    (got - want).abs() < 1e-12 * scale,
+                    "{mu} {ell} {a}: {got} {want}"
+                );
                 // Additive over a cut anywhere.
                 let cut = 0.37 * t;
                 let parts = p.rho_change(&w, 0.0, cut) + p.rho_change(&w, cut, t);

@@ -6,6 +6,9 @@
 //!   the log-log (M2/M1, L2/L1) plane with the analytic boundaries drawn
 //!   over them and disagreements marked, beside a panel of mean net
 //!   displacement;
+//! * [`slip_map`]: the partition under slip: one panel per slip setting,
+//!   showing where the ideal partition still predicts the sign of the net
+//!   momentum change;
 //! * [`panels`]: line plots in a grid of panels (Fig. 3, Fig. 4).
 //!
 //! Text is rendered with the embedded DejaVu Sans font, so nothing depends
@@ -14,6 +17,7 @@
 mod error;
 pub mod panels;
 pub mod region_map;
+pub mod slip_map;
 
 use std::path::Path;
 use std::sync::Once;
@@ -21,6 +25,7 @@ use std::sync::Once;
 pub use error::PlotError;
 pub use panels::{Line, Marker, MarkerShape, Panel, PanelFigure};
 pub use region_map::{MapAnnotation, MapPoint, RegionMap};
+pub use slip_map::{SlipMap, SlipMapPanel};
 
 /// The font family name used by every plot.
 pub(crate) const FONT: &str = "sans-serif";

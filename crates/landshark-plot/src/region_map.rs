@@ -87,7 +87,7 @@ fn region_color(region: Option<Region>) -> RGBColor {
 }
 
 /// Sorted distinct values and the geometric cell edges around them.
-fn axis_edges(mut v: Vec<f64>) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn axis_edges(mut v: Vec<f64>) -> (Vec<f64>, Vec<f64>) {
     v.sort_by(f64::total_cmp);
     v.dedup();
     let n = v.len();
@@ -105,7 +105,7 @@ fn axis_edges(mut v: Vec<f64>) -> (Vec<f64>, Vec<f64>) {
     (v, edges)
 }
 
-fn index_of(values: &[f64], x: f64) -> usize {
+pub(crate) fn index_of(values: &[f64], x: f64) -> usize {
     values
         .binary_search_by(|v| v.total_cmp(&x))
         .unwrap_or_else(|i| i.min(values.len() - 1))
@@ -204,23 +204,23 @@ fn asinh_ticks(scale: f64, max: f64, min_gap: f64) -> Vec<f64> {
 
 /// What a swatch of the legend under the maps shows.
 #[derive(Clone, Copy)]
-enum Swatch {
+pub(crate) enum Swatch {
     Fill(RGBColor),
     Line { dashed: bool },
     Cross,
     Dot,
 }
 
-struct Axes {
-    mass: Vec<f64>,
-    mass_edges: Vec<f64>,
-    length: Vec<f64>,
-    length_edges: Vec<f64>,
+pub(crate) struct Axes {
+    pub(crate) mass: Vec<f64>,
+    pub(crate) mass_edges: Vec<f64>,
+    pub(crate) length: Vec<f64>,
+    pub(crate) length_edges: Vec<f64>,
 }
 
 impl Axes {
     /// `(x0, x1, y0, y1)` of the plotted area.
-    fn bounds(&self) -> (f64, f64, f64, f64) {
+    pub(crate) fn bounds(&self) -> (f64, f64, f64, f64) {
         let last = |v: &[f64]| *v.last().expect("axes have edges");
         (
             self.mass_edges[0],
@@ -232,7 +232,7 @@ impl Axes {
 
     /// The analytic boundary `M2 L2 = M1 L1` (`L2/L1 = 1 / (M2/M1)`) across
     /// the plotted area.
-    fn diagonal(&self) -> Vec<(f64, f64)> {
+    pub(crate) fn diagonal(&self) -> Vec<(f64, f64)> {
         let (x0, x1, y0, y1) = self.bounds();
         (0..=200)
             .map(|k| x0 * (x1 / x0).powf(k as f64 / 200.0))
@@ -243,12 +243,12 @@ impl Axes {
 }
 
 /// A chart of the log-log (M2/M1, L2/L1) plane.
-type LogAxis = WithKeyPoints<LogCoord<f64>>;
-type LogChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<LogAxis, LogAxis>>;
+pub(crate) type LogAxis = WithKeyPoints<LogCoord<f64>>;
+pub(crate) type LogChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<LogAxis, LogAxis>>;
 
 /// A log-log chart of the (M2/M1, L2/L1) plane with its axes drawn, ticked
 /// at 1, 2 and 5 times the powers of ten (labels "0.2", "1", "5").
-fn log_chart<'a, DB: DrawingBackend>(
+pub(crate) fn log_chart<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
     caption: &str,
     ax: &Axes,
@@ -510,7 +510,7 @@ impl RegionMap {
 
 /// Dash and gap lengths (pixels) of the diagonal boundary, on the maps and
 /// in the key alike.
-const DASH: (u32, u32) = (8, 5);
+pub(crate) const DASH: (u32, u32) = (8, 5);
 const COLOR_BAR_WIDTH: u32 = 160;
 
 /// `(scale, max)` of the colour scale: round numbers, `max` at or above
@@ -528,7 +528,7 @@ fn color_scale(vals: &[f64]) -> (f64, f64) {
 }
 
 /// A 30 x 12 pixel legend swatch centred vertically on `(x, y)`.
-fn draw_swatch<DB: DrawingBackend>(
+pub(crate) fn draw_swatch<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     (x, y): (i32, i32),
     swatch: Swatch,

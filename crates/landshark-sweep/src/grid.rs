@@ -4,8 +4,8 @@
 //! Cells are numbered point-major: cell `c = p G + g` for grid point `p`
 //! (mass-ratio-major: `p = i n_length + j`) and gait `g` (the cartesian
 //! product of the family lists, amplitude outermost). With a `[slip]` table
-//! of `S` slip settings, each grid point is a run of `S` *map rows* `u = p S
-//! + s`, one per setting `s`, and cell `c = u G + g`: a map row is what a
+//! of `S` slip settings, each grid point is a run of `S` *map rows*
+//! `u = p S + s`, one per setting `s`, and cell `c = u G + g`: a map row is what a
 //! grid point is without slip (a run of `G` cells aggregated into one row of
 //! `map.parquet`), so everything below — shards, chunks, the split into
 //! cells, resume — works on map rows and is the same code with or without

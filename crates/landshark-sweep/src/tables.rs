@@ -54,7 +54,6 @@ fn measured(c: &CellResult) -> Option<&CellMeasures> {
     c.outcome.as_ref().ok()
 }
 
-
 fn cell_slip(c: &CellResult) -> Option<SlipSetting> {
     c.params.slip
 }
@@ -532,7 +531,6 @@ constraints, which slip states do not satisfy), so their noise is the integratio
 const CELLS_SLIP_NOTES: &str = concat!(cells_notes!(), "\n\n", slip_notes!());
 const MAP_SLIP_NOTES: &str = concat!(map_notes!(), "\n\n", slip_notes!());
 
-
 /// The region labels, with their meaning, for the docs.
 fn region_labels_markdown() -> String {
     let mut out = String::from(
@@ -860,4 +858,175 @@ pub fn raster_map(path: &Path, max_bins: usize) -> Result<MapRaster, crate::Swee
         points,
         metadata: meta,
     })
+}
+
+/// A short name of each slip setting of `settings`: the model, then the
+/// keys whose values differ between the settings (all of them for a single
+/// setting), e.g. `pacejka, ice` or `linear, a = 0.001 rad/N`.
+pub fn slip_labels(settings: &[SlipSetting]) -> Vec<String> {
+    let keys = |s: &SlipSetting| -> Vec<(&'static str, String)> {
+        let mut out = Vec::new();
+        match s.law {
+            SlipLaw::Linear { a, v_eps } => {
+                if a[0] == a[1] {
+                    out.push(("a", format!("a = {} rad/N", a[0])));
+                } else {
+                    out.push(("a", format!("a1 = {}, a2 = {} rad/N", a[0], a[1])));
+                }
+                out.push(("v_eps", format!("v_eps = {v_eps} m/s")));
+            }
+            SlipLaw::Pacejka { tyre, g, v_eps } => {
+                match s.surface {
+                    Some(p) => out.push(("surface", p.as_str().to_string())),
+                    None => out.push((
+                        "surface",
+                        format!(
+                            "B, C, D, E = {}, {}, {}, {}",
+                            tyre.b, tyre.c, tyre.d, tyre.e
+                        ),
+                    )),
+                }
+                out.push(("g", format!("g = {g} m/s^2")));
+                out.push(("v_eps", format!("v_eps = {v_eps} m/s")));
+            }
+        }
+        out
+    };
+    let all: Vec<Vec<(&'static str, String)>> = settings.iter().map(keys).collect();
+    settings
+        .iter()
+        .zip(&all)
+        .map(|(s, mine)| {
+            let mut parts = vec![s.law.name().to_string()];
+            for (k, text) in mine {
+                let varies = all
+                    .iter()
+                    .any(|o| o.iter().find(|(k2, _)| k2 == k).map(|(_, t)| t) != Some(text));
+                // A single setting: say what it is (without the defaults
+                // nobody changes, g and v_eps).
+                let single = settings.len() == 1 && (*k == "a" || *k == "surface");
+                if varies || single {
+                    parts.push(text.clone());
+                }
+            }
+            parts.join(", ")
+        })
+        .collect()
+}
+
+/// One slip setting of a slip sweep's map, drawn: where the ideal
+/// partition still predicts the sign of the net momentum change.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SlipPanel {
+    /// What the setting is ([`slip_labels`]).
+    pub label: String,
+    /// Grid points of this setting read.
+    pub points: u64,
+    /// Grid points where `ideal_predicts_sign` holds.
+    pub holds: u64,
+    /// Row-major over (mass bin, length bin): `Some(true)` where it holds
+    /// at every grid point of the bin, `Some(false)` where it fails at one,
+    /// `None` where no cell of the bin succeeded.
+    pub cells: Vec<Option<bool>>,
+}
+
+/// A slip sweep's map reduced for drawing: one panel per slip setting.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SlipRaster {
+    /// M2/M1 bin centres.
+    pub mass_ratio: Vec<f64>,
+    /// L2/L1 bin centres.
+    pub length_ratio: Vec<f64>,
+    /// One per slip setting, in setting order.
+    pub panels: Vec<SlipPanel>,
+    /// The spec the map was made from.
+    pub spec: SweepSpec,
+}
+
+/// Reads the `map.parquet` of a sweep with `[slip]` into one raster per
+/// slip setting of at most `max_bins` per axis, one row group at a time;
+/// `Ok(None)` for an ideal sweep.
+pub fn raster_slip_map(path: &Path, max_bins: usize) -> Result<Option<SlipRaster>, SweepError> {
+    let meta = landshark_store::read_metadata(path)?;
+    let spec = meta
+        .get("landshark.spec")
+        .ok_or_else(|| SweepError::NoSpec {
+            path: path.to_path_buf(),
+        })?;
+    let spec = crate::SweepSpec::parse(spec)?;
+    let Some(slip) = &spec.slip else {
+        return Ok(None);
+    };
+    let labels = slip_labels(&slip.settings);
+    let (mv, lv) = (spec.mass_ratio.values(), spec.length_ratio.values());
+    let (nb_m, nb_l) = (mv.len().min(max_bins), lv.len().min(max_bins));
+    let centres = |v: &[f64], nb: usize| -> Vec<f64> {
+        let mut sum = vec![0.0; nb];
+        let mut count = vec![0usize; nb];
+        for (i, x) in v.iter().enumerate() {
+            let b = bin_of(i, v.len(), max_bins);
+            sum[b] += x.ln();
+            count[b] += 1;
+        }
+        sum.iter()
+            .zip(&count)
+            .map(|(s, c)| (s / *c as f64).exp())
+            .collect()
+    };
+    let mut panels: Vec<SlipPanel> = labels
+        .into_iter()
+        .map(|label| SlipPanel {
+            label,
+            points: 0,
+            holds: 0,
+            cells: vec![None; nb_m * nb_l],
+        })
+        .collect();
+    let fields: Vec<landshark_store::Field> = MAP_SLIP
+        .fields()
+        .into_iter()
+        .filter(|f| ["point", "slip", "cells_ok", "ideal_predicts_sign"].contains(&f.name))
+        .collect();
+    landshark_store::for_each_row_group(path, &fields, |t| {
+        let (
+            Some(Values::I64(p)),
+            Some(Values::I64(s)),
+            Some(Values::I64(ok)),
+            Some(Values::Bool(h)),
+        ) = (
+            t.column("point"),
+            t.column("slip"),
+            t.column("cells_ok"),
+            t.column("ideal_predicts_sign"),
+        )
+        else {
+            unreachable!("checked by for_each_row_group")
+        };
+        for k in 0..p.len() {
+            let point = p[k] as usize;
+            let Some(panel) = usize::try_from(s[k]).ok().and_then(|s| panels.get_mut(s)) else {
+                return Err(landshark_store::StoreError::Schema {
+                    path: path.to_path_buf(),
+                    message: format!(
+                        "column `slip` holds {}, which is not a setting of its spec",
+                        s[k]
+                    ),
+                });
+            };
+            let (i, j) = (point / lv.len(), point % lv.len());
+            let b = bin_of(i, mv.len(), max_bins) * nb_l + bin_of(j, lv.len(), max_bins);
+            panel.points += 1;
+            panel.holds += u64::from(h[k]);
+            if ok[k] > 0 {
+                panel.cells[b] = Some(panel.cells[b].unwrap_or(true) && h[k]);
+            }
+        }
+        Ok(())
+    })?;
+    Ok(Some(SlipRaster {
+        mass_ratio: centres(&mv, nb_m),
+        length_ratio: centres(&lv, nb_l),
+        panels,
+        spec,
+    }))
 }

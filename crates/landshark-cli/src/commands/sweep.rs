@@ -4,9 +4,9 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
-use landshark_plot::{MapAnnotation, MapPoint, RegionMap};
+use landshark_plot::{MapAnnotation, MapPoint, RegionMap, SlipMap, SlipMapPanel};
 use landshark_sweep::engine::PLOT_FILES;
-use landshark_sweep::tables::raster_map;
+use landshark_sweep::tables::{raster_map, raster_slip_map, SlipRaster};
 use landshark_sweep::{Outcome, Progress, RunOptions, Shard, SweepSpec};
 
 use super::progress::Bar;
@@ -148,6 +148,63 @@ pub fn render_map(map_path: &Path, dir: &Path) -> anyhow::Result<(u64, u64)> {
     Ok((agree, total))
 }
 
+/// Draws DIR/map.png and DIR/map.svg of a sweep with `[slip]`: one panel
+/// per slip setting, where the ideal partition still predicts the sign of
+/// the net momentum change.
+fn render_slip_map(raster: &SlipRaster, dir: &Path) -> anyhow::Result<()> {
+    let s = &raster.spec;
+    let nl = raster.length_ratio.len();
+    let binned = if raster.mass_ratio.len() * nl < s.mass_ratio.len() * s.length_ratio.len() {
+        format!("; drawn in {} x {nl} bins", raster.mass_ratio.len())
+    } else {
+        String::new()
+    };
+    let fig = SlipMap {
+        title: format!(
+            "The partition under slip: does the ideal partition predict the sign of delta rho? ({})",
+            s.name
+        ),
+        subtitle: format!(
+            "{} model with slip, rtol {:e}; gaits: amplitude {:?} rad, omega {:?} rad/s, from rest; per panel: grid points where it holds{binned}",
+            s.model, s.rtol, s.family.amplitude, s.family.omega
+        ),
+        mass_ratio: raster.mass_ratio.clone(),
+        length_ratio: raster.length_ratio.clone(),
+        panels: raster
+            .panels
+            .iter()
+            .map(|p| SlipMapPanel {
+                label: p.label.clone(),
+                holds: p.holds,
+                points: p.points,
+                cells: p.cells.clone(),
+            })
+            .collect(),
+        annotations: table1_annotations(),
+    };
+    fig.render(&dir.join(PLOT_FILES[0]), &dir.join(PLOT_FILES[1]))?;
+    Ok(())
+}
+
+/// The answer of a slip sweep, one line per slip setting.
+fn slip_summary(raster: &SlipRaster) -> String {
+    let mut out = String::from(
+        "the ideal partition predicts the sign of delta_rho under slip (every gait) at:",
+    );
+    for p in &raster.panels {
+        let pct = if p.points > 0 {
+            100.0 * p.holds as f64 / p.points as f64
+        } else {
+            0.0
+        };
+        out.push_str(&format!(
+            "\n  {}: {} of {} grid points ({pct:.1} %)",
+            p.label, p.holds, p.points
+        ));
+    }
+    out
+}
+
 fn plots_missing(dir: &Path) -> bool {
     PLOT_FILES.iter().any(|f| !dir.join(f).is_file())
 }
@@ -193,7 +250,14 @@ fn report(outcome: &Outcome, dir: &Path, started: Instant) -> anyhow::Result<()>
     }
     // Drawn from map.parquet, which the engine verified just now.
     let redraw = !outcome.already_complete || plots_missing(dir);
-    let (agree, total) = if redraw {
+    let slip = raster_slip_map(&outcome.map, MAX_DRAWN_BINS)?;
+    let (agree, total) = if let Some(raster) = &slip {
+        if redraw {
+            render_slip_map(raster, dir)?;
+        }
+        let r = raster_map(&outcome.map, 1)?;
+        (r.agree, r.points)
+    } else if redraw {
         render_map(&outcome.map, dir)?
     } else {
         let r = raster_map(&outcome.map, 1)?;
@@ -211,13 +275,21 @@ fn report(outcome: &Outcome, dir: &Path, started: Instant) -> anyhow::Result<()>
             outcome.computed_chunks, outcome.reused_chunks
         ),
     };
+    let rows = if slip.is_some() {
+        "rows (grid point, slip setting); rho_dot is measured under slip"
+    } else {
+        "grid points"
+    };
     println!(
-        "{head}\n  {}\n  {}\n  {}\n  {}\nempirical region agrees with the analytic one (for the |phi| range reached) at {agree} of {total} grid points",
+        "{head}\n  {}\n  {}\n  {}\n  {}\nempirical region agrees with the analytic one (for the |phi| range reached) at {agree} of {total} {rows}",
         outcome.cells.display(),
         outcome.map.display(),
         dir.join(PLOT_FILES[0]).display(),
         dir.join(PLOT_FILES[1]).display(),
     );
+    if let Some(raster) = &slip {
+        println!("{}", slip_summary(raster));
+    }
     if outcome.already_complete {
         println!("to compute it again, run the same command with --force");
     }
