@@ -180,7 +180,7 @@ pub fn simulate_cell(spec: &SweepSpec, point: &Partition, params: CellParams) ->
                     spec,
                 },
             );
-            let (samples, end) = run.map_err(|e| e.to_string())?;
+            let (samples, end) = run.map_err(|e| failure(&e, spec))?;
             let floor = point.rho_dot_scale(params.gait.amplitude, params.gait.omega) * NOISE_FLOOR;
             Ok(summarise(&samples, floor, end))
         });
@@ -195,6 +195,17 @@ pub fn simulate_cell(spec: &SweepSpec, point: &Partition, params: CellParams) ->
         ideal: params
             .slip
             .map(|_| crate::classify::IdealReference::new(point, &params.gait, t_end)),
+    }
+}
+
+/// Why a cell failed, with the spec's step budget when that was the limit.
+fn failure(e: &SimError, spec: &SweepSpec) -> String {
+    match e {
+        SimError::Integration { reason, .. } if reason.starts_with("too many steps") => format!(
+            "{e} (more than max_steps = {} steps; raise max_steps in the spec)",
+            spec.max_steps
+        ),
+        _ => e.to_string(),
     }
 }
 

@@ -196,3 +196,48 @@ pub fn classify_point(grid: &Grid, point: usize, part: &Partition, cells: &[Cell
             .count() as u64,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cell::simulate_cell;
+    use crate::spec::SweepSpec;
+
+    #[test]
+    fn the_ideal_prediction_is_what_the_ideal_model_does() {
+        // The quadrature of K(phi) phi_dot^2 against the full model's
+        // simulated delta_rho, over gaits with offsets, phases and a
+        // fraction of a cycle, in every region.
+        let s = SweepSpec::parse(
+            r#"
+name = "t"
+[grid]
+mass_ratio = { values = [0.48, 1.0, 2.1] }
+length_ratio = { values = [0.5, 2.0] }
+[gait]
+amplitude = [0.3, 1.2]
+omega = [2.0, 3.0]
+phase = [0.0, 0.9]
+offset = [0.0, 0.2]
+cycles = 1.3
+"#,
+        )
+        .unwrap();
+        let g = Grid::new(&s);
+        for c in 0..g.cells() {
+            let p = g.cell(c);
+            let part = g.partition(p.row).unwrap();
+            let r = simulate_cell(&s, &part, p);
+            assert!(r.ideal.is_none(), "no prediction columns without slip");
+            let want = IdealReference::new(&part, &p.gait, r.t_end);
+            let got = r.outcome.unwrap().delta_rho;
+            let scale = want.floor / DELTA_RHO_FLOOR;
+            assert!(
+                (got - want.delta_rho).abs() < 1e-6 * scale,
+                "cell {c}: simulated {got}, predicted {}",
+                want.delta_rho
+            );
+            assert_eq!(want.sign_of(got), want.sign(), "cell {c}");
+        }
+    }
+}

@@ -531,6 +531,41 @@ constraints, which slip states do not satisfy), so their noise is the integratio
 const CELLS_SLIP_NOTES: &str = concat!(cells_notes!(), "\n\n", slip_notes!());
 const MAP_SLIP_NOTES: &str = concat!(map_notes!(), "\n\n", slip_notes!());
 
+/// The columns `slip` adds to `base`, as Markdown table rows.
+fn extra_rows<R>(slip: &TableDef<R>, base: &TableDef<R>) -> String {
+    let mut out = String::from("| column | type | unit | meaning |\n|---|---|---|---|\n");
+    for c in slip
+        .columns
+        .iter()
+        .filter(|c| base.column(c.name).is_none())
+    {
+        out.push_str(&format!(
+            "| `{}` | {} | {} | {} |\n",
+            c.name,
+            landshark_store::schema::type_name(c.kind()),
+            if c.unit.is_empty() { "-" } else { c.unit },
+            c.description.replace('|', "\\|")
+        ));
+    }
+    out
+}
+
+/// The section on sweeps with `[slip]`: what a row is and the columns
+/// added after those of the ideal tables.
+fn slip_markdown() -> String {
+    format!(
+        "## Sweeps with `[slip]`\n\n\
+A sweep spec with a `[slip]` table (docs/SPEC.md) writes the same two files with the columns \
+above and, after them, the columns below. `cells.parquet`: one row per {}. `map.parquet`: one \
+row per {}.\n\n{}\n\n### Columns added to `cells.parquet`\n\n{}\n### Columns added to `map.parquet`\n\n{}",
+        CELLS_SLIP_ROW,
+        MAP_SLIP_ROW,
+        slip_notes!(),
+        extra_rows(&CELLS_SLIP, &CELLS),
+        extra_rows(&MAP_SLIP, &MAP),
+    )
+}
+
 /// The region labels, with their meaning, for the docs.
 fn region_labels_markdown() -> String {
     let mut out = String::from(
@@ -593,6 +628,7 @@ and `description`) and the spec it was made from (`landshark.spec`).\n\n",
     for section in [
         CELLS.markdown(),
         MAP.markdown(),
+        slip_markdown(),
         region_labels_markdown(),
         landshark_store::trajectory::TRAJECTORY.markdown(),
         landshark_store::trajectory::SLIP_TRAJECTORY.markdown(),

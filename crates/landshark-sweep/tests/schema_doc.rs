@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use landshark_dynamics::{Partition, Robot};
 use landshark_store::{read_table, Values};
 use landshark_sweep::engine::{NoProgress, CELLS_FILE, MAP_FILE};
-use landshark_sweep::tables::{schema_markdown, CELLS, MAP};
+use landshark_sweep::tables::{schema_markdown, CELLS, CELLS_SLIP, MAP, MAP_SLIP};
 use landshark_sweep::{run, RunOptions, Shard, SweepSpec};
 
 fn root() -> PathBuf {
@@ -30,7 +30,13 @@ fn committed_schema_doc_is_generated_from_the_definitions() {
          LANDSHARK_BLESS=1 cargo test --release -p landshark-sweep --test schema_doc"
     );
     // Every column of every table is documented, with its type.
-    for name in CELLS.names().into_iter().chain(MAP.names()) {
+    for name in CELLS
+        .names()
+        .into_iter()
+        .chain(MAP.names())
+        .chain(CELLS_SLIP.names())
+        .chain(MAP_SLIP.names())
+    {
         assert!(generated.contains(&format!("| `{name}` |")), "{name}");
     }
     for name in landshark_store::trajectory::TRAJECTORY.names() {
