@@ -64,6 +64,11 @@ fn every_key_is_documented_with_the_code_defaults() {
         "max_steps",
         "cycles",
         "dir",
+        "a",
+        "surface",
+        "E",
+        "g",
+        "v_eps",
     ];
     for key in keys {
         assert!(
@@ -84,6 +89,16 @@ fn every_key_is_documented_with_the_code_defaults() {
             "{key}: default {default}"
         );
     }
+    assert!(doc.contains("| `a1`, `a2` |") && doc.contains("| `B`, `C`, `D` |"));
+    use landshark_dynamics::slip::{DEFAULT_G, DEFAULT_V_EPS_LINEAR, DEFAULT_V_EPS_PACEJKA};
+    assert!(doc.contains(&format!(
+        "| `v_eps` | {DEFAULT_V_EPS_LINEAR:e} (linear), {DEFAULT_V_EPS_PACEJKA:e} (pacejka) |"
+    )));
+    assert!(doc.contains(&format!("| `g` | {DEFAULT_G} |")));
+    assert!(doc.contains(&format!(
+        "at most {} slip settings",
+        sweep::MAX_SLIP_SETTINGS
+    )));
     assert!(doc.contains(&format!("| `rtol` | {:e} |", sweep::DEFAULT_RTOL)));
     assert!(doc.contains(&format!("| `rtol` | {:e} |", simulate::DEFAULT_RTOL)));
     let range = format!("[{:e}, {:e}]", RTOL_RANGE.0, RTOL_RANGE.1);
