@@ -292,3 +292,59 @@ fn stiff_tyres_tend_to_the_ideal_prediction_and_soft_ones_do_not() {
     let soft = tyre_sweep(0.1);
     assert!(soft.iter().any(|c| !c.2), "{soft:?}");
 }
+
+/// Progress that aborts the run (by panicking in a worker) after `n` cells.
+struct KillAfter(u64, std::sync::atomic::AtomicU64);
+
+impl landshark_sweep::Progress for KillAfter {
+    fn advance(&self, cells: u64) {
+        use std::sync::atomic::Ordering;
+        if self.1.fetch_add(cells, Ordering::SeqCst) + cells >= self.0 {
+            panic!("killed");
+        }
+    }
+}
+
+#[test]
+fn an_interrupted_slip_sweep_resumes_to_the_same_bytes_and_another_slip_axis_is_another_spec() {
+    let (full, cut) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let s = spec(SPEC);
+    run(&s, &opts(full.path(), Shard::WHOLE), &NoProgress).unwrap();
+    let killed = std::panic::catch_unwind(|| {
+        with_threads(1, || {
+            run(
+                &s,
+                &opts(cut.path(), Shard::WHOLE),
+                &KillAfter(14, std::sync::atomic::AtomicU64::new(0)),
+            )
+        })
+    });
+    assert!(killed.is_err());
+    assert!(!cut.path().join(CELLS_FILE).exists());
+    // Chunks of 4 cells (2 map rows): the three finished before the kill.
+    let markers = fs::read_dir(cut.path().join(landshark_sweep::engine::CHUNKS_DIR))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .ends_with(".sha256")
+        })
+        .count();
+    assert_eq!(markers, 3);
+    // The same directory with another slip axis is another spec.
+    let other = spec(&SPEC.replace("[\"ice\", \"snow\"]", "[\"ice\", \"wet\"]"));
+    assert_ne!(other.hash(), s.hash());
+    let mut o = opts(cut.path(), Shard::WHOLE);
+    o.resume = true;
+    let e = run(&other, &o, &NoProgress).unwrap_err();
+    assert!(e.to_string().contains("another sweep spec"), "{e}");
+    let out = run(&s, &o, &NoProgress).unwrap();
+    assert_eq!((out.reused_chunks, out.computed_chunks), (3, 6));
+    assert_eq!(
+        bytes(full.path(), CELLS_FILE),
+        bytes(cut.path(), CELLS_FILE)
+    );
+    assert_eq!(bytes(full.path(), MAP_FILE), bytes(cut.path(), MAP_FILE));
+}

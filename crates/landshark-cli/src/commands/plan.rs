@@ -113,7 +113,7 @@ fn to_json(
 ) -> serde_json::Value {
     let per_cell = cal.map(Calibration::seconds_per_cell);
     let sizes = cal.map(|c| c.output_bytes(grid));
-    json!({
+    let mut value = json!({
         "name": spec.name,
         "spec_sha256": spec.hash(),
         "model": spec.model.to_string(),
@@ -149,7 +149,14 @@ fn to_json(
             "estimated_wall_seconds": per_cell.map(|p| p * (s.cells.len() + s.recomputed) as f64 / cpus as f64),
         })).collect::<Vec<_>>(),
         "cpus_per_task": cpus,
-    })
+    });
+    if !grid.slips.is_empty() {
+        // With [slip] a grid point has one map row per slip setting.
+        value["grid_points"] = json!(grid.grid_points());
+        value["slip_settings"] = json!(grid.slips.len());
+        value["map_rows"] = json!(grid.points());
+    }
+    value
 }
 
 fn print_text(
@@ -165,11 +172,20 @@ fn print_text(
         spec.model,
         &spec.hash()[..16]
     );
+    let slips = if grid.slips.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " x {} slip settings = {} map rows",
+            grid.slips.len(),
+            grid.points()
+        )
+    };
     println!(
-        "  {} mass ratios x {} length ratios = {} grid points, x {} gaits = {} cells",
+        "  {} mass ratios x {} length ratios = {} grid points{slips}, x {} gaits = {} cells",
         grid.mass_ratio.len(),
         grid.length_ratio.len(),
-        grid.points(),
+        grid.grid_points(),
         grid.gaits.len(),
         grid.cells()
     );
