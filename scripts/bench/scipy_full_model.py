@@ -35,7 +35,10 @@ T_END = 2 * 2 * math.pi / OMEGA
 RTOL = 1e-8
 
 
-def model(mu, ell):
+def model(mu, ell, amp=AMP, omega=OMEGA, rtol=RTOL):
+    """The right-hand sides ("scalar", "plain"), the initial state at rest
+    and the absolute tolerances of the robot (M2/M1, L2/L1) = (mu, ell)
+    driven by phi = amp sin(omega t)."""
     m1, l1 = 1.0, 1.0
     m2, l2 = mu * m1, ell * l1
     j1, j2 = m1 * l1 * l1, m2 * l2 * l2
@@ -45,8 +48,8 @@ def model(mu, ell):
     ia, ib, ic = mr * l1 * l1 + j1, mr * l2 * l2 + j2, mr * l1 * l2
 
     def joint(t):
-        s, c = math.sin(OMEGA * t), math.cos(OMEGA * t)
-        return AMP * s, AMP * OMEGA * c, -AMP * OMEGA * OMEGA * s
+        s, c = math.sin(omega * t), math.cos(omega * t)
+        return amp * s, amp * omega * c, -amp * omega * omega * s
 
     def accel(t, q):
         x, y, th, xd, yd, thd = q
@@ -121,8 +124,8 @@ def model(mu, ell):
         xi = [xi0[i] + eta * n[i] for i in range(3)]
         return [0.0, 0.0, 0.0, xi[0], xi[1], xi[2]]
 
-    length, rate = l1 + l2, AMP * OMEGA
-    atol = [RTOL * length] * 2 + [RTOL] + [RTOL * length * rate] * 2 + [RTOL * rate]
+    length, rate = l1 + l2, abs(amp * omega)
+    atol = [rtol * length] * 2 + [rtol] + [rtol * length * rate] * 2 + [rtol * rate]
     return {"scalar": accel, "plain": accel_plain}, initial(), atol
 
 
