@@ -27,6 +27,8 @@ echo "== building landshark (release)" >&2
 cargo build --release --quiet -p landshark-cli
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
+echo "== the peers' right-hand sides against the textbook 5x5 system and an autodiff Lagrangian" >&2
+"$venv/bin/python" scripts/bench/peer_selftest.py >&2
 echo "== running landshark and the peers (a few minutes)" >&2
 "$venv/bin/python" scripts/bench/compare_peers.py --landshark ./target/release/landshark \
   --spec sweeps/bench/cell-64.toml --work "$work" "$@"
