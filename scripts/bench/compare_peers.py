@@ -46,7 +46,7 @@ THRESHOLD = 1e-6
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 HARNESS = os.path.join(ROOT, "crates", "landshark-sweep", "examples", "cell_timing.rs")
-HARNESS_LINE = re.compile(r"landshark per cell:\s*([0-9.eE+-]+)\s*us")
+HARNESS_LINE = re.compile(r"landshark per cell:\s*([0-9.eE+-]+)\s*us(.*)")
 
 
 def sh(cmd, env=None):
@@ -84,6 +84,14 @@ def landshark_sweep(binary, spec, ref, repeat, cpu):
     return best, cmd
 
 
+def harness_us(out):
+    """X of the harness's `landshark per cell: X us (1 core)` line (the
+    one-core line if it prints several), or None."""
+    found = list(HARNESS_LINE.finditer(out))
+    m = next((m for m in found if "1 core" in m.group(2)), found[0] if found else None)
+    return float(m.group(1)) if m else None
+
+
 def landshark_per_cell(binary, spec, ref, repeat, cpu, cells):
     """(seconds per cell, how it was measured, command)."""
     wall, cmd = landshark_sweep(binary, spec, ref, repeat, cpu)
@@ -91,10 +99,10 @@ def landshark_per_cell(binary, spec, ref, repeat, cpu, cells):
         hcmd = ["taskset", "-c", cpu, "cargo", "run", "--release", "--quiet", "-p", "landshark-sweep",
                 "--example", "cell_timing"]
         out = sh(hcmd)
-        m = HARNESS_LINE.search(out)
-        if not m:
+        us = harness_us(out)
+        if us is None:
             raise SystemExit(f"compare_peers: `{shown(hcmd)}` printed no `landshark per cell: X us` line:\n{out}")
-        return float(m.group(1)) * 1e-6, "cell_timing example", shown(hcmd)
+        return us * 1e-6, "cell_timing example", shown(hcmd)
     return wall / cells, f"1-thread sweep wall time / {cells} cells, best of {repeat}", shown(cmd, ref=ref)
 
 
@@ -142,7 +150,8 @@ def main():
     results += [(x, cmd) for x in r]
 
     failures = []
-    rows = []
+    rows = [("landshark (one cell: trajectory and rho_dot classification)", fmt_time(per_cell), fmt_time(per_cell),
+             "1.00", "(reference)", f"{n} cells", lcmd)]
     for res, cmd in results:
         worst = wl.compare(workload, res)
         q, (d, cell) = max(worst.items(), key=lambda kv: kv[1][0])
