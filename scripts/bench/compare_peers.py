@@ -31,6 +31,7 @@ import argparse
 import json
 import os
 import re
+import resource
 import shlex
 import subprocess
 import sys
@@ -76,12 +77,15 @@ def shown(cmd, env=None, ref=None):
 
 def landshark_sweep(binary, spec, ref, repeat, cpu):
     cmd = ["taskset", "-c", cpu, binary, "sweep", spec, "--threads", "1", "--out", ref, "--force", "--quiet"]
-    best = float("inf")
+    best, best_cpu = float("inf"), float("inf")
     for _ in range(repeat):
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         sh(cmd)
         best = min(best, time.perf_counter() - t0)
-    return best, cmd
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        best_cpu = min(best_cpu, r1.ru_utime + r1.ru_stime - r0.ru_utime - r0.ru_stime)
+    return best, best_cpu, cmd
 
 
 def harness_us(out):
@@ -93,8 +97,9 @@ def harness_us(out):
 
 
 def landshark_per_cell(binary, spec, ref, repeat, cpu, cells):
-    """(seconds per cell, how it was measured, command)."""
-    wall, cmd = landshark_sweep(binary, spec, ref, repeat, cpu)
+    """(seconds per cell wall clock, CPU seconds per cell or None, how it
+    was measured, command)."""
+    wall, wall_cpu, cmd = landshark_sweep(binary, spec, ref, repeat, cpu)
     if os.path.isfile(HARNESS):
         hcmd = ["taskset", "-c", cpu, "cargo", "run", "--release", "--quiet", "-p", "landshark-sweep",
                 "--example", "cell_timing"]
@@ -102,8 +107,9 @@ def landshark_per_cell(binary, spec, ref, repeat, cpu, cells):
         us = harness_us(out)
         if us is None:
             raise SystemExit(f"compare_peers: `{shown(hcmd)}` printed no `landshark per cell: X us` line:\n{out}")
-        return us * 1e-6, "cell_timing example", shown(hcmd)
-    return wall / cells, f"1-thread sweep wall time / {cells} cells, best of {repeat}", shown(cmd, ref=ref)
+        return us * 1e-6, None, "cell_timing example", shown(hcmd)
+    return (wall / cells, wall_cpu / cells,
+            f"1-thread sweep wall time (CPU time) / {cells} cells, best of {repeat}", shown(cmd, ref=ref))
 
 
 def run_peer(script, ref, args, env, cpu):
@@ -136,7 +142,7 @@ def main():
     sh([args.landshark, "sweep", args.spec, "--threads", "1", "--out", ref, "--force", "--quiet"])
     workload = wl.Workload(ref)
     n = len(workload.cells)
-    per_cell, how, lcmd = landshark_per_cell(args.landshark, args.spec, ref, args.repeat, args.cpu, n)
+    per_cell, per_cell_cpu, how, lcmd = landshark_per_cell(args.landshark, args.spec, ref, args.repeat, args.cpu, n)
     workload = wl.Workload(ref)  # the last timed run's file
 
     results = []
@@ -149,9 +155,12 @@ def main():
     r, cmd = run_peer("peer_scipy.py", ref, ["--repeat", str(args.repeat)], {}, args.cpu)
     results += [(x, cmd) for x in r]
 
+    if per_cell_cpu is None:  # the harness gives one figure
+        per_cell_cpu = per_cell
+    ls = f"{fmt_time(per_cell)} ({fmt_time(per_cell_cpu)})"
     failures = []
-    rows = [("landshark (one cell: trajectory and rho_dot classification)", fmt_time(per_cell), fmt_time(per_cell),
-             "1.00", "(reference)", f"{n} cells", lcmd)]
+    rows = [("landshark (one cell: trajectory and rho_dot classification)", ls, ls, "1.00 (1.00)", "(reference)",
+             f"{n} cells", lcmd)]
     for res, cmd in results:
         worst = wl.compare(workload, res)
         q, (d, cell) = max(worst.items(), key=lambda kv: kv[1][0])
@@ -167,17 +176,18 @@ def main():
         if chk and (chk["same_nfev"] != chk["cells"] or not chk["max_diff_in_natural_units"] <= 1e-10):
             failures.append(f"{res['peer']}: not scipy's DOP853 (same evaluations on {chk['same_nfev']} of "
                             f"{chk['cells']} cells, final states {chk['max_diff_in_natural_units']:.1e} apart)")
-        t = res["per_trajectory_seconds"]
+        t, tc = res["per_trajectory_seconds"], res["per_trajectory_cpu_seconds"]
         note = f"{res['cells']} cells"
         if "compile_seconds" in res:
             note += f", compile {res['compile_seconds']:.1f} s excluded"
-        rows.append((res["peer"], fmt_time(t), fmt_time(per_cell), f"{t / per_cell:.2f}", f"{d:.1e} ({q})", note, cmd))
+        rows.append((res["peer"], f"{fmt_time(t)} ({fmt_time(tc)})", ls, f"{t / per_cell:.2f} ({tc / per_cell_cpu:.2f})",
+                     f"{d:.1e} ({q})", note, cmd))
 
-    head = ("peer", "per trajectory, 1 core", "landshark per cell, 1 core", "ratio (peer / landshark)",
-            "largest rel. difference", "cells", "command")
+    head = ("peer", "per trajectory, 1 core: wall (CPU)", "landshark per cell, 1 core: wall (CPU)",
+            "ratio peer / landshark: wall (CPU)", "largest rel. difference", "cells", "command")
     print(f"workload: {args.spec} ({n} cells, {workload.name}), rtol {workload.rtol:g}; subset for JAX and scipy: "
           f"{workload.describe_subset()}")
-    print(f"landshark per cell: {fmt_time(per_cell)} ({how}): {lcmd}")
+    print(f"landshark per cell: {ls} ({how}): {lcmd}")
     print(f"every timing best of {args.repeat} (scipy: per cell), one thread pinned to CPU {args.cpu}; "
           f"load average (/proc/loadavg) before: {load_before}, after: {loadavg()}")
     print(f"$REF is the reference sweep directory ({ref}); python is {sys.executable}")
@@ -195,7 +205,8 @@ def main():
               f"{chk['max_diff_in_natural_units']:.1e} apart (in units of the natural scales)")
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"landshark_per_cell_seconds": per_cell, "landshark_how": how, "landshark_command": lcmd,
+            json.dump({"landshark_per_cell_seconds": per_cell, "landshark_per_cell_cpu_seconds": per_cell_cpu,
+                       "landshark_how": how, "landshark_command": lcmd,
                        "results": [res | {"command": cmd} for res, cmd in results]}, f)
     if failures:
         print()

@@ -13,12 +13,11 @@ PIDController at landshark's rtol and per-component absolute tolerances,
 its own initial step (dt0=None). Under vmap the batch steps until its last
 cell is done, each cell with its own step size: that is what a vmap user
 gets. The per-trajectory time is the best of N calls of the jitted batch,
-after a first call that compiles (its time is reported separately), divided
-by the cells.
+after a first call that compiles (its time less one run's is reported
+separately), divided by the cells (wall clock, and CPU time of the process).
 """
 
 import argparse
-import math
 import os
 import sys
 import time
@@ -102,12 +101,11 @@ def main():
     out = batch(pj, y0, t_end, atol)
     jax.block_until_ready(out)
     compile_s = time.perf_counter() - t0
-    best = math.inf
+    best = wl.Best()
     for _ in range(args.repeat):
-        t0 = time.perf_counter()
-        out = batch(pj, y0, t_end, atol)
-        jax.block_until_ready(out)
-        best = min(best, time.perf_counter() - t0)
+        with best:
+            out = batch(pj, y0, t_end, atol)
+            jax.block_until_ready(out)
     finals, accepted, rejected, result = out
     ok = np.asarray(result._value if hasattr(result, "_value") else result) == 0
     if not ok.all():
@@ -117,7 +115,7 @@ def main():
     accepted, rejected = np.asarray(accepted), np.asarray(rejected)
     extra = {
         "repeats": args.repeat,
-        "compile_seconds": compile_s - best,
+        "compile_seconds": compile_s - best.wall,
         "first_call_seconds": compile_s,
         "accepted_steps_mean": float(accepted.mean()),
         "rejected_steps_mean": float(rejected.mean()),
@@ -128,7 +126,7 @@ def main():
         "cells_described": workload.describe_subset(),
     }
     wl.emit(wl.peer_result("JAX + diffrax Dopri8 (vmap)", cells, np.asarray(finals).tolist(), p,
-                           best / len(cells), extra))
+                           best.wall / len(cells), best.cpu / len(cells), extra))
 
 
 if __name__ == "__main__":

@@ -13,8 +13,8 @@ full model as straight-line scalar code: the 5x5 saddle-point system of
 eq. 13 solved through its 2x2 Schur complement (docs/derivation.md), the
 form of scripts/bench/scipy_full_model.py's scalar variant. Cells run in a
 `prange` loop; the per-trajectory time is the best of N repeats of the
-whole loop divided by the cells, on NUMBA_NUM_THREADS threads (1 for the
-per-core figure). Compile time is measured on a first call and excluded.
+whole loop divided by the cells (wall clock, and CPU time), on
+NUMBA_NUM_THREADS threads (1 for the per-core figure). Compile time is measured on a first call and excluded.
 """
 
 import argparse
@@ -219,16 +219,15 @@ def run(workload, cells, repeat):
     t0 = time.perf_counter()
     integrate_cells(p[:1], y0s[:1], t_ends[:1], atols[:1], workload.rtol, finals[:1], nfevs[:1], *args)
     compile_s = time.perf_counter() - t0
-    best = math.inf
+    best = wl.Best()
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        integrate_cells(p, y0s, t_ends, atols, workload.rtol, finals, nfevs, *args)
-        best = min(best, time.perf_counter() - t0)
+        with best:
+            integrate_cells(p, y0s, t_ends, atols, workload.rtol, finals, nfevs, *args)
     if (nfevs <= 0).any():
         bad = [cells[i]["cell"] for i in np.nonzero(nfevs <= 0)[0][:5]]
         raise SystemExit(f"numba DOP853: {int((nfevs <= 0).sum())} cells failed (step too small or "
                          f"more than {MAX_STEPS} steps), e.g. cells {bad}")
-    return p, finals, nfevs, best / len(cells), compile_s
+    return p, finals, nfevs, best, compile_s
 
 
 def check_scipy(workload, cells, finals, nfevs):
@@ -265,7 +264,7 @@ def main():
     except wl.WorkloadError as e:
         raise SystemExit(f"peer_numba: {e}")
     cells = workload.cells if args.cells == "all" else workload.subset()
-    p, finals, nfevs, per_traj, compile_s = run(workload, cells, args.repeat)
+    p, finals, nfevs, best, compile_s = run(workload, cells, args.repeat)
     import numba
 
     extra = {
@@ -279,7 +278,8 @@ def main():
     if args.check_scipy:
         n = min(args.check_scipy, len(cells))
         extra["scipy_check"] = check_scipy(workload, cells[:n], finals[:n], nfevs[:n])
-    wl.emit(wl.peer_result("numba DOP853", cells, finals.tolist(), p, per_traj, extra))
+    wl.emit(wl.peer_result("numba DOP853", cells, finals.tolist(), p, best.wall / len(cells), best.cpu / len(cells),
+                           extra))
 
 
 if __name__ == "__main__":

@@ -9,16 +9,14 @@ Python).
 
     taskset -c 0 python scripts/bench/peer_scipy.py REFERENCE_DIR [--repeat N] [--variant plain|scalar]
 
-The per-trajectory time is the mean over the cells of each cell's best of
-N runs (a pass over the cells takes seconds, long enough on a shared
+The per-trajectory time (wall clock, and CPU time) is the mean over the
+cells of each cell's best of N runs (a pass over the cells takes seconds, long enough on a shared
 machine to catch other jobs; one trajectory mostly does not). Prints one JSON object per variant, one a line.
 """
 
 import argparse
-import math
 import os
 import sys
-import time
 
 import numpy as np
 import scipy
@@ -35,19 +33,19 @@ def run(workload, cells, variant, repeat):
         fs, y0, atol = scipy_full_model.model(c["mass_ratio"], c["length_ratio"], c["amplitude"], c["omega"],
                                               workload.rtol)
         problems.append((fs[variant], y0, atol, c["t_end"]))
-    total, finals, nfev = 0.0, [], []
+    total, total_cpu, finals, nfev = 0.0, 0.0, [], []
     for f, y0, atol, t_end in problems:
-        best = math.inf
+        best = wl.Best()
         for _ in range(repeat):
-            t0 = time.perf_counter()
-            sol = solve_ivp(f, (0.0, t_end), y0, method="DOP853", rtol=workload.rtol, atol=atol)
-            best = min(best, time.perf_counter() - t0)
+            with best:
+                sol = solve_ivp(f, (0.0, t_end), y0, method="DOP853", rtol=workload.rtol, atol=atol)
             if sol.status != 0:
                 raise SystemExit(f"scipy DOP853 ({variant}): {sol.message}")
-        total += best
+        total += best.wall
+        total_cpu += best.cpu
         finals.append(sol.y[:, -1].tolist())
         nfev.append(sol.nfev)
-    return finals, nfev, total / len(cells)
+    return finals, nfev, total / len(cells), total_cpu / len(cells)
 
 
 def main():
@@ -64,14 +62,15 @@ def main():
     cells = workload.subset()
     p = workload.params(cells)
     for variant in args.variant or ("plain", "scalar"):
-        finals, nfev, per_traj = run(workload, cells, variant, args.repeat)
+        finals, nfev, per_traj, per_traj_cpu = run(workload, cells, variant, args.repeat)
         extra = {
             "repeats": args.repeat,
             "nfev_mean": float(np.mean(nfev)),
             "versions": {"scipy": scipy.__version__, "numpy": np.__version__},
             "cells_described": workload.describe_subset(),
         }
-        wl.emit(wl.peer_result(f"scipy solve_ivp DOP853 ({variant})", cells, finals, p, per_traj, extra))
+        wl.emit(wl.peer_result(f"scipy solve_ivp DOP853 ({variant})", cells, finals, p, per_traj, per_traj_cpu,
+                               extra))
 
 
 if __name__ == "__main__":

@@ -23,6 +23,7 @@ import json
 import math
 import os
 import sys
+import time
 import tomllib
 
 import numpy as np
@@ -197,7 +198,25 @@ class Workload:
         return f"{side}x{side} subset, grid indices {idx} on both axes"
 
 
-def peer_result(name, cells, finals, p, per_trajectory, extra):
+class Best:
+    """Best of N wall-clock and CPU times (time.process_time: every thread
+    of this process), one `with` block per run. On a shared machine the
+    CPU time is the steadier figure: it does not count time the process
+    waited for a core."""
+
+    def __init__(self):
+        self.wall = self.cpu = math.inf
+
+    def __enter__(self):
+        self._wall, self._cpu = time.perf_counter(), time.process_time()
+        return self
+
+    def __exit__(self, *exc):
+        self.wall = min(self.wall, time.perf_counter() - self._wall)
+        self.cpu = min(self.cpu, time.process_time() - self._cpu)
+
+
+def peer_result(name, cells, finals, p, per_trajectory, per_trajectory_cpu, extra):
     """The JSON a peer prints: its per-trajectory time and, per cell, the
     reference's quantities from its final state (and the constraint
     residual there, relative to the cell's velocity scale)."""
@@ -207,7 +226,8 @@ def peer_result(name, cells, finals, p, per_trajectory, extra):
         r = constraint_residual(row, c["t_end"], y)
         scale = natural_scales(row)["final_speed"]
         out.append({"cell": c["cell"], **q, "residual": max(abs(r[0]), abs(r[1])) / scale})
-    return {"peer": name, "cells": len(cells), "per_trajectory_seconds": per_trajectory, "finals": out, **extra}
+    return {"peer": name, "cells": len(cells), "per_trajectory_seconds": per_trajectory,
+            "per_trajectory_cpu_seconds": per_trajectory_cpu, "finals": out, **extra}
 
 
 def compare(workload, result):
