@@ -12,8 +12,9 @@ and builds landshark); by hand:
    cell_timing example (issue 9, the perf work), landshark's per-cell time is
    the best wall time of those runs divided by the cells (an upper bound:
    it includes starting the process, writing Parquet and drawing the map).
-   When crates/landshark-sweep/examples/cell_timing.rs exists, its
-   `landshark per cell: X us` line is used instead.
+   When crates/landshark-sweep/examples/cell_timing.rs exists, it is built
+   and run (pinned like the rest) and its `landshark per cell: X us` line
+   is used instead.
 2. The peers, each pinned to CPU C with `taskset` and one thread: numba
    DOP853 over all cells (NUMBA_NUM_THREADS=1), JAX + diffrax Dopri8 (vmap
    over the 16 x 16 subset, XLA_FLAGS=--xla_cpu_multi_thread_eigen=false),
@@ -101,8 +102,9 @@ def landshark_per_cell(binary, spec, ref, repeat, cpu, cells):
     was measured, command)."""
     wall, wall_cpu, cmd = landshark_sweep(binary, spec, ref, repeat, cpu)
     if os.path.isfile(HARNESS):
-        hcmd = ["taskset", "-c", cpu, "cargo", "run", "--release", "--quiet", "-p", "landshark-sweep",
-                "--example", "cell_timing"]
+        # Built unpinned, timed pinned like everything else.
+        sh(["cargo", "build", "--release", "--quiet", "-p", "landshark-sweep", "--example", "cell_timing"])
+        hcmd = ["taskset", "-c", cpu, os.path.join("target", "release", "examples", "cell_timing")]
         out = sh(hcmd)
         us = harness_us(out)
         if us is None:
