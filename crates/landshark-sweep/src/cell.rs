@@ -48,6 +48,9 @@ pub struct CellResult {
     pub lambda: Option<f64>,
     /// `Ok` or why the cell failed (a failed cell never stops the sweep).
     pub outcome: Result<CellMeasures, String>,
+    /// With slip: what the ideal partition predicts for this cell's run
+    /// (see [`crate::classify::IdealReference`]).
+    pub ideal: Option<crate::classify::IdealReference>,
 }
 
 /// The measurements of a successful cell.
@@ -215,7 +218,7 @@ pub fn simulate_cell(spec: &SweepSpec, point: &Partition, params: CellParams) ->
             let periods = t_end * params.gait.omega / std::f64::consts::TAU;
             let n = ((periods * spec.samples_per_cycle as f64).ceil() as usize).max(2);
             let times = sample_times(&params.gait, t_end, n);
-            let run = spec.model.with_model(
+            let run = params.model(spec).with_model(
                 &robot,
                 Measure {
                     robot: &robot,
@@ -225,7 +228,7 @@ pub fn simulate_cell(spec: &SweepSpec, point: &Partition, params: CellParams) ->
                     spec,
                 },
             );
-            let (samples, end) = run.map_err(|e| e.to_string())?;
+            let (samples, end) = run.map_err(|e| failure(&e, spec))?;
             let floor = point.rho_dot_scale(params.gait.amplitude, params.gait.omega) * NOISE_FLOOR;
             Ok(summarise(&samples, floor, end))
         });
@@ -237,6 +240,20 @@ pub fn simulate_cell(spec: &SweepSpec, point: &Partition, params: CellParams) ->
             .region_in_range(waveform.min_abs_phi(), waveform.max_abs_phi()),
         lambda: point.lambda(),
         outcome,
+        ideal: params
+            .slip
+            .map(|_| crate::classify::IdealReference::new(point, &params.gait, t_end)),
+    }
+}
+
+/// Why a cell failed, with the spec's step budget when that was the limit.
+fn failure(e: &SimError, spec: &SweepSpec) -> String {
+    match e {
+        SimError::Integration { reason, .. } if reason.starts_with("too many steps") => format!(
+            "{e} (more than max_steps = {} steps; raise max_steps in the spec)",
+            spec.max_steps
+        ),
+        _ => e.to_string(),
     }
 }
 
