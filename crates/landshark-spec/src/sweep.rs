@@ -761,7 +761,7 @@ dir = "results/fig2"
                     assert_eq!(a[0], a[1]);
                     (a[0], v_eps)
                 }
-                SlipLaw::Pacejka { .. } => panic!("linear expected"),
+                other => panic!("linear expected, got {other:?}"),
             })
             .collect();
         assert_eq!(got[0], (1e-4, 1e-5));

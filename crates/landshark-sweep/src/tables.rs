@@ -64,7 +64,7 @@ fn row_slip(r: &MapRow) -> Option<SlipSetting> {
 
 fn linear_a(s: Option<SlipSetting>, i: usize) -> Option<f64> {
     match s?.law {
-        SlipLaw::Linear { a, .. } => Some(a[i]),
+        SlipLaw::Linear { a, .. } | SlipLaw::LinearDirectional { a, .. } => Some(a[i]),
         SlipLaw::Pacejka { .. } => None,
     }
 }
@@ -72,20 +72,24 @@ fn linear_a(s: Option<SlipSetting>, i: usize) -> Option<f64> {
 fn tyre(s: Option<SlipSetting>) -> Option<MagicFormula> {
     match s?.law {
         SlipLaw::Pacejka { tyre, .. } => Some(tyre),
-        SlipLaw::Linear { .. } => None,
+        SlipLaw::Linear { .. } | SlipLaw::LinearDirectional { .. } => None,
     }
 }
 
 fn gravity(s: Option<SlipSetting>) -> Option<f64> {
     match s?.law {
         SlipLaw::Pacejka { g, .. } => Some(g),
-        SlipLaw::Linear { .. } => None,
+        SlipLaw::Linear { .. } | SlipLaw::LinearDirectional { .. } => None,
     }
 }
 
 fn v_eps(s: Option<SlipSetting>) -> f64 {
     match s.map(|s| s.law) {
-        Some(SlipLaw::Linear { v_eps, .. } | SlipLaw::Pacejka { v_eps, .. }) => v_eps,
+        Some(
+            SlipLaw::Linear { v_eps, .. }
+            | SlipLaw::LinearDirectional { v_eps, .. }
+            | SlipLaw::Pacejka { v_eps, .. },
+        ) => v_eps,
         None => f64::NAN,
     }
 }
@@ -908,7 +912,7 @@ pub fn slip_labels(settings: &[SlipSetting]) -> Vec<String> {
     let keys = |s: &SlipSetting| -> Vec<(&'static str, String)> {
         let mut out = Vec::new();
         match s.law {
-            SlipLaw::Linear { a, v_eps } => {
+            SlipLaw::Linear { a, v_eps } | SlipLaw::LinearDirectional { a, v_eps } => {
                 if a[0] == a[1] {
                     out.push(("a", format!("a = {} rad/N", a[0])));
                 } else {
