@@ -22,8 +22,9 @@ pub struct MapPoint {
     pub region: Option<Region>,
     /// Whether it matches the analytic label for the family's range.
     pub agree: bool,
-    /// Mean net displacement along the initial heading (m), if any cell succeeded.
-    pub mean_net_dx: Option<f64>,
+    /// Mean straight-line distance of the centre of mass from its start at
+    /// the end of a run (m), over the point's successful cells.
+    pub mean_net_distance: Option<f64>,
 }
 
 /// A labelled marker on the map (e.g. the Table 1 robots).
@@ -416,12 +417,16 @@ impl RegionMap {
             (b, p)
         };
         let (x0, x1, y0, y1) = ax.bounds();
-        let mut chart = log_chart(&plot, "Mean net x displacement of the centre of mass", ax)?;
-        let vals: Vec<f64> = self.points.iter().filter_map(|p| p.mean_net_dx).collect();
+        let mut chart = log_chart(&plot, "Mean net distance of the centre of mass", ax)?;
+        let vals: Vec<f64> = self
+            .points
+            .iter()
+            .filter_map(|p| p.mean_net_distance)
+            .collect();
         let (scale, max) = color_scale(&vals);
         chart
             .draw_series(self.runs(ax, |p| {
-                p.mean_net_dx
+                p.mean_net_distance
                     .map_or(RGBColor(255, 255, 255), |v| diverging(v, scale, max))
             }))
             .map_err(de)?;
@@ -447,7 +452,7 @@ impl RegionMap {
         let row = |i: usize| 34 + 22 * i as i32;
         area.draw(&Text::new(
             "Regions (+,-) etc.: the sign of rho_dot for gaits near phi = 0, then for gaits reaching |phi| near pi/2 (Lemmas 1-3).   \
-             Right: x of the centre of mass at the end of each run, averaged over the gait family (red forward, blue backward).",
+             Right: mean distance from the start after each run (undirected: large gaits turn the robot round).",
             (20, 6),
             font.clone(),
         ))
@@ -569,8 +574,9 @@ pub(crate) fn draw_swatch<DB: DrawingBackend>(
     }
 }
 
-/// The colour bar of the displacement map, with round tick values and a
-/// caption that says the scale is asinh-compressed.
+/// The colour bar of the distance map (values >= 0, so the upper half of
+/// the diverging scale), with round tick values and a caption that says the
+/// scale is asinh-compressed.
 fn draw_color_bar<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     scale: f64,
@@ -579,12 +585,12 @@ fn draw_color_bar<DB: DrawingBackend>(
     let (_, h) = area.dim_in_pixel();
     let font = (FONT, 14).into_font().color(&BLACK);
     let small = (FONT, 13).into_font().color(&RGBColor(60, 60, 60));
-    area.draw(&Text::new("mean x [m]", (8, 8), font.clone()))
+    area.draw(&Text::new("mean distance [m]", (8, 8), font.clone()))
         .map_err(de)?;
     area.draw(&Text::new("asinh-compressed:", (8, 28), small.clone()))
         .map_err(de)?;
     area.draw(&Text::new(
-        format!("linear within ±{} m", tick_label(scale)),
+        format!("linear below {} m", tick_label(scale)),
         (8, 44),
         small.clone(),
     ))
@@ -597,7 +603,7 @@ fn draw_color_bar<DB: DrawingBackend>(
             .map_err(de);
     }
     let span = f64::from(bottom - top);
-    let t_at = |py: i32| 1.0 - 2.0 * f64::from(py - top) / span;
+    let t_at = |py: i32| 1.0 - f64::from(py - top) / span;
     let to_value = |t: f64| scale * (t * (max / scale).asinh()).sinh();
     for py in top..bottom {
         let c = diverging(to_value(t_at(py) - 1.0 / span), scale, max);
@@ -609,10 +615,13 @@ fn draw_color_bar<DB: DrawingBackend>(
     // Ticks at least 22 px apart.
     let pos = |v: f64| {
         let t = (v / scale).asinh() / (max / scale).asinh();
-        top + ((1.0 - t) * 0.5 * span).round() as i32
+        top + ((1.0 - t) * span).round() as i32
     };
     let label = font.pos(Pos::new(HPos::Left, VPos::Center));
-    for v in asinh_ticks(scale, max, 44.0 / span) {
+    for v in asinh_ticks(scale, max, 22.0 / span)
+        .into_iter()
+        .filter(|v| *v >= 0.0)
+    {
         let y = pos(v);
         area.draw(&PathElement::new(vec![(right, y), (right + 5, y)], BLACK))
             .map_err(de)?;
@@ -731,7 +740,7 @@ mod tests {
                         Region::Decreasing
                     }),
                     agree: i != 2,
-                    mean_net_dx: Some(m - l),
+                    mean_net_distance: Some((m - l).abs()),
                 });
             }
         }
@@ -756,8 +765,11 @@ mod tests {
         let texts = crate::svg_texts(&text);
         let says = |s: &str| texts.iter().any(|t| t.contains(s));
         assert!(says("Regions (+,-) etc.: the sign of rho_dot"), "{texts:?}");
+        // The right panel is a distance (no direction), with a one-sided bar.
+        assert!(says("Mean net distance") && says("mean distance [m]"));
+        assert!(!texts.iter().any(|t| t.trim_start().starts_with('-')));
         assert!(
-            says("asinh-compressed") && says("linear within"),
+            says("asinh-compressed") && says("linear below"),
             "{texts:?}"
         );
         assert!(says("M2 L2 = M1 L1") && says("L2/L1 = 1"));

@@ -789,8 +789,9 @@ pub struct RasterCell {
     pub region: Option<Region>,
     /// False when any of its grid points disagrees.
     pub agree: bool,
-    /// Mean net x displacement of its grid points (m).
-    pub mean_net_dx: Option<f64>,
+    /// Mean net distance of the centre of mass from its start, over its
+    /// grid points (m).
+    pub mean_net_distance: Option<f64>,
 }
 
 /// The regions a raster cell can show, in tie-breaking order.
@@ -840,7 +841,7 @@ pub fn raster_map(path: &Path, max_bins: usize) -> Result<MapRaster, crate::Swee
     let mut agree_all = vec![true; nb_m * nb_l];
     let mut dx = vec![(0.0f64, 0u32); nb_m * nb_l];
     let (mut agree, mut points) = (0u64, 0u64);
-    let fields = map_fields(&["point", "region_empirical", "agree", "mean_net_dx"]);
+    let fields = map_fields(&["point", "region_empirical", "agree", "mean_net_distance"]);
     landshark_store::for_each_row_group(path, &fields, |t| {
         let (
             Some(Values::I64(p)),
@@ -851,7 +852,7 @@ pub fn raster_map(path: &Path, max_bins: usize) -> Result<MapRaster, crate::Swee
             t.column("point"),
             t.column("region_empirical"),
             t.column("agree"),
-            t.column("mean_net_dx"),
+            t.column("mean_net_distance"),
         )
         else {
             unreachable!("checked by for_each_row_group")
@@ -887,7 +888,7 @@ pub fn raster_map(path: &Path, max_bins: usize) -> Result<MapRaster, crate::Swee
             RasterCell {
                 region: LABELS[best],
                 agree: agree_all[b],
-                mean_net_dx: (dx[b].1 > 0).then(|| dx[b].0 / dx[b].1 as f64),
+                mean_net_distance: (dx[b].1 > 0).then(|| dx[b].0 / dx[b].1 as f64),
             }
         })
         .collect();

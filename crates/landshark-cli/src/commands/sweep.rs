@@ -112,7 +112,7 @@ pub fn render_map(map_path: &Path, dir: &Path) -> anyhow::Result<(u64, u64)> {
             length_ratio: raster.length_ratio[b % nl],
             region: c.region,
             agree: c.agree,
-            mean_net_dx: c.mean_net_dx,
+            mean_net_distance: c.mean_net_distance,
         })
         .collect();
     let (agree, total) = (raster.agree, raster.points);
