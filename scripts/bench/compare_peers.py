@@ -5,16 +5,18 @@ one table. Run through scripts/bench/compare_peers.sh (which makes the venv
 and builds landshark); by hand:
 
     python scripts/bench/compare_peers.py --landshark target/release/landshark \\
+        [--harness target/release/examples/cell_timing] \\
         --spec sweeps/bench/cell-64.toml --work DIR [--repeat N] [--cpu C]
 
-1. `landshark sweep SPEC --threads 1` into DIR/reference, N times: its
-   cells.parquet is the reference, and, until landshark-sweep has the
-   cell_timing example (issue 9, the perf work), landshark's per-cell time is
-   the best wall time of those runs divided by the cells (an upper bound:
-   it includes starting the process, writing Parquet and drawing the map).
-   When crates/landshark-sweep/examples/cell_timing.rs exists, it is built
-   and run (pinned like the rest) and its `landshark per cell: X us` line
-   is used instead.
+1. landshark: `landshark sweep SPEC --threads 1` into DIR/reference, N
+   times (its cells.parquet is the reference; its best wall and CPU time
+   per cell get a row), and the cell_timing example of landshark-sweep on
+   SPEC, whose `landshark per cell: X us` line is landshark's per-cell
+   figure and whose `bare trajectory` line (the integration alone) gets a
+   row. Without that example (crates/landshark-sweep/examples/cell_timing.rs,
+   before issue 9's perf work) the sweep process's figure stands in: an
+   upper bound, as it includes starting the process, writing Parquet and
+   drawing the map.
 2. The peers, each pinned to CPU C with `taskset` and one thread: numba
    DOP853 over all cells (NUMBA_NUM_THREADS=1), JAX + diffrax Dopri8 (vmap
    over the 16 x 16 subset, XLA_FLAGS=--xla_cpu_multi_thread_eigen=false),
@@ -49,6 +51,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 HARNESS = os.path.join(ROOT, "crates", "landshark-sweep", "examples", "cell_timing.rs")
 HARNESS_LINE = re.compile(r"landshark per cell:\s*([0-9.eE+-]+)\s*us(.*)")
+BARE_LINE = re.compile(r"bare trajectory[^:]*:\s*([0-9.eE+-]+)\s*us(.*)")
 
 
 def sh(cmd, env=None):
@@ -89,29 +92,38 @@ def landshark_sweep(binary, spec, ref, repeat, cpu):
     return best, best_cpu, cmd
 
 
-def harness_us(out):
+def harness_us(out, line=HARNESS_LINE):
     """X of the harness's `landshark per cell: X us (1 core)` line (the
     one-core line if it prints several), or None."""
-    found = list(HARNESS_LINE.finditer(out))
+    found = list(line.finditer(out))
     m = next((m for m in found if "1 core" in m.group(2)), found[0] if found else None)
     return float(m.group(1)) if m else None
 
 
-def landshark_per_cell(binary, spec, ref, repeat, cpu, cells):
-    """(seconds per cell wall clock, CPU seconds per cell or None, how it
-    was measured, command)."""
+def landshark_timings(binary, harness, spec, ref, repeat, cpu, cells):
+    """landshark's per-cell figure and how it was measured: the cell_timing
+    harness when it exists (its per-cell and bare-trajectory lines), else
+    the 1-thread sweep process; the sweep process's figures in any case."""
     wall, wall_cpu, cmd = landshark_sweep(binary, spec, ref, repeat, cpu)
-    if os.path.isfile(HARNESS):
-        # Built unpinned, timed pinned like everything else.
-        sh(["cargo", "build", "--release", "--quiet", "-p", "landshark-sweep", "--example", "cell_timing"])
-        hcmd = ["taskset", "-c", cpu, os.path.join("target", "release", "examples", "cell_timing")]
+    t = {"sweep_wall": wall / cells, "sweep_cpu": wall_cpu / cells, "sweep_command": shown(cmd, ref=ref),
+         "bare": None}
+    if harness:
+        if not os.path.isfile(harness):
+            raise SystemExit(f"compare_peers: --harness {harness} does not exist; build it with `cargo build "
+                             f"--release -p landshark-cli -p landshark-sweep --example cell_timing`")
+        hcmd = ["taskset", "-c", cpu, harness, spec, str(repeat)]
         out = sh(hcmd)
         us = harness_us(out)
         if us is None:
             raise SystemExit(f"compare_peers: `{shown(hcmd)}` printed no `landshark per cell: X us` line:\n{out}")
-        return us * 1e-6, None, "cell_timing example", shown(hcmd)
-    return (wall / cells, wall_cpu / cells,
-            f"1-thread sweep wall time (CPU time) / {cells} cells, best of {repeat}", shown(cmd, ref=ref))
+        bare = harness_us(out, BARE_LINE)
+        t.update(per_cell=us * 1e-6, per_cell_cpu=None, bare=None if bare is None else bare * 1e-6,
+                 how=f"cell_timing example: best of {repeat} per batch of 16 cells, the figure for wall and CPU",
+                 command=shown(hcmd), harness_output=out)
+    else:
+        t.update(per_cell=t["sweep_wall"], per_cell_cpu=t["sweep_cpu"], command=t["sweep_command"],
+                 how=f"1-thread sweep wall time (CPU time) / {cells} cells, best of {repeat}")
+    return t
 
 
 def run_peer(script, ref, args, env, cpu):
@@ -132,6 +144,7 @@ def fmt_time(s):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--landshark", required=True, help="the landshark binary")
+    ap.add_argument("--harness", help="landshark-sweep's cell_timing example binary (the per-cell figure)")
     ap.add_argument("--spec", default="sweeps/bench/cell-64.toml")
     ap.add_argument("--work", required=True, help="scratch directory (the reference sweep goes here)")
     ap.add_argument("--repeat", type=int, default=5, help="best of N for every timing")
@@ -144,7 +157,11 @@ def main():
     sh([args.landshark, "sweep", args.spec, "--threads", "1", "--out", ref, "--force", "--quiet"])
     workload = wl.Workload(ref)
     n = len(workload.cells)
-    per_cell, per_cell_cpu, how, lcmd = landshark_per_cell(args.landshark, args.spec, ref, args.repeat, args.cpu, n)
+    if not args.harness and os.path.isfile(HARNESS):
+        print(f"compare_peers: {HARNESS} exists but --harness was not given: landshark's per-cell figure is "
+              f"the sweep process's", file=sys.stderr)
+    lt = landshark_timings(args.landshark, args.harness, args.spec, ref, args.repeat, args.cpu, n)
+    per_cell, per_cell_cpu, how, lcmd = lt["per_cell"], lt["per_cell_cpu"], lt["how"], lt["command"]
     workload = wl.Workload(ref)  # the last timed run's file
 
     results = []
@@ -157,12 +174,21 @@ def main():
     r, cmd = run_peer("peer_scipy.py", ref, ["--repeat", str(args.repeat)], {}, args.cpu)
     results += [(x, cmd) for x in r]
 
-    if per_cell_cpu is None:  # the harness gives one figure
+    if per_cell_cpu is None:  # the harness gives one figure, for both
         per_cell_cpu = per_cell
-    ls = f"{fmt_time(per_cell)} ({fmt_time(per_cell_cpu)})"
+        ls = fmt_time(per_cell)
+    else:
+        ls = f"{fmt_time(per_cell)} ({fmt_time(per_cell_cpu)})"
     failures = []
     rows = [("landshark (one cell: trajectory and rho_dot classification)", ls, ls, "1.00 (1.00)", "(reference)",
              f"{n} cells", lcmd)]
+    if lt["bare"] is not None:
+        rows.append(("landshark bare trajectory (integration only)", fmt_time(lt["bare"]), ls,
+                     f"{lt['bare'] / per_cell:.2f}", "(same trajectories)", f"{n} cells", lcmd))
+        rows.append(("landshark sweep process, 1 thread (chunks, Parquet, map)",
+                     f"{fmt_time(lt['sweep_wall'])} ({fmt_time(lt['sweep_cpu'])})", ls,
+                     f"{lt['sweep_wall'] / per_cell:.2f} ({lt['sweep_cpu'] / per_cell_cpu:.2f})", "(reference)",
+                     f"{n} cells", lt["sweep_command"]))
     for res, cmd in results:
         worst = wl.compare(workload, res)
         q, (d, cell) = max(worst.items(), key=lambda kv: kv[1][0])
@@ -199,6 +225,9 @@ def main():
     for row in rows:
         print("| " + " | ".join(row[:-1]) + f" | `{row[-1]}` |")
     print()
+    if lt["bare"] is not None:
+        print("against landshark's bare trajectory (CPU time / " + fmt_time(lt["bare"]) + "): " + ", ".join(
+            f"{res['peer']} {res['per_trajectory_cpu_seconds'] / lt['bare']:.2f}" for res, _ in results))
     numba = next((res for res, _ in results if "scipy_check" in res), None)
     if numba:
         chk = numba["scipy_check"]
@@ -207,8 +236,8 @@ def main():
               f"{chk['max_diff_in_natural_units']:.1e} apart (in units of the natural scales)")
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"landshark_per_cell_seconds": per_cell, "landshark_per_cell_cpu_seconds": per_cell_cpu,
-                       "landshark_how": how, "landshark_command": lcmd,
+            json.dump({"landshark": lt, "landshark_per_cell_seconds": per_cell,
+                       "landshark_per_cell_cpu_seconds": per_cell_cpu, "landshark_how": how, "landshark_command": lcmd,
                        "results": [res | {"command": cmd} for res, cmd in results]}, f)
     if failures:
         print()

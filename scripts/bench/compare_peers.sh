@@ -23,12 +23,20 @@ if [ ! -x "$venv/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; 
   "$venv/bin/pip" install --quiet --disable-pip-version-check -r "$req"
   echo "$want" > "$stamp"
 fi
-echo "== building landshark (release)" >&2
-cargo build --release --quiet -p landshark-cli
+echo "== building landshark and its cell_timing harness (release)" >&2
+harness=()
+if [ -f crates/landshark-sweep/examples/cell_timing.rs ]; then
+  # One invocation for both, so that the two share one feature set (an
+  # example pulls in its crate's dev-dependencies) and nothing is built twice.
+  cargo build --release --quiet -p landshark-cli -p landshark-sweep --bin landshark --example cell_timing
+  harness=(--harness ./target/release/examples/cell_timing)
+else
+  cargo build --release --quiet -p landshark-cli
+fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 echo "== the peers' right-hand sides against the textbook 5x5 system and an autodiff Lagrangian" >&2
 "$venv/bin/python" scripts/bench/peer_selftest.py >&2
 echo "== running landshark and the peers (a few minutes)" >&2
-"$venv/bin/python" scripts/bench/compare_peers.py --landshark ./target/release/landshark \
+"$venv/bin/python" scripts/bench/compare_peers.py --landshark ./target/release/landshark "${harness[@]}" \
   --spec sweeps/bench/cell-64.toml --work "$work" "$@"
