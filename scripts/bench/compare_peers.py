@@ -180,7 +180,8 @@ def main():
     else:
         ls = f"{fmt_time(per_cell)} ({fmt_time(per_cell_cpu)})"
     failures = []
-    rows = [("landshark (one cell: trajectory and rho_dot classification)", ls, ls, "1.00 (1.00)", "(reference)",
+    rows = [("landshark (one cell: trajectory and rho_dot classification)", ls, ls,
+             "1.00" if lt["bare"] is not None else "1.00 (1.00)", "(reference)",
              f"{n} cells", lcmd)]
     if lt["bare"] is not None:
         rows.append(("landshark bare trajectory (integration only)", fmt_time(lt["bare"]), ls,
@@ -211,7 +212,8 @@ def main():
         rows.append((res["peer"], f"{fmt_time(t)} ({fmt_time(tc)})", ls, f"{t / per_cell:.2f} ({tc / per_cell_cpu:.2f})",
                      f"{d:.1e} ({q})", note, cmd))
 
-    head = ("peer", "per trajectory, 1 core: wall (CPU)", "landshark per cell, 1 core: wall (CPU)",
+    head = ("peer", "per trajectory, 1 core: wall (CPU)",
+            "landshark per cell, 1 core" + ("" if lt["bare"] is not None else ": wall (CPU)"),
             "ratio peer / landshark: wall (CPU)", "largest rel. difference", "cells", "command")
     print(f"workload: {args.spec} ({n} cells, {workload.name}), rtol {workload.rtol:g}; subset for JAX and scipy: "
           f"{workload.describe_subset()}")
