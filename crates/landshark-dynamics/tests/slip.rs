@@ -347,13 +347,14 @@ fn linear_limit_is_a_ratchet_not_the_ideal_model() {
     );
 }
 
+/// Table 1 row 1 moves towards +x and its ideal wheels roll backwards only
+/// now and then (2 % of the time): the limit a -> 0 lies close to the ideal
+/// run but is not it. The measured sequence converges geometrically, and
+/// the gap to the ideal displacement is many times the remainder that the
+/// observed ratio of successive differences leaves (docs/derivation.md).
 #[test]
-fn linear_limit_reverses_robots_that_roll_backwards() {
-    // Table 1 row 2 moves towards -x in the ideal model (its wheels roll
-    // backwards relative to their headings on average). The linear law with
-    // a > 0 only lets wheels roll forwards in the limit, so the robot ends
-    // up on the +x side.
-    let (robot, gait) = table1().swap_remove(1);
+fn linear_limit_is_near_but_not_the_ideal_model_for_row_1() {
+    let (robot, gait) = table1().swap_remove(0);
     let t_end = 20.0 * PI;
     let xi = sim(robot, gait.clone(), ModelKind::Full, t_end, t_end, 1e-9)
         .samples()
@@ -361,7 +362,50 @@ fn linear_limit_reverses_robots_that_roll_backwards() {
         .last()
         .unwrap()
         .x;
-    assert!(xi < -1.0);
+    let x: Vec<f64> = [1e-1, 1e-2, 1e-3]
+        .iter()
+        .map(|&a| {
+            sim(robot, gait.clone(), linear(a), t_end, t_end, 1e-9)
+                .samples()
+                .unwrap()
+                .last()
+                .unwrap()
+                .x
+        })
+        .collect();
+    let (d1, d2) = ((x[1] - x[0]).abs(), (x[2] - x[1]).abs());
+    let ratio = d2 / d1;
+    assert!(ratio < 0.25, "{x:?}");
+    let remainder = d2 * ratio / (1.0 - ratio);
+    // Farther than the ideal robot gets, by more than 5 remainders and 1 %.
+    let gap = x[2] - xi;
+    assert!(
+        gap > 5.0 * remainder && gap > 0.01 * xi.abs(),
+        "{x:?} vs ideal {xi}"
+    );
+}
+
+#[test]
+fn linear_limit_reverses_robots_that_roll_backwards() {
+    // Table 1 rows 2 and 4 move towards -x in the ideal model (their wheels
+    // roll backwards relative to their headings most of the time). The
+    // linear law with a > 0 only lets wheels roll forwards in the limit, so
+    // the robots end up on the +x side.
+    for row in [1, 3] {
+        reverses(row);
+    }
+}
+
+fn reverses(row: usize) {
+    let (robot, gait) = table1().swap_remove(row);
+    let t_end = 20.0 * PI;
+    let xi = sim(robot, gait.clone(), ModelKind::Full, t_end, t_end, 1e-9)
+        .samples()
+        .unwrap()
+        .last()
+        .unwrap()
+        .x;
+    assert!(xi < -1.0, "row {row}: ideal x {xi}");
     let xs: Vec<f64> = [1e-1, 1e-2]
         .iter()
         .map(|&a| {
@@ -373,8 +417,11 @@ fn linear_limit_reverses_robots_that_roll_backwards() {
                 .x
         })
         .collect();
-    assert!(xs.iter().all(|&x| x > 0.0), "{xs:?}");
-    assert!((xs[1] - xs[0]).abs() < 0.05 * xs[1].abs(), "{xs:?}");
+    assert!(xs.iter().all(|&x| x > 0.0), "row {row}: {xs:?}");
+    assert!(
+        (xs[1] - xs[0]).abs() < 0.05 * xs[1].abs(),
+        "row {row}: {xs:?}"
+    );
 }
 
 /// The direction-aware variant (`delta = a lambda sign(u)`, not the
