@@ -784,6 +784,13 @@ dir = "results/fig2"
         assert!(
             matches!(set[1].law, SlipLaw::Pacejka { tyre, .. } if tyre == Surface::Snow.coefficients())
         );
+        // The direction-aware variant sweeps like the paper's law.
+        let s = slip("model = \"linear-directional\"\na = { values = [0.01, 0.1] }").unwrap();
+        let set = &s.slip.as_ref().unwrap().settings;
+        assert_eq!(set.len(), 2);
+        assert!(set
+            .iter()
+            .all(|x| matches!(x.law, SlipLaw::LinearDirectional { a, .. } if a[0] == a[1])));
         let s =
             slip("model = \"pacejka\"\nB = 4\nC = 2\nD = { linspace = [0.1, 1.0, 3] }").unwrap();
         let set = &s.slip.as_ref().unwrap().settings;

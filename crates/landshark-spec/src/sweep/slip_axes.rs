@@ -199,7 +199,7 @@ pub(super) fn parse(table: &toml::Table, reduced: bool) -> Result<Option<SweepSl
         Some(toml::Value::String(m)) => m.clone(),
         Some(toml::Value::Array(_)) => return Err(invalid(
             "[slip] model",
-            "cannot be an axis: run one sweep per slip model (\"none\", \"linear\" or \"pacejka\")",
+            "cannot be an axis: run one sweep per slip model (\"none\", \"linear\", \"linear-directional\" or \"pacejka\")",
         )),
         Some(other) => {
             return Err(invalid(
