@@ -19,7 +19,7 @@
 #![allow(clippy::excessive_precision, clippy::unreadable_literal)]
 
 /// Nodes `c_i`.
-const C: [f64; 16] = [
+pub(crate) const C: [f64; 16] = [
     0.0,
     0.526001519587677318785587544488E-01,
     0.789002279381515978178381316732E-01,
@@ -40,7 +40,7 @@ const C: [f64; 16] = [
 
 /// Stage coefficients `a_ij`, row `i` for stage `i + 1`; zeros are skipped
 /// in the sums through the `A_NZ` index lists below.
-const A: [[f64; 15]; 16] = {
+pub(crate) const A: [[f64; 15]; 16] = {
     let mut a = [[0.0; 15]; 16];
     a[1][0] = 5.26001519587677318785587544488E-2;
     a[2][0] = 1.97250569845378994544595329183E-2;
@@ -121,7 +121,7 @@ const A: [[f64; 15]; 16] = {
 };
 
 /// 8th-order weights (stages 1..12).
-const B: [f64; 12] = [
+pub(crate) const B: [f64; 12] = [
     5.42937341165687622380535766363E-2,
     0.0,
     0.0,
@@ -137,14 +137,14 @@ const B: [f64; 12] = [
 ];
 
 /// 3rd-order estimator weights on stages 1, 9 and 12.
-const BHH: [f64; 3] = [
+pub(crate) const BHH: [f64; 3] = [
     0.244094488188976377952755905512E+00,
     0.733846688281611857341361741547E+00,
     0.220588235294117647058823529412E-01,
 ];
 
 /// 5th-order error estimator (stages 1..12).
-const ER: [f64; 12] = [
+pub(crate) const ER: [f64; 12] = [
     0.1312004499419488073250102996E-01,
     0.0,
     0.0,
@@ -160,7 +160,7 @@ const ER: [f64; 12] = [
 ];
 
 /// Dense-output coefficients `d_{4..7, j}` over stages 1..16.
-const D: [[f64; 16]; 4] = [
+pub(crate) const D: [[f64; 16]; 4] = [
     [
         -0.84289382761090128651353491142E+01,
         0.0,
@@ -347,13 +347,13 @@ pub struct Dop853<const N: usize> {
     pub rejected: usize,
 }
 
-const SAFE: f64 = 0.9;
+pub(crate) const SAFE: f64 = 0.9;
 /// The new step is at least `FAC_MIN` and at most `FAC_MAX` times the old.
-const FAC_MIN: f64 = 0.333;
-const FAC_MAX: f64 = 6.0;
+pub(crate) const FAC_MIN: f64 = 0.333;
+pub(crate) const FAC_MAX: f64 = 6.0;
 /// Exponent of the step-size rule (order 8).
-const EXPO: f64 = 1.0 / 8.0;
-const BETA: f64 = 0.04;
+pub(crate) const EXPO: f64 = 1.0 / 8.0;
+pub(crate) const BETA: f64 = 0.04;
 
 impl<const N: usize> Dop853<N> {
     /// A stepper positioned at `(t0, y0)` heading to `t_end`, with the
@@ -428,6 +428,12 @@ impl<const N: usize> Dop853<N> {
             (0.01 / der12).powf(EXPO)
         };
         (100.0 * h).min(h1).min(span.abs())
+    }
+
+    /// The step size the next attempt will take and the derivative at the
+    /// current point (what [`crate::lanes`] starts a lane from).
+    pub(crate) fn next_step(&self) -> (f64, [f64; N]) {
+        (self.h, self.f)
     }
 
     /// The current time.

@@ -37,7 +37,7 @@ pub struct FullModel {
     pub constraints: Constraints,
     /// Momentum bookkeeping, for reporting `rho` of full-model states.
     pub momentum: Momentum,
-    inv_m: f64,
+    pub(crate) inv_m: f64,
 }
 
 /// Everything the full model determines at one instant.

@@ -36,6 +36,7 @@ pub mod full;
 pub mod gait;
 pub mod integrate;
 pub mod lagrangian;
+pub mod lanes;
 pub mod momentum;
 pub mod params;
 pub mod partition;

@@ -8,7 +8,11 @@
 //! log grid over [0.2, 5]^2, 0.5 sin(2t), two cycles, rtol 1e-8, full
 //! model). Every cell of the spec is run, one after the other on the calling
 //! thread, `PASSES` times (default 7); the best time of each batch of 16 cells
-//! is kept, which is robust to other load on a shared machine. The figure excludes the
+//! is kept, which is robust to other load on a shared machine. `landshark
+//! per cell` is what the engine runs (`simulate_cells`: full-model cells in
+//! batches of four vector lanes); the bare trajectory is given both one at
+//! a time and in lanes, and the classification is the cell minus the bare
+//! trajectory in lanes. The figure excludes the
 //! engine's chunking, Parquet and assembly (`landshark sweep --threads 1`
 //! measures those too). The peers' scripts quote the `landshark per cell`
 //! line.
@@ -16,9 +20,10 @@
 use std::time::Instant;
 
 use landshark_dynamics::integrate::{integrate, NoObserver, Scales, Tolerance};
+use landshark_dynamics::lanes::{integrate_lanes, LaneTask, LANES};
 use landshark_dynamics::simulate::{ModelTask, Probe};
-use landshark_dynamics::{Gait, Initial, Partition};
-use landshark_sweep::cell::simulate_cell;
+use landshark_dynamics::{FullModel, Gait, Initial, ModelKind, Partition};
+use landshark_sweep::cell::{simulate_cell, simulate_cells};
 use landshark_sweep::grid::CellParams;
 use landshark_sweep::{Grid, SweepSpec};
 
@@ -65,6 +70,42 @@ fn bare(spec: &SweepSpec, point: &Partition, params: CellParams) -> (f64, usize)
             t_end,
         },
     )
+}
+
+/// The bare trajectories of full-model cells, [`LANES`] at a time.
+fn bare_lanes(spec: &SweepSpec, batch: &[(Partition, CellParams)]) -> f64 {
+    let models: Vec<(FullModel, Gait, f64)> = batch
+        .iter()
+        .map(|(p, c)| {
+            let gait = Gait::single(c.gait.waveform()).expect("validated");
+            (
+                FullModel::new(p.robot()),
+                gait,
+                c.gait.t_end(spec.family.duration),
+            )
+        })
+        .collect();
+    let tasks: Vec<LaneTask<'_>> = models
+        .iter()
+        .zip(batch)
+        .map(|((m, gait, t_end), (p, _))| {
+            let mut tol = Tolerance::for_model(m, spec.rtol, &Scales::new(p.robot(), gait))
+                .expect("validated");
+            tol.max_steps = spec.max_steps as usize;
+            LaneTask {
+                model: m,
+                waveform: gait.segments()[0].waveform,
+                y0: m.initial_state(&Initial::default(), &gait.eval(0.0)),
+                t_end: *t_end,
+                tol,
+            }
+        })
+        .collect();
+    let mut obs: Vec<NoObserver> = tasks.iter().map(|_| NoObserver).collect();
+    integrate_lanes(&tasks, &mut obs)
+        .iter()
+        .map(|r| r.as_ref().map_or(f64::NAN, |e| e.state[0]))
+        .sum()
 }
 
 /// Time per cell: the cells in batches of [`BATCH`], each batch timed
@@ -129,9 +170,44 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .collect();
     let steps = ok.iter().map(|m| m.steps as f64).sum::<f64>() / ok.len().max(1) as f64;
 
-    let cell = best_per_cell(&cells, passes, |p, c| simulate_cell(&spec, p, c));
+    let single = best_per_cell(&cells, passes, |p, c| simulate_cell(&spec, p, c));
+    // What the engine runs: batches of LANES cells through simulate_cells.
+    let cell = {
+        let t: f64 = cells
+            .chunks(BATCH)
+            .map(|batch| {
+                let refs: Vec<(&Partition, CellParams)> =
+                    batch.iter().map(|(p, c)| (p, *c)).collect();
+                (0..passes)
+                    .map(|_| {
+                        let t = Instant::now();
+                        std::hint::black_box(simulate_cells(&spec, &refs));
+                        t.elapsed().as_secs_f64()
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .sum();
+        t / cells.len() as f64
+    };
     let traj = best_per_cell(&cells, passes, |p, c| bare(&spec, p, c));
-    let rest = cell - traj;
+    let lanes = (spec.model == ModelKind::Full).then(|| {
+        let t: f64 = cells
+            .chunks(BATCH)
+            .map(|batch| {
+                (0..passes)
+                    .map(|_| {
+                        let t = Instant::now();
+                        for b in batch.chunks(LANES) {
+                            std::hint::black_box(bare_lanes(&spec, b));
+                        }
+                        t.elapsed().as_secs_f64()
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .sum();
+        t / cells.len() as f64
+    });
+    let rest = cell - lanes.unwrap_or(traj);
     println!(
         "{path}: {} cells ({} failed), model {}, rtol {:e}, {steps:.1} accepted steps per cell; best of {passes} per batch of {BATCH} cells, 1 thread",
         cells.len(),
@@ -143,10 +219,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "  bare trajectory (integration only): {:8.2} us per cell",
         traj * 1e6
     );
+    if let Some(l) = lanes {
+        println!(
+            "  bare trajectory, {LANES} lanes:          {:8.2} us per cell",
+            l * 1e6
+        );
+    }
     println!(
         "  classification (the rest):          {:8.2} us per cell ({:.0} % of the cell)",
         rest * 1e6,
         100.0 * rest / cell
+    );
+    println!(
+        "  one cell at a time (simulate_cell):  {:8.2} us per cell",
+        single * 1e6
     );
     println!("landshark per cell: {:.2} us (1 core)", cell * 1e6);
     Ok(())

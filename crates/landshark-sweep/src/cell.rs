@@ -21,9 +21,13 @@
 //! `rho_dot` (`phi_dot = 0`, or `G(phi) = 0` on a region boundary) reads
 //! as zero.
 
-use landshark_dynamics::integrate::{integrate, Flow, Observer, Scales, Step, Tolerance};
+use landshark_dynamics::full::FULL_DIM;
+use landshark_dynamics::integrate::{
+    integrate, Flow, Integrated, Observer, Scales, Step, Tolerance,
+};
+use landshark_dynamics::lanes::{integrate_lanes, LaneTask, LANES};
 use landshark_dynamics::simulate::{ModelTask, Probe};
-use landshark_dynamics::{Gait, Initial, Partition, Region, Robot, SimError};
+use landshark_dynamics::{FullModel, Gait, Initial, ModelKind, Partition, Region, Robot, SimError};
 
 use crate::grid::{CellParams, GaitParams};
 use crate::spec::SweepSpec;
@@ -212,9 +216,7 @@ pub fn simulate_cell(spec: &SweepSpec, point: &Partition, params: CellParams) ->
     let outcome = Gait::single(waveform)
         .map_err(|e| e.to_string())
         .and_then(|gait| {
-            let periods = t_end * params.gait.omega / std::f64::consts::TAU;
-            let n = ((periods * spec.samples_per_cycle as f64).ceil() as usize).max(2);
-            let times = sample_times(&params.gait, t_end, n);
+            let times = sample_times(&params.gait, t_end, grid_instants(spec, &params, t_end));
             let run = spec.model.with_model(
                 &robot,
                 Measure {
@@ -226,9 +228,28 @@ pub fn simulate_cell(spec: &SweepSpec, point: &Partition, params: CellParams) ->
                 },
             );
             let (samples, end) = run.map_err(|e| e.to_string())?;
-            let floor = point.rho_dot_scale(params.gait.amplitude, params.gait.omega) * NOISE_FLOOR;
-            Ok(summarise(&samples, floor, end))
+            Ok(summarise(&samples, floor(point, &params), end))
         });
+    cell_result(point, params, t_end, outcome)
+}
+
+/// The even grid's instant count over the cell.
+fn grid_instants(spec: &SweepSpec, params: &CellParams, t_end: f64) -> usize {
+    let periods = t_end * params.gait.omega / std::f64::consts::TAU;
+    ((periods * spec.samples_per_cycle as f64).ceil() as usize).max(2)
+}
+
+fn floor(point: &Partition, params: &CellParams) -> f64 {
+    point.rho_dot_scale(params.gait.amplitude, params.gait.omega) * NOISE_FLOOR
+}
+
+fn cell_result(
+    point: &Partition,
+    params: CellParams,
+    t_end: f64,
+    outcome: Result<CellMeasures, String>,
+) -> CellResult {
+    let waveform = params.gait.waveform();
     CellResult {
         params,
         t_end,
@@ -238,6 +259,105 @@ pub fn simulate_cell(spec: &SweepSpec, point: &Partition, params: CellParams) ->
         lambda: point.lambda(),
         outcome,
     }
+}
+
+/// Simulates `cells` (each beside the analysis of its grid point), with
+/// the same results as [`simulate_cell`] one by one: full-model cells go
+/// [`LANES`] at a time through the batched integrator
+/// ([`landshark_dynamics::lanes`], bit for bit the scalar one, whatever
+/// the batch), other models one by one.
+pub fn simulate_cells(spec: &SweepSpec, cells: &[(&Partition, CellParams)]) -> Vec<CellResult> {
+    // Only the ideal full model has a batched integrator: any cell whose
+    // model is another (the reduced one, or a cell with a slip law) must go
+    // through simulate_cell.
+    if spec.model != ModelKind::Full {
+        return cells
+            .iter()
+            .map(|(p, c)| simulate_cell(spec, p, *c))
+            .collect();
+    }
+    cells
+        .chunks(LANES)
+        .flat_map(|batch| simulate_batch(spec, batch))
+        .collect()
+}
+
+/// A full-model cell ready to integrate.
+struct Prepared {
+    model: FullModel,
+    gait: Gait,
+    tol: Tolerance<FULL_DIM>,
+    y0: [f64; FULL_DIM],
+    t_end: f64,
+    times: Vec<f64>,
+}
+
+fn prepare(spec: &SweepSpec, point: &Partition, params: &CellParams) -> Result<Prepared, String> {
+    let t_end = params.gait.t_end(spec.family.duration);
+    let robot = *point.robot();
+    let gait = Gait::single(params.gait.waveform()).map_err(|e| e.to_string())?;
+    let model = FullModel::new(&robot);
+    let mut tol = Tolerance::for_model(&model, spec.rtol, &Scales::new(&robot, &gait))
+        .map_err(|e| e.to_string())?;
+    tol.max_steps = spec.max_steps as usize;
+    let y0 = model.initial_state(&Initial::default(), &gait.eval(0.0));
+    let times = sample_times(&params.gait, t_end, grid_instants(spec, params, t_end));
+    Ok(Prepared {
+        model,
+        gait,
+        tol,
+        y0,
+        t_end,
+        times,
+    })
+}
+
+fn simulate_batch(spec: &SweepSpec, batch: &[(&Partition, CellParams)]) -> Vec<CellResult> {
+    let prepared: Vec<Result<Prepared, String>> =
+        batch.iter().map(|(p, c)| prepare(spec, p, c)).collect();
+    let ready: Vec<&Prepared> = prepared.iter().filter_map(|p| p.as_ref().ok()).collect();
+    let tasks: Vec<LaneTask<'_>> = ready
+        .iter()
+        .map(|p| LaneTask {
+            model: &p.model,
+            waveform: p.gait.segments()[0].waveform,
+            y0: p.y0,
+            t_end: p.t_end,
+            tol: p.tol,
+        })
+        .collect();
+    let mut samplers: Vec<RhoDotSampler<'_, FullModel>> = ready
+        .iter()
+        .map(|p| RhoDotSampler {
+            probe: &p.model,
+            gait: &p.gait,
+            samples: Vec::with_capacity(p.times.len() + 1),
+            times: p.times.clone(),
+            next: 0,
+            rho0: None,
+        })
+        .collect();
+    let ends = integrate_lanes(&tasks, &mut samplers);
+    let mut done = ends.into_iter().zip(samplers).zip(&ready);
+    batch
+        .iter()
+        .zip(&prepared)
+        .map(|((point, params), p)| {
+            let t_end = params.gait.t_end(spec.family.duration);
+            let outcome = match p {
+                Err(e) => Err(e.clone()),
+                Ok(_) => match done.next() {
+                    Some(((Ok(end), sampler), p)) => {
+                        let (samples, end) = finish(&p.model, &p.gait, t_end, sampler, &end);
+                        Ok(summarise(&samples, floor(point, params), end))
+                    }
+                    Some(((Err(e), _), _)) => Err(e.to_string()),
+                    None => Err("internal: the batch lost a cell".to_string()),
+                },
+            };
+            cell_result(point, *params, t_end, outcome)
+        })
+        .collect()
 }
 
 /// The state of the trajectory at its end.
@@ -289,13 +409,25 @@ fn measure<const N: usize, P: Probe<N>>(
         rho0: None,
     };
     let end = integrate(probe, gait, (0.0, y0), t_end, &tol, &mut sampler)?;
+    Ok(finish(probe, gait, t_end, sampler, &end))
+}
+
+/// The samples and the end of an integrated cell: the sample at `t_end`
+/// joins the sampler's.
+fn finish<const N: usize, P: Probe<N>>(
+    probe: &P,
+    gait: &Gait,
+    t_end: f64,
+    mut sampler: RhoDotSampler<'_, P>,
+    end: &Integrated<N>,
+) -> (Vec<(f64, f64)>, End) {
     let joint = gait.eval(t_end);
     let last = probe.sample(t_end, &end.state, &joint);
     let (_, rho_dot_end) = probe.rho_and_rate_on_constraints(&end.state, &joint);
     sampler.samples.push((joint.phi.abs(), rho_dot_end));
     let v = last.velocity();
     let rho0 = sampler.rho0.unwrap_or(0.0);
-    Ok((
+    (
         sampler.samples,
         End {
             rho0,
@@ -306,7 +438,7 @@ fn measure<const N: usize, P: Probe<N>>(
             speed: v[0].hypot(v[1]),
             steps: end.stats.accepted as u64,
         },
-    ))
+    )
 }
 
 fn sign(v: f64, floor: f64) -> i8 {
@@ -524,6 +656,41 @@ cycles = 2
             }
         }
         assert_eq!(checked, 36);
+    }
+
+    #[test]
+    fn batched_cells_are_the_single_cells() {
+        // Every batch size and offset, over cells of different robots and
+        // gaits: the same results, bit for bit, as one cell at a time.
+        let s = SweepSpec::parse(
+            r#"
+name = "t"
+[grid]
+mass_ratio = { values = [0.3, 2.1] }
+length_ratio = { values = [0.5, 4.0] }
+[gait]
+amplitude = [0.1, 0.9, 1.4]
+omega = [2.0]
+phase = [0.0, 0.5]
+cycles = 2
+"#,
+        )
+        .unwrap();
+        let g = Grid::new(&s);
+        let parts: Vec<Partition> = (0..g.points()).map(|p| g.partition(p).unwrap()).collect();
+        let cells: Vec<(&Partition, CellParams)> = (0..g.cells())
+            .map(|c| (&parts[g.cell(c).point], g.cell(c)))
+            .collect();
+        let single: Vec<CellResult> = cells
+            .iter()
+            .map(|(p, c)| simulate_cell(&s, p, *c))
+            .collect();
+        for skip in 0..LANES {
+            let mut batched = single[..skip].to_vec();
+            batched.extend(simulate_cells(&s, &cells[skip..]));
+            assert_eq!(batched, single, "batches offset by {skip}");
+        }
+        assert!(single.iter().all(|r| r.outcome.is_ok()));
     }
 
     #[test]

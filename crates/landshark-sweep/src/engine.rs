@@ -25,9 +25,12 @@ use landshark_store::lock::{this_run, DirLock, LockMode, LOCK_FILE};
 use landshark_store::manifest::{write_manifest, Entry};
 use landshark_store::{concat, concat_regrouped, read_metadata, TableWriter};
 
-use crate::cell::{simulate_cell, CellResult};
+use landshark_dynamics::lanes::LANES;
+use landshark_dynamics::Partition;
+
+use crate::cell::{simulate_cells, CellResult};
 use crate::classify::{classify_point, MapRow};
-use crate::grid::{Grid, Shard};
+use crate::grid::{CellParams, Grid, Shard};
 pub use crate::layout::{
     chunk_marker, chunk_path, shard_marker, shard_paths, State, CELLS_FILE, CHUNKS_DIR,
     COMPLETE_FILE, MAP_FILE, SHARDS_DIR, SPEC_FILE,
@@ -44,6 +47,9 @@ use crate::SweepError;
 /// writer holds in memory until the end, small for grids of millions of
 /// cells (measured: 21 MB of footer state for 1027 one-chunk row groups).
 pub const CHUNKS_PER_ROW_GROUP: usize = 16;
+
+/// Cells per parallel task: a few batches of the lane integrator.
+const CELLS_PER_TASK: usize = 2 * LANES;
 
 /// Plot files that belong to a finished sweep (written by the caller).
 pub const PLOT_FILES: [&str; 2] = ["map.png", "map.svg"];
@@ -652,36 +658,72 @@ fn compute_chunk(
     let g = grid.gaits.len();
     let owned = grid.chunk_cells(k);
     let rows_of = grid.chunk_points(k);
-    let per_point: Vec<(Vec<CellResult>, Option<MapRow>)> = grid
-        .chunk_touched_points(k)
-        .into_par_iter()
-        .map(|p| {
-            // The analysis of the point, once for its cells and its row.
-            let part = grid.partition(p)?;
-            let classify = rows_of.contains(&p);
-            let first = if classify {
+    let points: Vec<usize> = grid.chunk_touched_points(k).collect();
+    // The analysis of each point, once for its cells and its row.
+    let parts: Vec<Partition> = points
+        .par_iter()
+        .map(|&p| grid.partition(p))
+        .collect::<Result<_, SweepError>>()?;
+    // The cells each point needs: those of the chunk, and all of a point
+    // whose row the chunk writes (a chunk of a split into cells owns only
+    // some cells of a point, and simulates the point's earlier cells again
+    // to classify it).
+    let spans: Vec<std::ops::Range<usize>> = points
+        .iter()
+        .map(|&p| {
+            let first = if rows_of.contains(&p) {
                 p * g
             } else {
                 owned.start.max(p * g)
             };
-            let last = ((p + 1) * g).min(owned.end);
-            let all: Vec<CellResult> = (first..last)
-                .map(|c| {
-                    let r = simulate_cell(spec, &part, grid.cell(c));
-                    if owned.contains(&c) {
-                        progress.advance(1);
-                    }
-                    r
-                })
-                .collect();
-            let row = classify.then(|| classify_point(grid, p, &part, &all));
-            let mine = all
-                .into_iter()
-                .filter(|r| owned.contains(&r.params.index))
-                .collect();
-            Ok((mine, row))
+            first..((p + 1) * g).min(owned.end)
         })
-        .collect::<Result<_, SweepError>>()?;
+        .collect();
+    let jobs: Vec<(usize, usize)> = spans
+        .iter()
+        .enumerate()
+        .flat_map(|(i, span)| span.clone().map(move |c| (i, c)))
+        .collect();
+    // Batches of cells across points, a few lanes each (results in order,
+    // each cell's result independent of its batch).
+    let all: Vec<CellResult> = jobs
+        .par_chunks(CELLS_PER_TASK)
+        .flat_map_iter(|batch| {
+            let cells: Vec<(&Partition, CellParams)> = batch
+                .iter()
+                .map(|&(i, c)| (&parts[i], grid.cell(c)))
+                .collect();
+            let results = simulate_cells(spec, &cells);
+            let mine = batch.iter().filter(|(_, c)| owned.contains(c)).count();
+            progress.advance(mine as u64);
+            results
+        })
+        .collect();
+    let mut offset = 0;
+    let per_point_cells: Vec<&[CellResult]> = spans
+        .iter()
+        .map(|span| {
+            let cells = &all[offset..offset + span.len()];
+            offset += span.len();
+            cells
+        })
+        .collect();
+    let per_point: Vec<(Vec<CellResult>, Option<MapRow>)> = points
+        .par_iter()
+        .zip(parts.par_iter())
+        .zip(per_point_cells.par_iter())
+        .map(|((&p, part), cells)| {
+            let row = rows_of
+                .contains(&p)
+                .then(|| classify_point(grid, p, part, cells));
+            let mine = cells
+                .iter()
+                .filter(|r| owned.contains(&r.params.index))
+                .cloned()
+                .collect();
+            (mine, row)
+        })
+        .collect();
     let mut cells = Vec::with_capacity(owned.len());
     let mut rows = Vec::with_capacity(rows_of.len());
     for (c, r) in per_point {

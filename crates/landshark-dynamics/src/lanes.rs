@@ -1,0 +1,968 @@
+//! Several full-model trajectories integrated at once, one per lane of a
+//! short vector: the sweep's cells, four at a time.
+//!
+//! One trajectory is a chain of dependent floating-point operations, so a
+//! core spends most of its time waiting on latencies. Four independent
+//! trajectories side by side, each value a `[f64; LANES]` combined element
+//! by element, give the compiler straight-line vector code (two SSE2
+//! registers per value on baseline x86-64) and the core four chains to
+//! overlap.
+//!
+//! **Bit for bit the scalar path.** Every lane performs exactly the IEEE
+//! operations of [`crate::dop853::Dop853`] stepping
+//! [`crate::full::FullModel`] along one sinusoid, in the same order: the
+//! same tableau sums, the same joint terms, the same `sin_cos` (its
+//! small-angle branch is reproduced by a per-lane select, which gives the
+//! same bits), and no fused multiply-add (Rust never contracts `a * b + c`).
+//! Each lane has its own step size, its own accept/reject decision and its
+//! own end, so a lane's trajectory does not depend on the other lanes or on
+//! how cells are batched (tested against the scalar integrator, bit for bit,
+//! in `lanes_are_the_scalar_integrator_bit_for_bit`). The step-size control
+//! (a few `powf` per step) stays scalar per lane.
+//!
+//! Observers are the scalar [`Observer`]s, one per lane, called after each
+//! of their lane's accepted steps with that lane's dense output.
+
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+use crate::angles::sin_cos;
+use crate::dop853::{A, B, BETA, BHH, C, D, ER, EXPO, FAC_MAX, FAC_MIN, SAFE};
+use crate::error::SimError;
+use crate::full::{FullModel, FULL_DIM};
+use crate::gait::Waveform;
+use crate::integrate::{Dense, Flow, Integrated, Observer, Stats, Step, Tolerance};
+
+/// Trajectories per batch.
+pub const LANES: usize = 4;
+
+const N: usize = FULL_DIM;
+
+/// One value per lane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct V([f64; LANES]);
+
+impl V {
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        V([x; LANES])
+    }
+    #[inline(always)]
+    fn map(self, f: impl Fn(f64) -> f64) -> Self {
+        V(std::array::from_fn(|l| f(self.0[l])))
+    }
+}
+
+macro_rules! lane_op {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl $tr for V {
+            type Output = V;
+            #[inline(always)]
+            fn $f(self, o: V) -> V {
+                let mut r = [0.0; LANES];
+                for l in 0..LANES {
+                    r[l] = self.0[l] $op o.0[l];
+                }
+                V(r)
+            }
+        }
+        impl $tr<f64> for V {
+            type Output = V;
+            #[inline(always)]
+            fn $f(self, o: f64) -> V {
+                let mut r = [0.0; LANES];
+                for l in 0..LANES {
+                    r[l] = self.0[l] $op o;
+                }
+                V(r)
+            }
+        }
+        impl $tr<V> for f64 {
+            type Output = V;
+            #[inline(always)]
+            fn $f(self, o: V) -> V {
+                let mut r = [0.0; LANES];
+                for l in 0..LANES {
+                    r[l] = self $op o.0[l];
+                }
+                V(r)
+            }
+        }
+    };
+}
+lane_op!(Add, add, +);
+lane_op!(Sub, sub, -);
+lane_op!(Mul, mul, *);
+lane_op!(Div, div, /);
+
+impl Neg for V {
+    type Output = V;
+    #[inline(always)]
+    fn neg(self) -> V {
+        self.map(|x| -x)
+    }
+}
+
+/// [`crate::angles::sin_cos`] in every lane, with the same bits.
+// The constants keep the digits fdlibm publishes them with.
+#[allow(clippy::excessive_precision)]
+#[inline(always)]
+fn sin_cos_lanes(x: V) -> (V, V) {
+    const FRAC_2_PI: f64 = std::f64::consts::FRAC_2_PI;
+    const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0;
+    const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11;
+    const S: [f64; 6] = [
+        -1.666_666_666_666_663_243_48e-1,
+        8.333_333_333_322_489_461_24e-3,
+        -1.984_126_982_985_794_931_34e-4,
+        2.755_731_370_707_006_767_89e-6,
+        -2.505_076_025_340_686_341_95e-8,
+        1.589_690_995_211_550_102_21e-10,
+    ];
+    const CC: [f64; 6] = [
+        4.166_666_666_666_660_190_37e-2,
+        -1.388_888_888_887_410_957_49e-3,
+        2.480_158_728_947_672_941_78e-5,
+        -2.755_731_435_139_066_330_35e-7,
+        2.087_572_321_298_174_827_90e-9,
+        -1.135_964_755_778_819_482_65e-11,
+    ];
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    // The scalar code skips the reduction for |x| <= pi/4; k = 0 there
+    // gives the same r = (x - 0) - 0 = x and quadrant 0. Selections are bit
+    // masks, so that the lanes take no branches.
+    let shifted = x * FRAC_2_PI + SHIFT;
+    let reduce: [u64; LANES] = std::array::from_fn(|l| {
+        let a = x.0[l].abs();
+        // All ones where the reduction applies (NaN compares false: k = 0,
+        // and the lane is redone by libm below).
+        0u64.wrapping_sub(u64::from(a > std::f64::consts::FRAC_PI_4))
+    });
+    let k = V(std::array::from_fn(|l| {
+        f64::from_bits((shifted.0[l] - SHIFT).to_bits() & reduce[l])
+    }));
+    // The quadrant: the low bits of the shifted value are k's.
+    let q: [u64; LANES] = std::array::from_fn(|l| shifted.0[l].to_bits() & 3 & reduce[l]);
+    let r = (x - k * PIO2_1) - k * PIO2_1T;
+    let z = r * r;
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let sp = (S[0] + z * S[1]) + z2 * (S[2] + z * S[3]) + z4 * (S[4] + z * S[5]);
+    let cp = (CC[0] + z * CC[1]) + z2 * (CC[2] + z * CC[3]) + z4 * (CC[4] + z * CC[5]);
+    let (sin, cos) = (r + r * z * sp, 1.0 - 0.5 * z + z2 * cp);
+    // (sin, cos), (cos, -sin), (-sin, -cos), (-cos, sin) for q = 0..3.
+    const SIGN: u64 = 1 << 63;
+    let pick = |l: usize| {
+        let (s, c) = (sin.0[l].to_bits(), cos.0[l].to_bits());
+        let swap = 0u64.wrapping_sub(q[l] & 1);
+        let (a, b) = ((s & !swap) | (c & swap), (c & !swap) | (s & swap));
+        let sa = (q[l] & 2) << 62;
+        let sb = ((q[l] + 1) & 2) << 62;
+        (
+            f64::from_bits(a ^ (sa & SIGN)),
+            f64::from_bits(b ^ (sb & SIGN)),
+        )
+    };
+    let mut out = (V::splat(0.0), V::splat(0.0));
+    for l in 0..LANES {
+        let (s, c) = pick(l);
+        out.0 .0[l] = s;
+        out.1 .0[l] = c;
+    }
+    if x.0.iter().any(|&v| to_libm(v)) {
+        // Where the scalar code hands over to libm (rare: |x| > 1e5, NaN).
+        for l in 0..LANES {
+            if to_libm(x.0[l]) {
+                let (s, c) = sin_cos(x.0[l]);
+                out.0 .0[l] = s;
+                out.1 .0[l] = c;
+            }
+        }
+    }
+    out
+}
+
+/// Where [`crate::angles::sin_cos`] hands over to libm.
+#[inline(always)]
+fn to_libm(x: f64) -> bool {
+    x.is_nan() || x.abs() > 1e5
+}
+
+/// The robot constants of [`FullModel::joint_terms`] and
+/// [`FullModel::solve_terms`], one robot per lane.
+struct LaneModel {
+    m: V,
+    i_alpha: V,
+    i_beta: V,
+    i_cross: V,
+    l1: V,
+    l2: V,
+    mu1: V,
+    mu2: V,
+    inv_m: V,
+}
+
+/// One sinusoid per lane.
+#[derive(Clone, Copy)]
+struct LaneGait {
+    offset: V,
+    amplitude: V,
+    omega: V,
+    phase: V,
+}
+
+/// [`crate::full::JointTerms`] with the joint, per lane.
+#[derive(Clone, Copy)]
+struct LaneTerms {
+    pd: V,
+    pdd: V,
+    s: V,
+    c: V,
+    s12: V,
+    ds11: V,
+    inv_k11: V,
+    w_theta: [V; 2],
+    w_phi: [V; 2],
+    s_inv: [[V; 2]; 2],
+    k1: V,
+    k2: V,
+}
+
+impl LaneModel {
+    /// `Waveform::eval` and then `FullModel::joint_terms`, operation for
+    /// operation.
+    #[inline(always)]
+    fn terms(&self, g: &LaneGait, t: V) -> LaneTerms {
+        let (sw, cw) = sin_cos_lanes(g.omega * t + g.phase);
+        let phi = g.offset + g.amplitude * sw;
+        let pd = g.amplitude * g.omega * cw;
+        let pdd = -g.amplitude * g.omega * g.omega * sw;
+        // PhiTrig::new.
+        let (s, c) = sin_cos_lanes(phi);
+        let s2 = 2.0 * s * c;
+        let c2 = (c - s) * (c + s);
+        // Inertia::shape_at.
+        let cross = self.i_cross * c2;
+        let dcross = -2.0 * self.i_cross * s2;
+        let s11 = self.i_alpha + self.i_beta + 2.0 * cross;
+        let s12 = self.i_beta - self.i_alpha;
+        let ds11 = 2.0 * dcross;
+        // Constraints::shape_columns.
+        let w02 = -self.mu2 * (self.l1 + self.l2 * c2);
+        let wp0 = self.mu2 * (self.l1 - self.l2 * c2);
+        let w12 = self.mu1 * (self.l1 * c2 + self.l2);
+        let wp1 = self.mu1 * (self.l2 - self.l1 * c2);
+        let m = self.m;
+        let a00 = s11 + m * w02 * w02;
+        let a11 = s11 + m * w12 * w12;
+        let a01 = c2 * s11 + m * w02 * w12;
+        let det = a00 * a11 - a01 * a01;
+        let r = 1.0 / (s11 * det);
+        let q = m * s11 * s11 * r;
+        let s2pd = 2.0 * s2 * pd;
+        LaneTerms {
+            pd,
+            pdd,
+            s,
+            c,
+            s12,
+            ds11,
+            inv_k11: r * det,
+            w_theta: [w02, w12],
+            w_phi: [wp0, wp1],
+            s_inv: [[a11 * q, -a01 * q], [-a01 * q, a00 * q]],
+            k1: self.mu2 * self.l2 * s2pd,
+            k2: self.mu1 * self.l1 * s2pd,
+        }
+    }
+
+    /// `FullModel::rhs_terms`, operation for operation.
+    #[inline(always)]
+    fn rhs(&self, y: &[V; N], j: &LaneTerms) -> [V; N] {
+        let (st, ct) = sin_cos_lanes(y[2]);
+        // PhiTrig::link_headings.
+        let sa = st * j.c - ct * j.s;
+        let ca = ct * j.c + st * j.s;
+        let sb = st * j.c + ct * j.s;
+        let cb = ct * j.c - st * j.s;
+        let (xd, yd, thd) = (y[3], y[4], y[5]);
+        let (pd, pdd) = (j.pd, j.pdd);
+        let rdq0 = -(thd - pd) * (ca * xd + sa * yd) + j.k1 * (thd + pd);
+        let rdq1 = -(thd + pd) * (cb * xd + sb * yd) - j.k2 * thd + j.k2 * pd;
+        let h2 = -j.s12 * pdd - j.ds11 * pd * thd;
+        let y2 = h2 * j.inv_k11;
+        let r0 = j.w_theta[0] * y2 + j.w_phi[0] * pdd + rdq0;
+        let r1 = j.w_theta[1] * y2 + j.w_phi[1] * pdd + rdq1;
+        let l0 = j.s_inv[0][0] * r0 + j.s_inv[0][1] * r1;
+        let l1 = j.s_inv[1][0] * r0 + j.s_inv[1][1] * r1;
+        [
+            xd,
+            yd,
+            thd,
+            (sa * l0 + sb * l1) * self.inv_m,
+            -(ca * l0 + cb * l1) * self.inv_m,
+            (h2 - j.w_theta[0] * l0 - j.w_theta[1] * l1) * j.inv_k11,
+        ]
+    }
+}
+
+/// `base + h sum_j coeffs[j] k[j]` over the first `S` stages, skipping the
+/// tableau's zeros: `dop853::combine_fixed` per lane.
+#[inline(always)]
+fn combine<const S: usize>(base: &[V; N], h: V, coeffs: &[f64], k: &[[V; N]; 16]) -> [V; N] {
+    let mut acc = [V::splat(0.0); N];
+    for j in 0..S {
+        let c = coeffs[j];
+        if c != 0.0 {
+            for i in 0..N {
+                acc[i] = acc[i] + c * k[j][i];
+            }
+        }
+    }
+    std::array::from_fn(|i| base[i] + h * acc[i])
+}
+
+/// What one lane is doing.
+#[derive(Clone, Copy, PartialEq)]
+enum LaneState {
+    /// Stepping towards its end.
+    Running,
+    /// Reached its end, stopped by its observer, or failed.
+    Finished,
+}
+
+/// The per-lane scalars of `Dop853`.
+#[derive(Clone, Copy)]
+struct Control {
+    t: f64,
+    h: f64,
+    t_prev: f64,
+    h_prev: f64,
+    t_end: f64,
+    facold: f64,
+    rejected_last: bool,
+    steps: usize,
+    max_steps: usize,
+    rtol: f64,
+    atol: [f64; N],
+    stats: Stats,
+    state: LaneState,
+}
+
+/// Four trajectories of the full model, each along its own sinusoid.
+struct Batch {
+    model: LaneModel,
+    gait: LaneGait,
+    ctl: [Control; LANES],
+    y: [V; N],
+    f: [V; N],
+    y_prev: [V; N],
+    k: [[V; N]; 16],
+    cont: [[V; N]; 8],
+    dense_ready: bool,
+}
+
+/// One lane's view of the batch's dense output.
+struct LaneDense<'a> {
+    batch: &'a mut Batch,
+    lane: usize,
+    wanted: &'a mut [bool; LANES],
+}
+
+impl Dense<N> for LaneDense<'_> {
+    #[inline(always)]
+    fn at(&mut self, t: f64) -> [f64; N] {
+        let l = self.lane;
+        if !self.batch.dense_ready {
+            self.batch.prepare_dense();
+            self.batch.dense_ready = true;
+        }
+        if !self.wanted[l] {
+            // The scalar stepper's three evaluations for this step.
+            self.wanted[l] = true;
+            self.batch.ctl[l].stats.evaluations += 3;
+        }
+        let c = &self.batch.ctl[l];
+        let t = t.clamp(c.t_prev, c.t);
+        let s = if c.h_prev != 0.0 {
+            (t - c.t_prev) / c.h_prev
+        } else {
+            0.0
+        };
+        let s1 = 1.0 - s;
+        let cont = &self.batch.cont;
+        std::array::from_fn(|i| {
+            let q = |r: usize| cont[r][i].0[l];
+            let conpar = q(4) + s * (q(5) + s1 * (q(6) + s * q(7)));
+            q(0) + s * (q(1) + s1 * (q(2) + s * (q(3) + s1 * conpar)))
+        })
+    }
+}
+
+impl Batch {
+    #[inline(always)]
+    fn eval(&self, t: V, y: &[V; N]) -> [V; N] {
+        self.model.rhs(y, &self.model.terms(&self.gait, t))
+    }
+
+    #[inline(always)]
+    fn t_vec(&self, f: impl Fn(&Control) -> f64) -> V {
+        V(std::array::from_fn(|l| f(&self.ctl[l])))
+    }
+
+    /// `Dop853::prepare_dense` in every lane, from each lane's last step.
+    #[inline(always)]
+    fn prepare_dense(&mut self) {
+        let t = self.t_vec(|c| c.t_prev);
+        let h = self.t_vec(|c| c.h_prev);
+        let y = self.y_prev;
+        for s in 13..16 {
+            let ys = combine::<15>(&y, h, &A[s], &self.k);
+            self.k[s] = self.eval(t + C[s] * h, &ys);
+        }
+        let k = &self.k;
+        for i in 0..N {
+            let ydiff = self.y[i] - y[i];
+            let bspl = h * k[0][i] - ydiff;
+            self.cont[0][i] = y[i];
+            self.cont[1][i] = ydiff;
+            self.cont[2][i] = bspl;
+            self.cont[3][i] = ydiff - h * k[12][i] - bspl;
+        }
+        for (r, d) in D.iter().enumerate() {
+            self.cont[4 + r] = combine::<16>(&[V::splat(0.0); N], h, d, k);
+        }
+    }
+
+    /// One attempt in every running lane: `Dop853::step` lane by lane.
+    /// Returns which lanes accepted, and the lanes that failed with why.
+    #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
+    fn step(&mut self) -> ([bool; LANES], [Option<SimError>; LANES]) {
+        let mut accepted = [false; LANES];
+        let mut failed: [Option<SimError>; LANES] = Default::default();
+        let mut hv = [0.0; LANES];
+        let mut last = [false; LANES];
+        for l in 0..LANES {
+            let c = &mut self.ctl[l];
+            if c.state != LaneState::Running {
+                continue;
+            }
+            if c.steps >= c.max_steps {
+                failed[l] = Some(describe_too_many(c.t));
+                c.state = LaneState::Finished;
+                continue;
+            }
+            if 0.1 * c.h.abs() <= c.t.abs() * f64::EPSILON {
+                failed[l] = Some(describe_too_small(c.t));
+                c.state = LaneState::Finished;
+                continue;
+            }
+            let mut h = c.h;
+            if c.t + 1.01 * h >= c.t_end {
+                h = c.t_end - c.t;
+                last[l] = true;
+            }
+            c.steps += 1;
+            hv[l] = h;
+        }
+        if self.ctl.iter().all(|c| c.state != LaneState::Running) {
+            return (accepted, failed);
+        }
+        let h = V(hv);
+        let t = self.t_vec(|c| c.t);
+        let y = self.y;
+        self.k[0] = self.f;
+        macro_rules! stage {
+            ($($s:literal),*) => {$(
+                let ys = combine::<$s>(&y, h, &A[$s], &self.k);
+                self.k[$s] = self.eval(t + C[$s] * h, &ys);
+            )*};
+        }
+        stage!(1, 2, 3, 4, 5, 6, 7, 8, 9, 10);
+        let t_last = t + h;
+        let ys = combine::<11>(&y, h, &A[11], &self.k);
+        self.k[11] = self.eval(t_last, &ys);
+        let k = &self.k;
+        let incr = combine::<12>(&[V::splat(0.0); N], V::splat(1.0), &B, k);
+        let e5 = combine::<12>(&[V::splat(0.0); N], V::splat(1.0), &ER, k);
+        let y_new: [V; N] = std::array::from_fn(|i| y[i] + h * incr[i]);
+        let f_new = self.eval(t_last, &y_new);
+        let mut any_accepted = false;
+        for l in 0..LANES {
+            let c = &mut self.ctl[l];
+            if c.state != LaneState::Running {
+                continue;
+            }
+            c.stats.evaluations += 11;
+            let h = hv[l];
+            let (mut err, mut err2) = (0.0, 0.0);
+            for i in 0..N {
+                let (yi, yn) = (y[i].0[l], y_new[i].0[l]);
+                let sk = c.atol[i] + c.rtol * yi.abs().max(yn.abs());
+                let e3 = incr[i].0[l]
+                    - BHH[0] * k[0][i].0[l]
+                    - BHH[1] * k[8][i].0[l]
+                    - BHH[2] * k[11][i].0[l];
+                err2 += (e3 / sk) * (e3 / sk);
+                err += (e5[i].0[l] / sk) * (e5[i].0[l] / sk);
+            }
+            if !(err.is_finite() && err2.is_finite()) {
+                c.h = h * 0.1;
+                c.stats.rejected += 1;
+                c.rejected_last = true;
+                if c.h.abs() <= c.t.abs() * f64::EPSILON * 10.0 {
+                    failed[l] = Some(describe_non_finite(c.t));
+                    c.state = LaneState::Finished;
+                }
+                continue;
+            }
+            let mut deno = err + 0.01 * err2;
+            if deno <= 0.0 {
+                deno = 1.0;
+            }
+            let err = h.abs() * err * (1.0 / (N as f64 * deno)).sqrt();
+            let fac11 = err.powf(EXPO - 0.2 * BETA);
+            let fac = (1.0 / FAC_MAX).max((1.0 / FAC_MIN).min(fac11 / c.facold.powf(BETA) / SAFE));
+            let mut h_new = h / fac;
+            if err <= 1.0 {
+                c.facold = err.max(1e-4);
+                c.stats.evaluations += 1;
+                let fl: [f64; N] = std::array::from_fn(|i| f_new[i].0[l]);
+                if !fl.iter().fold(0.0, |a, v| a + v).is_finite() {
+                    failed[l] = Some(describe_non_finite(c.t + h));
+                    c.state = LaneState::Finished;
+                    continue;
+                }
+                c.t_prev = c.t;
+                c.h_prev = h;
+                c.t = if last[l] { c.t_end } else { c.t + h };
+                if c.rejected_last {
+                    h_new = h_new.abs().min(h.abs());
+                }
+                c.rejected_last = false;
+                c.h = h_new;
+                c.stats.accepted += 1;
+                accepted[l] = true;
+                any_accepted = true;
+            } else {
+                c.h = h / (1.0 / FAC_MIN).min(fac11 / SAFE);
+                c.rejected_last = true;
+                c.stats.rejected += 1;
+            }
+        }
+        if any_accepted {
+            for l in 0..LANES {
+                if accepted[l] {
+                    for i in 0..N {
+                        self.y_prev[i].0[l] = y[i].0[l];
+                        self.y[i].0[l] = y_new[i].0[l];
+                        self.f[i].0[l] = f_new[i].0[l];
+                        self.k[12][i].0[l] = f_new[i].0[l];
+                    }
+                }
+            }
+            self.dense_ready = false;
+        }
+        (accepted, failed)
+    }
+}
+
+fn describe_too_many(t: f64) -> SimError {
+    SimError::Integration {
+        t,
+        reason: "too many steps; loosen rtol or shorten the run".into(),
+    }
+}
+
+fn describe_too_small(t: f64) -> SimError {
+    SimError::Integration {
+        t,
+        reason: "the step size collapsed (are the links close to folding?)".into(),
+    }
+}
+
+fn describe_non_finite(t: f64) -> SimError {
+    SimError::Domain {
+        t,
+        reason: "the state became non-finite".into(),
+    }
+}
+
+/// One trajectory of a batch: a full model driven by one sinusoid from
+/// `y0` at `t = 0` to `t_end`.
+pub struct LaneTask<'a> {
+    /// The model.
+    pub model: &'a FullModel,
+    /// The joint's waveform (a sinusoid).
+    pub waveform: Waveform,
+    /// The initial state.
+    pub y0: [f64; N],
+    /// The end time.
+    pub t_end: f64,
+    /// Error control.
+    pub tol: Tolerance<N>,
+}
+
+/// Integrates up to [`LANES`] trajectories at once, each exactly as
+/// [`crate::integrate::integrate`] integrates it alone (same steps, same
+/// bits, same observer calls), handing each lane's steps to its own
+/// observer. A task whose waveform is not a sinusoid, or with a bad end,
+/// gets its error; the others are unaffected.
+pub fn integrate_lanes<O: Observer<N>>(
+    tasks: &[LaneTask<'_>],
+    observers: &mut [O],
+) -> Vec<Result<Integrated<N>, SimError>> {
+    pulp::Arch::new().dispatch(Job { tasks, observers })
+}
+
+/// Which code path [`integrate_lanes`] takes on this machine: `"x86-64-v3"`
+/// (AVX2, chosen at run time) or `"portable"`. Both give the same bits
+/// (tested): the vector code has no fused multiply-add.
+pub fn simd_path() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    if pulp::x86::V3::try_new().is_some() {
+        return "x86-64-v3";
+    }
+    "portable"
+}
+
+/// The batch as a `pulp` operation: compiled once per instruction set and
+/// run with the best one the processor has.
+struct Job<'a, 'b, O> {
+    tasks: &'a [LaneTask<'b>],
+    observers: &'a mut [O],
+}
+
+impl<O: Observer<N>> pulp::WithSimd for Job<'_, '_, O> {
+    type Output = Vec<Result<Integrated<N>, SimError>>;
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+        integrate_lanes_here(self.tasks, self.observers)
+    }
+}
+
+/// [`integrate_lanes`] with the instruction set of the caller.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn integrate_lanes_here<O: Observer<N>>(
+    tasks: &[LaneTask<'_>],
+    observers: &mut [O],
+) -> Vec<Result<Integrated<N>, SimError>> {
+    assert!(tasks.len() <= LANES && tasks.len() == observers.len());
+    let mut out: Vec<Option<Result<Integrated<N>, SimError>>> =
+        tasks.iter().map(|_| None).collect();
+    let pick = |f: &dyn Fn(&LaneTask<'_>) -> f64, pad: f64| {
+        V(std::array::from_fn(|l| tasks.get(l).map_or(pad, f)))
+    };
+    let sine = |t: &LaneTask<'_>| match t.waveform {
+        Waveform::Sinusoid {
+            offset,
+            amplitude,
+            omega,
+            phase,
+        } => Some([offset, amplitude, omega, phase]),
+        Waveform::Hold { .. } => None,
+    };
+    let param = |i: usize, pad: f64| pick(&|t| sine(t).map_or(pad, |p| p[i]), pad);
+    let gait = LaneGait {
+        offset: param(0, 0.0),
+        amplitude: param(1, 0.0),
+        omega: param(2, 1.0),
+        phase: param(3, 0.0),
+    };
+    let first = tasks.first().map(|t| t.model);
+    let robot = |f: &dyn Fn(&FullModel) -> f64, pad: f64| {
+        V(std::array::from_fn(|l| {
+            tasks.get(l).map(|t| t.model).or(first).map_or(pad, f)
+        }))
+    };
+    let model = LaneModel {
+        m: robot(&|m| m.inertia.m, 1.0),
+        i_alpha: robot(&|m| m.inertia.i_alpha, 1.0),
+        i_beta: robot(&|m| m.inertia.i_beta, 1.0),
+        i_cross: robot(&|m| m.inertia.i_cross, 0.0),
+        l1: robot(&|m| m.constraints.l1, 1.0),
+        l2: robot(&|m| m.constraints.l2, 1.0),
+        mu1: robot(&|m| m.constraints.mu1, 0.5),
+        mu2: robot(&|m| m.constraints.mu2, 0.5),
+        inv_m: robot(&|m| m.inv_m, 1.0),
+    };
+    let idle = Control {
+        t: 0.0,
+        h: 0.0,
+        t_prev: 0.0,
+        h_prev: 0.0,
+        t_end: 0.0,
+        facold: 1e-4,
+        rejected_last: false,
+        steps: 0,
+        max_steps: 0,
+        rtol: 1.0,
+        atol: [1.0; N],
+        stats: Stats::default(),
+        state: LaneState::Finished,
+    };
+    let mut batch = Batch {
+        model,
+        gait,
+        ctl: [idle; LANES],
+        y: [V::splat(0.0); N],
+        f: [V::splat(0.0); N],
+        y_prev: [V::splat(0.0); N],
+        k: [[V::splat(0.0); N]; 16],
+        cont: [[V::splat(0.0); N]; 8],
+        dense_ready: true,
+    };
+    for (l, task) in tasks.iter().enumerate() {
+        if !task.t_end.is_finite() || task.t_end <= 0.0 {
+            out[l] = Some(Err(SimError::BadEnd(task.t_end)));
+            continue;
+        }
+        if sine(task).is_none() {
+            out[l] = Some(Err(SimError::Integration {
+                t: 0.0,
+                reason: "the batched integrator drives sinusoids only".into(),
+            }));
+            continue;
+        }
+        let stop = observers[l].segment_start(0.0, &task.y0, 0);
+        if let Flow::StopAt(ts) = stop {
+            out[l] = Some(Ok(Integrated {
+                t: ts,
+                state: task.y0,
+                stopped: true,
+                stats: Stats::default(),
+            }));
+            continue;
+        }
+        // The scalar start (HINIT, two evaluations), so that the first
+        // step is the scalar one.
+        let waveform = task.waveform;
+        let rhs = |t: f64, y: &[f64; N]| task.model.rhs(y, &waveform.eval(t));
+        let scalar = crate::dop853::Dop853::new(
+            &rhs,
+            0.0,
+            task.y0,
+            task.t_end,
+            task.tol.rtol,
+            task.tol.atol,
+            task.tol.max_steps,
+        );
+        let (h, f0) = scalar.next_step();
+        for i in 0..N {
+            batch.y[i].0[l] = task.y0[i];
+            batch.y_prev[i].0[l] = task.y0[i];
+            batch.f[i].0[l] = f0[i];
+        }
+        batch.ctl[l] = Control {
+            t: 0.0,
+            h,
+            t_prev: 0.0,
+            h_prev: 0.0,
+            t_end: task.t_end,
+            facold: 1e-4,
+            rejected_last: false,
+            steps: 0,
+            max_steps: task.tol.max_steps,
+            rtol: task.tol.rtol,
+            atol: task.tol.atol,
+            stats: Stats {
+                evaluations: scalar.evaluations,
+                ..Stats::default()
+            },
+            state: LaneState::Running,
+        };
+    }
+    loop {
+        // A lane at its end is done (the scalar driver's loop test).
+        for l in 0..tasks.len() {
+            let c = &mut batch.ctl[l];
+            if c.state == LaneState::Running && c.t >= c.t_end {
+                c.state = LaneState::Finished;
+                let state = std::array::from_fn(|i| batch.y[i].0[l]);
+                out[l] = Some(Ok(Integrated {
+                    t: c.t_end,
+                    state,
+                    stopped: false,
+                    stats: c.stats,
+                }));
+            }
+        }
+        if batch.ctl.iter().all(|c| c.state != LaneState::Running) {
+            break;
+        }
+        let (accepted, failed) = batch.step();
+        for (l, e) in failed.into_iter().enumerate() {
+            if let Some(e) = e {
+                out[l] = Some(Err(e));
+            }
+        }
+        let mut wanted = [false; LANES];
+        for l in 0..tasks.len() {
+            if !accepted[l] {
+                continue;
+            }
+            let c = batch.ctl[l];
+            let state = std::array::from_fn(|i| batch.y[i].0[l]);
+            let mut dense = LaneDense {
+                batch: &mut batch,
+                lane: l,
+                wanted: &mut wanted,
+            };
+            let mut step = Step {
+                segment: 0,
+                t_prev: c.t_prev,
+                t: c.t,
+                state,
+                dense: &mut dense,
+            };
+            if let Flow::StopAt(ts) = observers[l].step(&mut step) {
+                let at = step.dense.at(ts);
+                let c = &mut batch.ctl[l];
+                c.state = LaneState::Finished;
+                out[l] = Some(Ok(Integrated {
+                    t: ts,
+                    state: at,
+                    stopped: true,
+                    stats: c.stats,
+                }));
+            }
+        }
+    }
+    out.into_iter()
+        .map(|r| r.unwrap_or(Err(SimError::BadEnd(f64::NAN))))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::integrate::{integrate, NoObserver, Scales};
+    use crate::simulate::Probe;
+    use crate::{Gait, Initial, Robot};
+
+    /// Records every accepted step and dense output at its quarter points.
+    #[derive(Default)]
+    struct Record(Vec<(f64, [f64; N])>);
+    impl Observer<N> for Record {
+        fn step(&mut self, step: &mut Step<'_, N>) -> Flow {
+            let (a, b) = (step.t_prev, step.t);
+            self.0.push((b, step.state));
+            // Only some steps, as the sweep's sampler asks.
+            if (b * 7.0).sin() > 0.3 {
+                for q in 1..4 {
+                    let t = a + (b - a) * q as f64 / 4.0;
+                    self.0.push((t, step.dense.at(t)));
+                }
+            }
+            Flow::Continue
+        }
+    }
+
+    #[test]
+    fn lanes_are_the_scalar_integrator_bit_for_bit() {
+        let cases = [
+            (2.1, 0.5, 0.5, 2.0, 0.0, 0.0, 2.0),
+            (0.48, 2.0, 1.45, 2.0, 0.0, 0.0, 3.0),
+            (5.0, 0.2, 0.05, 3.0, 0.3, 0.1, 1.5),
+            (0.2, 5.0, 1.2, 1.0, -0.4, 0.0, 2.5),
+            (1.0, 1.0, 0.8, 2.0, 0.0, 0.2, 1.0),
+            (3.0, 0.7, 1.0, 0.5, 1.0, -0.3, 2.0),
+        ];
+        let mut robots = Vec::new();
+        let mut tasks_in = Vec::new();
+        for &(mu, ell, a, w, psi, off, cycles) in &cases {
+            let robot = Robot::paper(mu, ell).unwrap();
+            let waveform = Waveform::Sinusoid {
+                offset: off,
+                amplitude: a,
+                omega: w,
+                phase: psi,
+            };
+            let t_end = cycles * std::f64::consts::TAU / w;
+            robots.push((robot, FullModel::new(&robot)));
+            tasks_in.push((waveform, t_end));
+        }
+        // Scalar reference.
+        let mut reference = Vec::new();
+        for ((robot, model), (waveform, t_end)) in robots.iter().zip(&tasks_in) {
+            let gait = Gait::single(*waveform).unwrap();
+            let tol = Tolerance::for_model(model, 1e-8, &Scales::new(robot, &gait)).unwrap();
+            let y0 = model.initial_state(&Initial::default(), &gait.eval(0.0));
+            let mut rec = Record::default();
+            let end = integrate(model, &gait, (0.0, y0), *t_end, &tol, &mut rec).unwrap();
+            let bare = integrate(model, &gait, (0.0, y0), *t_end, &tol, &mut NoObserver).unwrap();
+            assert_eq!(bare.state, end.state);
+            reference.push((end, rec.0, tol, y0));
+        }
+        // Batches of every size and offset: lane results do not depend on
+        // their partners.
+        for start in 0..cases.len() {
+            for len in 1..=LANES.min(cases.len() - start) {
+                let idx: Vec<usize> = (start..start + len).collect();
+                let tasks: Vec<LaneTask<'_>> = idx
+                    .iter()
+                    .map(|&i| LaneTask {
+                        model: &robots[i].1,
+                        waveform: tasks_in[i].0,
+                        y0: reference[i].3,
+                        t_end: tasks_in[i].1,
+                        tol: reference[i].2,
+                    })
+                    .collect();
+                for path in ["dispatched", "portable"] {
+                    let mut obs: Vec<Record> = idx.iter().map(|_| Record::default()).collect();
+                    let ends = if path == "portable" {
+                        integrate_lanes_here(&tasks, &mut obs)
+                    } else {
+                        integrate_lanes(&tasks, &mut obs)
+                    };
+                    for (k, &i) in idx.iter().enumerate() {
+                        let end = ends[k].as_ref().unwrap();
+                        let (r_end, r_rec, _, _) = &reference[i];
+                        let bits = |s: &[f64; N]| s.map(f64::to_bits);
+                        assert_eq!(bits(&end.state), bits(&r_end.state), "case {i} in {idx:?}");
+                        assert_eq!(end.stats, r_end.stats, "case {i}");
+                        assert_eq!(obs[k].0.len(), r_rec.len(), "case {i}");
+                        for (a, b) in obs[k].0.iter().zip(r_rec) {
+                            assert_eq!(a.0.to_bits(), b.0.to_bits());
+                            assert_eq!(bits(&a.1), bits(&b.1), "case {i} at t = {}", a.0);
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!(
+            "batched integrator: {} path checked against portable and scalar",
+            simd_path()
+        );
+    }
+
+    #[test]
+    fn lane_sin_cos_is_the_scalar_one() {
+        let xs = [
+            0.0,
+            -0.0,
+            std::f64::consts::FRAC_PI_4,
+            -std::f64::consts::FRAC_PI_4,
+            std::f64::consts::FRAC_PI_4 * (1.0 + f64::EPSILON),
+            0.3,
+            -2.9,
+            17.0,
+            1e5,
+            2e5,
+            f64::NAN,
+            -1234.5678,
+        ];
+        for chunk in xs.chunks(LANES) {
+            let mut v = V::splat(0.1);
+            v.0[..chunk.len()].copy_from_slice(chunk);
+            let (s, c) = sin_cos_lanes(v);
+            for l in 0..LANES {
+                let (s0, c0) = sin_cos(v.0[l]);
+                assert_eq!(s.0[l].to_bits(), s0.to_bits(), "sin {}", v.0[l]);
+                assert_eq!(c.0[l].to_bits(), c0.to_bits(), "cos {}", v.0[l]);
+            }
+        }
+    }
+}
