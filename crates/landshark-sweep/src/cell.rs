@@ -287,10 +287,7 @@ pub fn simulate_cells(spec: &SweepSpec, cells: &[(&Partition, CellParams)]) -> V
     // Only the ideal full model has a batched integrator: any cell whose
     // model is another (the reduced one, or a cell with a slip law) must go
     // through simulate_cell.
-    if cells
-        .iter()
-        .any(|(_, c)| c.model(spec) != ModelKind::Full)
-    {
+    if cells.iter().any(|(_, c)| c.model(spec) != ModelKind::Full) {
         return cells
             .iter()
             .map(|(p, c)| simulate_cell(spec, p, *c))
