@@ -49,6 +49,69 @@ const fn col(
     }
 }
 
+/// The columns of a trajectory table: the pose, joint and body-velocity
+/// columns and the torque, energy and joint-position columns are the same
+/// in every table; rho, rho_dot and the multipliers (whose meaning depends
+/// on the model) and the model's own extra columns are given.
+macro_rules! trajectory_columns {
+    ($rho:expr, $rho_dot:expr, $multiplier1:expr, $multiplier2:expr $(, $extra:expr)* $(,)?) => {
+        &[
+            col("t", "s", "time", |s| s.t),
+            col("x", "m", "x of the centre of mass", |s| s.x),
+            col("y", "m", "y of the centre of mass", |s| s.y),
+            col(
+                "theta",
+                "rad",
+                "heading of the bisector of the links (`(alpha + beta) / 2`)",
+                |s| s.theta,
+            ),
+            col(
+                "phi",
+                "rad",
+                "joint angle: half the angle between the links, prescribed by the gait",
+                |s| s.phi,
+            ),
+            col("phi_dot", "rad/s", "joint rate `d phi / dt`", |s| s.phi_dot),
+            col(
+                "xi_x",
+                "m/s",
+                "body velocity along the bisector (eq. 17: the centre-of-mass velocity turned by `-theta`)",
+                |s| s.xi[0],
+            ),
+            col(
+                "xi_y",
+                "m/s",
+                "body velocity across the bisector (eq. 17)",
+                |s| s.xi[1],
+            ),
+            col("xi_theta", "rad/s", "turning rate `d theta / dt`", |s| {
+                s.xi[2]
+            }),
+            $rho,
+            $rho_dot,
+            $multiplier1,
+            $multiplier2,
+            col(
+                "tau",
+                "N m",
+                "joint torque that makes the joint follow the gait (eq. 14); with the reduced model, the torque the full model needs for the same motion",
+                |s| s.tau,
+            ),
+            col("kinetic_energy", "J", "kinetic energy (eq. 8)", |s| {
+                s.kinetic_energy
+            }),
+            col(
+                "joint_x",
+                "m",
+                "x of the revolute joint (the paper's linkage point)",
+                |s| s.joint[0],
+            ),
+            col("joint_y", "m", "y of the revolute joint", |s| s.joint[1]),
+            $($extra,)*
+        ]
+    };
+}
+
 /// The output of `landshark simulate` and `landshark stop` (Parquet or CSV):
 /// every column, its unit and meaning, and how it is read off a [`Sample`].
 pub const TRAJECTORY: TableDef<Sample> = TableDef {
@@ -58,38 +121,7 @@ pub const TRAJECTORY: TableDef<Sample> = TableDef {
 links; `alpha = theta - phi` and `beta = theta + phi` are the headings of link 1 and link 2. \
 The CSV file has the same columns in the same order, with a header line and no metadata; the \
 Parquet footer holds the spec (`landshark.spec`) and this description (`landshark.description`).",
-    columns: &[
-        col("t", "s", "time", |s| s.t),
-        col("x", "m", "x of the centre of mass", |s| s.x),
-        col("y", "m", "y of the centre of mass", |s| s.y),
-        col(
-            "theta",
-            "rad",
-            "heading of the bisector of the links (`(alpha + beta) / 2`)",
-            |s| s.theta,
-        ),
-        col(
-            "phi",
-            "rad",
-            "joint angle: half the angle between the links, prescribed by the gait",
-            |s| s.phi,
-        ),
-        col("phi_dot", "rad/s", "joint rate `d phi / dt`", |s| s.phi_dot),
-        col(
-            "xi_x",
-            "m/s",
-            "body velocity along the bisector (eq. 17: the centre-of-mass velocity turned by `-theta`)",
-            |s| s.xi[0],
-        ),
-        col(
-            "xi_y",
-            "m/s",
-            "body velocity across the bisector (eq. 17)",
-            |s| s.xi[1],
-        ),
-        col("xi_theta", "rad/s", "turning rate `d theta / dt`", |s| {
-            s.xi[2]
-        }),
+    columns: trajectory_columns!(
         col(
             "rho",
             "kg m/s",
@@ -114,23 +146,7 @@ Parquet footer holds the spec (`landshark.spec`) and this description (`landshar
             "Lagrange multiplier of the no-sideslip constraint of wheel pair 2 (as multiplier1)",
             |s| s.multipliers[1],
         ),
-        col(
-            "tau",
-            "N m",
-            "joint torque that makes the joint follow the gait (eq. 14); with the reduced model, the torque the full model needs for the same motion",
-            |s| s.tau,
-        ),
-        col("kinetic_energy", "J", "kinetic energy (eq. 8)", |s| {
-            s.kinetic_energy
-        }),
-        col(
-            "joint_x",
-            "m",
-            "x of the revolute joint (the paper's linkage point)",
-            |s| s.joint[0],
-        ),
-        col("joint_y", "m", "y of the revolute joint", |s| s.joint[1]),
-    ],
+    ),
 };
 
 /// The output of `simulate` and `stop` with a `[slip]` table: the columns of
@@ -140,38 +156,7 @@ pub const SLIP_TRAJECTORY: TableDef<Sample> = TableDef {
     file: "simulate output with wheel skid (Parquet or CSV)",
     row: "output instant: every `output_dt` seconds from 0, and a last row at `t_end`",
     notes: "All columns are float64. The slip models replace the two no-sideslip constraints by a force law at each wheel pair (docs/derivation.md, \"Wheel skid\"); `u_i`, `w_i` are the rolling and lateral speeds of wheel pair i.",
-    columns: &[
-        col("t", "s", "time", |s| s.t),
-        col("x", "m", "x of the centre of mass", |s| s.x),
-        col("y", "m", "y of the centre of mass", |s| s.y),
-        col(
-            "theta",
-            "rad",
-            "heading of the bisector of the links (`(alpha + beta) / 2`)",
-            |s| s.theta,
-        ),
-        col(
-            "phi",
-            "rad",
-            "joint angle: half the angle between the links, prescribed by the gait",
-            |s| s.phi,
-        ),
-        col("phi_dot", "rad/s", "joint rate `d phi / dt`", |s| s.phi_dot),
-        col(
-            "xi_x",
-            "m/s",
-            "body velocity along the bisector (eq. 17: the centre-of-mass velocity turned by `-theta`)",
-            |s| s.xi[0],
-        ),
-        col(
-            "xi_y",
-            "m/s",
-            "body velocity across the bisector (eq. 17)",
-            |s| s.xi[1],
-        ),
-        col("xi_theta", "rad/s", "turning rate `d theta / dt`", |s| {
-            s.xi[2]
-        }),
+    columns: trajectory_columns!(
         col(
             "rho",
             "kg m/s",
@@ -196,22 +181,6 @@ pub const SLIP_TRAJECTORY: TableDef<Sample> = TableDef {
             "wheel pair 2 (as multiplier1)",
             |s| s.multipliers[1],
         ),
-        col(
-            "tau",
-            "N m",
-            "joint torque that makes the joint follow the gait (eq. 14); with the reduced model, the torque the full model needs for the same motion",
-            |s| s.tau,
-        ),
-        col("kinetic_energy", "J", "kinetic energy (eq. 8)", |s| {
-            s.kinetic_energy
-        }),
-        col(
-            "joint_x",
-            "m",
-            "x of the revolute joint (the paper's linkage point)",
-            |s| s.joint[0],
-        ),
-        col("joint_y", "m", "y of the revolute joint", |s| s.joint[1]),
         col(
             "delta",
             "rad",
@@ -245,7 +214,7 @@ pub const SLIP_TRAJECTORY: TableDef<Sample> = TableDef {
             "work done by the joint since t = 0, int tau phi_dot dt (integrated); kinetic_energy - kinetic_energy(0) = joint_work - dissipated_energy",
             |s| s.slip.map_or(f64::NAN, |x| x.joint_work),
         ),
-    ],
+    ),
 };
 
 /// The table of a model's output.
