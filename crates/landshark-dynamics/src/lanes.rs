@@ -321,6 +321,21 @@ fn combine<const S: usize>(base: &[V; N], h: V, coeffs: &[f64], k: &[[V; N]; 16]
     std::array::from_fn(|i| base[i] + h * acc[i])
 }
 
+/// The state at which stage `s` (1 to 11) of a step is evaluated:
+/// [`combine`] with that stage's row of the tableau.
+#[inline(always)]
+fn stage_input(s: usize, y: &[V; N], h: V, k: &[[V; N]; 16]) -> [V; N] {
+    macro_rules! arms {
+        ($($s:literal),*) => {
+            match s {
+                $($s => combine::<$s>(y, h, &A[$s], k),)*
+                _ => unreachable!("DOP853 has stages 1 to 11"),
+            }
+        };
+    }
+    arms!(1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11)
+}
+
 /// What one lane is doing.
 #[derive(Clone, Copy, PartialEq)]
 enum LaneState {
@@ -472,16 +487,16 @@ impl Batch {
         let t = self.t_vec(|c| c.t);
         let y = self.y;
         self.k[0] = self.f;
-        macro_rules! stage {
-            ($($s:literal),*) => {$(
-                let ys = combine::<$s>(&y, h, &A[$s], &self.k);
-                self.k[$s] = self.eval(t + C[$s] * h, &ys);
-            )*};
+        // A loop, not an unrolled chain: the evaluation is by far the
+        // largest code in the step, and inlining it once per stage made
+        // this module most of the workspace's build time. Each arm of
+        // `stage_input` still sums its stage with constant coefficients.
+        // (C[11] = 1, and 1 * h = h: the same stage time as `t + h`.)
+        for s in 1..12 {
+            let ys = stage_input(s, &y, h, &self.k);
+            self.k[s] = self.eval(t + C[s] * h, &ys);
         }
-        stage!(1, 2, 3, 4, 5, 6, 7, 8, 9, 10);
         let t_last = t + h;
-        let ys = combine::<11>(&y, h, &A[11], &self.k);
-        self.k[11] = self.eval(t_last, &ys);
         let k = &self.k;
         let incr = combine::<12>(&[V::splat(0.0); N], V::splat(1.0), &B, k);
         let e5 = combine::<12>(&[V::splat(0.0); N], V::splat(1.0), &ER, k);
@@ -612,6 +627,23 @@ pub fn integrate_lanes<O: Observer<N>>(
     tasks: &[LaneTask<'_>],
     observers: &mut [O],
 ) -> Vec<Result<Integrated<N>, SimError>> {
+    let mut observers: Vec<&mut dyn Observer<N>> = observers
+        .iter_mut()
+        .map(|o| o as &mut dyn Observer<N>)
+        .collect();
+    integrate_lanes_dyn(tasks, &mut observers)
+}
+
+/// [`integrate_lanes`] behind one non-generic entry point. The batched
+/// integrator is large straight-line code, compiled once per instruction
+/// set; taking the observers as trait objects compiles it once, here,
+/// instead of again for every observer type in every crate that uses it
+/// (which tripled the test build's time). An observer call per accepted
+/// step costs nothing next to the step.
+fn integrate_lanes_dyn(
+    tasks: &[LaneTask<'_>],
+    observers: &mut [&mut dyn Observer<N>],
+) -> Vec<Result<Integrated<N>, SimError>> {
     pulp::Arch::new().dispatch(Job { tasks, observers })
 }
 
@@ -628,12 +660,12 @@ pub fn simd_path() -> &'static str {
 
 /// The batch as a `pulp` operation: compiled once per instruction set and
 /// run with the best one the processor has.
-struct Job<'a, 'b, O> {
+struct Job<'a, 'b, 'c> {
     tasks: &'a [LaneTask<'b>],
-    observers: &'a mut [O],
+    observers: &'a mut [&'c mut dyn Observer<N>],
 }
 
-impl<O: Observer<N>> pulp::WithSimd for Job<'_, '_, O> {
+impl pulp::WithSimd for Job<'_, '_, '_> {
     type Output = Vec<Result<Integrated<N>, SimError>>;
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
@@ -644,9 +676,9 @@ impl<O: Observer<N>> pulp::WithSimd for Job<'_, '_, O> {
 /// [`integrate_lanes`] with the instruction set of the caller.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)]
-fn integrate_lanes_here<O: Observer<N>>(
+fn integrate_lanes_here(
     tasks: &[LaneTask<'_>],
-    observers: &mut [O],
+    observers: &mut [&mut dyn Observer<N>],
 ) -> Vec<Result<Integrated<N>, SimError>> {
     assert!(tasks.len() <= LANES && tasks.len() == observers.len());
     let mut out: Vec<Option<Result<Integrated<N>, SimError>>> =
@@ -913,7 +945,9 @@ mod tests {
                 for path in ["dispatched", "portable"] {
                     let mut obs: Vec<Record> = idx.iter().map(|_| Record::default()).collect();
                     let ends = if path == "portable" {
-                        integrate_lanes_here(&tasks, &mut obs)
+                        let mut refs: Vec<&mut dyn Observer<N>> =
+                            obs.iter_mut().map(|o| o as &mut dyn Observer<N>).collect();
+                        integrate_lanes_here(&tasks, &mut refs)
                     } else {
                         integrate_lanes(&tasks, &mut obs)
                     };
