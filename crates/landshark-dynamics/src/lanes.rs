@@ -199,6 +199,68 @@ struct LaneModel {
     mu1: V,
     mu2: V,
     inv_m: V,
+    /// `sqrt(m)`, as `Momentum` keeps it.
+    sqrt_m: V,
+}
+
+/// `(offset, amplitude, omega, phase)` of a sinusoid.
+fn sinusoid(w: &Waveform) -> Option<[f64; 4]> {
+    match *w {
+        Waveform::Sinusoid {
+            offset,
+            amplitude,
+            omega,
+            phase,
+        } => Some([offset, amplitude, omega, phase]),
+        Waveform::Hold { .. } => None,
+    }
+}
+
+impl LaneModel {
+    /// The robots of up to [`LANES`] lanes; unused lanes repeat the first
+    /// (or a unit robot), so that they compute finite numbers nobody reads.
+    fn gather<'m>(models: impl Iterator<Item = &'m FullModel>) -> Self {
+        let mut lanes: [Option<&FullModel>; LANES] = [None; LANES];
+        for (l, m) in models.take(LANES).enumerate() {
+            lanes[l] = Some(m);
+        }
+        let first = lanes[0];
+        let robot = |f: &dyn Fn(&FullModel) -> f64, pad: f64| {
+            V(std::array::from_fn(|l| lanes[l].or(first).map_or(pad, f)))
+        };
+        LaneModel {
+            m: robot(&|m| m.inertia.m, 1.0),
+            i_alpha: robot(&|m| m.inertia.i_alpha, 1.0),
+            i_beta: robot(&|m| m.inertia.i_beta, 1.0),
+            i_cross: robot(&|m| m.inertia.i_cross, 0.0),
+            l1: robot(&|m| m.constraints.l1, 1.0),
+            l2: robot(&|m| m.constraints.l2, 1.0),
+            mu1: robot(&|m| m.constraints.mu1, 0.5),
+            mu2: robot(&|m| m.constraints.mu2, 0.5),
+            inv_m: robot(&|m| m.inv_m, 1.0),
+            sqrt_m: robot(&|m| m.momentum.inertia.m.sqrt(), 1.0),
+        }
+    }
+}
+
+impl LaneGait {
+    /// The sinusoids of up to [`LANES`] lanes; other lanes (and waveforms
+    /// that are not sinusoids) get `phi = 0`.
+    fn gather(waveforms: impl Iterator<Item = Waveform>) -> Self {
+        let mut p = [[0.0, 0.0, 1.0, 0.0]; LANES];
+        for (l, w) in waveforms.take(LANES).enumerate() {
+            if let Some(q) = sinusoid(&w) {
+                p[l] = q;
+            }
+        }
+        let param = |i: usize| V(std::array::from_fn(|l| p[l][i]));
+        LaneGait {
+            offset: param(0),
+            amplitude: param(1),
+            omega: param(2),
+            phase: param(3),
+        }
+    }
 }
 
 /// One sinusoid per lane.
@@ -213,6 +275,10 @@ struct LaneGait {
 /// [`crate::full::JointTerms`] with the joint, per lane.
 #[derive(Clone, Copy)]
 struct LaneTerms {
+    phi: V,
+    s2: V,
+    c2: V,
+    s11: V,
     pd: V,
     pdd: V,
     s: V,
@@ -260,6 +326,10 @@ impl LaneModel {
         let q = m * s11 * s11 * r;
         let s2pd = 2.0 * s2 * pd;
         LaneTerms {
+            phi,
+            s2,
+            c2,
+            s11,
             pd,
             pdd,
             s,
@@ -278,12 +348,14 @@ impl LaneModel {
     /// `FullModel::rhs_terms`, operation for operation.
     #[inline(always)]
     fn rhs(&self, y: &[V; N], j: &LaneTerms) -> [V; N] {
-        let (st, ct) = sin_cos_lanes(y[2]);
-        // PhiTrig::link_headings.
-        let sa = st * j.c - ct * j.s;
-        let ca = ct * j.c + st * j.s;
-        let sb = st * j.c + ct * j.s;
-        let cb = ct * j.c - st * j.s;
+        self.rhs_headings(y, j, &Headings::new(sin_cos_lanes(y[2]), j))
+    }
+
+    /// [`LaneModel::rhs`] with the link headings at hand
+    /// (`FullModel::solve_headings`).
+    #[inline(always)]
+    fn rhs_headings(&self, y: &[V; N], j: &LaneTerms, hd: &Headings) -> [V; N] {
+        let Headings { sa, ca, sb, cb } = *hd;
         let (xd, yd, thd) = (y[3], y[4], y[5]);
         let (pd, pdd) = (j.pd, j.pdd);
         let rdq0 = -(thd - pd) * (ca * xd + sa * yd) + j.k1 * (thd + pd);
@@ -302,6 +374,92 @@ impl LaneModel {
             -(ca * l0 + cb * l1) * self.inv_m,
             (h2 - j.w_theta[0] * l0 - j.w_theta[1] * l1) * j.inv_k11,
         ]
+    }
+}
+
+/// `(sin, cos)` of both link headings, per lane.
+#[derive(Clone, Copy)]
+struct Headings {
+    sa: V,
+    ca: V,
+    sb: V,
+    cb: V,
+}
+
+impl Headings {
+    /// `PhiTrig::link_headings` from `(sin theta, cos theta)`.
+    #[inline(always)]
+    fn new((st, ct): (V, V), j: &LaneTerms) -> Self {
+        Headings {
+            sa: st * j.c - ct * j.s,
+            ca: ct * j.c + st * j.s,
+            sb: st * j.c + ct * j.s,
+            cb: ct * j.c - st * j.s,
+        }
+    }
+}
+
+impl LaneModel {
+    /// `|phi|`, `rho` and `rho_dot` of a full state at `t`, measured on the
+    /// constraints: `FullModel::rho_and_rate_on_constraints` (the
+    /// kinetic-energy projection, the full model's accelerations there, and
+    /// `Momentum::rho_and_rate_from_full_at`), operation for operation.
+    #[inline(always)]
+    fn rho_and_rate_on_constraints(&self, g: &LaneGait, t: V, state: &[V; N]) -> [V; 3] {
+        let j = self.terms(g, t);
+        let sc = sin_cos_lanes(state[2]);
+        let hd = Headings::new(sc, &j);
+        let Headings { sa, ca, sb, cb } = hd;
+        let (xd, yd, thd, pd) = (state[3], state[4], state[5], j.pd);
+        // FullModel::velocity_jump with no change of the joint rate.
+        let r0 = -sa * xd + ca * yd + j.w_theta[0] * thd + j.w_phi[0] * pd;
+        let r1 = -sb * xd + cb * yd + j.w_theta[1] * thd + j.w_phi[1] * pd;
+        let l0 = j.s_inv[0][0] * r0 + j.s_inv[0][1] * r1;
+        let l1 = j.s_inv[1][0] * r0 + j.s_inv[1][1] * r1;
+        let on = [
+            state[0],
+            state[1],
+            state[2],
+            xd + (sa * l0 + sb * l1) * self.inv_m,
+            yd - (ca * l0 + cb * l1) * self.inv_m,
+            thd + (-j.w_theta[0] * l0 - j.w_theta[1] * l1) * j.inv_k11,
+        ];
+        let f = self.rhs_headings(&on, &j, &hd);
+        let (v, qdd) = ([on[3], on[4], on[5]], [f[3], f[4], f[5]]);
+        // Momentum::rho_and_rate_from_full_at.
+        let (s, c) = sc;
+        let xi = [c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2]];
+        let (a0, a1) = (c * qdd[0] + s * qdd[1], -s * qdd[0] + c * qdd[1]);
+        let xi_dot = [a0 + v[2] * xi[1], a1 - v[2] * xi[0], qdd[2]];
+        let (m, pdd) = (self.m, j.pdd);
+        let mu = [m * xi[0], m * xi[1], j.s11 * xi[2] + j.s12 * pd];
+        let mu_dot = [
+            m * xi_dot[0],
+            m * xi_dot[1],
+            j.s11 * xi_dot[2] + j.ds11 * pd * xi[2] + j.s12 * pdd,
+        ];
+        // Momentum::null_direction_at and locked_inertia.
+        let (sp, cp, s2, c2) = (j.s, j.c, j.s2, j.c2);
+        let a = -self.mu2 * (self.l1 + self.l2 * c2);
+        let b = self.mu1 * (self.l1 * c2 + self.l2);
+        let da = 2.0 * self.mu2 * self.l2 * s2;
+        let db = -2.0 * self.mu1 * self.l1 * s2;
+        let n = [cp * (b - a), -sp * (a + b), s2];
+        let dn = [
+            -sp * (b - a) + cp * (db - da),
+            -cp * (a + b) - sp * (da + db),
+            2.0 * c2,
+        ];
+        let e = m * (n[0] * n[0] + n[1] * n[1]) + j.s11 * n[2] * n[2];
+        let de =
+            2.0 * (m * (n[0] * dn[0] + n[1] * dn[1]) + j.s11 * n[2] * dn[2]) + j.ds11 * n[2] * n[2];
+        let dot = |a: &[V; 3], b: &[V; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let p = dot(&n, &mu);
+        let p_dot = pd * dot(&dn, &mu) + dot(&n, &mu_dot);
+        let se = e.map(f64::sqrt);
+        let rho = self.sqrt_m * p / (2.0 * se);
+        let rho_dot = self.sqrt_m / (2.0 * se) * (p_dot - 0.5 * p * de * pd / e);
+        [j.phi.map(f64::abs), rho, rho_dot]
     }
 }
 
@@ -658,6 +816,69 @@ pub fn simd_path() -> &'static str {
     "portable"
 }
 
+/// A full-model state at an instant of its gait, for
+/// [`rho_and_rate_on_constraints`].
+#[derive(Debug, Clone, Copy)]
+pub struct LaneSample<'a> {
+    /// The model.
+    pub model: &'a FullModel,
+    /// The joint's waveform.
+    pub waveform: Waveform,
+    /// The instant.
+    pub t: f64,
+    /// The state at `t`.
+    pub state: [f64; N],
+}
+
+/// `(|phi|, rho, rho_dot)` at every sample, [`LANES`] at a time: exactly
+/// (bit for bit) `|waveform.eval(t).phi|` and
+/// [`FullModel::rho_and_rate_on_constraints`] at each, whatever the other
+/// samples beside it. Samples of any robots and sinusoids can share a
+/// batch; a waveform that is not a sinusoid is measured by the scalar code.
+pub fn rho_and_rate_on_constraints(samples: &[LaneSample<'_>]) -> Vec<[f64; 3]> {
+    pulp::Arch::new().dispatch(SampleJob { samples })
+}
+
+/// [`rho_and_rate_on_constraints`] as a `pulp` operation.
+struct SampleJob<'a, 'b> {
+    samples: &'a [LaneSample<'b>],
+}
+
+impl pulp::WithSimd for SampleJob<'_, '_> {
+    type Output = Vec<[f64; 3]>;
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+        rho_and_rate_here(self.samples)
+    }
+}
+
+/// [`rho_and_rate_on_constraints`] with the instruction set of the caller.
+#[inline(always)]
+fn rho_and_rate_here(samples: &[LaneSample<'_>]) -> Vec<[f64; 3]> {
+    let mut out = Vec::with_capacity(samples.len());
+    for chunk in samples.chunks(LANES) {
+        let model = LaneModel::gather(chunk.iter().map(|p| p.model));
+        let gait = LaneGait::gather(chunk.iter().map(|p| p.waveform));
+        let t = V(std::array::from_fn(|l| chunk.get(l).map_or(0.0, |p| p.t)));
+        let state: [V; N] = std::array::from_fn(|i| {
+            V(std::array::from_fn(|l| {
+                chunk.get(l).map_or(0.0, |p| p.state[i])
+            }))
+        });
+        let r = model.rho_and_rate_on_constraints(&gait, t, &state);
+        for (l, p) in chunk.iter().enumerate() {
+            out.push(if sinusoid(&p.waveform).is_some() {
+                [r[0].0[l], r[1].0[l], r[2].0[l]]
+            } else {
+                let joint = p.waveform.eval(p.t);
+                let (rho, rho_dot) = p.model.rho_and_rate_on_constraints(&p.state, &joint);
+                [joint.phi.abs(), rho, rho_dot]
+            });
+        }
+    }
+    out
+}
+
 /// The batch as a `pulp` operation: compiled once per instruction set and
 /// run with the best one the processor has.
 struct Job<'a, 'b, 'c> {
@@ -683,42 +904,9 @@ fn integrate_lanes_here(
     assert!(tasks.len() <= LANES && tasks.len() == observers.len());
     let mut out: Vec<Option<Result<Integrated<N>, SimError>>> =
         tasks.iter().map(|_| None).collect();
-    let pick = |f: &dyn Fn(&LaneTask<'_>) -> f64, pad: f64| {
-        V(std::array::from_fn(|l| tasks.get(l).map_or(pad, f)))
-    };
-    let sine = |t: &LaneTask<'_>| match t.waveform {
-        Waveform::Sinusoid {
-            offset,
-            amplitude,
-            omega,
-            phase,
-        } => Some([offset, amplitude, omega, phase]),
-        Waveform::Hold { .. } => None,
-    };
-    let param = |i: usize, pad: f64| pick(&|t| sine(t).map_or(pad, |p| p[i]), pad);
-    let gait = LaneGait {
-        offset: param(0, 0.0),
-        amplitude: param(1, 0.0),
-        omega: param(2, 1.0),
-        phase: param(3, 0.0),
-    };
-    let first = tasks.first().map(|t| t.model);
-    let robot = |f: &dyn Fn(&FullModel) -> f64, pad: f64| {
-        V(std::array::from_fn(|l| {
-            tasks.get(l).map(|t| t.model).or(first).map_or(pad, f)
-        }))
-    };
-    let model = LaneModel {
-        m: robot(&|m| m.inertia.m, 1.0),
-        i_alpha: robot(&|m| m.inertia.i_alpha, 1.0),
-        i_beta: robot(&|m| m.inertia.i_beta, 1.0),
-        i_cross: robot(&|m| m.inertia.i_cross, 0.0),
-        l1: robot(&|m| m.constraints.l1, 1.0),
-        l2: robot(&|m| m.constraints.l2, 1.0),
-        mu1: robot(&|m| m.constraints.mu1, 0.5),
-        mu2: robot(&|m| m.constraints.mu2, 0.5),
-        inv_m: robot(&|m| m.inv_m, 1.0),
-    };
+    let sine = |t: &LaneTask<'_>| sinusoid(&t.waveform);
+    let gait = LaneGait::gather(tasks.iter().map(|t| t.waveform));
+    let model = LaneModel::gather(tasks.iter().map(|t| t.model));
     let idle = Control {
         t: 0.0,
         h: 0.0,
@@ -970,6 +1158,65 @@ mod tests {
             "batched integrator: {} path checked against portable and scalar",
             simd_path()
         );
+    }
+
+    #[test]
+    fn lane_rho_and_rate_is_the_scalar_one_bit_for_bit() {
+        // States off the constraints (the projection must do its work),
+        // robots of every kind, several gaits, and a held joint (scalar).
+        let robots = [
+            Robot::paper(2.1, 0.5).unwrap(),
+            Robot::paper(0.48, 2.0).unwrap(),
+            Robot::new(1.3, 0.4, 0.8, 1.9, Some(0.2), Some(2.0)).unwrap(),
+        ];
+        let models: Vec<FullModel> = robots.iter().map(FullModel::new).collect();
+        let waveforms = [
+            Waveform::Sinusoid {
+                offset: 0.0,
+                amplitude: 0.5,
+                omega: 2.0,
+                phase: 0.0,
+            },
+            Waveform::Sinusoid {
+                offset: 0.2,
+                amplitude: 1.4,
+                omega: 0.7,
+                phase: -0.3,
+            },
+            Waveform::Hold { phi: 0.4 },
+        ];
+        let mut samples = Vec::new();
+        for k in 0..23 {
+            let x = k as f64;
+            samples.push(LaneSample {
+                model: &models[k % models.len()],
+                waveform: waveforms[(k / 2) % waveforms.len()],
+                t: 0.37 * x,
+                state: [
+                    0.1 * x,
+                    -0.2 * x,
+                    (1.3 * x).sin() * 3.0,
+                    (0.7 * x).cos(),
+                    (0.9 * x).sin(),
+                    0.3 - 0.05 * x,
+                ],
+            });
+        }
+        let dispatched = rho_and_rate_on_constraints(&samples);
+        let portable = rho_and_rate_here(&samples);
+        // A different batching: the samples one at a time.
+        let alone: Vec<[f64; 3]> = samples
+            .iter()
+            .flat_map(|p| rho_and_rate_on_constraints(std::slice::from_ref(p)))
+            .collect();
+        for (k, p) in samples.iter().enumerate() {
+            let joint = p.waveform.eval(p.t);
+            let (rho, rho_dot) = p.model.rho_and_rate_on_constraints(&p.state, &joint);
+            let want = [joint.phi.abs(), rho, rho_dot].map(f64::to_bits);
+            assert_eq!(dispatched[k].map(f64::to_bits), want, "sample {k}");
+            assert_eq!(portable[k].map(f64::to_bits), want, "sample {k}");
+            assert_eq!(alone[k].map(f64::to_bits), want, "sample {k}");
+        }
     }
 
     #[test]

@@ -25,7 +25,9 @@ use landshark_dynamics::full::FULL_DIM;
 use landshark_dynamics::integrate::{
     integrate, Flow, Integrated, Observer, Scales, Step, Tolerance,
 };
-use landshark_dynamics::lanes::{integrate_lanes, LaneTask, LANES};
+use landshark_dynamics::lanes::{
+    integrate_lanes, rho_and_rate_on_constraints, LaneSample, LaneTask, LANES,
+};
 use landshark_dynamics::simulate::{ModelTask, Probe};
 use landshark_dynamics::{FullModel, Gait, Initial, ModelKind, Partition, Region, Robot, SimError};
 
@@ -343,19 +345,17 @@ fn simulate_batch(spec: &SweepSpec, batch: &[(&Partition, CellParams)]) -> Vec<C
             tol: p.tol,
         })
         .collect();
-    let mut samplers: Vec<RhoDotSampler<'_, FullModel>> = ready
+    let mut recorders: Vec<StateRecorder<'_>> = ready
         .iter()
-        .map(|p| RhoDotSampler {
-            probe: &p.model,
-            gait: &p.gait,
-            samples: Vec::with_capacity(p.times.len() + 1),
-            times: p.times.clone(),
+        .map(|p| StateRecorder {
+            times: &p.times,
             next: 0,
-            rho0: None,
+            states: Vec::with_capacity(p.times.len()),
         })
         .collect();
-    let ends = integrate_lanes(&tasks, &mut samplers);
-    let mut done = ends.into_iter().zip(samplers).zip(&ready);
+    let ends = integrate_lanes(&tasks, &mut recorders);
+    let measured = measure_recorded(&ready, &recorders);
+    let mut done = ends.into_iter().zip(measured).zip(&ready);
     batch
         .iter()
         .zip(&prepared)
@@ -364,8 +364,8 @@ fn simulate_batch(spec: &SweepSpec, batch: &[(&Partition, CellParams)]) -> Vec<C
             let outcome = match p {
                 Err(e) => Err(e.clone()),
                 Ok(_) => match done.next() {
-                    Some(((Ok(end), sampler), p)) => {
-                        let (samples, end) = finish(&p.model, &p.gait, t_end, sampler, &end);
+                    Some(((Ok(end), (samples, rho0)), p)) => {
+                        let (samples, end) = finish(&p.model, &p.gait, t_end, samples, rho0, &end);
                         Ok(summarise(&samples, floor(point, params), end))
                     }
                     Some(((Err(e), _), _)) => Err(failure(&e, spec)),
@@ -426,7 +426,77 @@ fn measure<const N: usize, P: Probe<N>>(
         rho0: None,
     };
     let end = integrate(probe, gait, (0.0, y0), t_end, &tol, &mut sampler)?;
-    Ok(finish(probe, gait, t_end, sampler, &end))
+    Ok(finish(
+        probe,
+        gait,
+        t_end,
+        sampler.samples,
+        sampler.rho0,
+        &end,
+    ))
+}
+
+/// The states of a batched full-model cell at its sampling instants (the
+/// first at `t = 0`), to be measured afterwards, many cells at once.
+struct StateRecorder<'a> {
+    times: &'a [f64],
+    next: usize,
+    states: Vec<(f64, [f64; FULL_DIM])>,
+}
+
+impl Observer<FULL_DIM> for StateRecorder<'_> {
+    fn segment_start(&mut self, t: f64, state: &[f64; FULL_DIM], _segment: usize) -> Flow {
+        if self.next == 0 {
+            self.states.push((t, *state));
+            self.next = 1;
+        }
+        Flow::Continue
+    }
+
+    fn step(&mut self, step: &mut Step<'_, FULL_DIM>) -> Flow {
+        while self.next < self.times.len() && self.times[self.next] < step.t {
+            let t = self.times[self.next];
+            self.states.push((t, step.dense.at(t)));
+            self.next += 1;
+        }
+        Flow::Continue
+    }
+}
+
+/// `(|phi|, rho_dot)` at every recorded state of every cell, and each
+/// cell's `rho` at its start: what [`RhoDotSampler`] measures, bit for bit,
+/// measured [`LANES`] samples at a time across the cells of the batch.
+#[allow(clippy::type_complexity)]
+fn measure_recorded(
+    ready: &[&Prepared],
+    recorders: &[StateRecorder<'_>],
+) -> Vec<(Vec<(f64, f64)>, Option<f64>)> {
+    let samples: Vec<LaneSample<'_>> = ready
+        .iter()
+        .zip(recorders)
+        .flat_map(|(p, r)| {
+            let waveform = p.gait.segments()[0].waveform;
+            r.states.iter().map(move |&(t, state)| LaneSample {
+                model: &p.model,
+                waveform,
+                t,
+                state,
+            })
+        })
+        .collect();
+    let mut measured = rho_and_rate_on_constraints(&samples).into_iter();
+    recorders
+        .iter()
+        .map(|r| {
+            let mut samples = Vec::with_capacity(r.states.len() + 1);
+            let mut rho0 = None;
+            for [abs_phi, rho, rho_dot] in measured.by_ref().take(r.states.len()) {
+                rho0.get_or_insert(rho);
+                samples.push((abs_phi, rho_dot));
+            }
+            (samples, rho0)
+        })
+        .collect()
 }
 
 /// The samples and the end of an integrated cell: the sample at `t_end`
@@ -435,17 +505,18 @@ fn finish<const N: usize, P: Probe<N>>(
     probe: &P,
     gait: &Gait,
     t_end: f64,
-    mut sampler: RhoDotSampler<'_, P>,
+    mut samples: Vec<(f64, f64)>,
+    rho0: Option<f64>,
     end: &Integrated<N>,
 ) -> (Vec<(f64, f64)>, End) {
     let joint = gait.eval(t_end);
     let last = probe.sample(t_end, &end.state, &joint);
     let (_, rho_dot_end) = probe.rho_and_rate_on_constraints(&end.state, &joint);
-    sampler.samples.push((joint.phi.abs(), rho_dot_end));
+    samples.push((joint.phi.abs(), rho_dot_end));
     let v = last.velocity();
-    let rho0 = sampler.rho0.unwrap_or(0.0);
+    let rho0 = rho0.unwrap_or(0.0);
     (
-        sampler.samples,
+        samples,
         End {
             rho0,
             rho: last.rho,
