@@ -295,10 +295,42 @@ pub fn simulate_cells(spec: &SweepSpec, cells: &[(&Partition, CellParams)]) -> V
             .map(|(p, c)| simulate_cell(spec, p, *c))
             .collect();
     }
-    cells
+    // A batch lasts as long as its longest lane, and the work of a cell
+    // follows its gait far more than its robot, while the grid lists the
+    // gaits of a point one after the other: batch cells of like gaits
+    // together, then put the results back in order.
+    let mut order: Vec<usize> = (0..cells.len()).collect();
+    order.sort_by(|&a, &b| work_order(spec, &cells[a].1, &cells[b].1));
+    let sorted: Vec<(&Partition, CellParams)> = order.iter().map(|&i| cells[i]).collect();
+    let mut results: Vec<Option<CellResult>> = vec![None; cells.len()];
+    let batched = sorted
         .chunks(LANES)
-        .flat_map(|batch| simulate_batch(spec, batch))
-        .collect()
+        .flat_map(|batch| simulate_batch(spec, batch));
+    for (&i, r) in order.iter().zip(batched) {
+        results[i] = Some(r);
+    }
+    results.into_iter().flatten().collect()
+}
+
+/// Cells in order of their gaits (duration, then amplitude times rate,
+/// then the rest), whose work is alike.
+fn work_order(spec: &SweepSpec, a: &CellParams, b: &CellParams) -> std::cmp::Ordering {
+    let key = |c: &CellParams| {
+        let g = &c.gait;
+        [
+            g.t_end(spec.family.duration),
+            g.amplitude * g.omega,
+            g.omega,
+            g.phase,
+            g.offset,
+        ]
+    };
+    let (ka, kb) = (key(a), key(b));
+    ka.iter()
+        .zip(&kb)
+        .map(|(x, y)| x.total_cmp(y))
+        .find(|o| o.is_ne())
+        .unwrap_or(std::cmp::Ordering::Equal)
 }
 
 /// A full-model cell ready to integrate.

@@ -48,8 +48,11 @@ use crate::SweepError;
 /// cells (measured: 21 MB of footer state for 1027 one-chunk row groups).
 pub const CHUNKS_PER_ROW_GROUP: usize = 16;
 
-/// Cells per parallel task: a few batches of the lane integrator.
-const CELLS_PER_TASK: usize = 2 * LANES;
+/// Cells per parallel task: enough batches of the lane integrator that
+/// `simulate_cells` can fill each batch with cells of like gaits (a task of
+/// a few points' gait families), few enough that a chunk still makes tens
+/// of tasks for the threads to share.
+const CELLS_PER_TASK: usize = 16 * LANES;
 
 /// Plot files that belong to a finished sweep (written by the caller).
 pub const PLOT_FILES: [&str; 2] = ["map.png", "map.svg"];
