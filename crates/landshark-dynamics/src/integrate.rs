@@ -208,6 +208,15 @@ pub trait Observer<const N: usize> {
 
     /// After every accepted step.
     fn step(&mut self, step: &mut Step<'_, N>) -> Flow;
+
+    /// Whether [`Observer::step`] will read the dense output of the step
+    /// that ends at `t`. Only a hint, but a true one saves time: the
+    /// batched integrator ([`crate::lanes`]) then prepares the dense output
+    /// of all its lanes at once, in its vector code, instead of on the
+    /// first read. The default says yes.
+    fn wants_dense(&self, _t: f64) -> bool {
+        true
+    }
 }
 
 /// An observer that records nothing.
@@ -216,6 +225,10 @@ pub struct NoObserver;
 impl<const N: usize> Observer<N> for NoObserver {
     fn step(&mut self, _step: &mut Step<'_, N>) -> Flow {
         Flow::Continue
+    }
+
+    fn wants_dense(&self, _t: f64) -> bool {
+        false
     }
 }
 

@@ -1017,6 +1017,14 @@ fn integrate_lanes_here(
                 out[l] = Some(Err(e));
             }
         }
+        // Dense output wanted after this step is prepared here, in the
+        // vector code, not behind the observers' `Dense` calls.
+        if !batch.dense_ready
+            && (0..tasks.len()).any(|l| accepted[l] && observers[l].wants_dense(batch.ctl[l].t))
+        {
+            batch.prepare_dense();
+            batch.dense_ready = true;
+        }
         let mut wanted = [false; LANES];
         for l in 0..tasks.len() {
             if !accepted[l] {

@@ -493,6 +493,10 @@ impl Observer<FULL_DIM> for StateRecorder<'_> {
         }
         Flow::Continue
     }
+
+    fn wants_dense(&self, t: f64) -> bool {
+        self.times.get(self.next).is_some_and(|&next| next < t)
+    }
 }
 
 /// `(|phi|, rho_dot)` at every recorded state of every cell, and each
