@@ -660,6 +660,21 @@ impl Batch {
         let e5 = combine::<12>(&[V::splat(0.0); N], V::splat(1.0), &ER, k);
         let y_new: [V; N] = std::array::from_fn(|i| y[i] + h * incr[i]);
         let f_new = self.eval(t_last, &y_new);
+        // The two error norms of `Dop853::step`, every lane at once (the
+        // same operations in the same order per lane).
+        let rtol = self.t_vec(|c| c.rtol);
+        let (mut err_v, mut err2_v) = (V::splat(0.0), V::splat(0.0));
+        for i in 0..N {
+            let atol = self.t_vec(|c| c.atol[i]);
+            let big = V(std::array::from_fn(|l| {
+                y[i].0[l].abs().max(y_new[i].0[l].abs())
+            }));
+            let sk = atol + rtol * big;
+            let e3 = incr[i] - BHH[0] * k[0][i] - BHH[1] * k[8][i] - BHH[2] * k[11][i];
+            let (q3, q5) = (e3 / sk, e5[i] / sk);
+            err2_v = err2_v + q3 * q3;
+            err_v = err_v + q5 * q5;
+        }
         let mut any_accepted = false;
         for l in 0..LANES {
             let c = &mut self.ctl[l];
@@ -668,17 +683,7 @@ impl Batch {
             }
             c.stats.evaluations += 11;
             let h = hv[l];
-            let (mut err, mut err2) = (0.0, 0.0);
-            for i in 0..N {
-                let (yi, yn) = (y[i].0[l], y_new[i].0[l]);
-                let sk = c.atol[i] + c.rtol * yi.abs().max(yn.abs());
-                let e3 = incr[i].0[l]
-                    - BHH[0] * k[0][i].0[l]
-                    - BHH[1] * k[8][i].0[l]
-                    - BHH[2] * k[11][i].0[l];
-                err2 += (e3 / sk) * (e3 / sk);
-                err += (e5[i].0[l] / sk) * (e5[i].0[l] / sk);
-            }
+            let (err, err2) = (err_v.0[l], err2_v.0[l]);
             if !(err.is_finite() && err2.is_finite()) {
                 c.h = h * 0.1;
                 c.stats.rejected += 1;
