@@ -96,6 +96,53 @@ pub(crate) fn tick_label(v: f64) -> String {
 }
 
 /// Maps any displayable drawing error to a string.
+/// A figure's heading: its title, then its subtitle in as many lines as
+/// its width needs, broken after its "; " separators (a long gait list
+/// would otherwise run off the right edge). The area must leave 20 px per
+/// subtitle line below 42 px.
+pub(crate) fn draw_heading<DB: plotters::prelude::DrawingBackend>(
+    head: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    subtitle: &str,
+) -> Result<(), String> {
+    use plotters::prelude::*;
+    head.draw(&Text::new(
+        title.to_string(),
+        (20, 10),
+        (FONT, 26).into_font().color(&BLACK),
+    ))
+    .map_err(de)?;
+    let font = (FONT, 16).into_font().color(&BLACK);
+    let room = head.dim_in_pixel().0.saturating_sub(40);
+    for (k, line) in wrap_subtitle(subtitle, |t| {
+        head.estimate_text_size(t, &font).map_or(0, |(w, _)| w) <= room
+    })
+    .iter()
+    .enumerate()
+    {
+        head.draw(&Text::new(
+            line.clone(),
+            (20, 42 + 20 * k as i32),
+            font.clone(),
+        ))
+        .map_err(de)?;
+    }
+    Ok(())
+}
+
+/// `text` in lines that `fits`, broken after "; " (a part that does not fit
+/// alone gets a line of its own).
+pub(crate) fn wrap_subtitle(text: &str, fits: impl Fn(&str) -> bool) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for part in text.split_inclusive("; ") {
+        match lines.last_mut() {
+            Some(last) if fits(format!("{last}{part}").trim_end()) => last.push_str(part),
+            _ => lines.push(part.to_string()),
+        }
+    }
+    lines.iter().map(|l| l.trim_end().to_string()).collect()
+}
+
 pub(crate) fn de<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
@@ -114,6 +161,17 @@ pub(crate) fn svg_texts(svg: &str) -> Vec<String> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn long_subtitles_break_after_their_separators() {
+        let fits = |t: &str| t.len() <= 18;
+        let lines = super::wrap_subtitle("aaaa; bbbbbbbbbbbbb; cc; dddddddddddddddddddddd", fits);
+        assert_eq!(
+            lines,
+            ["aaaa;", "bbbbbbbbbbbbb; cc;", "dddddddddddddddddddddd"]
+        );
+        assert_eq!(super::wrap_subtitle("short; text", fits), ["short; text"]);
+    }
+
     use super::tick_label;
 
     #[test]

@@ -638,19 +638,8 @@ impl Figure for RegionMap {
 
     fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String> {
         root.fill(&WHITE).map_err(de)?;
-        let (head, body) = root.split_vertically(70);
-        head.draw(&Text::new(
-            self.title.clone(),
-            (20, 10),
-            (FONT, 26).into_font().color(&BLACK),
-        ))
-        .map_err(de)?;
-        head.draw(&Text::new(
-            self.subtitle.clone(),
-            (20, 42),
-            (FONT, 16).into_font().color(&BLACK),
-        ))
-        .map_err(de)?;
+        let (head, body) = root.split_vertically(90);
+        crate::draw_heading(&head, &self.title, &self.subtitle)?;
         let (body, key) = body.split_vertically(body.dim_in_pixel().1.saturating_sub(100));
         self.draw_key(&key)?;
         let ax = self.axes();

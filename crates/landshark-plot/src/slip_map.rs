@@ -45,7 +45,7 @@ pub struct SlipMap {
 const HOLDS: RGBColor = RGBColor(77, 182, 172);
 const FAILS: RGBColor = RGBColor(239, 83, 80);
 const PANEL: (u32, u32) = (560, 520);
-const HEAD: u32 = 80;
+const HEAD: u32 = 90;
 const KEY: u32 = 70;
 
 impl SlipMap {
@@ -194,18 +194,7 @@ impl Figure for SlipMap {
     fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String> {
         root.fill(&WHITE).map_err(de)?;
         let (head, body) = root.split_vertically(HEAD);
-        head.draw(&Text::new(
-            self.title.clone(),
-            (20, 10),
-            (FONT, 26).into_font().color(&BLACK),
-        ))
-        .map_err(de)?;
-        head.draw(&Text::new(
-            self.subtitle.clone(),
-            (20, 46),
-            (FONT, 16).into_font().color(&BLACK),
-        ))
-        .map_err(de)?;
+        crate::draw_heading(&head, &self.title, &self.subtitle)?;
         let (body, key) = body.split_vertically(body.dim_in_pixel().1.saturating_sub(KEY));
         self.draw_key(&key)?;
         let ax = self.axes();

@@ -180,7 +180,9 @@ fn sample_times(gait: &GaitParams, t_end: f64, n: usize) -> Vec<f64> {
         }
     }
     times.retain(|t| *t >= 0.0 && *t < t_end);
-    times.sort_by(f64::total_cmp);
+    // Unstable is enough (equal instants are equal bits) and allocates no
+    // scratch buffer, as the stable sort does per cell.
+    times.sort_unstable_by(f64::total_cmp);
     times.dedup();
     times
 }
