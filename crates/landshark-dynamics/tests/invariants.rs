@@ -1,5 +1,7 @@
 //! Invariants of the dynamics: independent cross-checks, not snapshots.
 
+mod common;
+
 use landshark_dynamics::constraints::Constraints;
 use landshark_dynamics::{
     Gait, Initial, ModelKind, Partition, Region, Robot, Sample, Segment, Simulation, Waveform,
@@ -25,17 +27,7 @@ fn sine(amplitude: f64, omega: f64) -> Gait {
 
 /// The paper's two-segment gait of Table 1 rows 3-4, switching at 10 pi.
 fn table1_switching() -> Gait {
-    Gait::new(vec![
-        Segment {
-            waveform: Waveform::sine(0.1, 9.2),
-            until: Some(10.0 * PI),
-        },
-        Segment {
-            waveform: Waveform::sine(0.46, 2.0),
-            until: None,
-        },
-    ])
-    .unwrap()
+    common::switching(10.0 * PI)
 }
 
 /// A gait whose rate jumps at a switch at an arbitrary time.

@@ -3,43 +3,19 @@
 //! for the ideal model and both slip laws, the slip invariants kept, and
 //! `auto` choosing DOP853 for the ideal models (bit-identical output).
 
+mod common;
+
 use std::f64::consts::PI;
 
 use landshark_dynamics::slip::{DEFAULT_G, DEFAULT_V_EPS_LINEAR, DEFAULT_V_EPS_PACEJKA};
 use landshark_dynamics::{
-    Gait, Initial, Method, ModelKind, Robot, Sample, Segment, Simulation, SlipLaw, Surface,
-    Waveform,
+    Gait, Initial, Method, ModelKind, Robot, Sample, Simulation, SlipLaw, Surface,
 };
-
-fn switching() -> Gait {
-    Gait::new(vec![
-        Segment {
-            waveform: Waveform::sine(0.1, 9.2),
-            until: Some(5.0 * PI),
-        },
-        Segment {
-            waveform: Waveform::sine(0.46, 2.0),
-            until: None,
-        },
-    ])
-    .unwrap()
-}
 
 /// The four Table 1 robots with their gaits (the switch moved to 5 pi to
 /// keep the runs short).
 fn table1() -> Vec<(Robot, Gait)> {
-    vec![
-        (
-            Robot::paper(2.0, 2.0).unwrap(),
-            Gait::single(Waveform::sine(0.05, 1.0)).unwrap(),
-        ),
-        (
-            Robot::paper(1.0, 0.5).unwrap(),
-            Gait::single(Waveform::sine(0.1, 1.0)).unwrap(),
-        ),
-        (Robot::paper(2.1, 0.5).unwrap(), switching()),
-        (Robot::paper(0.48, 2.0).unwrap(), switching()),
-    ]
+    common::table1(5.0 * PI)
 }
 
 fn run(robot: Robot, gait: &Gait, model: ModelKind, method: Method, rtol: f64) -> Vec<Sample> {
