@@ -4,43 +4,19 @@
 //! symmetry survives slip, the regularisation converges, and the measured
 //! limit a -> 0 of the linear law (which is *not* the ideal model).
 
+mod common;
+
 use std::f64::consts::PI;
 
 use landshark_dynamics::constraints::Constraints;
 use landshark_dynamics::slip::{SlipModel, DEFAULT_G, DEFAULT_V_EPS_LINEAR, DEFAULT_V_EPS_PACEJKA};
 use landshark_dynamics::{
-    Gait, Initial, MagicFormula, ModelKind, Robot, Sample, Segment, Simulation, SlipLaw, Surface,
-    Waveform,
+    Gait, Initial, MagicFormula, ModelKind, Robot, Sample, Simulation, SlipLaw, Surface,
 };
-
-fn switching() -> Gait {
-    Gait::new(vec![
-        Segment {
-            waveform: Waveform::sine(0.1, 9.2),
-            until: Some(10.0 * PI),
-        },
-        Segment {
-            waveform: Waveform::sine(0.46, 2.0),
-            until: None,
-        },
-    ])
-    .unwrap()
-}
 
 /// The four Table 1 robots with their gaits.
 fn table1() -> Vec<(Robot, Gait)> {
-    vec![
-        (
-            Robot::paper(2.0, 2.0).unwrap(),
-            Gait::single(Waveform::sine(0.05, 1.0)).unwrap(),
-        ),
-        (
-            Robot::paper(1.0, 0.5).unwrap(),
-            Gait::single(Waveform::sine(0.1, 1.0)).unwrap(),
-        ),
-        (Robot::paper(2.1, 0.5).unwrap(), switching()),
-        (Robot::paper(0.48, 2.0).unwrap(), switching()),
-    ]
+    common::table1(10.0 * PI)
 }
 
 fn sim(robot: Robot, gait: Gait, model: ModelKind, t_end: f64, dt: f64, rtol: f64) -> Simulation {
@@ -260,6 +236,51 @@ fn mirror_symmetry_survives_slip() {
                 );
                 assert!((sp.slip_speed[0] + sq.slip_speed[0]).abs() < 1e-6);
                 assert!((sp.dissipated_energy - sq.dissipated_energy).abs() < 1e-9);
+            }
+        }
+    }
+}
+
+#[test]
+fn mirror_symmetry_holds_for_the_directional_law_and_for_bdf() {
+    // The same symmetry for the law with the skid angle a lambda sign(u),
+    // integrated by DOP853 and by BDF, and for Pacejka tyres under BDF:
+    // neither the law nor the method may prefer a side.
+    let tyre = Surface::Wet.coefficients();
+    for (robot, gait) in table1().into_iter().skip(1).step_by(2) {
+        let directional =
+            match SlipLaw::linear_matched_to(&robot, &tyre, DEFAULT_G, DEFAULT_V_EPS_LINEAR) {
+                SlipLaw::Linear { a, v_eps } => {
+                    ModelKind::Slip(SlipLaw::LinearDirectional { a, v_eps })
+                }
+                other => unreachable!("linear_matched_to gave {other:?}"),
+            };
+        for (model, method) in [
+            (directional, landshark_dynamics::Method::Dop853),
+            (directional, landshark_dynamics::Method::Bdf),
+            (pacejka(tyre), landshark_dynamics::Method::Bdf),
+        ] {
+            let run = |g: Gait| {
+                let mut s = sim(robot, g, model, 6.0, 0.1, 1e-10);
+                s.method = method;
+                s.samples().unwrap()
+            };
+            let (a, b) = (run(gait.clone()), run(gait.mirrored()));
+            assert_eq!(a.len(), b.len());
+            let scale = a
+                .iter()
+                .map(|p| p.x.abs().max(p.y.abs()))
+                .fold(1.0, f64::max);
+            for (p, q) in a.iter().zip(&b) {
+                let what = format!("{model} with {method:?} at t = {}", p.t);
+                assert!((p.x - q.x).abs() < 1e-7 * scale, "x: {what}");
+                assert!((p.y + q.y).abs() < 1e-7 * scale, "y: {what}");
+                assert!((p.theta + q.theta).abs() < 1e-7, "theta: {what}");
+                let (sp, sq) = (p.slip.unwrap(), q.slip.unwrap());
+                assert!(
+                    (sp.slip_speed[0] + sq.slip_speed[0]).abs() < 1e-6,
+                    "slip: {what}"
+                );
             }
         }
     }
