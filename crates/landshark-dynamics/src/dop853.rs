@@ -515,7 +515,6 @@ impl<const N: usize> Dop853<N> {
             deno = 1.0;
         }
         let err = h.abs() * err * (1.0 / (N as f64 * deno)).sqrt();
-        // err^(1/8) by three square roots: cheaper than powf.
         let fac11 = err.powf(EXPO - 0.2 * BETA);
         let fac = (1.0 / FAC_MAX).max((1.0 / FAC_MIN).min(fac11 / self.facold.powf(BETA) / SAFE));
         let mut h_new = h / fac;
