@@ -6,6 +6,40 @@
 //! `phi` and one of `theta` give them all by the addition formulas, instead
 //! of five calls per right-hand side.
 
+// The reduction and kernel constants of [`sin_cos`], shared with its
+// batched twin in `lanes`; they keep the digits fdlibm publishes them with.
+#[allow(clippy::excessive_precision)]
+pub(crate) const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0; // 0x3FF921FB_54400000
+#[allow(clippy::excessive_precision)]
+pub(crate) const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11;
+#[allow(clippy::excessive_precision)]
+pub(crate) const SIN_KERNEL: [f64; 6] = [
+    -1.666_666_666_666_663_243_48e-1,
+    8.333_333_333_322_489_461_24e-3,
+    -1.984_126_982_985_794_931_34e-4,
+    2.755_731_370_707_006_767_89e-6,
+    -2.505_076_025_340_686_341_95e-8,
+    1.589_690_995_211_550_102_21e-10,
+];
+#[allow(clippy::excessive_precision)]
+pub(crate) const COS_KERNEL: [f64; 6] = [
+    4.166_666_666_666_660_190_37e-2,
+    -1.388_888_888_887_410_957_49e-3,
+    2.480_158_728_947_672_941_78e-5,
+    -2.755_731_435_139_066_330_35e-7,
+    2.087_572_321_298_174_827_90e-9,
+    -1.135_964_755_778_819_482_65e-11,
+];
+/// Round to nearest by adding and subtracting 1.5 * 2^52.
+pub(crate) const SHIFT: f64 = 6_755_399_441_055_744.0;
+
+/// Where [`sin_cos`] hands over to libm: NaN, and `|x|` beyond the range
+/// its reduction is exact for.
+#[inline(always)]
+pub(crate) fn hands_to_libm(x: f64) -> bool {
+    x.is_nan() || x.abs() > 1e5
+}
+
 /// `(sin x, cos x)`, about twice as fast as `f64::sin_cos` (libm) and
 /// within 2e-16 absolute of it for `|x| <= 1e5` (tested on a million
 /// arguments); larger or non-finite arguments go to libm.
@@ -15,29 +49,11 @@
 /// `__kernel_cos` on `[-pi/4, pi/4]`. Three calls per right-hand side make
 /// libm's sincos the largest single cost of a trajectory (see
 /// docs/BENCHMARKS.md), which is why this exists.
-// The constants keep the digits fdlibm publishes them with.
-#[allow(clippy::excessive_precision)]
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     const FRAC_2_PI: f64 = std::f64::consts::FRAC_2_PI;
-    const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0; // 0x3FF921FB_54400000
-    const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11;
-    const S: [f64; 6] = [
-        -1.666_666_666_666_663_243_48e-1,
-        8.333_333_333_322_489_461_24e-3,
-        -1.984_126_982_985_794_931_34e-4,
-        2.755_731_370_707_006_767_89e-6,
-        -2.505_076_025_340_686_341_95e-8,
-        1.589_690_995_211_550_102_21e-10,
-    ];
-    const C: [f64; 6] = [
-        4.166_666_666_666_660_190_37e-2,
-        -1.388_888_888_887_410_957_49e-3,
-        2.480_158_728_947_672_941_78e-5,
-        -2.755_731_435_139_066_330_35e-7,
-        2.087_572_321_298_174_827_90e-9,
-        -1.135_964_755_778_819_482_65e-11,
-    ];
+    const S: [f64; 6] = SIN_KERNEL;
+    const C: [f64; 6] = COS_KERNEL;
     // The kernels, in Estrin's scheme: a shorter dependency chain than Horner.
     let kernels = |r: f64| {
         let z = r * r;
@@ -51,12 +67,11 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs() <= std::f64::consts::FRAC_PI_4 {
         return kernels(x);
     }
-    if x.is_nan() || x.abs() > 1e5 {
+    if hands_to_libm(x) {
         return x.sin_cos();
     }
     // Round to nearest by the 1.5 * 2^52 trick: f64::round is a libm call
     // on baseline x86-64, and this is exact for |x * 2/pi| < 2^51.
-    const SHIFT: f64 = 6_755_399_441_055_744.0;
     let k = (x * FRAC_2_PI + SHIFT) - SHIFT;
     let r = (x - k * PIO2_1) - k * PIO2_1T;
     let (sin, cos) = kernels(r);

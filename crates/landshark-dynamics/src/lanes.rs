@@ -25,7 +25,7 @@
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
-use crate::angles::sin_cos;
+use crate::angles::{hands_to_libm, sin_cos, COS_KERNEL, PIO2_1, PIO2_1T, SHIFT, SIN_KERNEL};
 use crate::dop853::{A, B, BETA, BHH, C, D, ER, EXPO, FAC_MAX, FAC_MIN, SAFE};
 use crate::error::SimError;
 use crate::full::{FullModel, FULL_DIM};
@@ -103,30 +103,11 @@ impl Neg for V {
 }
 
 /// [`crate::angles::sin_cos`] in every lane, with the same bits.
-// The constants keep the digits fdlibm publishes them with.
-#[allow(clippy::excessive_precision)]
 #[inline(always)]
 fn sin_cos_lanes(x: V) -> (V, V) {
     const FRAC_2_PI: f64 = std::f64::consts::FRAC_2_PI;
-    const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0;
-    const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11;
-    const S: [f64; 6] = [
-        -1.666_666_666_666_663_243_48e-1,
-        8.333_333_333_322_489_461_24e-3,
-        -1.984_126_982_985_794_931_34e-4,
-        2.755_731_370_707_006_767_89e-6,
-        -2.505_076_025_340_686_341_95e-8,
-        1.589_690_995_211_550_102_21e-10,
-    ];
-    const CC: [f64; 6] = [
-        4.166_666_666_666_660_190_37e-2,
-        -1.388_888_888_887_410_957_49e-3,
-        2.480_158_728_947_672_941_78e-5,
-        -2.755_731_435_139_066_330_35e-7,
-        2.087_572_321_298_174_827_90e-9,
-        -1.135_964_755_778_819_482_65e-11,
-    ];
-    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    const CC: [f64; 6] = COS_KERNEL;
+    const S: [f64; 6] = SIN_KERNEL;
     // The scalar code skips the reduction for |x| <= pi/4; k = 0 there
     // gives the same r = (x - 0) - 0 = x and quadrant 0. Selections are bit
     // masks, so that the lanes take no branches.
@@ -168,10 +149,10 @@ fn sin_cos_lanes(x: V) -> (V, V) {
         out.0 .0[l] = s;
         out.1 .0[l] = c;
     }
-    if x.0.iter().any(|&v| to_libm(v)) {
+    if x.0.iter().any(|&v| hands_to_libm(v)) {
         // Where the scalar code hands over to libm (rare: |x| > 1e5, NaN).
         for l in 0..LANES {
-            if to_libm(x.0[l]) {
+            if hands_to_libm(x.0[l]) {
                 let (s, c) = sin_cos(x.0[l]);
                 out.0 .0[l] = s;
                 out.1 .0[l] = c;
@@ -179,12 +160,6 @@ fn sin_cos_lanes(x: V) -> (V, V) {
         }
     }
     out
-}
-
-/// Where [`crate::angles::sin_cos`] hands over to libm.
-#[inline(always)]
-fn to_libm(x: f64) -> bool {
-    x.is_nan() || x.abs() > 1e5
 }
 
 /// The robot constants of [`FullModel::joint_terms`] and
