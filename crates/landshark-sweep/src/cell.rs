@@ -93,17 +93,6 @@ pub struct CellMeasures {
     pub steps: u64,
 }
 
-/// Evenly spaced `(|phi|, rho_dot)` samples.
-struct RhoDotSampler<'a, P> {
-    probe: &'a P,
-    gait: &'a Gait,
-    /// Sampling instants in `[0, t_end)`, increasing; the first is 0.
-    times: Vec<f64>,
-    next: usize,
-    samples: Vec<(f64, f64)>,
-    rho0: Option<f64>,
-}
-
 /// Offsets (in gait phase, rad) of the extra samples on either side of each
 /// turning point of the joint. rho_dot vanishes there with phi_dot, and near
 /// the largest |phi| a sign change of `G` at `phi*` shows only in a window
@@ -185,33 +174,6 @@ fn sample_times(gait: &GaitParams, t_end: f64, n: usize) -> Vec<f64> {
     times.sort_unstable_by(f64::total_cmp);
     times.dedup();
     times
-}
-
-impl<const N: usize, P: Probe<N>> Observer<N> for RhoDotSampler<'_, P> {
-    fn segment_start(&mut self, t: f64, state: &[f64; N], _segment: usize) -> Flow {
-        let joint = self.gait.eval(t);
-        let (rho, rho_dot) = self.probe.rho_and_rate_on_constraints(state, &joint);
-        self.rho0.get_or_insert(rho);
-        if self.next == 0 {
-            self.samples.push((joint.phi.abs(), rho_dot));
-            self.next = 1;
-        }
-        Flow::Continue
-    }
-
-    fn step(&mut self, step: &mut Step<'_, N>) -> Flow {
-        while self.next < self.times.len() && self.times[self.next] < step.t {
-            let t = self.times[self.next];
-            let y = step.dense.at(t);
-            let joint = self.gait.eval(t);
-            self.samples.push((
-                joint.phi.abs(),
-                self.probe.rho_and_rate_on_constraints(&y, &joint).1,
-            ));
-            self.next += 1;
-        }
-        Flow::Continue
-    }
 }
 
 /// Simulates one cell of the grid point whose analysis is `point` (from
@@ -379,14 +341,8 @@ fn simulate_batch(spec: &SweepSpec, batch: &[(&Partition, CellParams)]) -> Vec<C
             tol: p.tol,
         })
         .collect();
-    let mut recorders: Vec<StateRecorder<'_>> = ready
-        .iter()
-        .map(|p| StateRecorder {
-            times: &p.times,
-            next: 0,
-            states: Vec::with_capacity(p.times.len()),
-        })
-        .collect();
+    let mut recorders: Vec<StateRecorder<'_, FULL_DIM>> =
+        ready.iter().map(|p| StateRecorder::new(&p.times)).collect();
     let ends = integrate_lanes(&tasks, &mut recorders);
     let measured = measure_recorded(&ready, &recorders);
     let mut done = ends.into_iter().zip(measured).zip(&ready);
@@ -435,7 +391,12 @@ impl ModelTask for Measure<'_> {
     type Output = Result<(Vec<(f64, f64)>, End), SimError>;
     fn run<const N: usize, P: Probe<N>>(self, model: &P) -> Self::Output {
         measure(
-            model, self.robot, self.gait, self.t_end, self.times, self.spec,
+            model,
+            self.robot,
+            self.gait,
+            self.t_end,
+            &self.times,
+            self.spec,
         )
     }
 }
@@ -445,41 +406,43 @@ fn measure<const N: usize, P: Probe<N>>(
     robot: &Robot,
     gait: &Gait,
     t_end: f64,
-    times: Vec<f64>,
+    times: &[f64],
     spec: &SweepSpec,
 ) -> Result<(Vec<(f64, f64)>, End), SimError> {
     let mut tol = Tolerance::for_model(probe, spec.rtol, &Scales::new(robot, gait))?;
     tol.max_steps = spec.max_steps as usize;
     let y0 = probe.initial_state(&Initial::default(), &gait.eval(0.0));
-    let mut sampler = RhoDotSampler {
-        probe,
-        gait,
-        samples: Vec::with_capacity(times.len() + 1),
-        times,
-        next: 0,
-        rho0: None,
-    };
-    let end = integrate(probe, gait, (0.0, y0), t_end, &tol, &mut sampler)?;
-    Ok(finish(
-        probe,
-        gait,
-        t_end,
-        sampler.samples,
-        sampler.rho0,
-        &end,
-    ))
+    let mut recorder = StateRecorder::new(times);
+    let end = integrate(probe, gait, (0.0, y0), t_end, &tol, &mut recorder)?;
+    let (samples, rho0) = samples_and_rho0(recorder.states.iter().map(|(t, y)| {
+        let joint = gait.eval(*t);
+        let (rho, rho_dot) = probe.rho_and_rate_on_constraints(y, &joint);
+        [joint.phi.abs(), rho, rho_dot]
+    }));
+    Ok(finish(probe, gait, t_end, samples, rho0, &end))
 }
 
-/// The states of a batched full-model cell at its sampling instants (the
-/// first at `t = 0`), to be measured afterwards, many cells at once.
-struct StateRecorder<'a> {
+/// The states of a cell at its sampling instants (the first at `t = 0`),
+/// read off the dense output and measured afterwards: one by one for a
+/// cell alone, many cells at once for a batch.
+struct StateRecorder<'a, const N: usize> {
     times: &'a [f64],
     next: usize,
-    states: Vec<(f64, [f64; FULL_DIM])>,
+    states: Vec<(f64, [f64; N])>,
 }
 
-impl Observer<FULL_DIM> for StateRecorder<'_> {
-    fn segment_start(&mut self, t: f64, state: &[f64; FULL_DIM], _segment: usize) -> Flow {
+impl<'a, const N: usize> StateRecorder<'a, N> {
+    fn new(times: &'a [f64]) -> Self {
+        StateRecorder {
+            times,
+            next: 0,
+            states: Vec::with_capacity(times.len()),
+        }
+    }
+}
+
+impl<const N: usize> Observer<N> for StateRecorder<'_, N> {
+    fn segment_start(&mut self, t: f64, state: &[f64; N], _segment: usize) -> Flow {
         if self.next == 0 {
             self.states.push((t, *state));
             self.next = 1;
@@ -487,7 +450,7 @@ impl Observer<FULL_DIM> for StateRecorder<'_> {
         Flow::Continue
     }
 
-    fn step(&mut self, step: &mut Step<'_, FULL_DIM>) -> Flow {
+    fn step(&mut self, step: &mut Step<'_, N>) -> Flow {
         while self.next < self.times.len() && self.times[self.next] < step.t {
             let t = self.times[self.next];
             self.states.push((t, step.dense.at(t)));
@@ -501,13 +464,26 @@ impl Observer<FULL_DIM> for StateRecorder<'_> {
     }
 }
 
-/// `(|phi|, rho_dot)` at every recorded state of every cell, and each
-/// cell's `rho` at its start: what [`RhoDotSampler`] measures, bit for bit,
-/// measured [`LANES`] samples at a time across the cells of the batch.
+/// `(|phi|, rho_dot)` of each measured `[|phi|, rho, rho_dot]`, and `rho`
+/// at the first (the cell's start).
+fn samples_and_rho0(measured: impl Iterator<Item = [f64; 3]>) -> (Vec<(f64, f64)>, Option<f64>) {
+    let mut rho0 = None;
+    let samples = measured
+        .map(|[abs_phi, rho, rho_dot]| {
+            rho0.get_or_insert(rho);
+            (abs_phi, rho_dot)
+        })
+        .collect();
+    (samples, rho0)
+}
+
+/// [`samples_and_rho0`] of every cell of a batch, its states measured
+/// [`LANES`] samples at a time across the cells (bit for bit the one-by-one
+/// measure of `measure`).
 #[allow(clippy::type_complexity)]
 fn measure_recorded(
     ready: &[&Prepared],
-    recorders: &[StateRecorder<'_>],
+    recorders: &[StateRecorder<'_, FULL_DIM>],
 ) -> Vec<(Vec<(f64, f64)>, Option<f64>)> {
     let samples: Vec<LaneSample<'_>> = ready
         .iter()
@@ -525,15 +501,7 @@ fn measure_recorded(
     let mut measured = rho_and_rate_on_constraints(&samples).into_iter();
     recorders
         .iter()
-        .map(|r| {
-            let mut samples = Vec::with_capacity(r.states.len() + 1);
-            let mut rho0 = None;
-            for [abs_phi, rho, rho_dot] in measured.by_ref().take(r.states.len()) {
-                rho0.get_or_insert(rho);
-                samples.push((abs_phi, rho_dot));
-            }
-            (samples, rho0)
-        })
+        .map(|r| samples_and_rho0(measured.by_ref().take(r.states.len())))
         .collect()
 }
 
@@ -752,7 +720,7 @@ cycles = 2
                 let floor = point.rho_dot_scale(a, 2.0) * NOISE_FLOOR;
                 let run = |times: Vec<f64>| {
                     let model = landshark_dynamics::FullModel::new(&robot);
-                    let (samples, end) = measure(&model, &robot, &gait, t_end, times, &s).unwrap();
+                    let (samples, end) = measure(&model, &robot, &gait, t_end, &times, &s).unwrap();
                     summarise(&samples, floor, end)
                 };
                 let n = 256;
