@@ -34,6 +34,16 @@ fn sim(robot: Robot, gait: Gait, model: ModelKind, t_end: f64, dt: f64, rtol: f6
     }
 }
 
+/// x at `t_end` of a run from rest at rtol 1e-9.
+fn final_x(robot: Robot, gait: &Gait, model: ModelKind, t_end: f64) -> f64 {
+    sim(robot, gait.clone(), model, t_end, t_end, 1e-9)
+        .samples()
+        .unwrap()
+        .last()
+        .unwrap()
+        .x
+}
+
 fn linear(a: f64) -> ModelKind {
     ModelKind::Slip(SlipLaw::Linear {
         a: [a, a],
@@ -377,22 +387,10 @@ fn linear_limit_is_a_ratchet_not_the_ideal_model() {
 fn linear_limit_is_near_but_not_the_ideal_model_for_row_1() {
     let (robot, gait) = table1().swap_remove(0);
     let t_end = 20.0 * PI;
-    let xi = sim(robot, gait.clone(), ModelKind::Full, t_end, t_end, 1e-9)
-        .samples()
-        .unwrap()
-        .last()
-        .unwrap()
-        .x;
+    let xi = final_x(robot, &gait, ModelKind::Full, t_end);
     let x: Vec<f64> = [1e-1, 1e-2, 1e-3]
         .iter()
-        .map(|&a| {
-            sim(robot, gait.clone(), linear(a), t_end, t_end, 1e-9)
-                .samples()
-                .unwrap()
-                .last()
-                .unwrap()
-                .x
-        })
+        .map(|&a| final_x(robot, &gait, linear(a), t_end))
         .collect();
     let (d1, d2) = ((x[1] - x[0]).abs(), (x[2] - x[1]).abs());
     let ratio = d2 / d1;
@@ -420,23 +418,11 @@ fn linear_limit_reverses_robots_that_roll_backwards() {
 fn reverses(row: usize) {
     let (robot, gait) = table1().swap_remove(row);
     let t_end = 20.0 * PI;
-    let xi = sim(robot, gait.clone(), ModelKind::Full, t_end, t_end, 1e-9)
-        .samples()
-        .unwrap()
-        .last()
-        .unwrap()
-        .x;
+    let xi = final_x(robot, &gait, ModelKind::Full, t_end);
     assert!(xi < -1.0, "row {row}: ideal x {xi}");
     let xs: Vec<f64> = [1e-1, 1e-2]
         .iter()
-        .map(|&a| {
-            sim(robot, gait.clone(), linear(a), t_end, t_end, 1e-9)
-                .samples()
-                .unwrap()
-                .last()
-                .unwrap()
-                .x
-        })
+        .map(|&a| final_x(robot, &gait, linear(a), t_end))
         .collect();
     assert!(xs.iter().all(|&x| x > 0.0), "row {row}: {xs:?}");
     assert!(
