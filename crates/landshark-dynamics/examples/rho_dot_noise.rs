@@ -2,14 +2,45 @@
 //! trajectory, relative to the natural scale K0 (a omega)^2: the noise the
 //! sweep's sign classification must stay above.
 //!
+//! The last column reads the states as the sweep does (the step's cubic
+//! Hermite interpolant, far less accurate than the dense output) and
+//! measures on the projected state: the noise must not grow.
+//!
 //!   cargo run --release -p landshark-dynamics --example rho_dot_noise
+use landshark_dynamics::integrate::{integrate, Flow, Observer, Scales, Step, Tolerance};
 use landshark_dynamics::momentum::Momentum;
+use landshark_dynamics::simulate::Probe;
 use landshark_dynamics::*;
+
+/// The states at `k dt`, read by the cubic Hermite interpolant of each step.
+struct HermiteReads {
+    dt: f64,
+    next: usize,
+    states: Vec<(f64, [f64; 6])>,
+}
+
+impl Observer<6> for HermiteReads {
+    fn step(&mut self, step: &mut Step<'_, 6>) -> Flow {
+        loop {
+            let t = self.next as f64 * self.dt;
+            if t > step.t {
+                return Flow::Continue;
+            }
+            self.states.push((t, step.dense.hermite_at(t)));
+            self.next += 1;
+        }
+    }
+
+    fn wants_dense(&self, _t: f64) -> bool {
+        false
+    }
+}
 
 fn main() {
     for rtol in [1e-6, 1e-8, 1e-10] {
         let mut worst: f64 = 0.0;
         let mut worst_p: f64 = 0.0;
+        let mut worst_h: f64 = 0.0;
         for (mu, ell) in [
             (2.1, 0.5),
             (0.48, 2.0),
@@ -47,8 +78,24 @@ fn main() {
                     let (_, rd) = full.rho_and_rate_on_constraints(&st, &j);
                     worst_p = worst_p.max((rd - exact).abs() / scale);
                 }
+                let full = FullModel::new(&robot);
+                let tol =
+                    Tolerance::for_model(&full, rtol, &Scales::new(&robot, &sim.gait)).unwrap();
+                let y0 = full.initial_state(&Initial::default(), &sim.gait.eval(0.0));
+                let mut reads = HermiteReads {
+                    dt: sim.output_dt,
+                    next: 1,
+                    states: Vec::new(),
+                };
+                integrate(&full, &sim.gait, (0.0, y0), sim.t_end, &tol, &mut reads).unwrap();
+                for (t, st) in &reads.states {
+                    let j = sim.gait.eval(*t);
+                    let exact = m.paper_rho_dot_coefficient(j.phi) * j.phi_dot * j.phi_dot;
+                    let (_, rd) = full.rho_and_rate_on_constraints(st, &j);
+                    worst_h = worst_h.max((rd - exact).abs() / scale);
+                }
             }
         }
-        println!("rtol {rtol:e}: worst |rho_dot(full) - eq. 24| = {worst:.2e} of K0 (a omega)^2; on the projected state {worst_p:.2e}");
+        println!("rtol {rtol:e}: worst |rho_dot(full) - eq. 24| = {worst:.2e} of K0 (a omega)^2; on the projected state {worst_p:.2e}; on the projected Hermite read {worst_h:.2e}");
     }
 }

@@ -596,6 +596,26 @@ impl<const N: usize> Dop853<N> {
     }
 }
 
+impl<const N: usize> Dop853<N> {
+    /// The cubic Hermite interpolant on the last accepted step `[t_prev, t]`
+    /// (`crate::integrate::Dense::hermite_at`): the step's end states and
+    /// derivatives (`k[0]` and the FSAL `k[12]`), no evaluation.
+    #[inline]
+    pub fn hermite(&self, t: f64) -> [f64; N] {
+        let s = if self.h_prev != 0.0 {
+            (t - self.t_prev) / self.h_prev
+        } else {
+            0.0
+        };
+        crate::integrate::hermite(
+            s,
+            self.h_prev,
+            (&self.y_prev, &self.k[0]),
+            (&self.y, &self.k[12]),
+        )
+    }
+}
+
 /// Integrates to `t1`, collecting dense output at the quarter points of
 /// every step.
 #[cfg(test)]
@@ -678,6 +698,26 @@ mod tests {
         for i in 0..2 {
             assert!((a[i] - m.y()[i]).abs() < 1e-14);
         }
+    }
+
+    #[test]
+    fn hermite_reads_are_third_order_and_exact_at_the_ends() {
+        // One step of the harmonic oscillator from t = 0: the cubic
+        // Hermite read at the middle is off by ~h^4 (ratio 16 for halved
+        // steps), and at the ends it is the step's states (to rounding).
+        let f = |_t: f64, y: &[f64; 2]| [y[1], -y[0]];
+        let err_with = |h: f64| {
+            let mut m = Dop853::new(&f, 0.0, [1.0, 0.0], h, 1.0, [1.0; 2], 10);
+            m.h = h;
+            assert_eq!(m.step(&f, h).unwrap(), Attempt::Accepted);
+            assert_eq!(m.hermite(0.0), [1.0, 0.0]);
+            let end = m.hermite(h);
+            assert!((0..2).all(|i| (end[i] - m.y()[i]).abs() <= 1e-16));
+            (m.hermite(h / 2.0)[0] - (h / 2.0).cos()).abs()
+        };
+        let (e1, e2) = (err_with(0.4), err_with(0.2));
+        let order = (e1 / e2).log2();
+        assert!((3.7..4.3).contains(&order), "observed {order}");
     }
 
     #[test]

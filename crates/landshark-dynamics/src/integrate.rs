@@ -55,6 +55,8 @@ pub trait Stepper<const N: usize>: Sized {
     fn y(&self) -> &[f64; N];
     /// The state at `t` in `[t_prev, t]` of the last accepted step.
     fn dense(&mut self, rhs: &impl Rhs<N>, t: f64) -> [f64; N];
+    /// [`Dense::hermite_at`] on the last accepted step.
+    fn hermite(&self, t: f64) -> [f64; N];
     /// Work done so far.
     fn stats(&self) -> Stats;
 }
@@ -82,6 +84,10 @@ impl<const N: usize> Stepper<N> for Dop853<N> {
     #[inline]
     fn dense(&mut self, rhs: &impl Rhs<N>, t: f64) -> [f64; N] {
         Dop853::dense(self, rhs, t)
+    }
+    #[inline]
+    fn hermite(&self, t: f64) -> [f64; N] {
+        Dop853::hermite(self, t)
     }
     fn stats(&self) -> Stats {
         Stats {
@@ -182,6 +188,36 @@ pub enum Flow {
 pub trait Dense<const N: usize> {
     /// The state at `t` in `[t_prev, t]` of the current step.
     fn at(&mut self, t: f64) -> [f64; N];
+
+    /// The state at `t` in `[t_prev, t]` from the cubic Hermite interpolant
+    /// of the step's two ends (states and derivatives): third order, so
+    /// about `h^4 |y''''| / 384` from the trajectory, but free where the
+    /// method has both derivatives at hand, as DOP853 has (its own dense
+    /// output costs three more evaluations a step). For reads that do not
+    /// need the method's accuracy. The default is [`Dense::at`].
+    fn hermite_at(&mut self, t: f64) -> [f64; N] {
+        self.at(t)
+    }
+}
+
+/// The cubic Hermite interpolant at `s = (t - t_prev) / h` of a step of
+/// length `h` from `(y0, f0)` to `(y1, f1)`, in the operations of DOP853's
+/// dense output without its last term (so the scalar and the batched
+/// integrators give the same bits).
+#[inline(always)]
+pub(crate) fn hermite<const N: usize>(
+    s: f64,
+    h: f64,
+    (y0, f0): (&[f64; N], &[f64; N]),
+    (y1, f1): (&[f64; N], &[f64; N]),
+) -> [f64; N] {
+    let s1 = 1.0 - s;
+    std::array::from_fn(|i| {
+        let ydiff = y1[i] - y0[i];
+        let bspl = h * f0[i] - ydiff;
+        let c3 = ydiff - h * f1[i] - bspl;
+        y0[i] + s * (ydiff + s1 * (bspl + s * c3))
+    })
 }
 
 /// One accepted step.
@@ -287,6 +323,12 @@ impl<const N: usize, S: Stepper<N>, F: Rhs<N>> Dense<N> for MethodDense<'_, S, F
     fn at(&mut self, t: f64) -> [f64; N] {
         let t = t.clamp(self.method.t_prev(), self.method.t());
         self.method.dense(self.rhs, t)
+    }
+
+    #[inline]
+    fn hermite_at(&mut self, t: f64) -> [f64; N] {
+        let t = t.clamp(self.method.t_prev(), self.method.t());
+        self.method.hermite(t)
     }
 }
 

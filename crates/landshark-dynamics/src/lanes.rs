@@ -164,6 +164,7 @@ fn sin_cos_lanes(x: V) -> (V, V) {
 
 /// The robot constants of [`FullModel::joint_terms`] and
 /// [`FullModel::solve_terms`], one robot per lane.
+#[derive(Clone, Copy)]
 struct LaneModel {
     m: V,
     i_alpha: V,
@@ -544,6 +545,25 @@ impl Dense<N> for LaneDense<'_> {
             q(0) + s * (q(1) + s1 * (q(2) + s * (q(3) + s1 * conpar)))
         })
     }
+
+    #[inline(always)]
+    fn hermite_at(&mut self, t: f64) -> [f64; N] {
+        let (l, b) = (self.lane, &*self.batch);
+        let c = &b.ctl[l];
+        let t = t.clamp(c.t_prev, c.t);
+        let s = if c.h_prev != 0.0 {
+            (t - c.t_prev) / c.h_prev
+        } else {
+            0.0
+        };
+        let lane = |v: &[V; N]| -> [f64; N] { std::array::from_fn(|i| v[i].0[l]) };
+        crate::integrate::hermite(
+            s,
+            c.h_prev,
+            (&lane(&b.y_prev), &lane(&b.k[0])),
+            (&lane(&b.y), &lane(&b.k[12])),
+        )
+    }
 }
 
 impl Batch {
@@ -836,9 +856,27 @@ impl pulp::WithSimd for SampleJob<'_, '_> {
 #[inline(always)]
 fn rho_and_rate_here(samples: &[LaneSample<'_>]) -> Vec<[f64; 3]> {
     let mut out = Vec::with_capacity(samples.len());
+    // A cell's samples come one after the other, so most chunks have the
+    // lanes of the chunk before: gather only when they change.
+    let mut gathered: Option<(&[LaneSample<'_>], LaneModel, LaneGait)> = None;
     for chunk in samples.chunks(LANES) {
-        let model = LaneModel::gather(chunk.iter().map(|p| p.model));
-        let gait = LaneGait::gather(chunk.iter().map(|p| p.waveform));
+        let same = |before: &[LaneSample<'_>]| {
+            before.len() == chunk.len()
+                && before.iter().zip(chunk).all(|(a, b)| {
+                    std::ptr::eq(a.model, b.model)
+                        && sinusoid(&a.waveform).map(|p| p.map(f64::to_bits))
+                            == sinusoid(&b.waveform).map(|p| p.map(f64::to_bits))
+                })
+        };
+        let (model, gait) = match &gathered {
+            Some((before, model, gait)) if same(before) => (*model, *gait),
+            _ => {
+                let model = LaneModel::gather(chunk.iter().map(|p| p.model));
+                let gait = LaneGait::gather(chunk.iter().map(|p| p.waveform));
+                gathered = Some((chunk, model, gait));
+                (model, gait)
+            }
+        };
         let t = V(std::array::from_fn(|l| chunk.get(l).map_or(0.0, |p| p.t)));
         let state: [V; N] = std::array::from_fn(|i| {
             V(std::array::from_fn(|l| {
@@ -1056,11 +1094,16 @@ mod tests {
         fn step(&mut self, step: &mut Step<'_, N>) -> Flow {
             let (a, b) = (step.t_prev, step.t);
             self.0.push((b, step.state));
-            // Only some steps, as the sweep's sampler asks.
-            if (b * 7.0).sin() > 0.3 {
-                for q in 1..4 {
-                    let t = a + (b - a) * q as f64 / 4.0;
+            // Only some steps, as the sweep's sampler asks; the Hermite
+            // reads on others (and on some of these, before and after).
+            let read = (b * 7.0).sin();
+            for q in 1..4 {
+                let t = a + (b - a) * q as f64 / 4.0;
+                if read > 0.3 {
                     self.0.push((t, step.dense.at(t)));
+                }
+                if read < 0.5 {
+                    self.0.push((t, step.dense.hermite_at(t)));
                 }
             }
             Flow::Continue
