@@ -4,10 +4,13 @@
 //! at every zero crossing of `phi`, on a ladder of instants beside every
 //! turning point of the joint, and at the instants of the even grid of
 //! `samples_per_cycle` per period that lie within two grid steps of either
-//! (read off the dense output, so sampling never changes the trajectory; a
-//! step with no sample inside costs no dense output). With the full model
-//! it is measured from full-model states and accelerations, never from
-//! eq. 24.
+//! (read between the steps, so sampling never changes the trajectory). With
+//! the full model it is measured from full-model states and accelerations,
+//! never from eq. 24. With ideal wheels the states are read off each step's
+//! cubic Hermite interpolant, which costs no evaluation, because on the
+//! constraints `rho_dot` depends on the gait alone (see [`Read`]); with slip
+//! they are read off DOP853's dense output. The instants depend only on the
+//! gait, so a batch computes them once for each run of like gaits.
 //!
 //! rho_dot is measured at the sampled state moved onto the constraints (the
 //! kinetic-energy projection, [`Probe::rho_and_rate_on_constraints`]): the
@@ -20,6 +23,8 @@
 //! a sign; a zero of
 //! `rho_dot` (`phi_dot = 0`, or `G(phi) = 0` on a region boundary) reads
 //! as zero.
+
+use std::rc::Rc;
 
 use landshark_dynamics::full::FULL_DIM;
 use landshark_dynamics::integrate::{
@@ -194,6 +199,7 @@ pub fn simulate_cell(spec: &SweepSpec, point: &Partition, params: CellParams) ->
                     t_end,
                     times,
                     spec,
+                    read: Read::for_cell(&params),
                 },
             );
             let (samples, end) = run.map_err(|e| failure(&e, spec))?;
@@ -266,14 +272,42 @@ pub fn simulate_cells(spec: &SweepSpec, cells: &[(&Partition, CellParams)]) -> V
     let mut order: Vec<usize> = (0..cells.len()).collect();
     order.sort_by(|&a, &b| work_order(spec, &cells[a].1, &cells[b].1));
     let sorted: Vec<(&Partition, CellParams)> = order.iter().map(|&i| cells[i]).collect();
+    let times = shared_sample_times(spec, &sorted);
     let mut results: Vec<Option<CellResult>> = vec![None; cells.len()];
     let batched = sorted
         .chunks(LANES)
-        .flat_map(|batch| simulate_batch(spec, batch));
+        .zip(times.chunks(LANES))
+        .flat_map(|(batch, times)| simulate_batch(spec, batch, times));
     for (&i, r) in order.iter().zip(batched) {
         results[i] = Some(r);
     }
     results.into_iter().flatten().collect()
+}
+
+/// The sampling instants of each cell, computed once for each run of
+/// cells with the same gait and duration (the instants depend on nothing
+/// else, and `work_order` puts such cells side by side).
+fn shared_sample_times(spec: &SweepSpec, cells: &[(&Partition, CellParams)]) -> Vec<Rc<[f64]>> {
+    let mut last: Option<(GaitParams, Rc<[f64]>)> = None;
+    cells
+        .iter()
+        .map(|(_, c)| match &last {
+            Some((g, times)) if same_bits(g, &c.gait) => Rc::clone(times),
+            _ => {
+                let t_end = c.gait.t_end(spec.family.duration);
+                let times: Rc<[f64]> =
+                    sample_times(&c.gait, t_end, grid_instants(spec, c, t_end)).into();
+                last = Some((c.gait, Rc::clone(&times)));
+                times
+            }
+        })
+        .collect()
+}
+
+/// Gaits equal to the bit (so `-0.0` is not `0.0`), hence the same instants.
+fn same_bits(a: &GaitParams, b: &GaitParams) -> bool {
+    let bits = |g: &GaitParams| [g.amplitude, g.omega, g.phase, g.offset].map(f64::to_bits);
+    bits(a) == bits(b)
 }
 
 /// Cells in order of their gaits (duration, then amplitude times rate,
@@ -304,10 +338,15 @@ struct Prepared {
     tol: Tolerance<FULL_DIM>,
     y0: [f64; FULL_DIM],
     t_end: f64,
-    times: Vec<f64>,
+    times: Rc<[f64]>,
 }
 
-fn prepare(spec: &SweepSpec, point: &Partition, params: &CellParams) -> Result<Prepared, String> {
+fn prepare(
+    spec: &SweepSpec,
+    point: &Partition,
+    params: &CellParams,
+    times: Rc<[f64]>,
+) -> Result<Prepared, String> {
     let t_end = params.gait.t_end(spec.family.duration);
     let robot = *point.robot();
     let gait = Gait::single(params.gait.waveform()).map_err(|e| e.to_string())?;
@@ -316,7 +355,6 @@ fn prepare(spec: &SweepSpec, point: &Partition, params: &CellParams) -> Result<P
         .map_err(|e| e.to_string())?;
     tol.max_steps = spec.max_steps as usize;
     let y0 = model.initial_state(&Initial::default(), &gait.eval(0.0));
-    let times = sample_times(&params.gait, t_end, grid_instants(spec, params, t_end));
     Ok(Prepared {
         model,
         gait,
@@ -327,9 +365,16 @@ fn prepare(spec: &SweepSpec, point: &Partition, params: &CellParams) -> Result<P
     })
 }
 
-fn simulate_batch(spec: &SweepSpec, batch: &[(&Partition, CellParams)]) -> Vec<CellResult> {
-    let prepared: Vec<Result<Prepared, String>> =
-        batch.iter().map(|(p, c)| prepare(spec, p, c)).collect();
+fn simulate_batch(
+    spec: &SweepSpec,
+    batch: &[(&Partition, CellParams)],
+    times: &[Rc<[f64]>],
+) -> Vec<CellResult> {
+    let prepared: Vec<Result<Prepared, String>> = batch
+        .iter()
+        .zip(times)
+        .map(|((p, c), times)| prepare(spec, p, c, Rc::clone(times)))
+        .collect();
     let ready: Vec<&Prepared> = prepared.iter().filter_map(|p| p.as_ref().ok()).collect();
     let tasks: Vec<LaneTask<'_>> = ready
         .iter()
@@ -341,8 +386,10 @@ fn simulate_batch(spec: &SweepSpec, batch: &[(&Partition, CellParams)]) -> Vec<C
             tol: p.tol,
         })
         .collect();
-    let mut recorders: Vec<StateRecorder<'_, FULL_DIM>> =
-        ready.iter().map(|p| StateRecorder::new(&p.times)).collect();
+    let mut recorders: Vec<StateRecorder<'_, FULL_DIM>> = ready
+        .iter()
+        .map(|p| StateRecorder::new(&p.times, Read::Hermite))
+        .collect();
     let ends = integrate_lanes(&tasks, &mut recorders);
     let measured = measure_recorded(&ready, &recorders);
     let mut done = ends.into_iter().zip(measured).zip(&ready);
@@ -385,6 +432,7 @@ struct Measure<'a> {
     t_end: f64,
     times: Vec<f64>,
     spec: &'a SweepSpec,
+    read: Read,
 }
 
 impl ModelTask for Measure<'_> {
@@ -397,6 +445,7 @@ impl ModelTask for Measure<'_> {
             self.t_end,
             &self.times,
             self.spec,
+            self.read,
         )
     }
 }
@@ -408,11 +457,12 @@ fn measure<const N: usize, P: Probe<N>>(
     t_end: f64,
     times: &[f64],
     spec: &SweepSpec,
+    read: Read,
 ) -> Result<(Vec<(f64, f64)>, End), SimError> {
     let mut tol = Tolerance::for_model(probe, spec.rtol, &Scales::new(robot, gait))?;
     tol.max_steps = spec.max_steps as usize;
     let y0 = probe.initial_state(&Initial::default(), &gait.eval(0.0));
-    let mut recorder = StateRecorder::new(times);
+    let mut recorder = StateRecorder::new(times, read);
     let end = integrate(probe, gait, (0.0, y0), t_end, &tol, &mut recorder)?;
     let (samples, rho0) = samples_and_rho0(recorder.states.iter().map(|(t, y)| {
         let joint = gait.eval(*t);
@@ -422,19 +472,50 @@ fn measure<const N: usize, P: Probe<N>>(
     Ok(finish(probe, gait, t_end, samples, rho0, &end))
 }
 
+/// How a cell's states are read between the integrator's steps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Read {
+    /// The step's cubic Hermite interpolant
+    /// ([`landshark_dynamics::integrate::Dense::hermite_at`]), free
+    /// of evaluations. Enough on the ideal constraints: there `rho_dot =
+    /// K(phi) phi_dot^2` on the constraints, a function of the gait alone.
+    /// The interpolant is far from the trajectory over the sweep's long
+    /// steps (up to 1e-2 in `rho` and the pose in the test cells), but the
+    /// projection puts the read on the constraints, where only `rho` and
+    /// the pose are off, and `rho_dot` does not depend on them: the test
+    /// `hermite_reads_measure_the_same_rho_dot` finds both reads' `rho_dot`
+    /// within 2.3e-15 of its scale.
+    Hermite,
+    /// DOP853's seventh-order dense output (three evaluations more per step
+    /// read): with slip, `rho_dot` depends on the whole state.
+    Method,
+}
+
+impl Read {
+    fn for_cell(params: &CellParams) -> Self {
+        if params.slip.is_none() {
+            Read::Hermite
+        } else {
+            Read::Method
+        }
+    }
+}
+
 /// The states of a cell at its sampling instants (the first at `t = 0`),
-/// read off the dense output and measured afterwards: one by one for a
-/// cell alone, many cells at once for a batch.
+/// read between the steps and measured afterwards: one by one for a cell
+/// alone, many cells at once for a batch.
 struct StateRecorder<'a, const N: usize> {
     times: &'a [f64],
+    read: Read,
     next: usize,
     states: Vec<(f64, [f64; N])>,
 }
 
 impl<'a, const N: usize> StateRecorder<'a, N> {
-    fn new(times: &'a [f64]) -> Self {
+    fn new(times: &'a [f64], read: Read) -> Self {
         StateRecorder {
             times,
+            read,
             next: 0,
             states: Vec::with_capacity(times.len()),
         }
@@ -453,14 +534,18 @@ impl<const N: usize> Observer<N> for StateRecorder<'_, N> {
     fn step(&mut self, step: &mut Step<'_, N>) -> Flow {
         while self.next < self.times.len() && self.times[self.next] < step.t {
             let t = self.times[self.next];
-            self.states.push((t, step.dense.at(t)));
+            let state = match self.read {
+                Read::Hermite => step.dense.hermite_at(t),
+                Read::Method => step.dense.at(t),
+            };
+            self.states.push((t, state));
             self.next += 1;
         }
         Flow::Continue
     }
 
     fn wants_dense(&self, t: f64) -> bool {
-        self.times.get(self.next).is_some_and(|&next| next < t)
+        self.read == Read::Method && self.times.get(self.next).is_some_and(|&next| next < t)
     }
 }
 
@@ -720,7 +805,8 @@ cycles = 2
                 let floor = point.rho_dot_scale(a, 2.0) * NOISE_FLOOR;
                 let run = |times: Vec<f64>| {
                     let model = landshark_dynamics::FullModel::new(&robot);
-                    let (samples, end) = measure(&model, &robot, &gait, t_end, &times, &s).unwrap();
+                    let (samples, end) =
+                        measure(&model, &robot, &gait, t_end, &times, &s, Read::Hermite).unwrap();
                     summarise(&samples, floor, end)
                 };
                 let n = 256;
@@ -750,6 +836,65 @@ cycles = 2
             }
         }
         assert_eq!(checked, 36);
+    }
+
+    #[test]
+    fn hermite_reads_measure_the_same_rho_dot() {
+        // The Hermite interpolant is off the trajectory by far more than
+        // rounding, yet with ideal wheels rho_dot on the constraints is a
+        // function of the gait alone: both reads must measure it alike.
+        let s = spec("full");
+        let (mut widest_state_gap, mut widest_rho_gap) = (0.0f64, 0.0f64);
+        for (mu, ell) in [(2.1, 0.5), (0.48, 2.0), (1.0, 1.0), (3.0, 4.0)] {
+            let robot = Robot::paper(mu, ell).unwrap();
+            let point = Partition::new(&robot);
+            let model = FullModel::new(&robot);
+            for (a, phase, offset) in [(0.5, 0.0, 0.0), (1.2, 0.3, 0.0), (0.6, 0.7, 0.2)] {
+                let gp = GaitParams {
+                    amplitude: a,
+                    omega: 2.0,
+                    phase,
+                    offset,
+                };
+                let t_end = gp.t_end(crate::spec::Duration::Cycles(2.0));
+                let gait = Gait::single(gp.waveform()).unwrap();
+                let times = sample_times(&gp, t_end, 256);
+                let record = |read| {
+                    let tol =
+                        Tolerance::for_model(&model, s.rtol, &Scales::new(&robot, &gait)).unwrap();
+                    let y0 = model.initial_state(&Initial::default(), &gait.eval(0.0));
+                    let mut r = StateRecorder::new(&times, read);
+                    integrate(&model, &gait, (0.0, y0), t_end, &tol, &mut r).unwrap();
+                    r.states
+                };
+                let (hermite, method) = (record(Read::Hermite), record(Read::Method));
+                assert_eq!(hermite.len(), times.len());
+                let scale = point.rho_dot_scale(a, 2.0);
+                for ((t, yh), (_, ym)) in hermite.iter().zip(&method) {
+                    let joint = gait.eval(*t);
+                    let (rho_h, rate_h) = model.rho_and_rate_on_constraints(yh, &joint);
+                    let (rho_m, rate_m) = model.rho_and_rate_on_constraints(ym, &joint);
+                    let gap = yh
+                        .iter()
+                        .zip(ym)
+                        .map(|(a, b)| (a - b).abs())
+                        .fold(0.0, f64::max);
+                    widest_state_gap = widest_state_gap.max(gap);
+                    widest_rho_gap = widest_rho_gap.max((rho_h - rho_m).abs());
+                    assert!(
+                        (rate_h - rate_m).abs() <= 1e-12 * scale,
+                        "({mu}, {ell}) a {a} t {t}: rho_dot {rate_h} against {rate_m}"
+                    );
+                }
+            }
+        }
+        // The reads differ by far more than rounding (about 1e-2 here: the
+        // cubic is poor over these long steps), so a rho_dot that depended
+        // on the state would differ too (measured: 2.3e-15 of the scale).
+        assert!(
+            widest_state_gap > 1e-8 && widest_rho_gap > 1e-8,
+            "state gap {widest_state_gap}, rho gap {widest_rho_gap}"
+        );
     }
 
     #[test]
