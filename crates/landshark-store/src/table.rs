@@ -296,12 +296,21 @@ impl TableWriter {
         // Column-chunk statistics only (no page index): readers still prune
         // row groups, and the writer keeps less per row group in memory
         // until the footer is written, which matters for sweeps of many chunks.
-        let props = WriterProperties::builder()
+        let mut props = WriterProperties::builder()
             .set_compression(Compression::SNAPPY)
             .set_statistics_enabled(parquet::file::properties::EnabledStatistics::Chunk)
             .set_key_value_metadata(Some(kv))
-            .set_max_row_group_row_count(None)
-            .build();
+            .set_max_row_group_row_count(None);
+        // No dictionary for floats: measured values rarely repeat, so the
+        // writer hashed every one only to fall back to plain pages. Without
+        // it fig2's final assembly took 0.24 s instead of 0.33 s and its
+        // cells.parquet is 12.6 MB instead of 14.5 (docs/BENCHMARKS.md).
+        for f in fields {
+            if matches!(f.kind, ColumnKind::F64 | ColumnKind::OptF64) {
+                props = props.set_column_dictionary_enabled(f.name.into(), false);
+            }
+        }
+        let props = props.build();
         let writer = ArrowWriter::try_new(file.take_writer()?, schema.clone(), Some(props))
             .map_err(|e| StoreError::write(path, e))?;
         Ok(Self {
