@@ -200,22 +200,40 @@ impl LaneModel {
         for (l, m) in models.take(LANES).enumerate() {
             lanes[l] = Some(m);
         }
-        let first = lanes[0];
-        let robot = |f: &dyn Fn(&FullModel) -> f64, pad: f64| {
-            V(std::array::from_fn(|l| lanes[l].or(first).map_or(pad, f)))
+        // A unit robot where there is none at all.
+        let mut out = LaneModel {
+            m: V::splat(1.0),
+            i_alpha: V::splat(1.0),
+            i_beta: V::splat(1.0),
+            i_cross: V::splat(0.0),
+            l1: V::splat(1.0),
+            l2: V::splat(1.0),
+            mu1: V::splat(0.5),
+            mu2: V::splat(0.5),
+            inv_m: V::splat(1.0),
+            sqrt_m: V::splat(1.0),
         };
-        LaneModel {
-            m: robot(&|m| m.inertia.m, 1.0),
-            i_alpha: robot(&|m| m.inertia.i_alpha, 1.0),
-            i_beta: robot(&|m| m.inertia.i_beta, 1.0),
-            i_cross: robot(&|m| m.inertia.i_cross, 0.0),
-            l1: robot(&|m| m.constraints.l1, 1.0),
-            l2: robot(&|m| m.constraints.l2, 1.0),
-            mu1: robot(&|m| m.constraints.mu1, 0.5),
-            mu2: robot(&|m| m.constraints.mu2, 0.5),
-            inv_m: robot(&|m| m.inv_m, 1.0),
-            sqrt_m: robot(&|m| m.momentum.inertia.m.sqrt(), 1.0),
+        for l in 0..LANES {
+            if let Some(m) = lanes[l].or(lanes[0]) {
+                out.set(l, m);
+            }
         }
+        out
+    }
+
+    /// Puts robot `m` in lane `l`.
+    #[inline(always)]
+    fn set(&mut self, l: usize, m: &FullModel) {
+        self.m.0[l] = m.inertia.m;
+        self.i_alpha.0[l] = m.inertia.i_alpha;
+        self.i_beta.0[l] = m.inertia.i_beta;
+        self.i_cross.0[l] = m.inertia.i_cross;
+        self.l1.0[l] = m.constraints.l1;
+        self.l2.0[l] = m.constraints.l2;
+        self.mu1.0[l] = m.constraints.mu1;
+        self.mu2.0[l] = m.constraints.mu2;
+        self.inv_m.0[l] = m.inv_m;
+        self.sqrt_m.0[l] = m.momentum.inertia.m.sqrt();
     }
 }
 
@@ -223,18 +241,27 @@ impl LaneGait {
     /// The sinusoids of up to [`LANES`] lanes; other lanes (and waveforms
     /// that are not sinusoids) get `phi = 0`.
     fn gather(waveforms: impl Iterator<Item = Waveform>) -> Self {
-        let mut p = [[0.0, 0.0, 1.0, 0.0]; LANES];
+        let mut out = LaneGait {
+            offset: V::splat(0.0),
+            amplitude: V::splat(0.0),
+            omega: V::splat(1.0),
+            phase: V::splat(0.0),
+        };
         for (l, w) in waveforms.take(LANES).enumerate() {
-            if let Some(q) = sinusoid(&w) {
-                p[l] = q;
-            }
+            out.set(l, &w);
         }
-        let param = |i: usize| V(std::array::from_fn(|l| p[l][i]));
-        LaneGait {
-            offset: param(0),
-            amplitude: param(1),
-            omega: param(2),
-            phase: param(3),
+        out
+    }
+
+    /// Puts sinusoid `w` in lane `l` (a waveform that is not one leaves
+    /// the lane as it was).
+    #[inline(always)]
+    fn set(&mut self, l: usize, w: &Waveform) {
+        if let Some([offset, amplitude, omega, phase]) = sinusoid(w) {
+            self.offset.0[l] = offset;
+            self.amplitude.0[l] = amplitude;
+            self.omega.0[l] = omega;
+            self.phase.0[l] = phase;
         }
     }
 }
@@ -776,11 +803,13 @@ pub struct LaneTask<'a> {
     pub tol: Tolerance<N>,
 }
 
-/// Integrates up to [`LANES`] trajectories at once, each exactly as
-/// [`crate::integrate::integrate`] integrates it alone (same steps, same
-/// bits, same observer calls), handing each lane's steps to its own
-/// observer. A task whose waveform is not a sinusoid, or with a bad end,
-/// gets its error; the others are unaffected.
+/// Integrates any number of trajectories, [`LANES`] at a time, each
+/// exactly as [`crate::integrate::integrate`] integrates it alone (same
+/// steps, same bits, same observer calls), handing each task's steps to its
+/// own observer. A lane whose task ends takes the next task at once. A task
+/// whose waveform is not a sinusoid, or with a bad end, gets its error; the
+/// others are unaffected. Tasks of like length side by side waste least at
+/// the end, where fewer tasks than lanes are left.
 pub fn integrate_lanes<O: Observer<N>>(
     tasks: &[LaneTask<'_>],
     observers: &mut [O],
@@ -919,12 +948,12 @@ fn integrate_lanes_here(
     tasks: &[LaneTask<'_>],
     observers: &mut [&mut dyn Observer<N>],
 ) -> Vec<Result<Integrated<N>, SimError>> {
-    assert!(tasks.len() <= LANES && tasks.len() == observers.len());
+    assert!(tasks.len() == observers.len());
     let mut out: Vec<Option<Result<Integrated<N>, SimError>>> =
         tasks.iter().map(|_| None).collect();
-    let sine = |t: &LaneTask<'_>| sinusoid(&t.waveform);
-    let gait = LaneGait::gather(tasks.iter().map(|t| t.waveform));
-    let model = LaneModel::gather(tasks.iter().map(|t| t.model));
+    // Every lane starts with the robot and gait of the first task, so that
+    // a lane no task ever fills computes finite numbers nobody reads.
+    let first = tasks.iter().take(1);
     let idle = Control {
         t: 0.0,
         h: 0.0,
@@ -941,8 +970,8 @@ fn integrate_lanes_here(
         state: LaneState::Finished,
     };
     let mut batch = Batch {
-        model,
-        gait,
+        model: LaneModel::gather(first.clone().map(|t| t.model)),
+        gait: LaneGait::gather(first.map(|t| t.waveform)),
         ctl: [idle; LANES],
         y: [V::splat(0.0); N],
         f: [V::splat(0.0); N],
@@ -951,21 +980,123 @@ fn integrate_lanes_here(
         cont: [[V::splat(0.0); N]; 8],
         dense_ready: true,
     };
-    for (l, task) in tasks.iter().enumerate() {
+    // The task in each lane. A lane whose task ends takes the next one at
+    // once, so that no lane idles while others run (a batch of fixed
+    // members lasts as long as its slowest); each lane's arithmetic is its
+    // own, so the results do not depend on which lane or partners a task
+    // had.
+    let mut slot: [Option<usize>; LANES] = [None; LANES];
+    let mut next = 0;
+    for l in 0..LANES {
+        slot[l] = start_next(&mut batch, l, tasks, observers, &mut out, &mut next);
+    }
+    loop {
+        // A lane at its end is done (the scalar driver's loop test).
+        for l in 0..LANES {
+            let Some(i) = slot[l] else { continue };
+            let c = &mut batch.ctl[l];
+            if c.state == LaneState::Running && c.t >= c.t_end {
+                c.state = LaneState::Finished;
+                let state = std::array::from_fn(|k| batch.y[k].0[l]);
+                out[i] = Some(Ok(Integrated {
+                    t: c.t_end,
+                    state,
+                    stopped: false,
+                    stats: c.stats,
+                }));
+            }
+            if batch.ctl[l].state != LaneState::Running {
+                slot[l] = start_next(&mut batch, l, tasks, observers, &mut out, &mut next);
+            }
+        }
+        if batch.ctl.iter().all(|c| c.state != LaneState::Running) {
+            break;
+        }
+        let (accepted, failed) = batch.step();
+        for (l, e) in failed.into_iter().enumerate() {
+            if let (Some(e), Some(i)) = (e, slot[l]) {
+                out[i] = Some(Err(e));
+            }
+        }
+        // Dense output wanted after this step is prepared here, in the
+        // vector code, not behind the observers' `Dense` calls.
+        if !batch.dense_ready
+            && (0..LANES).any(|l| {
+                accepted[l] && slot[l].is_some_and(|i| observers[i].wants_dense(batch.ctl[l].t))
+            })
+        {
+            batch.prepare_dense();
+            batch.dense_ready = true;
+        }
+        let mut wanted = [false; LANES];
+        for l in 0..LANES {
+            let Some(i) = slot[l] else { continue };
+            if !accepted[l] {
+                continue;
+            }
+            let c = batch.ctl[l];
+            let state = std::array::from_fn(|k| batch.y[k].0[l]);
+            let mut dense = LaneDense {
+                batch: &mut batch,
+                lane: l,
+                wanted: &mut wanted,
+            };
+            let mut step = Step {
+                segment: 0,
+                t_prev: c.t_prev,
+                t: c.t,
+                state,
+                dense: &mut dense,
+            };
+            if let Flow::StopAt(ts) = observers[i].step(&mut step) {
+                let at = step.dense.at(ts);
+                let c = &mut batch.ctl[l];
+                c.state = LaneState::Finished;
+                out[i] = Some(Ok(Integrated {
+                    t: ts,
+                    state: at,
+                    stopped: true,
+                    stats: c.stats,
+                }));
+            }
+        }
+    }
+    out.into_iter()
+        .map(|r| r.unwrap_or(Err(SimError::BadEnd(f64::NAN))))
+        .collect()
+}
+
+/// Starts lane `l` on the next task that needs integrating (from
+/// `tasks[*next]` on), and returns it; the tasks it passes over (a bad end,
+/// a waveform that is not a sinusoid, an observer that stops at the start)
+/// get their outcome at once. `None` when no task is left: the lane idles.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn start_next(
+    batch: &mut Batch,
+    l: usize,
+    tasks: &[LaneTask<'_>],
+    observers: &mut [&mut dyn Observer<N>],
+    out: &mut [Option<Result<Integrated<N>, SimError>>],
+    next: &mut usize,
+) -> Option<usize> {
+    while *next < tasks.len() {
+        let i = *next;
+        *next += 1;
+        let task = &tasks[i];
         if !task.t_end.is_finite() || task.t_end <= 0.0 {
-            out[l] = Some(Err(SimError::BadEnd(task.t_end)));
+            out[i] = Some(Err(SimError::BadEnd(task.t_end)));
             continue;
         }
-        if sine(task).is_none() {
-            out[l] = Some(Err(SimError::Integration {
+        if sinusoid(&task.waveform).is_none() {
+            out[i] = Some(Err(SimError::Integration {
                 t: 0.0,
                 reason: "the batched integrator drives sinusoids only".into(),
             }));
             continue;
         }
-        let stop = observers[l].segment_start(0.0, &task.y0, 0);
-        if let Flow::StopAt(ts) = stop {
-            out[l] = Some(Ok(Integrated {
+        if let Flow::StopAt(ts) = observers[i].segment_start(0.0, &task.y0, 0) {
+            out[i] = Some(Ok(Integrated {
                 t: ts,
                 state: task.y0,
                 stopped: true,
@@ -987,10 +1118,12 @@ fn integrate_lanes_here(
             task.tol.max_steps,
         );
         let (h, f0) = scalar.next_step();
-        for i in 0..N {
-            batch.y[i].0[l] = task.y0[i];
-            batch.y_prev[i].0[l] = task.y0[i];
-            batch.f[i].0[l] = f0[i];
+        batch.model.set(l, task.model);
+        batch.gait.set(l, &task.waveform);
+        for k in 0..N {
+            batch.y[k].0[l] = task.y0[k];
+            batch.y_prev[k].0[l] = task.y0[k];
+            batch.f[k].0[l] = f0[k];
         }
         batch.ctl[l] = Control {
             t: 0.0,
@@ -1010,74 +1143,9 @@ fn integrate_lanes_here(
             },
             state: LaneState::Running,
         };
+        return Some(i);
     }
-    loop {
-        // A lane at its end is done (the scalar driver's loop test).
-        for l in 0..tasks.len() {
-            let c = &mut batch.ctl[l];
-            if c.state == LaneState::Running && c.t >= c.t_end {
-                c.state = LaneState::Finished;
-                let state = std::array::from_fn(|i| batch.y[i].0[l]);
-                out[l] = Some(Ok(Integrated {
-                    t: c.t_end,
-                    state,
-                    stopped: false,
-                    stats: c.stats,
-                }));
-            }
-        }
-        if batch.ctl.iter().all(|c| c.state != LaneState::Running) {
-            break;
-        }
-        let (accepted, failed) = batch.step();
-        for (l, e) in failed.into_iter().enumerate() {
-            if let Some(e) = e {
-                out[l] = Some(Err(e));
-            }
-        }
-        // Dense output wanted after this step is prepared here, in the
-        // vector code, not behind the observers' `Dense` calls.
-        if !batch.dense_ready
-            && (0..tasks.len()).any(|l| accepted[l] && observers[l].wants_dense(batch.ctl[l].t))
-        {
-            batch.prepare_dense();
-            batch.dense_ready = true;
-        }
-        let mut wanted = [false; LANES];
-        for l in 0..tasks.len() {
-            if !accepted[l] {
-                continue;
-            }
-            let c = batch.ctl[l];
-            let state = std::array::from_fn(|i| batch.y[i].0[l]);
-            let mut dense = LaneDense {
-                batch: &mut batch,
-                lane: l,
-                wanted: &mut wanted,
-            };
-            let mut step = Step {
-                segment: 0,
-                t_prev: c.t_prev,
-                t: c.t,
-                state,
-                dense: &mut dense,
-            };
-            if let Flow::StopAt(ts) = observers[l].step(&mut step) {
-                let at = step.dense.at(ts);
-                let c = &mut batch.ctl[l];
-                c.state = LaneState::Finished;
-                out[l] = Some(Ok(Integrated {
-                    t: ts,
-                    state: at,
-                    stopped: true,
-                    stats: c.stats,
-                }));
-            }
-        }
-    }
-    out.into_iter()
-        .map(|r| r.unwrap_or(Err(SimError::BadEnd(f64::NAN))))
-        .collect()
+    None
 }
 
 #[cfg(test)]
@@ -1146,10 +1214,11 @@ mod tests {
             assert_eq!(bare.state, end.state);
             reference.push((end, rec.0, tol, y0));
         }
-        // Batches of every size and offset: lane results do not depend on
-        // their partners.
+        // Batches of every size and offset, up to more tasks than lanes
+        // (lanes refilled as their tasks end): results do not depend on
+        // their lane or partners.
         for start in 0..cases.len() {
-            for len in 1..=LANES.min(cases.len() - start) {
+            for len in 1..=cases.len() - start {
                 let idx: Vec<usize> = (start..start + len).collect();
                 let tasks: Vec<LaneTask<'_>> = idx
                     .iter()

@@ -72,7 +72,8 @@ fn bare(spec: &SweepSpec, point: &Partition, params: CellParams) -> (f64, usize)
     )
 }
 
-/// The bare trajectories of full-model cells, [`LANES`] at a time.
+/// The bare trajectories of full-model cells, [`LANES`] at a time (a lane
+/// taking the next cell when its own ends).
 fn bare_lanes(spec: &SweepSpec, batch: &[(Partition, CellParams)]) -> f64 {
     let models: Vec<(FullModel, Gait, f64)> = batch
         .iter()
@@ -197,9 +198,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 (0..passes)
                     .map(|_| {
                         let t = Instant::now();
-                        for b in batch.chunks(LANES) {
-                            std::hint::black_box(bare_lanes(&spec, b));
-                        }
+                        std::hint::black_box(bare_lanes(&spec, batch));
                         t.elapsed().as_secs_f64()
                     })
                     .fold(f64::INFINITY, f64::min)

@@ -31,7 +31,7 @@ use landshark_dynamics::integrate::{
     integrate, Flow, Integrated, Observer, Scales, Step, Tolerance,
 };
 use landshark_dynamics::lanes::{
-    integrate_lanes, rho_and_rate_on_constraints, LaneSample, LaneTask, LANES,
+    integrate_lanes, rho_and_rate_on_constraints, LaneSample, LaneTask,
 };
 use landshark_dynamics::simulate::{ModelTask, Probe};
 use landshark_dynamics::{FullModel, Gait, Initial, ModelKind, Partition, Region, Robot, SimError};
@@ -252,7 +252,7 @@ fn failure(e: &SimError, spec: &SweepSpec) -> String {
 
 /// Simulates `cells` (each beside the analysis of its grid point), with
 /// the same results as [`simulate_cell`] one by one: full-model cells go
-/// [`LANES`] at a time through the batched integrator
+/// [`landshark_dynamics::lanes::LANES`] at a time through the batched integrator
 /// ([`landshark_dynamics::lanes`], bit for bit the scalar one, whatever
 /// the batch), other models one by one.
 pub fn simulate_cells(spec: &SweepSpec, cells: &[(&Partition, CellParams)]) -> Vec<CellResult> {
@@ -265,19 +265,18 @@ pub fn simulate_cells(spec: &SweepSpec, cells: &[(&Partition, CellParams)]) -> V
             .map(|(p, c)| simulate_cell(spec, p, *c))
             .collect();
     }
-    // A batch lasts as long as its longest lane, and the work of a cell
-    // follows its gait far more than its robot, while the grid lists the
-    // gaits of a point one after the other: batch cells of like gaits
-    // together, then put the results back in order.
+    // The lanes take the cells in turn, each the next as soon as its own
+    // ends, and the work of a cell follows its gait far more than its
+    // robot: cells of the most work first (so that the last cells, run
+    // with lanes idle beside them, are short ones), like gaits side by side
+    // (they share their sampling instants); then the results go back in
+    // order.
     let mut order: Vec<usize> = (0..cells.len()).collect();
-    order.sort_by(|&a, &b| work_order(spec, &cells[a].1, &cells[b].1));
+    order.sort_by(|&a, &b| work_order(spec, &cells[b].1, &cells[a].1));
     let sorted: Vec<(&Partition, CellParams)> = order.iter().map(|&i| cells[i]).collect();
     let times = shared_sample_times(spec, &sorted);
     let mut results: Vec<Option<CellResult>> = vec![None; cells.len()];
-    let batched = sorted
-        .chunks(LANES)
-        .zip(times.chunks(LANES))
-        .flat_map(|(batch, times)| simulate_batch(spec, batch, times));
+    let batched = simulate_batch(spec, &sorted, &times);
     for (&i, r) in order.iter().zip(batched) {
         results[i] = Some(r);
     }
@@ -311,7 +310,7 @@ fn same_bits(a: &GaitParams, b: &GaitParams) -> bool {
 }
 
 /// Cells in order of their gaits (duration, then amplitude times rate,
-/// then the rest), whose work is alike.
+/// then the rest), whose work grows with the first two.
 fn work_order(spec: &SweepSpec, a: &CellParams, b: &CellParams) -> std::cmp::Ordering {
     let key = |c: &CellParams| {
         let g = &c.gait;
@@ -924,7 +923,7 @@ cycles = 2
             .iter()
             .map(|(p, c)| simulate_cell(&s, p, *c))
             .collect();
-        for skip in 0..LANES {
+        for skip in 0..landshark_dynamics::lanes::LANES {
             let mut batched = single[..skip].to_vec();
             batched.extend(simulate_cells(&s, &cells[skip..]));
             assert_eq!(batched, single, "batches offset by {skip}");
