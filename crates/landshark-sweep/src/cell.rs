@@ -133,7 +133,9 @@ const GRID_STEPS_KEPT: f64 = 2.0;
 /// these is not, which happens only where `rho_dot` vanishes identically
 /// (tested against an evenly sampled reference in
 /// `decisions_match_the_even_sampling`).
-fn sample_times(gait: &GaitParams, t_end: f64, n: usize) -> Vec<f64> {
+///
+/// Only the instants before `span` are kept (see [`sampled_span`]).
+fn sample_times(gait: &GaitParams, t_end: f64, n: usize, span: f64) -> Vec<f64> {
     use std::f64::consts::{FRAC_PI_2, PI, TAU};
     let (a, w, psi, off) = (gait.amplitude, gait.omega, gait.phase, gait.offset);
     let dt = t_end / n as f64;
@@ -173,12 +175,29 @@ fn sample_times(gait: &GaitParams, t_end: f64, n: usize) -> Vec<f64> {
             }
         }
     }
-    times.retain(|t| *t >= 0.0 && *t < t_end);
+    times.retain(|t| *t >= 0.0 && *t < t_end.min(span));
     // Unstable is enough (equal instants are equal bits) and allocates no
     // scratch buffer, as the stable sort does per cell.
     times.sort_unstable_by(f64::total_cmp);
     times.dedup();
     times
+}
+
+/// How far into a cell of duration `t_end` its sign decision is sampled
+/// (the end state is measured as well). With ideal wheels, one period of
+/// the gait: `rho_dot = K(phi) phi_dot^2` on the constraints is a function
+/// of the gait's phase alone, which every later period repeats, so later
+/// samples would repeat the first period's values (to rounding; the
+/// states' `rho` and pose, which differ, do not enter:
+/// `hermite_reads_measure_the_same_rho_dot`, and
+/// `decisions_match_the_even_sampling` against every instant of the run).
+/// With slip `rho_dot` depends on the whole state: the whole run.
+fn sampled_span(params: &CellParams, t_end: f64) -> f64 {
+    if params.slip.is_none() {
+        t_end.min(std::f64::consts::TAU / params.gait.omega)
+    } else {
+        t_end
+    }
 }
 
 /// Simulates one cell of the grid point whose analysis is `point` (from
@@ -190,7 +209,12 @@ pub fn simulate_cell(spec: &SweepSpec, point: &Partition, params: CellParams) ->
     let outcome = Gait::single(waveform)
         .map_err(|e| e.to_string())
         .and_then(|gait| {
-            let times = sample_times(&params.gait, t_end, grid_instants(spec, &params, t_end));
+            let times = sample_times(
+                &params.gait,
+                t_end,
+                grid_instants(spec, &params, t_end),
+                sampled_span(&params, t_end),
+            );
             let run = params.model(spec).with_model(
                 &robot,
                 Measure {
@@ -294,8 +318,13 @@ fn shared_sample_times(spec: &SweepSpec, cells: &[(&Partition, CellParams)]) -> 
             Some((g, times)) if same_bits(g, &c.gait) => Rc::clone(times),
             _ => {
                 let t_end = c.gait.t_end(spec.family.duration);
-                let times: Rc<[f64]> =
-                    sample_times(&c.gait, t_end, grid_instants(spec, c, t_end)).into();
+                let times: Rc<[f64]> = sample_times(
+                    &c.gait,
+                    t_end,
+                    grid_instants(spec, c, t_end),
+                    sampled_span(c, t_end),
+                )
+                .into();
                 last = Some((c.gait, Rc::clone(&times)));
                 times
             }
@@ -721,7 +750,7 @@ cycles = 2
             offset: 0.1,
         };
         let t_end = g.t_end(crate::spec::Duration::Cycles(2.5));
-        let times = sample_times(&g, t_end, 320);
+        let times = sample_times(&g, t_end, 320, t_end);
         assert_eq!(times[0], 0.0);
         assert!(times.windows(2).all(|w| w[0] < w[1]) && *times.last().unwrap() < t_end);
         // Five turning points in 2.5 cycles, each flanked on both sides at
@@ -741,7 +770,7 @@ cycles = 2
     /// even grid, and the ladder beside every turning point.
     fn even_sample_times(g: &GaitParams, t_end: f64, n: usize) -> Vec<f64> {
         let mut times: Vec<f64> = (0..n).map(|k| k as f64 * t_end / n as f64).collect();
-        times.extend(sample_times(g, t_end, n));
+        times.extend(sample_times(g, t_end, n, t_end));
         times.sort_by(f64::total_cmp);
         times.dedup();
         times
@@ -756,7 +785,7 @@ cycles = 2
             offset: 0.1,
         };
         let t_end = g.t_end(crate::spec::Duration::Cycles(2.5));
-        let times = sample_times(&g, t_end, 128);
+        let times = sample_times(&g, t_end, 128, t_end);
         let phi = |t: f64| g.offset + g.amplitude * (g.omega * t + g.phase).sin();
         // Five zero crossings of phi in 2.5 cycles, each sampled exactly.
         assert_eq!(times.iter().filter(|t| phi(**t).abs() < 1e-12).count(), 5);
@@ -809,7 +838,9 @@ cycles = 2
                     summarise(&samples, floor, end)
                 };
                 let n = 256;
-                let new = run(sample_times(&gp, t_end, n));
+                // One period, as an ideal cell samples it.
+                let period = std::f64::consts::TAU / gp.omega;
+                let new = run(sample_times(&gp, t_end, n, t_end.min(period)));
                 let reference = run(even_sample_times(&gp, t_end, n));
                 let what = format!("({mu}, {ell}) a {a} phase {phase} offset {offset}");
                 assert_eq!(new.low.map(|l| l.1), reference.low.map(|l| l.1), "{what}");
@@ -857,7 +888,7 @@ cycles = 2
                 };
                 let t_end = gp.t_end(crate::spec::Duration::Cycles(2.0));
                 let gait = Gait::single(gp.waveform()).unwrap();
-                let times = sample_times(&gp, t_end, 256);
+                let times = sample_times(&gp, t_end, 256, t_end);
                 let record = |read| {
                     let tol =
                         Tolerance::for_model(&model, s.rtol, &Scales::new(&robot, &gait)).unwrap();

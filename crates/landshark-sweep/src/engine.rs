@@ -48,10 +48,10 @@ use crate::SweepError;
 /// cells (measured: 21 MB of footer state for 1027 one-chunk row groups).
 pub const CHUNKS_PER_ROW_GROUP: usize = 16;
 
-/// Cells per parallel task: enough batches of the lane integrator that
-/// `simulate_cells` can fill each batch with cells of like gaits (a task of
-/// a few points' gait families), few enough that a chunk still makes tens
-/// of tasks for the threads to share.
+/// Cells per parallel task: enough for the lane integrator's lanes to stay
+/// full (it takes a task's cells most work first, a lane taking the next as
+/// its own ends; a task holds a few points' gait families), few enough
+/// that a chunk still makes tens of tasks for the threads to share.
 const CELLS_PER_TASK: usize = 16 * LANES;
 
 /// Plot files that belong to a finished sweep (written by the caller).
