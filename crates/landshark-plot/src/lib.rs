@@ -51,11 +51,28 @@ pub(crate) trait Figure {
 
 /// Renders a figure twice, to PNG and SVG, each moved into place only when
 /// complete.
-pub(crate) fn render_both(fig: &impl Figure, png: &Path, svg: &Path) -> Result<(), PlotError> {
-    use plotters::prelude::*;
+pub(crate) fn render_both(
+    fig: &(impl Figure + Sync),
+    png: &Path,
+    svg: &Path,
+) -> Result<(), PlotError> {
     register_fonts();
+    // The two renderings are independent: on two threads, a sweep's last
+    // serial step is about half as long.
+    std::thread::scope(|scope| {
+        let png_done = scope.spawn(|| render_png(fig, png));
+        let svg_done = render_svg(fig, svg);
+        let png_done = png_done
+            .join()
+            .unwrap_or_else(|p| std::panic::resume_unwind(p));
+        png_done.and(svg_done)
+    })
+}
+
+/// The PNG: rendered into a buffer, encoded, written atomically.
+fn render_png(fig: &impl Figure, png: &Path) -> Result<(), PlotError> {
+    use plotters::prelude::*;
     let size = fig.size();
-    // PNG: rendered into a buffer, encoded, written atomically.
     let mut buf = vec![0u8; (size.0 * size.1 * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
@@ -71,7 +88,13 @@ pub(crate) fn render_both(fig: &impl Figure, png: &Path, svg: &Path) -> Result<(
     )
     .map_err(|e| PlotError::Draw(png.to_path_buf(), e.to_string()))?;
     landshark_store::atomic::write_bytes(png, &bytes, true)?;
-    // SVG: rendered into a string.
+    Ok(())
+}
+
+/// The SVG: rendered into a string, written atomically.
+fn render_svg(fig: &impl Figure, svg: &Path) -> Result<(), PlotError> {
+    use plotters::prelude::*;
+    let size = fig.size();
     let mut text = String::new();
     {
         let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
