@@ -524,10 +524,48 @@ enum Input {
     RowGroupEnd,
 }
 
+/// Decoded items in flight between [`for_each_input_batch`]'s reader and
+/// its consumer: a few row groups, so memory stays bounded.
+const ITEMS_IN_FLIGHT: usize = 4;
+
 /// Reads `inputs` in order, row group by row group, and hands each record
 /// batch (typed to `schema`) and each row-group end to `f`. An input whose
-/// columns differ from `fields` is refused by name.
+/// columns differ from `fields` is refused by name. The inputs are decoded
+/// on a thread of their own while `f` runs (an assembly's encoder), so the
+/// two take turns on two cores instead of one.
 fn for_each_input_batch(
+    inputs: &[std::path::PathBuf],
+    fields: &[Field],
+    schema: &SchemaRef,
+    f: &mut dyn FnMut(Input) -> Result<(), StoreError>,
+) -> Result<(), StoreError> {
+    std::thread::scope(|scope| {
+        let (tx, rx) = std::sync::mpsc::sync_channel(ITEMS_IN_FLIGHT);
+        let reader = scope.spawn(move || {
+            // A failed send means the consumer stopped (its error wins).
+            let _ = decode_inputs(inputs, fields, schema, &mut |item| {
+                tx.send(Ok(item))
+                    .map_err(|_| StoreError::schema(&inputs[0], "the assembly stopped reading"))
+            })
+            .map_err(|e| tx.send(Err(e)));
+        });
+        let mut outcome = Ok(());
+        for item in &rx {
+            if let Err(e) = item.and_then(&mut *f) {
+                outcome = Err(e);
+                break;
+            }
+        }
+        drop(rx);
+        if let Err(p) = reader.join() {
+            std::panic::resume_unwind(p);
+        }
+        outcome
+    })
+}
+
+/// The decoding of [`for_each_input_batch`], on the calling thread.
+fn decode_inputs(
     inputs: &[std::path::PathBuf],
     fields: &[Field],
     schema: &SchemaRef,
