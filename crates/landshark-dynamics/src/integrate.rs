@@ -211,13 +211,18 @@ pub(crate) fn hermite<const N: usize>(
     (y0, f0): (&[f64; N], &[f64; N]),
     (y1, f1): (&[f64; N], &[f64; N]),
 ) -> [f64; N] {
+    std::array::from_fn(|i| hermite_component(s, h, (y0[i], f0[i]), (y1[i], f1[i])))
+}
+
+/// One component of [`hermite`] (the batched integrator reads its lanes'
+/// components in place with it).
+#[inline(always)]
+pub(crate) fn hermite_component(s: f64, h: f64, (y0, f0): (f64, f64), (y1, f1): (f64, f64)) -> f64 {
     let s1 = 1.0 - s;
-    std::array::from_fn(|i| {
-        let ydiff = y1[i] - y0[i];
-        let bspl = h * f0[i] - ydiff;
-        let c3 = ydiff - h * f1[i] - bspl;
-        y0[i] + s * (ydiff + s1 * (bspl + s * c3))
-    })
+    let ydiff = y1 - y0;
+    let bspl = h * f0 - ydiff;
+    let c3 = ydiff - h * f1 - bspl;
+    y0 + s * (ydiff + s1 * (bspl + s * c3))
 }
 
 /// One accepted step.

@@ -583,13 +583,14 @@ impl Dense<N> for LaneDense<'_> {
         } else {
             0.0
         };
-        let lane = |v: &[V; N]| -> [f64; N] { std::array::from_fn(|i| v[i].0[l]) };
-        crate::integrate::hermite(
-            s,
-            c.h_prev,
-            (&lane(&b.y_prev), &lane(&b.k[0])),
-            (&lane(&b.y), &lane(&b.k[12])),
-        )
+        std::array::from_fn(|i| {
+            crate::integrate::hermite_component(
+                s,
+                c.h_prev,
+                (b.y_prev[i].0[l], b.k[0][i].0[l]),
+                (b.y[i].0[l], b.k[12][i].0[l]),
+            )
+        })
     }
 }
 

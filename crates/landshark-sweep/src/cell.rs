@@ -419,6 +419,12 @@ fn simulate_batch(
         .map(|p| StateRecorder::new(&p.times, Read::Hermite))
         .collect();
     let ends = integrate_lanes(&tasks, &mut recorders);
+    // The end state is measured with the samples.
+    for ((r, end), p) in recorders.iter_mut().zip(&ends).zip(&ready) {
+        if let Ok(end) = end {
+            r.states.push((p.t_end, end.state));
+        }
+    }
     let measured = measure_recorded(&ready, &recorders);
     let mut done = ends.into_iter().zip(measured).zip(&ready);
     batch
@@ -492,6 +498,7 @@ fn measure<const N: usize, P: Probe<N>>(
     let y0 = probe.initial_state(&Initial::default(), &gait.eval(0.0));
     let mut recorder = StateRecorder::new(times, read);
     let end = integrate(probe, gait, (0.0, y0), t_end, &tol, &mut recorder)?;
+    recorder.states.push((t_end, end.state));
     let (samples, rho0) = samples_and_rho0(recorder.states.iter().map(|(t, y)| {
         let joint = gait.eval(*t);
         let (rho, rho_dot) = probe.rho_and_rate_on_constraints(y, &joint);
@@ -545,7 +552,8 @@ impl<'a, const N: usize> StateRecorder<'a, N> {
             times,
             read,
             next: 0,
-            states: Vec::with_capacity(times.len()),
+            // The instants, and the end state that joins them.
+            states: Vec::with_capacity(times.len() + 1),
         }
     }
 }
@@ -618,20 +626,18 @@ fn measure_recorded(
         .collect()
 }
 
-/// The samples and the end of an integrated cell: the sample at `t_end`
-/// joins the sampler's.
+/// The samples and the end of an integrated cell (its samples end with
+/// the end state's, measured with the others).
 fn finish<const N: usize, P: Probe<N>>(
     probe: &P,
     gait: &Gait,
     t_end: f64,
-    mut samples: Vec<(f64, f64)>,
+    samples: Vec<(f64, f64)>,
     rho0: Option<f64>,
     end: &Integrated<N>,
 ) -> (Vec<(f64, f64)>, End) {
     let joint = gait.eval(t_end);
     let last = probe.sample(t_end, &end.state, &joint);
-    let (_, rho_dot_end) = probe.rho_and_rate_on_constraints(&end.state, &joint);
-    samples.push((joint.phi.abs(), rho_dot_end));
     let v = last.velocity();
     let rho0 = rho0.unwrap_or(0.0);
     (
