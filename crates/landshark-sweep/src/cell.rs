@@ -134,8 +134,10 @@ const GRID_STEPS_KEPT: f64 = 2.0;
 /// (tested against an evenly sampled reference in
 /// `decisions_match_the_even_sampling`).
 ///
-/// Only the instants before `span` are kept (see [`sampled_span`]).
-fn sample_times(gait: &GaitParams, t_end: f64, n: usize, span: f64) -> Vec<f64> {
+/// Only the instants before `span.end` are kept (see [`Span`]), and with
+/// `span.one_sided` only one side of each turning point's ladder.
+fn sample_times(gait: &GaitParams, t_end: f64, n: usize, span: Span) -> Vec<f64> {
+    let end = t_end.min(span.end);
     use std::f64::consts::{FRAC_PI_2, PI, TAU};
     let (a, w, psi, off) = (gait.amplitude, gait.omega, gait.phase, gait.offset);
     let dt = t_end / n as f64;
@@ -162,7 +164,14 @@ fn sample_times(gait: &GaitParams, t_end: f64, n: usize, span: f64) -> Vec<f64> 
         for centre in phase_instants(theta) {
             keep_grid_around(&mut times, centre);
             for off in TURNING_OFFSETS {
-                times.extend([centre - off / w, centre + off / w]);
+                let (before, after) = (centre - off / w, centre + off / w);
+                if !span.one_sided {
+                    times.extend([before, after]);
+                } else if after >= 0.0 && after < end {
+                    times.push(after);
+                } else {
+                    times.push(before);
+                }
             }
         }
     }
@@ -175,7 +184,7 @@ fn sample_times(gait: &GaitParams, t_end: f64, n: usize, span: f64) -> Vec<f64> 
             }
         }
     }
-    times.retain(|t| *t >= 0.0 && *t < t_end.min(span));
+    times.retain(|t| *t >= 0.0 && *t < end);
     // Unstable is enough (equal instants are equal bits) and allocates no
     // scratch buffer, as the stable sort does per cell.
     times.sort_unstable_by(f64::total_cmp);
@@ -183,20 +192,44 @@ fn sample_times(gait: &GaitParams, t_end: f64, n: usize, span: f64) -> Vec<f64> 
     times
 }
 
-/// How far into a cell of duration `t_end` its sign decision is sampled
-/// (the end state is measured as well). With ideal wheels, one period of
-/// the gait: `rho_dot = K(phi) phi_dot^2` on the constraints is a function
-/// of the gait's phase alone, which every later period repeats, so later
-/// samples would repeat the first period's values (to rounding; the
-/// states' `rho` and pose, which differ, do not enter:
-/// `hermite_reads_measure_the_same_rho_dot`, and
-/// `decisions_match_the_even_sampling` against every instant of the run).
-/// With slip `rho_dot` depends on the whole state: the whole run.
-fn sampled_span(params: &CellParams, t_end: f64) -> f64 {
-    if params.slip.is_none() {
-        t_end.min(std::f64::consts::TAU / params.gait.omega)
-    } else {
-        t_end
+/// Which instants of a cell its sign decision is sampled at.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Span {
+    /// Instants before this (the end state is measured as well).
+    end: f64,
+    /// One side of each turning point's ladder instead of both.
+    one_sided: bool,
+}
+
+impl Span {
+    /// The span of a cell of duration `t_end`. With ideal wheels, one period
+    /// of the gait and one side of each turning point: `rho_dot = K(phi)
+    /// phi_dot^2` on the constraints is a function of the gait's phase
+    /// alone, which every later period repeats, and a sinusoid takes the
+    /// same `|phi|` and `phi_dot^2` at equal offsets on either side of a
+    /// turning point, so the other samples would repeat these values (to
+    /// rounding; the states' `rho` and pose, which differ, do not enter:
+    /// `hermite_reads_measure_the_same_rho_dot`, and
+    /// `decisions_match_the_even_sampling` against every instant of the
+    /// run). With slip `rho_dot` depends on the whole state: the whole run,
+    /// both sides.
+    fn of(params: &CellParams, t_end: f64) -> Self {
+        if params.slip.is_none() {
+            Span {
+                end: t_end.min(std::f64::consts::TAU / params.gait.omega),
+                one_sided: true,
+            }
+        } else {
+            Self::whole(t_end)
+        }
+    }
+
+    /// Every instant of a run of duration `t_end`, both sides.
+    fn whole(t_end: f64) -> Self {
+        Span {
+            end: t_end,
+            one_sided: false,
+        }
     }
 }
 
@@ -213,7 +246,7 @@ pub fn simulate_cell(spec: &SweepSpec, point: &Partition, params: CellParams) ->
                 &params.gait,
                 t_end,
                 grid_instants(spec, &params, t_end),
-                sampled_span(&params, t_end),
+                Span::of(&params, t_end),
             );
             let run = params.model(spec).with_model(
                 &robot,
@@ -322,7 +355,7 @@ fn shared_sample_times(spec: &SweepSpec, cells: &[(&Partition, CellParams)]) -> 
                     &c.gait,
                     t_end,
                     grid_instants(spec, c, t_end),
-                    sampled_span(c, t_end),
+                    Span::of(c, t_end),
                 )
                 .into();
                 last = Some((c.gait, Rc::clone(&times)));
@@ -756,7 +789,7 @@ cycles = 2
             offset: 0.1,
         };
         let t_end = g.t_end(crate::spec::Duration::Cycles(2.5));
-        let times = sample_times(&g, t_end, 320, t_end);
+        let times = sample_times(&g, t_end, 320, Span::whole(t_end));
         assert_eq!(times[0], 0.0);
         assert!(times.windows(2).all(|w| w[0] < w[1]) && *times.last().unwrap() < t_end);
         // Five turning points in 2.5 cycles, each flanked on both sides at
@@ -776,7 +809,7 @@ cycles = 2
     /// even grid, and the ladder beside every turning point.
     fn even_sample_times(g: &GaitParams, t_end: f64, n: usize) -> Vec<f64> {
         let mut times: Vec<f64> = (0..n).map(|k| k as f64 * t_end / n as f64).collect();
-        times.extend(sample_times(g, t_end, n, t_end));
+        times.extend(sample_times(g, t_end, n, Span::whole(t_end)));
         times.sort_by(f64::total_cmp);
         times.dedup();
         times
@@ -791,7 +824,7 @@ cycles = 2
             offset: 0.1,
         };
         let t_end = g.t_end(crate::spec::Duration::Cycles(2.5));
-        let times = sample_times(&g, t_end, 128, t_end);
+        let times = sample_times(&g, t_end, 128, Span::whole(t_end));
         let phi = |t: f64| g.offset + g.amplitude * (g.omega * t + g.phase).sin();
         // Five zero crossings of phi in 2.5 cycles, each sampled exactly.
         assert_eq!(times.iter().filter(|t| phi(**t).abs() < 1e-12).count(), 5);
@@ -844,9 +877,12 @@ cycles = 2
                     summarise(&samples, floor, end)
                 };
                 let n = 256;
-                // One period, as an ideal cell samples it.
-                let period = std::f64::consts::TAU / gp.omega;
-                let new = run(sample_times(&gp, t_end, n, t_end.min(period)));
+                // As an ideal cell samples it: one period, one side.
+                let span = Span {
+                    end: t_end.min(std::f64::consts::TAU / gp.omega),
+                    one_sided: true,
+                };
+                let new = run(sample_times(&gp, t_end, n, span));
                 let reference = run(even_sample_times(&gp, t_end, n));
                 let what = format!("({mu}, {ell}) a {a} phase {phase} offset {offset}");
                 assert_eq!(new.low.map(|l| l.1), reference.low.map(|l| l.1), "{what}");
@@ -894,7 +930,7 @@ cycles = 2
                 };
                 let t_end = gp.t_end(crate::spec::Duration::Cycles(2.0));
                 let gait = Gait::single(gp.waveform()).unwrap();
-                let times = sample_times(&gp, t_end, 256, t_end);
+                let times = sample_times(&gp, t_end, 256, Span::whole(t_end));
                 let record = |read| {
                     let tol =
                         Tolerance::for_model(&model, s.rtol, &Scales::new(&robot, &gait)).unwrap();

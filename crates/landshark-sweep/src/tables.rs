@@ -285,10 +285,12 @@ macro_rules! cells_notes {
 crossing of `phi`, at 8 instants beside every turning point of the joint (at gait phase offsets \
 of 1e-3, 4e-3, 1.6e-2 and 6.4e-2 rad on either side), and at the instants of the even grid of \
 `samples_per_cycle` per gait period that lie within two grid steps of a zero crossing or a \
-turning point. With ideal wheels only the first gait period is sampled (and `t_end`): there \
-`rho_dot` on the constraints depends on the gait's phase alone, which later periods repeat \
-(e.g. 36 samples and the end for a cell of `a sin(omega t)` of any number of cycles at 128 \
-per cycle); with slip, the whole run (72 and the end for 2 cycles). Those \
+turning point. With ideal wheels only the first gait period is sampled (and `t_end`), and \
+one side of each turning point: there `rho_dot` on the constraints depends on the gait's \
+phase alone, which later periods repeat, and a sinusoid takes the same `|phi|` and \
+`phi_dot^2` on either side of a turning point (e.g. 28 samples and the end for a cell of \
+`a sin(omega t)` of any number of cycles at 128 per cycle); with slip, the whole run and both \
+sides (72 and the end for 2 cycles). Those \
 are the samples that decide `rho_dot_sign_low` and `rho_dot_sign_high` (`rho_dot = K(phi) \
 phi_dot^2`, and the sign of `K` is monotone in `|phi|`); the fractions, the minimum and the \
 maximum are over these samples, not over time. With `model = \"full\"` it is \
@@ -299,7 +301,7 @@ eq. 24. A sample counts as positive or negative only when `|rho_dot|` exceeds `r
 samples beyond the floor, out of all samples; the rest have `|rho_dot| <= rho_dot_floor`. \
 Since `rho_dot = K(phi) phi_dot^2`, those are samples at a turning point of the joint \
 (`phi_dot = 0`: with `phase = 0` and `samples_per_cycle` a multiple of 4, the grid instant \
-at every turning point is kept, e.g. 2 of the 37 samples of an ideal cell at 128 samples per \
+at every turning point is kept, e.g. 2 of the 29 samples of an ideal cell at 128 samples per \
 cycle), samples where `K(phi)` is nearly zero (near the MTI angle, and \
 near `phi = 0` or `|phi| = pi/2` on the region boundary lines, where `rho_dot` touches zero), \
 and every sample of the neutral point `M1 = M2, L1 = L2`, where `rho_dot` vanishes \
