@@ -12,9 +12,10 @@
 //! per cell` is what the engine runs (`simulate_cells`: full-model cells in
 //! batches of four vector lanes); the bare trajectory is given both one at
 //! a time and in lanes, and the classification is the cell minus the bare
-//! trajectory in lanes. The figure excludes the
-//! engine's chunking, Parquet and assembly (`landshark sweep --threads 1`
-//! measures those too). The peers' scripts quote the `landshark per cell`
+//! trajectory in lanes (the two timed in turn on each batch, so that both
+//! best times come from the same moments of a drifting machine). The figure
+//! excludes the engine's chunking, Parquet and assembly (`landshark sweep
+//! --threads 1` measures those too). The peers' scripts quote the `landshark per cell`
 //! line.
 
 use std::time::Instant;
@@ -172,40 +173,39 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let steps = ok.iter().map(|m| m.steps as f64).sum::<f64>() / ok.len().max(1) as f64;
 
     let single = best_per_cell(&cells, passes, |p, c| simulate_cell(&spec, p, c));
-    // What the engine runs: batches of LANES cells through simulate_cells.
-    let cell = {
-        let t: f64 = cells
-            .chunks(BATCH)
-            .map(|batch| {
-                let refs: Vec<(&Partition, CellParams)> =
-                    batch.iter().map(|(p, c)| (p, *c)).collect();
-                (0..passes)
-                    .map(|_| {
-                        let t = Instant::now();
-                        std::hint::black_box(simulate_cells(&spec, &refs));
-                        t.elapsed().as_secs_f64()
-                    })
-                    .fold(f64::INFINITY, f64::min)
-            })
-            .sum();
-        t / cells.len() as f64
-    };
-    let traj = best_per_cell(&cells, passes, |p, c| bare(&spec, p, c));
-    let lanes = (spec.model == ModelKind::Full).then(|| {
-        let t: f64 = cells
-            .chunks(BATCH)
-            .map(|batch| {
-                (0..passes)
-                    .map(|_| {
-                        let t = Instant::now();
+    // What the engine runs (simulate_cells) and, for the full model, the
+    // same batch's bare trajectories in lanes, timed in turn within each
+    // batch so that the two best times come from the same minutes of a
+    // drifting machine: their difference, the classification, is then as
+    // steady as either.
+    let full = spec.model == ModelKind::Full;
+    let (cell_total, lanes_total) = cells
+        .chunks(BATCH)
+        .map(|batch| {
+            let refs: Vec<(&Partition, CellParams)> = batch.iter().map(|(p, c)| (p, *c)).collect();
+            let time = |f: &dyn Fn()| {
+                let t = Instant::now();
+                f();
+                t.elapsed().as_secs_f64()
+            };
+            (0..passes).fold((f64::INFINITY, f64::INFINITY), |(c, l), _| {
+                let tc = time(&|| {
+                    std::hint::black_box(simulate_cells(&spec, &refs));
+                });
+                let tl = if full {
+                    time(&|| {
                         std::hint::black_box(bare_lanes(&spec, batch));
-                        t.elapsed().as_secs_f64()
                     })
-                    .fold(f64::INFINITY, f64::min)
+                } else {
+                    0.0
+                };
+                (c.min(tc), l.min(tl))
             })
-            .sum();
-        t / cells.len() as f64
-    });
+        })
+        .fold((0.0, 0.0), |(c, l), (tc, tl)| (c + tc, l + tl));
+    let cell = cell_total / cells.len() as f64;
+    let traj = best_per_cell(&cells, passes, |p, c| bare(&spec, p, c));
+    let lanes = full.then(|| lanes_total / cells.len() as f64);
     let rest = cell - lanes.unwrap_or(traj);
     println!(
         "{path}: {} cells ({} failed), model {}, rtol {:e}, {steps:.1} accepted steps per cell; best of {passes} per batch of {BATCH} cells, 1 thread",
