@@ -134,10 +134,10 @@ const GRID_STEPS_KEPT: f64 = 2.0;
 /// (tested against an evenly sampled reference in
 /// `decisions_match_the_even_sampling`).
 ///
-/// Only the instants before `span.end` are kept (see [`Span`]), and with
-/// `span.one_sided` only one side of each turning point's ladder.
-fn sample_times(gait: &GaitParams, t_end: f64, n: usize, span: Span) -> Vec<f64> {
-    let end = t_end.min(span.end);
+/// Only the instants before `sampling.end` are kept (see [`Sampling`]), and
+/// with `sampling.one_sided` only one side of each turning point's ladder.
+fn sample_times(gait: &GaitParams, t_end: f64, n: usize, sampling: &Sampling) -> Vec<f64> {
+    let end = t_end.min(sampling.end);
     use std::f64::consts::{FRAC_PI_2, PI, TAU};
     let (a, w, psi, off) = (gait.amplitude, gait.omega, gait.phase, gait.offset);
     let dt = t_end / n as f64;
@@ -165,7 +165,7 @@ fn sample_times(gait: &GaitParams, t_end: f64, n: usize, span: Span) -> Vec<f64>
             keep_grid_around(&mut times, centre);
             for off in TURNING_OFFSETS {
                 let (before, after) = (centre - off / w, centre + off / w);
-                if !span.one_sided {
+                if !sampling.one_sided {
                     times.extend([before, after]);
                 } else if after >= 0.0 && after < end {
                     times.push(after);
@@ -192,43 +192,50 @@ fn sample_times(gait: &GaitParams, t_end: f64, n: usize, span: Span) -> Vec<f64>
     times
 }
 
-/// Which instants of a cell its sign decision is sampled at.
+/// How a cell's sign decision is sampled: at which instants, and how the
+/// states there are read.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Span {
+struct Sampling {
     /// Instants before this (the end state is measured as well).
     end: f64,
     /// One side of each turning point's ladder instead of both.
     one_sided: bool,
+    /// How the states are read between the steps.
+    read: Read,
 }
 
-impl Span {
-    /// The span of a cell of duration `t_end`. With ideal wheels, one period
-    /// of the gait and one side of each turning point: `rho_dot = K(phi)
-    /// phi_dot^2` on the constraints is a function of the gait's phase
-    /// alone, which every later period repeats, and a sinusoid takes the
-    /// same `|phi|` and `phi_dot^2` at equal offsets on either side of a
-    /// turning point, so the other samples would repeat these values (to
-    /// rounding; the states' `rho` and pose, which differ, do not enter:
+impl Sampling {
+    /// The sampling of a cell of duration `t_end`. With ideal wheels, one
+    /// period of the gait, one side of each turning point, Hermite reads:
+    /// `rho_dot = K(phi) phi_dot^2` on the constraints is a function of the
+    /// gait's phase alone, which every later period repeats, and a sinusoid
+    /// takes the same `|phi|` and `phi_dot^2` at equal offsets on either
+    /// side of a turning point, so the other samples would repeat these
+    /// values (to rounding), and a read off the trajectory measures the
+    /// same value (the states' `rho` and pose, which differ, do not enter:
     /// `hermite_reads_measure_the_same_rho_dot`, and
     /// `decisions_match_the_even_sampling` against every instant of the
     /// run). With slip `rho_dot` depends on the whole state: the whole run,
-    /// both sides.
+    /// both sides, DOP853's dense output.
     fn of(params: &CellParams, t_end: f64) -> Self {
         if params.slip.is_none() {
-            Span {
+            Sampling {
                 end: t_end.min(std::f64::consts::TAU / params.gait.omega),
                 one_sided: true,
+                read: Read::Hermite,
             }
         } else {
             Self::whole(t_end)
         }
     }
 
-    /// Every instant of a run of duration `t_end`, both sides.
+    /// Every instant of a run of duration `t_end`, both sides, read off the
+    /// dense output.
     fn whole(t_end: f64) -> Self {
-        Span {
+        Sampling {
             end: t_end,
             one_sided: false,
+            read: Read::Method,
         }
     }
 }
@@ -242,11 +249,12 @@ pub fn simulate_cell(spec: &SweepSpec, point: &Partition, params: CellParams) ->
     let outcome = Gait::single(waveform)
         .map_err(|e| e.to_string())
         .and_then(|gait| {
+            let sampling = Sampling::of(&params, t_end);
             let times = sample_times(
                 &params.gait,
                 t_end,
                 grid_instants(spec, &params, t_end),
-                Span::of(&params, t_end),
+                &sampling,
             );
             let run = params.model(spec).with_model(
                 &robot,
@@ -256,7 +264,7 @@ pub fn simulate_cell(spec: &SweepSpec, point: &Partition, params: CellParams) ->
                     t_end,
                     times,
                     spec,
-                    read: Read::for_cell(&params),
+                    read: sampling.read,
                 },
             );
             let (samples, end) = run.map_err(|e| failure(&e, spec))?;
@@ -355,7 +363,7 @@ fn shared_sample_times(spec: &SweepSpec, cells: &[(&Partition, CellParams)]) -> 
                     &c.gait,
                     t_end,
                     grid_instants(spec, c, t_end),
-                    Span::of(c, t_end),
+                    &Sampling::of(c, t_end),
                 )
                 .into();
                 last = Some((c.gait, Rc::clone(&times)));
@@ -400,6 +408,7 @@ struct Prepared {
     y0: [f64; FULL_DIM],
     t_end: f64,
     times: Rc<[f64]>,
+    read: Read,
 }
 
 fn prepare(
@@ -423,6 +432,7 @@ fn prepare(
         y0,
         t_end,
         times,
+        read: Sampling::of(params, t_end).read,
     })
 }
 
@@ -449,7 +459,7 @@ fn simulate_batch(
         .collect();
     let mut recorders: Vec<StateRecorder<'_, FULL_DIM>> = ready
         .iter()
-        .map(|p| StateRecorder::new(&p.times, Read::Hermite))
+        .map(|p| StateRecorder::new(&p.times, p.read))
         .collect();
     let ends = integrate_lanes(&tasks, &mut recorders);
     // The end state is measured with the samples.
@@ -540,33 +550,21 @@ fn measure<const N: usize, P: Probe<N>>(
     Ok(finish(probe, gait, t_end, samples, rho0, &end))
 }
 
-/// How a cell's states are read between the integrator's steps.
+/// How a cell's states are read between the integrator's steps (chosen by
+/// [`Sampling::of`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Read {
     /// The step's cubic Hermite interpolant
-    /// ([`landshark_dynamics::integrate::Dense::hermite_at`]), free
-    /// of evaluations. Enough on the ideal constraints: there `rho_dot =
-    /// K(phi) phi_dot^2` on the constraints, a function of the gait alone.
-    /// The interpolant is far from the trajectory over the sweep's long
-    /// steps (up to 1e-2 in `rho` and the pose in the test cells), but the
-    /// projection puts the read on the constraints, where only `rho` and
-    /// the pose are off, and `rho_dot` does not depend on them: the test
-    /// `hermite_reads_measure_the_same_rho_dot` finds both reads' `rho_dot`
-    /// within 2.3e-15 of its scale.
+    /// ([`landshark_dynamics::integrate::Dense::hermite_at`]), free of
+    /// evaluations, and far from the trajectory over the sweep's long steps
+    /// (up to 1e-2 in `rho` and the pose in the test cells). The projection
+    /// puts the read on the constraints, where with ideal wheels `rho_dot`
+    /// depends on neither: `hermite_reads_measure_the_same_rho_dot` finds
+    /// both reads' `rho_dot` within 2.3e-15 of its scale.
     Hermite,
     /// DOP853's seventh-order dense output (three evaluations more per step
-    /// read): with slip, `rho_dot` depends on the whole state.
+    /// read).
     Method,
-}
-
-impl Read {
-    fn for_cell(params: &CellParams) -> Self {
-        if params.slip.is_none() {
-            Read::Hermite
-        } else {
-            Read::Method
-        }
-    }
 }
 
 /// The states of a cell at its sampling instants (the first at `t = 0`),
@@ -789,7 +787,7 @@ cycles = 2
             offset: 0.1,
         };
         let t_end = g.t_end(crate::spec::Duration::Cycles(2.5));
-        let times = sample_times(&g, t_end, 320, Span::whole(t_end));
+        let times = sample_times(&g, t_end, 320, &Sampling::whole(t_end));
         assert_eq!(times[0], 0.0);
         assert!(times.windows(2).all(|w| w[0] < w[1]) && *times.last().unwrap() < t_end);
         // Five turning points in 2.5 cycles, each flanked on both sides at
@@ -809,7 +807,7 @@ cycles = 2
     /// even grid, and the ladder beside every turning point.
     fn even_sample_times(g: &GaitParams, t_end: f64, n: usize) -> Vec<f64> {
         let mut times: Vec<f64> = (0..n).map(|k| k as f64 * t_end / n as f64).collect();
-        times.extend(sample_times(g, t_end, n, Span::whole(t_end)));
+        times.extend(sample_times(g, t_end, n, &Sampling::whole(t_end)));
         times.sort_by(f64::total_cmp);
         times.dedup();
         times
@@ -824,7 +822,7 @@ cycles = 2
             offset: 0.1,
         };
         let t_end = g.t_end(crate::spec::Duration::Cycles(2.5));
-        let times = sample_times(&g, t_end, 128, Span::whole(t_end));
+        let times = sample_times(&g, t_end, 128, &Sampling::whole(t_end));
         let phi = |t: f64| g.offset + g.amplitude * (g.omega * t + g.phase).sin();
         // Five zero crossings of phi in 2.5 cycles, each sampled exactly.
         assert_eq!(times.iter().filter(|t| phi(**t).abs() < 1e-12).count(), 5);
@@ -878,11 +876,12 @@ cycles = 2
                 };
                 let n = 256;
                 // As an ideal cell samples it: one period, one side.
-                let span = Span {
+                let sampling = Sampling {
                     end: t_end.min(std::f64::consts::TAU / gp.omega),
                     one_sided: true,
+                    read: Read::Hermite,
                 };
-                let new = run(sample_times(&gp, t_end, n, span));
+                let new = run(sample_times(&gp, t_end, n, &sampling));
                 let reference = run(even_sample_times(&gp, t_end, n));
                 let what = format!("({mu}, {ell}) a {a} phase {phase} offset {offset}");
                 assert_eq!(new.low.map(|l| l.1), reference.low.map(|l| l.1), "{what}");
@@ -930,7 +929,7 @@ cycles = 2
                 };
                 let t_end = gp.t_end(crate::spec::Duration::Cycles(2.0));
                 let gait = Gait::single(gp.waveform()).unwrap();
-                let times = sample_times(&gp, t_end, 256, Span::whole(t_end));
+                let times = sample_times(&gp, t_end, 256, &Sampling::whole(t_end));
                 let record = |read| {
                     let tol =
                         Tolerance::for_model(&model, s.rtol, &Scales::new(&robot, &gait)).unwrap();
