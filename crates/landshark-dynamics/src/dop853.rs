@@ -582,11 +582,7 @@ impl<const N: usize> Dop853<N> {
             self.prepare_dense(f);
             self.dense_ready = true;
         }
-        let s = if self.h_prev != 0.0 {
-            (t - self.t_prev) / self.h_prev
-        } else {
-            0.0
-        };
+        let s = crate::integrate::step_fraction(t, self.t_prev, self.h_prev);
         let s1 = 1.0 - s;
         let c = &self.cont;
         std::array::from_fn(|i| {
@@ -594,19 +590,13 @@ impl<const N: usize> Dop853<N> {
             c[0][i] + s * (c[1][i] + s1 * (c[2][i] + s * (c[3][i] + s1 * conpar)))
         })
     }
-}
 
-impl<const N: usize> Dop853<N> {
     /// The cubic Hermite interpolant on the last accepted step `[t_prev, t]`
     /// (`crate::integrate::Dense::hermite_at`): the step's end states and
     /// derivatives (`k[0]` and the FSAL `k[12]`), no evaluation.
     #[inline]
     pub fn hermite(&self, t: f64) -> [f64; N] {
-        let s = if self.h_prev != 0.0 {
-            (t - self.t_prev) / self.h_prev
-        } else {
-            0.0
-        };
+        let s = crate::integrate::step_fraction(t, self.t_prev, self.h_prev);
         crate::integrate::hermite(
             s,
             self.h_prev,

@@ -214,6 +214,18 @@ pub(crate) fn hermite<const N: usize>(
     std::array::from_fn(|i| hermite_component(s, h, (y0[i], f0[i]), (y1[i], f1[i])))
 }
 
+/// Where `t` lies in the step `[t_prev, t_prev + h]`, as a fraction of it
+/// (0 for a step of no length), for both dense outputs of the scalar and
+/// the batched integrators.
+#[inline(always)]
+pub(crate) fn step_fraction(t: f64, t_prev: f64, h: f64) -> f64 {
+    if h != 0.0 {
+        (t - t_prev) / h
+    } else {
+        0.0
+    }
+}
+
 /// One component of [`hermite`] (the batched integrator reads its lanes'
 /// components in place with it).
 #[inline(always)]

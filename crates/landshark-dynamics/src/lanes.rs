@@ -30,6 +30,7 @@ use crate::dop853::{A, B, BETA, BHH, C, D, ER, EXPO, FAC_MAX, FAC_MIN, SAFE};
 use crate::error::SimError;
 use crate::full::{FullModel, FULL_DIM};
 use crate::gait::Waveform;
+use crate::integrate::step_fraction;
 use crate::integrate::{Dense, Flow, Integrated, Observer, Stats, Step, Tolerance};
 
 /// Trajectories per batch.
@@ -164,7 +165,6 @@ fn sin_cos_lanes(x: V) -> (V, V) {
 
 /// The robot constants of [`FullModel::joint_terms`] and
 /// [`FullModel::solve_terms`], one robot per lane.
-#[derive(Clone, Copy)]
 struct LaneModel {
     m: V,
     i_alpha: V,
@@ -558,12 +558,7 @@ impl Dense<N> for LaneDense<'_> {
             self.batch.ctl[l].stats.evaluations += 3;
         }
         let c = &self.batch.ctl[l];
-        let t = t.clamp(c.t_prev, c.t);
-        let s = if c.h_prev != 0.0 {
-            (t - c.t_prev) / c.h_prev
-        } else {
-            0.0
-        };
+        let s = step_fraction(t.clamp(c.t_prev, c.t), c.t_prev, c.h_prev);
         let s1 = 1.0 - s;
         let cont = &self.batch.cont;
         std::array::from_fn(|i| {
@@ -577,12 +572,7 @@ impl Dense<N> for LaneDense<'_> {
     fn hermite_at(&mut self, t: f64) -> [f64; N] {
         let (l, b) = (self.lane, &*self.batch);
         let c = &b.ctl[l];
-        let t = t.clamp(c.t_prev, c.t);
-        let s = if c.h_prev != 0.0 {
-            (t - c.t_prev) / c.h_prev
-        } else {
-            0.0
-        };
+        let s = step_fraction(t.clamp(c.t_prev, c.t), c.t_prev, c.h_prev);
         std::array::from_fn(|i| {
             crate::integrate::hermite_component(
                 s,
@@ -886,27 +876,9 @@ impl pulp::WithSimd for SampleJob<'_, '_> {
 #[inline(always)]
 fn rho_and_rate_here(samples: &[LaneSample<'_>]) -> Vec<[f64; 3]> {
     let mut out = Vec::with_capacity(samples.len());
-    // A cell's samples come one after the other, so most chunks have the
-    // lanes of the chunk before: gather only when they change.
-    let mut gathered: Option<(&[LaneSample<'_>], LaneModel, LaneGait)> = None;
     for chunk in samples.chunks(LANES) {
-        let same = |before: &[LaneSample<'_>]| {
-            before.len() == chunk.len()
-                && before.iter().zip(chunk).all(|(a, b)| {
-                    std::ptr::eq(a.model, b.model)
-                        && sinusoid(&a.waveform).map(|p| p.map(f64::to_bits))
-                            == sinusoid(&b.waveform).map(|p| p.map(f64::to_bits))
-                })
-        };
-        let (model, gait) = match &gathered {
-            Some((before, model, gait)) if same(before) => (*model, *gait),
-            _ => {
-                let model = LaneModel::gather(chunk.iter().map(|p| p.model));
-                let gait = LaneGait::gather(chunk.iter().map(|p| p.waveform));
-                gathered = Some((chunk, model, gait));
-                (model, gait)
-            }
-        };
+        let model = LaneModel::gather(chunk.iter().map(|p| p.model));
+        let gait = LaneGait::gather(chunk.iter().map(|p| p.waveform));
         let t = V(std::array::from_fn(|l| chunk.get(l).map_or(0.0, |p| p.t)));
         let state: [V; N] = std::array::from_fn(|i| {
             V(std::array::from_fn(|l| {
