@@ -355,6 +355,59 @@ pub(crate) const FAC_MAX: f64 = 6.0;
 pub(crate) const EXPO: f64 = 1.0 / 8.0;
 pub(crate) const BETA: f64 = 0.04;
 
+/// The step-size rule's factors: `fac11 = err^(EXPO - 0.2 BETA)` and
+/// `fac11 / facold^BETA` (Hairer's names), from a short log2 and exp2
+/// instead of two libm `pow`s, which took 6 % of a sweep. They only size
+/// the next step, and within 2e-8 of `pow` they size it the same. They are
+/// plain IEEE arithmetic without branches, so every CPU gives the same
+/// bits and the lanes compute four at once (`lanes.rs`).
+#[inline(always)]
+pub(crate) fn step_factors(err: f64, facold: f64) -> (f64, f64) {
+    // Below 1e-30 both factors are far under the floor `1 / FAC_MAX` that
+    // the caller clamps them to, so clamping `err` first changes nothing
+    // and keeps zero and subnormals away from the logarithm.
+    let fac11 = exp2((EXPO - 0.2 * BETA) * log2(err.max(1e-30)));
+    (fac11, fac11 * exp2(-BETA * log2(facold)))
+}
+
+/// 2^52: a float at or above it has no fraction bits.
+const TWO_52: f64 = 4_503_599_627_370_496.0;
+
+/// `log2 x` for a normal positive finite `x`, to about 4e-8.
+#[inline(always)]
+fn log2(x: f64) -> f64 {
+    let bits = x.to_bits();
+    // The biased exponent as a float, by placing it in the mantissa of 2^52.
+    let e = f64::from_bits((bits >> 52) | TWO_52.to_bits()) - (TWO_52 + 1023.0);
+    let m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 1f64.to_bits());
+    // m in [sqrt 1/2, sqrt 2), chosen by selects rather than a branch.
+    let big = m > std::f64::consts::SQRT_2;
+    let m = if big { 0.5 * m } else { m };
+    let e = if big { e + 1.0 } else { e };
+    // ln m = 2 atanh t, |t| <= 0.172: four terms leave 3e-8.
+    let t = (m - 1.0) / (m + 1.0);
+    let t2 = t * t;
+    let ln_m = 2.0 * t * ((1.0 + t2 * (1.0 / 3.0)) + (t2 * t2) * (1.0 / 5.0 + t2 * (1.0 / 7.0)));
+    e + ln_m * std::f64::consts::LOG2_E
+}
+
+/// `2^y` for `|y| < 1000`, to about 1e-8.
+#[inline(always)]
+fn exp2(y: f64) -> f64 {
+    // y + 1.5 * 2^52 rounds y to an integer k, held in its low bits.
+    let shifted = y + 1.5 * TWO_52;
+    let k = shifted - 1.5 * TWO_52;
+    let f = (y - k) * std::f64::consts::LN_2;
+    // exp f for |f| <= 0.347 by Taylor to degree 7 (error 5e-9), in
+    // Estrin's form for a short chain.
+    let f2 = f * f;
+    let p = ((1.0 + f) + f2 * (1.0 / 2.0 + f * (1.0 / 6.0)))
+        + (f2 * f2) * ((1.0 / 24.0 + f * (1.0 / 120.0)) + f2 * (1.0 / 720.0 + f * (1.0 / 5040.0)));
+    // 2^k: k + 1023 shifted into the exponent field (the higher bits of
+    // `shifted` fall off the top).
+    p * f64::from_bits(shifted.to_bits().wrapping_add(1023) << 52)
+}
+
 impl<const N: usize> Dop853<N> {
     /// A stepper positioned at `(t0, y0)` heading to `t_end`, with the
     /// initial step chosen as in Hairer's `HINIT`.
@@ -515,8 +568,8 @@ impl<const N: usize> Dop853<N> {
             deno = 1.0;
         }
         let err = h.abs() * err * (1.0 / (N as f64 * deno)).sqrt();
-        let fac11 = err.powf(EXPO - 0.2 * BETA);
-        let fac = (1.0 / FAC_MAX).max((1.0 / FAC_MIN).min(fac11 / self.facold.powf(BETA) / SAFE));
+        let (fac11, ratio) = step_factors(err, self.facold);
+        let fac = (1.0 / FAC_MAX).max((1.0 / FAC_MIN).min(ratio / SAFE));
         let mut h_new = h / fac;
         if err <= 1.0 {
             self.facold = err.max(1e-4);
@@ -631,6 +684,27 @@ fn solve<const N: usize>(
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn step_factor_matches_pow() {
+        let mut worst = 0.0f64;
+        for i in 0..=600 {
+            let err = 10f64.powf(-30.0 + 0.1 * i as f64);
+            for j in 0..=40 {
+                let facold = 10f64.powf(-4.0 + 0.1 * j as f64);
+                let fac11 = err.powf(super::EXPO - 0.2 * super::BETA);
+                let (f, r) = super::step_factors(err, facold);
+                worst = worst.max((f / fac11 - 1.0).abs());
+                worst = worst.max((r / (fac11 / facold.powf(super::BETA)) - 1.0).abs());
+            }
+        }
+        assert!(worst < 2e-8, "step_factors off pow by {worst:e}");
+        // Zero and subnormal errors give a factor below the rule's floor.
+        for err in [0.0, 1e-320, 1e-200] {
+            let (f, r) = super::step_factors(err, 1e-4);
+            assert!(f.max(r) < 1e-2 * super::SAFE / super::FAC_MAX);
+        }
+    }
+
     use super::*;
 
     #[test]

@@ -26,7 +26,7 @@
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 use crate::angles::{hands_to_libm, sin_cos, COS_KERNEL, PIO2_1, PIO2_1T, SHIFT, SIN_KERNEL};
-use crate::dop853::{A, B, BETA, BHH, C, D, ER, EXPO, FAC_MAX, FAC_MIN, SAFE};
+use crate::dop853::{step_factors, A, B, BHH, C, D, ER, FAC_MAX, FAC_MIN, SAFE};
 use crate::error::SimError;
 use crate::full::{FullModel, FULL_DIM};
 use crate::gait::Waveform;
@@ -688,6 +688,18 @@ impl Batch {
             err2_v = err2_v + q3 * q3;
             err_v = err_v + q5 * q5;
         }
+        // The scaled error and the step-size factors of every lane at once
+        // (branch-free, so the four lanes share one vector chain; the same
+        // operations as `Dop853::step`, so the same bits per lane). A lane
+        // whose error is not finite never reads its factors.
+        let scaled: [f64; LANES] = std::array::from_fn(|l| {
+            let (err, err2) = (err_v.0[l], err2_v.0[l]);
+            let deno = err + 0.01 * err2;
+            let deno = if deno <= 0.0 { 1.0 } else { deno };
+            hv[l].abs() * err * (1.0 / (N as f64 * deno)).sqrt()
+        });
+        let factors: [(f64, f64); LANES] =
+            std::array::from_fn(|l| step_factors(scaled[l], self.ctl[l].facold));
         let mut any_accepted = false;
         for l in 0..LANES {
             let c = &mut self.ctl[l];
@@ -707,13 +719,9 @@ impl Batch {
                 }
                 continue;
             }
-            let mut deno = err + 0.01 * err2;
-            if deno <= 0.0 {
-                deno = 1.0;
-            }
-            let err = h.abs() * err * (1.0 / (N as f64 * deno)).sqrt();
-            let fac11 = err.powf(EXPO - 0.2 * BETA);
-            let fac = (1.0 / FAC_MAX).max((1.0 / FAC_MIN).min(fac11 / c.facold.powf(BETA) / SAFE));
+            let err = scaled[l];
+            let (fac11, ratio) = factors[l];
+            let fac = (1.0 / FAC_MAX).max((1.0 / FAC_MIN).min(ratio / SAFE));
             let mut h_new = h / fac;
             if err <= 1.0 {
                 c.facold = err.max(1e-4);
