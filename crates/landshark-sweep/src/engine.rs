@@ -464,12 +464,13 @@ pub fn run(
     write_spec_file(dir, spec)?;
     let reused: usize = done.iter().map(|&k| cells_in(k)).sum();
     progress.start(total as u64, reused as u64);
-    // Chunks are computed in order on the rayon pool while a writer thread
-    // saves the previous one, so that writing does not leave cores idle.
-    // The channel holds one chunk: at most three are in memory at once.
+    // Chunks are computed on the rayon pool while a writer thread saves
+    // the finished ones, so that writing does not leave cores idle.
     let todo: Vec<usize> = range.clone().filter(|k| !done.contains(k)).collect();
     let mut computed = 0usize;
     std::thread::scope(|scope| -> Result<(), SweepError> {
+        // The channel holds one chunk: with `CHUNKS_IN_FLIGHT` computing and
+        // one being written, at most `CHUNKS_IN_FLIGHT + 2` are in memory.
         let (tx, rx) = std::sync::mpsc::sync_channel::<ComputedChunk>(1);
         let writer = scope.spawn(|| -> Result<(), SweepError> {
             for chunk in rx {
@@ -477,18 +478,16 @@ pub fn run(
             }
             Ok(())
         });
-        for &k in &todo {
-            let chunk = compute_chunk(spec, &grid, k, progress)?;
-            if tx.send(chunk).is_err() {
-                break; // the writer failed; its error is reported below
-            }
-            computed += 1;
-        }
-        drop(tx);
-        match writer.join() {
+        let computing = compute_chunks(spec, &grid, &todo, progress, tx);
+        // The writer's error explains a computation that stopped because
+        // the writer was gone, so it wins.
+        let written = match writer.join() {
             Ok(r) => r,
             Err(p) => std::panic::resume_unwind(p),
-        }
+        };
+        written?;
+        computed = computing?;
+        Ok(())
     })?;
     progress.finish();
     progress.stage(stage::CHUNKS_SAVED);
@@ -661,6 +660,64 @@ struct ComputedChunk {
     k: usize,
     cells: Vec<CellResult>,
     rows: Vec<MapRow>,
+}
+
+/// Chunks computed at once. While the last tasks of one chunk finish, the
+/// next chunk's fill the idle threads, so no core waits at a chunk's end.
+const CHUNKS_IN_FLIGHT: usize = 2;
+
+/// Computes the chunks `todo` on the pool, `CHUNKS_IN_FLIGHT` at a time,
+/// and hands each to `tx` as it finishes (in any order: a chunk's files
+/// depend only on the chunk). Returns how many were handed over; stops
+/// early when the receiver is gone (its owner reports why) or a chunk
+/// fails, and then reports the failure of the lowest-numbered chunk, so
+/// that the error does not depend on timing.
+fn compute_chunks(
+    spec: &SweepSpec,
+    grid: &Grid,
+    todo: &[usize],
+    progress: &dyn Progress,
+    tx: std::sync::mpsc::SyncSender<ComputedChunk>,
+) -> Result<usize, SweepError> {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let next = AtomicUsize::new(0);
+    let handed = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    let failure = std::sync::Mutex::new(None::<(usize, SweepError)>);
+    // A few loops, each taking the next chunk until none is left. They
+    // are tasks of the pool, and so is every wait: no thread blocks while
+    // work is queued, even when the caller is itself one of the pool's
+    // threads (`ThreadPool::install`).
+    rayon::scope(|s| {
+        for _ in 0..CHUNKS_IN_FLIGHT {
+            let tx = tx.clone();
+            let (next, handed, stop, failure) = (&next, &handed, &stop, &failure);
+            s.spawn(move |_| {
+                while !stop.load(Ordering::Relaxed) {
+                    let Some(&k) = todo.get(next.fetch_add(1, Ordering::Relaxed)) else {
+                        break;
+                    };
+                    match compute_chunk(spec, grid, k, progress).map(|c| tx.send(c).is_ok()) {
+                        Ok(true) => {
+                            handed.fetch_add(1, Ordering::Relaxed);
+                        }
+                        Ok(false) => stop.store(true, Ordering::Relaxed),
+                        Err(e) => {
+                            stop.store(true, Ordering::Relaxed);
+                            let mut f = failure.lock().unwrap_or_else(|p| p.into_inner());
+                            if f.as_ref().is_none_or(|(j, _)| k < *j) {
+                                *f = Some((k, e));
+                            }
+                        }
+                    }
+                }
+            });
+        }
+    });
+    match failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        Some((_, e)) => Err(e),
+        None => Ok(handed.into_inner()),
+    }
 }
 
 /// Simulates chunk `k`: each grid point it touches (its gaits one after
