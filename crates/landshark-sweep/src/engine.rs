@@ -704,7 +704,9 @@ fn compute_chunks(
                         Ok(false) => stop.store(true, Ordering::Relaxed),
                         Err(e) => {
                             stop.store(true, Ordering::Relaxed);
-                            let mut f = failure.lock().unwrap_or_else(|p| p.into_inner());
+                            let mut f = failure
+                                .lock()
+                                .unwrap_or_else(std::sync::PoisonError::into_inner);
                             if f.as_ref().is_none_or(|(j, _)| k < *j) {
                                 *f = Some((k, e));
                             }
@@ -714,7 +716,10 @@ fn compute_chunks(
             });
         }
     });
-    match failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
+    match failure
+        .into_inner()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+    {
         Some((_, e)) => Err(e),
         None => Ok(handed.into_inner()),
     }
