@@ -6,9 +6,10 @@
 //! (exclusive for a whole sweep or a merge, shared plus the shard's own
 //! lock for `--shard I/N`, so that the jobs of an array share a directory).
 //!
-//! Memory is bounded by one chunk (about `chunk_cells` cells, 2048 by
-//! default) whatever the size of the grid. A run killed at any instant
-//! loses at most the chunk in flight: finished chunks are on disk with
+//! Memory is bounded by a few chunks (at most four of about `chunk_cells`
+//! cells, 2048 by default) whatever the size of the grid. A run killed at
+//! any instant loses at most the chunks not yet saved (two computing, one
+//! waiting for the writer, one being written): saved chunks are on disk with
 //! their markers, and `resume` skips those that verify and recomputes those
 //! that do not. The final assembly writes `cells.parquet`, `map.parquet`,
 //! then the marker, then removes the chunks: an interruption before the
