@@ -18,6 +18,8 @@
 // The coefficients are kept with the digits they are published with.
 #![allow(clippy::excessive_precision, clippy::unreadable_literal)]
 
+use crate::angles::SHIFT;
+
 /// Nodes `c_i`.
 pub(crate) const C: [f64; 16] = [
     0.0,
@@ -355,6 +357,17 @@ pub(crate) const FAC_MAX: f64 = 6.0;
 pub(crate) const EXPO: f64 = 1.0 / 8.0;
 pub(crate) const BETA: f64 = 0.04;
 
+/// The error of a step of size `h` from the sums of squares of its
+/// 5th-order (`err`) and 3rd-order (`err2`) estimates over `n` components,
+/// as in Hairer's `dop853.f`. Shared by `Dop853::step` and the lanes, so
+/// that a lane takes the scalar stepper's steps bit for bit.
+#[inline(always)]
+pub(crate) fn scaled_error(err: f64, err2: f64, h: f64, n: usize) -> f64 {
+    let deno = err + 0.01 * err2;
+    let deno = if deno <= 0.0 { 1.0 } else { deno };
+    h.abs() * err * (1.0 / (n as f64 * deno)).sqrt()
+}
+
 /// The step-size rule's factors: `fac11 = err^(EXPO - 0.2 BETA)` and
 /// `fac11 / facold^BETA` (Hairer's names), from a short log2 and exp2
 /// instead of two libm `pow`s, which took 6 % of a sweep. They only size
@@ -394,9 +407,10 @@ fn log2(x: f64) -> f64 {
 /// `2^y` for `|y| < 1000`, to about 1e-8.
 #[inline(always)]
 fn exp2(y: f64) -> f64 {
-    // y + 1.5 * 2^52 rounds y to an integer k, held in its low bits.
-    let shifted = y + 1.5 * TWO_52;
-    let k = shifted - 1.5 * TWO_52;
+    // The rounding trick of `angles::SHIFT` rounds y to an integer k,
+    // which `shifted` holds in its low bits.
+    let shifted = y + SHIFT;
+    let k = shifted - SHIFT;
     let f = (y - k) * std::f64::consts::LN_2;
     // exp f for |f| <= 0.347 by Taylor to degree 7 (error 5e-9), in
     // Estrin's form for a short chain.
@@ -563,11 +577,7 @@ impl<const N: usize> Dop853<N> {
                 Ok(Attempt::Rejected)
             };
         }
-        let mut deno = err + 0.01 * err2;
-        if deno <= 0.0 {
-            deno = 1.0;
-        }
-        let err = h.abs() * err * (1.0 / (N as f64 * deno)).sqrt();
+        let err = scaled_error(err, err2, h, N);
         let (fac11, ratio) = step_factors(err, self.facold);
         let fac = (1.0 / FAC_MAX).max((1.0 / FAC_MIN).min(ratio / SAFE));
         let mut h_new = h / fac;
@@ -684,6 +694,8 @@ fn solve<const N: usize>(
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
     #[test]
     fn step_factor_matches_pow() {
         let mut worst = 0.0f64;
@@ -691,21 +703,19 @@ mod tests {
             let err = 10f64.powf(-30.0 + 0.1 * i as f64);
             for j in 0..=40 {
                 let facold = 10f64.powf(-4.0 + 0.1 * j as f64);
-                let fac11 = err.powf(super::EXPO - 0.2 * super::BETA);
-                let (f, r) = super::step_factors(err, facold);
+                let fac11 = err.powf(EXPO - 0.2 * BETA);
+                let (f, r) = step_factors(err, facold);
                 worst = worst.max((f / fac11 - 1.0).abs());
-                worst = worst.max((r / (fac11 / facold.powf(super::BETA)) - 1.0).abs());
+                worst = worst.max((r / (fac11 / facold.powf(BETA)) - 1.0).abs());
             }
         }
         assert!(worst < 2e-8, "step_factors off pow by {worst:e}");
         // Zero and subnormal errors give a factor below the rule's floor.
         for err in [0.0, 1e-320, 1e-200] {
-            let (f, r) = super::step_factors(err, 1e-4);
-            assert!(f.max(r) < 1e-2 * super::SAFE / super::FAC_MAX);
+            let (f, r) = step_factors(err, 1e-4);
+            assert!(f.max(r) < 1e-2 * SAFE / FAC_MAX);
         }
     }
-
-    use super::*;
 
     #[test]
     fn honours_the_tightest_accepted_tolerance() {

@@ -26,7 +26,7 @@
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 use crate::angles::{hands_to_libm, sin_cos, COS_KERNEL, PIO2_1, PIO2_1T, SHIFT, SIN_KERNEL};
-use crate::dop853::{step_factors, A, B, BHH, C, D, ER, FAC_MAX, FAC_MIN, SAFE};
+use crate::dop853::{scaled_error, step_factors, A, B, BHH, C, D, ER, FAC_MAX, FAC_MIN, SAFE};
 use crate::error::SimError;
 use crate::full::{FullModel, FULL_DIM};
 use crate::gait::Waveform;
@@ -689,15 +689,11 @@ impl Batch {
             err_v = err_v + q5 * q5;
         }
         // The scaled error and the step-size factors of every lane at once
-        // (branch-free, so the four lanes share one vector chain; the same
-        // operations as `Dop853::step`, so the same bits per lane). A lane
+        // (branch-free, so the four lanes share one vector chain; the
+        // functions of `Dop853::step`, so the same bits per lane). A lane
         // whose error is not finite never reads its factors.
-        let scaled: [f64; LANES] = std::array::from_fn(|l| {
-            let (err, err2) = (err_v.0[l], err2_v.0[l]);
-            let deno = err + 0.01 * err2;
-            let deno = if deno <= 0.0 { 1.0 } else { deno };
-            hv[l].abs() * err * (1.0 / (N as f64 * deno)).sqrt()
-        });
+        let scaled: [f64; LANES] =
+            std::array::from_fn(|l| scaled_error(err_v.0[l], err2_v.0[l], hv[l], N));
         let factors: [(f64, f64); LANES] =
             std::array::from_fn(|l| step_factors(scaled[l], self.ctl[l].facold));
         let mut any_accepted = false;
