@@ -468,8 +468,7 @@ pub fn run(
     // Chunks are computed on the rayon pool while a writer thread saves
     // the finished ones, so that writing does not leave cores idle.
     let todo: Vec<usize> = range.clone().filter(|k| !done.contains(k)).collect();
-    let mut computed = 0usize;
-    std::thread::scope(|scope| -> Result<(), SweepError> {
+    let computed = std::thread::scope(|scope| -> Result<usize, SweepError> {
         // The channel holds one chunk: with `CHUNKS_IN_FLIGHT` computing and
         // one being written, at most `CHUNKS_IN_FLIGHT + 2` are in memory.
         let (tx, rx) = std::sync::mpsc::sync_channel::<ComputedChunk>(1);
@@ -487,8 +486,7 @@ pub fn run(
             Err(p) => std::panic::resume_unwind(p),
         };
         written?;
-        computed = computing?;
-        Ok(())
+        computing
     })?;
     progress.finish();
     progress.stage(stage::CHUNKS_SAVED);
