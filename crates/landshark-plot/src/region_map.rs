@@ -220,6 +220,19 @@ pub(crate) struct Axes {
 }
 
 impl Axes {
+    /// The axes of a grid of these mass and length ratios (any order,
+    /// repeats allowed), each cell spanning to its neighbours' midpoints.
+    pub(crate) fn new(mass: Vec<f64>, length: Vec<f64>) -> Self {
+        let (mass, mass_edges) = axis_edges(mass);
+        let (length, length_edges) = axis_edges(length);
+        Axes {
+            mass,
+            mass_edges,
+            length,
+            length_edges,
+        }
+    }
+
     /// `(x0, x1, y0, y1)` of the plotted area.
     pub(crate) fn bounds(&self) -> (f64, f64, f64, f64) {
         let last = |v: &[f64]| *v.last().expect("axes have edges");
@@ -283,6 +296,90 @@ pub(crate) fn log_chart<'a, DB: DrawingBackend>(
     Ok(chart)
 }
 
+/// The analytic boundaries `L2/L1 = 1` (solid) and `M2 L2 = M1 L1`
+/// (dashed), where they cross the plotted area, `width` pixels wide.
+pub(crate) fn draw_boundaries<DB: DrawingBackend>(
+    chart: &mut LogChart<'_, DB>,
+    ax: &Axes,
+    width: u32,
+) -> Result<(), String> {
+    let (x0, x1, y0, y1) = ax.bounds();
+    let line = ShapeStyle::from(&BLACK).stroke_width(width);
+    if y0 < 1.0 && y1 > 1.0 {
+        chart
+            .draw_series(LineSeries::new(vec![(x0, 1.0), (x1, 1.0)], line))
+            .map_err(de)?;
+    }
+    let diag = ax.diagonal();
+    if diag.len() > 1 {
+        chart
+            .draw_series(DashedLineSeries::new(diag, DASH.0, DASH.1, line))
+            .map_err(de)?;
+    }
+    Ok(())
+}
+
+/// How large an annotation's dot and label are drawn.
+#[derive(Clone, Copy)]
+pub(crate) struct AnnotationSize {
+    radius: i32,
+    font: u32,
+    /// Label offset from the dot, in pixels.
+    offset: (i32, i32),
+}
+
+impl AnnotationSize {
+    /// On the full-size region map.
+    pub(crate) const MAP: Self = AnnotationSize {
+        radius: 5,
+        font: 14,
+        offset: (7, -16),
+    };
+    /// On the smaller panels of the slip map.
+    pub(crate) const PANEL: Self = AnnotationSize {
+        radius: 4,
+        font: 13,
+        offset: (6, -14),
+    };
+}
+
+/// The annotations inside the plotted area (plotters would pin the others
+/// to its edge, where they mean nothing).
+fn visible_annotations<'a>(
+    ax: &Axes,
+    annotations: &'a [MapAnnotation],
+) -> impl Iterator<Item = &'a MapAnnotation> {
+    let (x0, x1, y0, y1) = ax.bounds();
+    annotations
+        .iter()
+        .filter(move |a| (x0..=x1).contains(&a.mass_ratio) && (y0..=y1).contains(&a.length_ratio))
+}
+
+/// The annotations inside the plotted area, a dot and a label each.
+pub(crate) fn draw_annotations<DB: DrawingBackend, X, Y>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    ax: &Axes,
+    annotations: &[MapAnnotation],
+    size: AnnotationSize,
+) -> Result<(), String>
+where
+    X: plotters::coord::ranged1d::Ranged<ValueType = f64>,
+    Y: plotters::coord::ranged1d::Ranged<ValueType = f64>,
+{
+    chart
+        .draw_series(visible_annotations(ax, annotations).map(|a| {
+            EmptyElement::at((a.mass_ratio, a.length_ratio))
+                + Circle::new((0, 0), size.radius, ShapeStyle::from(&BLACK).filled())
+                + Text::new(
+                    a.label.clone(),
+                    size.offset,
+                    (FONT, size.font).into_font().color(&BLACK),
+                )
+        }))
+        .map_err(de)?;
+    Ok(())
+}
+
 impl RegionMap {
     /// Writes the map to `png` and `svg`.
     pub fn render(&self, png: &Path, svg: &Path) -> Result<(), PlotError> {
@@ -293,15 +390,10 @@ impl RegionMap {
     }
 
     fn axes(&self) -> Axes {
-        let (mass, mass_edges) = axis_edges(self.points.iter().map(|p| p.mass_ratio).collect());
-        let (length, length_edges) =
-            axis_edges(self.points.iter().map(|p| p.length_ratio).collect());
-        Axes {
-            mass,
-            mass_edges,
-            length,
-            length_edges,
-        }
+        Axes::new(
+            self.points.iter().map(|p| p.mass_ratio).collect(),
+            self.points.iter().map(|p| p.length_ratio).collect(),
+        )
     }
 
     /// Filled rectangles for all points, adjacent cells of one colour along
@@ -344,24 +436,11 @@ impl RegionMap {
         area: &DrawingArea<DB, Shift>,
         ax: &Axes,
     ) -> Result<(), String> {
-        let (x0, x1, y0, y1) = ax.bounds();
         let mut chart = log_chart(area, "Measured sign of rho_dot (region)", ax)?;
         chart
             .draw_series(self.runs(ax, |p| region_color(p.region)))
             .map_err(de)?;
-        // Analytic boundaries: L2/L1 = 1 and M2 L2 = M1 L1.
-        let line = ShapeStyle::from(&BLACK).stroke_width(2);
-        if y0 < 1.0 && y1 > 1.0 {
-            chart
-                .draw_series(LineSeries::new(vec![(x0, 1.0), (x1, 1.0)], line))
-                .map_err(de)?;
-        }
-        let diag = ax.diagonal();
-        if diag.len() > 1 {
-            chart
-                .draw_series(DashedLineSeries::new(diag, DASH.0, DASH.1, line))
-                .map_err(de)?;
-        }
+        draw_boundaries(&mut chart, ax, 2)?;
         chart
             .draw_series(
                 self.points
@@ -370,39 +449,7 @@ impl RegionMap {
                     .map(|p| Cross::new((p.mass_ratio, p.length_ratio), 4, BLACK.stroke_width(2))),
             )
             .map_err(de)?;
-        self.draw_annotations(&mut chart)?;
-        Ok(())
-    }
-
-    /// The annotations inside the plotted area (plotters would pin the
-    /// others to its edge, where they mean nothing).
-    fn visible_annotations<'s>(&'s self, ax: &Axes) -> impl Iterator<Item = &'s MapAnnotation> {
-        let (x0, x1, y0, y1) = ax.bounds();
-        self.annotations.iter().filter(move |a| {
-            (x0..=x1).contains(&a.mass_ratio) && (y0..=y1).contains(&a.length_ratio)
-        })
-    }
-
-    fn draw_annotations<DB: DrawingBackend, X, Y>(
-        &self,
-        chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
-    ) -> Result<(), String>
-    where
-        X: plotters::coord::ranged1d::Ranged<ValueType = f64>,
-        Y: plotters::coord::ranged1d::Ranged<ValueType = f64>,
-    {
-        let ax = self.axes();
-        chart
-            .draw_series(self.visible_annotations(&ax).map(|a| {
-                EmptyElement::at((a.mass_ratio, a.length_ratio))
-                    + Circle::new((0, 0), 5, ShapeStyle::from(&BLACK).filled())
-                    + Text::new(
-                        a.label.clone(),
-                        (7, -16),
-                        (FONT, 14).into_font().color(&BLACK),
-                    )
-            }))
-            .map_err(de)?;
+        draw_annotations(&mut chart, ax, &self.annotations, AnnotationSize::MAP)?;
         Ok(())
     }
 
@@ -416,7 +463,6 @@ impl RegionMap {
             let (p, b) = area.split_horizontally(w.saturating_sub(COLOR_BAR_WIDTH));
             (b, p)
         };
-        let (x0, x1, y0, y1) = ax.bounds();
         let mut chart = log_chart(&plot, "Mean net distance of the centre of mass", ax)?;
         let vals: Vec<f64> = self
             .points
@@ -430,19 +476,8 @@ impl RegionMap {
                     .map_or(RGBColor(255, 255, 255), |v| diverging(v, scale, max))
             }))
             .map_err(de)?;
-        let line = ShapeStyle::from(&BLACK).stroke_width(1);
-        if y0 < 1.0 && y1 > 1.0 {
-            chart
-                .draw_series(LineSeries::new(vec![(x0, 1.0), (x1, 1.0)], line))
-                .map_err(de)?;
-        }
-        let diag = ax.diagonal();
-        if diag.len() > 1 {
-            chart
-                .draw_series(DashedLineSeries::new(diag, DASH.0, DASH.1, line))
-                .map_err(de)?;
-        }
-        self.draw_annotations(&mut chart)?;
+        draw_boundaries(&mut chart, ax, 1)?;
+        draw_annotations(&mut chart, ax, &self.annotations, AnnotationSize::MAP)?;
         draw_color_bar(&bar, scale, max)
     }
 
@@ -486,7 +521,7 @@ impl RegionMap {
                 Swatch::Cross,
             ));
         }
-        if self.visible_annotations(&ax).next().is_some() {
+        if visible_annotations(&ax, &self.annotations).next().is_some() {
             marks.push((
                 "T1 row n: the robots of the paper's Table 1".into(),
                 Swatch::Dot,

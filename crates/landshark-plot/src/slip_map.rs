@@ -8,7 +8,10 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use crate::region_map::{axis_edges, draw_swatch, index_of, log_chart, Axes, Swatch, DASH};
+use crate::region_map::{
+    draw_annotations, draw_boundaries, draw_swatch, index_of, log_chart, AnnotationSize, Axes,
+    Swatch,
+};
 use crate::{de, render_both, Figure, MapAnnotation, PlotError, FONT};
 
 /// One slip setting.
@@ -76,14 +79,7 @@ impl SlipMap {
     }
 
     fn axes(&self) -> Axes {
-        let (mass, mass_edges) = axis_edges(self.mass_ratio.clone());
-        let (length, length_edges) = axis_edges(self.length_ratio.clone());
-        Axes {
-            mass,
-            mass_edges,
-            length,
-            length_edges,
-        }
+        Axes::new(self.mass_ratio.clone(), self.length_ratio.clone())
     }
 
     fn draw_panel<DB: DrawingBackend>(
@@ -120,34 +116,8 @@ impl SlipMap {
             ))
         });
         chart.draw_series(rects).map_err(de)?;
-        let (x0, x1, y0, y1) = ax.bounds();
-        let line = ShapeStyle::from(&BLACK).stroke_width(2);
-        if y0 < 1.0 && y1 > 1.0 {
-            chart
-                .draw_series(LineSeries::new(vec![(x0, 1.0), (x1, 1.0)], line))
-                .map_err(de)?;
-        }
-        let diag = ax.diagonal();
-        if diag.len() > 1 {
-            chart
-                .draw_series(DashedLineSeries::new(diag, DASH.0, DASH.1, line))
-                .map_err(de)?;
-        }
-        chart
-            .draw_series(
-                self.annotations
-                    .iter()
-                    .filter(|a| {
-                        (x0..=x1).contains(&a.mass_ratio) && (y0..=y1).contains(&a.length_ratio)
-                    })
-                    .map(|a| {
-                        EmptyElement::at((a.mass_ratio, a.length_ratio))
-                            + Circle::new((0, 0), 4, ShapeStyle::from(&BLACK).filled())
-                            + Text::new(a.label.clone(), (6, -14), (FONT, 13).into_font())
-                    }),
-            )
-            .map_err(de)?;
-        Ok(())
+        draw_boundaries(&mut chart, ax, 2)?;
+        draw_annotations(&mut chart, ax, &self.annotations, AnnotationSize::PANEL)
     }
 
     fn draw_key<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {

@@ -822,33 +822,77 @@ fn bin_of(i: usize, n: usize, max: usize) -> usize {
     }
 }
 
-/// Reads `map.parquet` into a raster of at most `max_bins` per axis.
-pub fn raster_map(path: &Path, max_bins: usize) -> Result<MapRaster, crate::SweepError> {
-    let meta = landshark_store::read_metadata(path)?;
-    let spec = meta
+/// The spec a map was made from, out of its footer's metadata.
+fn spec_in(
+    path: &Path,
+    meta: &std::collections::BTreeMap<String, String>,
+) -> Result<SweepSpec, SweepError> {
+    let text = meta
         .get("landshark.spec")
         .ok_or_else(|| SweepError::NoSpec {
             path: path.to_path_buf(),
         })?;
-    let spec = crate::SweepSpec::parse(spec)?;
-    let (mv, lv) = (spec.mass_ratio.values(), spec.length_ratio.values());
-    let (nb_m, nb_l) = (mv.len().min(max_bins), lv.len().min(max_bins));
-    let centres = |v: &[f64], nb: usize| -> Vec<f64> {
-        let mut sum = vec![0.0; nb];
-        let mut count = vec![0usize; nb];
-        for (i, x) in v.iter().enumerate() {
-            let b = bin_of(i, v.len(), max_bins);
-            sum[b] += x.ln();
-            count[b] += 1;
+    Ok(SweepSpec::parse(text)?)
+}
+
+/// A sweep's (mass, length) grid reduced to at most `max` bins per axis:
+/// what the map rasters share.
+struct Bins {
+    /// Grid values of each axis.
+    n_m: usize,
+    n_l: usize,
+    max: usize,
+    /// Bin centres, geometric means of each bin's grid values.
+    mass_ratio: Vec<f64>,
+    length_ratio: Vec<f64>,
+}
+
+impl Bins {
+    fn new(spec: &SweepSpec, max: usize) -> Self {
+        let (mv, lv) = (spec.mass_ratio.values(), spec.length_ratio.values());
+        let centres = |v: &[f64]| -> Vec<f64> {
+            let nb = v.len().min(max);
+            let mut sum = vec![0.0; nb];
+            let mut count = vec![0usize; nb];
+            for (i, x) in v.iter().enumerate() {
+                let b = bin_of(i, v.len(), max);
+                sum[b] += x.ln();
+                count[b] += 1;
+            }
+            sum.iter()
+                .zip(&count)
+                .map(|(s, c)| (s / *c as f64).exp())
+                .collect()
+        };
+        Bins {
+            n_m: mv.len(),
+            n_l: lv.len(),
+            max,
+            mass_ratio: centres(&mv),
+            length_ratio: centres(&lv),
         }
-        sum.iter()
-            .zip(&count)
-            .map(|(s, c)| (s / *c as f64).exp())
-            .collect()
-    };
-    let mut counts = vec![[0u32; 6]; nb_m * nb_l];
-    let mut agree_all = vec![true; nb_m * nb_l];
-    let mut dx = vec![(0.0f64, 0u32); nb_m * nb_l];
+    }
+
+    /// Raster cells, row-major over (mass bin, length bin).
+    fn len(&self) -> usize {
+        self.mass_ratio.len() * self.length_ratio.len()
+    }
+
+    /// The raster cell of grid point `point` (row-major over the grid).
+    fn of(&self, point: usize) -> usize {
+        let (i, j) = (point / self.n_l, point % self.n_l);
+        bin_of(i, self.n_m, self.max) * self.length_ratio.len() + bin_of(j, self.n_l, self.max)
+    }
+}
+
+/// Reads `map.parquet` into a raster of at most `max_bins` per axis.
+pub fn raster_map(path: &Path, max_bins: usize) -> Result<MapRaster, crate::SweepError> {
+    let meta = landshark_store::read_metadata(path)?;
+    let spec = spec_in(path, &meta)?;
+    let bins = Bins::new(&spec, max_bins);
+    let mut counts = vec![[0u32; 6]; bins.len()];
+    let mut agree_all = vec![true; bins.len()];
+    let mut dx = vec![(0.0f64, 0u32); bins.len()];
     let (mut agree, mut points) = (0u64, 0u64);
     let fields = map_fields(&["point", "region_empirical", "agree", "mean_net_distance"]);
     landshark_store::for_each_row_group(path, &fields, |t| {
@@ -867,9 +911,7 @@ pub fn raster_map(path: &Path, max_bins: usize) -> Result<MapRaster, crate::Swee
             unreachable!("checked by for_each_row_group")
         };
         for k in 0..p.len() {
-            let point = p[k] as usize;
-            let (i, j) = (point / lv.len(), point % lv.len());
-            let b = bin_of(i, mv.len(), max_bins) * nb_l + bin_of(j, lv.len(), max_bins);
+            let b = bins.of(p[k] as usize);
             let region = parse_region(&r[k]).map_err(|_| landshark_store::StoreError::Schema {
                 path: path.to_path_buf(),
                 message: format!(
@@ -889,7 +931,7 @@ pub fn raster_map(path: &Path, max_bins: usize) -> Result<MapRaster, crate::Swee
         }
         Ok(())
     })?;
-    let cells = (0..nb_m * nb_l)
+    let cells = (0..bins.len())
         .map(|b| {
             let best = (0..6)
                 .max_by_key(|&l| (counts[b][l], std::cmp::Reverse(l)))
@@ -902,8 +944,8 @@ pub fn raster_map(path: &Path, max_bins: usize) -> Result<MapRaster, crate::Swee
         })
         .collect();
     Ok(MapRaster {
-        mass_ratio: centres(&mv, nb_m),
-        length_ratio: centres(&lv, nb_l),
+        mass_ratio: bins.mass_ratio,
+        length_ratio: bins.length_ratio,
         cells,
         agree,
         points,
@@ -999,38 +1041,19 @@ pub struct SlipRaster {
 /// `Ok(None)` for an ideal sweep.
 pub fn raster_slip_map(path: &Path, max_bins: usize) -> Result<Option<SlipRaster>, SweepError> {
     let meta = landshark_store::read_metadata(path)?;
-    let spec = meta
-        .get("landshark.spec")
-        .ok_or_else(|| SweepError::NoSpec {
-            path: path.to_path_buf(),
-        })?;
-    let spec = crate::SweepSpec::parse(spec)?;
+    let spec = spec_in(path, &meta)?;
     let Some(slip) = &spec.slip else {
         return Ok(None);
     };
     let labels = slip_labels(&slip.settings);
-    let (mv, lv) = (spec.mass_ratio.values(), spec.length_ratio.values());
-    let (nb_m, nb_l) = (mv.len().min(max_bins), lv.len().min(max_bins));
-    let centres = |v: &[f64], nb: usize| -> Vec<f64> {
-        let mut sum = vec![0.0; nb];
-        let mut count = vec![0usize; nb];
-        for (i, x) in v.iter().enumerate() {
-            let b = bin_of(i, v.len(), max_bins);
-            sum[b] += x.ln();
-            count[b] += 1;
-        }
-        sum.iter()
-            .zip(&count)
-            .map(|(s, c)| (s / *c as f64).exp())
-            .collect()
-    };
+    let bins = Bins::new(&spec, max_bins);
     let mut panels: Vec<SlipPanel> = labels
         .into_iter()
         .map(|label| SlipPanel {
             label,
             points: 0,
             holds: 0,
-            cells: vec![None; nb_m * nb_l],
+            cells: vec![None; bins.len()],
         })
         .collect();
     let fields: Vec<landshark_store::Field> = MAP_SLIP
@@ -1064,8 +1087,7 @@ pub fn raster_slip_map(path: &Path, max_bins: usize) -> Result<Option<SlipRaster
                     ),
                 });
             };
-            let (i, j) = (point / lv.len(), point % lv.len());
-            let b = bin_of(i, mv.len(), max_bins) * nb_l + bin_of(j, lv.len(), max_bins);
+            let b = bins.of(point);
             panel.points += 1;
             panel.holds += u64::from(h[k]);
             if ok[k] > 0 {
@@ -1075,8 +1097,8 @@ pub fn raster_slip_map(path: &Path, max_bins: usize) -> Result<Option<SlipRaster
         Ok(())
     })?;
     Ok(Some(SlipRaster {
-        mass_ratio: centres(&mv, nb_m),
-        length_ratio: centres(&lv, nb_l),
+        mass_ratio: bins.mass_ratio,
+        length_ratio: bins.length_ratio,
         panels,
         spec,
     }))
