@@ -21,10 +21,10 @@
 use std::time::Instant;
 
 use landshark_dynamics::integrate::{integrate, NoObserver, Scales, Tolerance};
-use landshark_dynamics::lanes::{integrate_lanes, LaneTask, LANES};
+use landshark_dynamics::lanes::LANES;
 use landshark_dynamics::simulate::{ModelTask, Probe};
-use landshark_dynamics::{FullModel, Gait, Initial, ModelKind, Partition};
-use landshark_sweep::cell::{simulate_cell, simulate_cells};
+use landshark_dynamics::{Gait, Initial, ModelKind, Partition};
+use landshark_sweep::cell::{bare_trajectories, simulate_cell, simulate_cells};
 use landshark_sweep::grid::CellParams;
 use landshark_sweep::{Grid, SweepSpec};
 
@@ -74,39 +74,12 @@ fn bare(spec: &SweepSpec, point: &Partition, params: CellParams) -> (f64, usize)
 }
 
 /// The bare trajectories of full-model cells, [`LANES`] at a time (a lane
-/// taking the next cell when its own ends).
+/// taking the next cell when its own ends), as `simulate_cells` runs them.
 fn bare_lanes(spec: &SweepSpec, batch: &[(Partition, CellParams)]) -> f64 {
-    let models: Vec<(FullModel, Gait, f64)> = batch
+    let cells: Vec<(&Partition, CellParams)> = batch.iter().map(|(p, c)| (p, *c)).collect();
+    bare_trajectories(spec, &cells)
         .iter()
-        .map(|(p, c)| {
-            let gait = Gait::single(c.gait.waveform()).expect("validated");
-            (
-                FullModel::new(p.robot()),
-                gait,
-                c.gait.t_end(spec.family.duration),
-            )
-        })
-        .collect();
-    let tasks: Vec<LaneTask<'_>> = models
-        .iter()
-        .zip(batch)
-        .map(|((m, gait, t_end), (p, _))| {
-            let mut tol = Tolerance::for_model(m, spec.rtol, &Scales::new(p.robot(), gait))
-                .expect("validated");
-            tol.max_steps = spec.max_steps as usize;
-            LaneTask {
-                model: m,
-                waveform: gait.segments()[0].waveform,
-                y0: m.initial_state(&Initial::default(), &gait.eval(0.0)),
-                t_end: *t_end,
-                tol,
-            }
-        })
-        .collect();
-    let mut obs: Vec<NoObserver> = tasks.iter().map(|_| NoObserver).collect();
-    integrate_lanes(&tasks, &mut obs)
-        .iter()
-        .map(|r| r.as_ref().map_or(f64::NAN, |e| e.state[0]))
+        .map(|r| r.as_ref().map_or(f64::NAN, |state| state[0]))
         .sum()
 }
 

@@ -28,7 +28,7 @@ use std::rc::Rc;
 
 use landshark_dynamics::full::FULL_DIM;
 use landshark_dynamics::integrate::{
-    integrate, Flow, Integrated, Observer, Scales, Step, Tolerance,
+    integrate, Flow, Integrated, NoObserver, Observer, Scales, Step, Tolerance,
 };
 use landshark_dynamics::lanes::{
     integrate_lanes, rho_and_rate_on_constraints, LaneSample, LaneTask,
@@ -436,6 +436,49 @@ fn prepare(
     })
 }
 
+/// The trajectories of prepared cells, as tasks of the batched integrator.
+fn lane_tasks<'p>(ready: &[&'p Prepared]) -> Vec<LaneTask<'p>> {
+    ready
+        .iter()
+        .map(|p| LaneTask {
+            model: &p.model,
+            waveform: p.gait.segments()[0].waveform,
+            y0: p.y0,
+            t_end: p.t_end,
+            tol: p.tol,
+        })
+        .collect()
+}
+
+/// The end states of full-model cells integrated as [`simulate_cells`]
+/// integrates them, in lanes, but with nothing sampled or classified: what
+/// `examples/cell_timing.rs` subtracts from a cell to price its
+/// classification. A cell that cannot be prepared or integrated gives why.
+pub fn bare_trajectories(
+    spec: &SweepSpec,
+    cells: &[(&Partition, CellParams)],
+) -> Vec<Result<[f64; FULL_DIM], String>> {
+    let no_times: Rc<[f64]> = Rc::from(Vec::new());
+    let prepared: Vec<Result<Prepared, String>> = cells
+        .iter()
+        .map(|(p, c)| prepare(spec, p, c, Rc::clone(&no_times)))
+        .collect();
+    let ready: Vec<&Prepared> = prepared.iter().filter_map(|p| p.as_ref().ok()).collect();
+    let mut observers: Vec<NoObserver> = ready.iter().map(|_| NoObserver).collect();
+    let mut ends = integrate_lanes(&lane_tasks(&ready), &mut observers).into_iter();
+    prepared
+        .iter()
+        .map(|p| match p {
+            Err(e) => Err(e.clone()),
+            Ok(_) => match ends.next() {
+                Some(Ok(end)) => Ok(end.state),
+                Some(Err(e)) => Err(failure(&e, spec)),
+                None => Err("internal: the batch lost a cell".to_string()),
+            },
+        })
+        .collect()
+}
+
 fn simulate_batch(
     spec: &SweepSpec,
     batch: &[(&Partition, CellParams)],
@@ -447,16 +490,7 @@ fn simulate_batch(
         .map(|((p, c), times)| prepare(spec, p, c, Rc::clone(times)))
         .collect();
     let ready: Vec<&Prepared> = prepared.iter().filter_map(|p| p.as_ref().ok()).collect();
-    let tasks: Vec<LaneTask<'_>> = ready
-        .iter()
-        .map(|p| LaneTask {
-            model: &p.model,
-            waveform: p.gait.segments()[0].waveform,
-            y0: p.y0,
-            t_end: p.t_end,
-            tol: p.tol,
-        })
-        .collect();
+    let tasks = lane_tasks(&ready);
     let mut recorders: Vec<StateRecorder<'_, FULL_DIM>> = ready
         .iter()
         .map(|p| StateRecorder::new(&p.times, p.read))
