@@ -3,26 +3,11 @@
 //! a task, so that the whole path is exercised without a cluster (CI also
 //! runs it on a real one: .ci/slurm-test.sh).
 
+mod common;
+use common::*;
+
 use std::path::Path;
 use std::process::{Command, Output};
-
-fn landshark(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_landshark"))
-        .args(args)
-        .env_remove("SLURM_ARRAY_TASK_ID")
-        .env_remove("SLURM_ARRAY_TASK_COUNT")
-        .output()
-        .expect("run landshark")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "status {:?}\nstdout:\n{}\nstderr:\n{}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
 
 /// 4 x 3 points x 2 gaits = 24 cells, chunks of 2 points.
 const SPEC: &str = r#"
@@ -38,12 +23,6 @@ amplitude = [0.2, 1.0]
 omega = [2.0]
 cycles = 1
 "#;
-
-fn write(dir: &Path, name: &str, text: &str) -> String {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p.to_string_lossy().into_owned()
-}
 
 /// Runs a `landshark slurm` script as Slurm would run task `task` of `count`.
 fn run_task(script: &Path, task: Option<(usize, usize)>) -> Output {

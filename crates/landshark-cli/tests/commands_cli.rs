@@ -1,19 +1,8 @@
 //! `stop`, `reproduce`, `sweep` and `merge` as a user runs them (the
 //! interruptions, corruptions and refusals are in integrity_cli.rs).
 
-use std::path::Path;
-use std::process::{Command, Output};
-
-fn landshark(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_landshark"))
-        .args(args)
-        .output()
-        .expect("run landshark")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+mod common;
+use common::*;
 
 fn row3(second_amplitude: f64, output_dt: f64) -> String {
     format!(
@@ -34,12 +23,6 @@ output_dt = {output_dt}
 rtol = 1e-10
 "#
     )
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> String {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p.to_string_lossy().into_owned()
 }
 
 #[test]

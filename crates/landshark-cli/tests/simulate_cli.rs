@@ -1,8 +1,10 @@
 //! The `simulate` and `regions` commands as a user runs them: exit
 //! statuses, error messages, and nothing written on bad input.
 
+mod common;
+use common::*;
+
 use std::path::Path;
-use std::process::{Command, Output};
 
 const SPEC: &str = r#"
 [robot]
@@ -24,23 +26,6 @@ model = "full"
 output_dt = 0.01
 rtol = 1e-9
 "#;
-
-fn landshark(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_landshark"))
-        .args(args)
-        .output()
-        .expect("run landshark")
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> String {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p.to_string_lossy().into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 #[test]
 fn simulate_writes_parquet_with_metadata() {

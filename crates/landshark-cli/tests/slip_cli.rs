@@ -2,8 +2,8 @@
 //! slip columns, the energy balance in the file, and nothing written on bad
 //! input.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
+use common::*;
 
 const SPEC: &str = r#"
 [robot]
@@ -19,19 +19,6 @@ t_end = 6.283185307179586
 output_dt = 0.01
 rtol = 1e-9
 "#;
-
-fn landshark(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_landshark"))
-        .args(args)
-        .output()
-        .expect("run landshark")
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> String {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p.to_string_lossy().into_owned()
-}
 
 #[test]
 fn simulate_with_pacejka_writes_the_slip_columns() {

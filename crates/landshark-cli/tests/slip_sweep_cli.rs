@@ -2,8 +2,8 @@
 //! per slip setting on the terminal, the one-panel-per-setting map, and bad
 //! slip input refused with exit status 2, naming the field, writing nothing.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
+use common::*;
 
 const SPEC: &str = r#"
 name = "slip-cli"
@@ -16,19 +16,6 @@ amplitude = [0.3, 1.2]
 omega = [2.0]
 cycles = 1
 "#;
-
-fn landshark(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_landshark"))
-        .args(args)
-        .output()
-        .expect("run landshark")
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> String {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p.to_string_lossy().into_owned()
-}
 
 #[test]
 fn a_slip_sweep_prints_the_answer_per_setting_and_draws_a_panel_each() {

@@ -1,18 +1,10 @@
 //! The terminal: shell completions and manual pages, as a user installs
 //! them, and the MTI wording of `regions` at M1 = M2.
 
-use std::process::{Command, Output};
+mod common;
+use common::*;
 
-fn landshark(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_landshark"))
-        .args(args)
-        .output()
-        .expect("run landshark")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
+use std::process::Command;
 
 const COMMANDS: [&str; 11] = [
     "simulate",
