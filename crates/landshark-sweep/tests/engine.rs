@@ -2,6 +2,9 @@
 //! failures, and refusals. Small grids with small chunks, so that every
 //! path is exercised in seconds.
 
+mod common;
+use common::*;
+
 use std::fs;
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -9,7 +12,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use landshark_sweep::engine::{
     stage, NoProgress, CELLS_FILE, CHUNKS_DIR, COMPLETE_FILE, MAP_FILE, SHARDS_DIR,
 };
-use landshark_sweep::{merge, run, Progress, RunOptions, Shard, SweepError, SweepSpec};
+use landshark_sweep::{merge, run, Progress, Shard, SweepError, SweepSpec};
 
 const SPEC: &str = r#"
 name = "engine-test"
@@ -28,27 +31,6 @@ cycles = 1.5
 
 fn spec() -> SweepSpec {
     SweepSpec::parse(SPEC).unwrap()
-}
-
-fn opts(dir: &Path, shard: Shard) -> RunOptions {
-    RunOptions {
-        dir: dir.to_path_buf(),
-        shard,
-        resume: false,
-        force: false,
-    }
-}
-
-fn bytes(dir: &Path, name: &str) -> Vec<u8> {
-    fs::read(dir.join(name)).unwrap()
-}
-
-fn with_threads<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(n)
-        .build()
-        .unwrap()
-        .install(f)
 }
 
 #[test]

@@ -2,6 +2,9 @@
 //! columns the cells record, and the physics of the answer (stiff tyres
 //! tend to the ideal prediction, soft ones do not).
 
+mod common;
+use common::*;
+
 use std::fs;
 use std::path::Path;
 
@@ -9,7 +12,7 @@ use landshark_dynamics::SlipLaw;
 use landshark_store::{read_table, Table, Values};
 use landshark_sweep::engine::{NoProgress, CELLS_FILE, MAP_FILE};
 use landshark_sweep::tables::{raster_slip_map, CELLS_SLIP, MAP_SLIP};
-use landshark_sweep::{merge, run, RunOptions, Shard, SweepSpec};
+use landshark_sweep::{merge, run, Shard, SweepSpec};
 
 /// Ice and snow tyres: about a millisecond per cell.
 const SPEC: &str = r#"
@@ -31,27 +34,6 @@ surface = ["ice", "snow"]
 
 fn spec(text: &str) -> SweepSpec {
     SweepSpec::parse(text).unwrap()
-}
-
-fn opts(dir: &Path, shard: Shard) -> RunOptions {
-    RunOptions {
-        dir: dir.to_path_buf(),
-        shard,
-        resume: false,
-        force: false,
-    }
-}
-
-fn bytes(dir: &Path, name: &str) -> Vec<u8> {
-    fs::read(dir.join(name)).unwrap()
-}
-
-fn with_threads<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(n)
-        .build()
-        .unwrap()
-        .install(f)
 }
 
 fn cells(dir: &Path) -> Table {

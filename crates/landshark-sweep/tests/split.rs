@@ -2,11 +2,14 @@
 //! leaves no shard empty, and whatever the split, the merged files are the
 //! bytes of an unsharded run.
 
+mod common;
+use common::*;
+
 use std::fs;
 use std::path::Path;
 
 use landshark_sweep::engine::{NoProgress, CELLS_FILE, MAP_FILE};
-use landshark_sweep::{merge, run, Grid, RunOptions, Shard, SweepSpec};
+use landshark_sweep::{merge, run, Grid, Shard, SweepSpec};
 
 /// 4 x 3 = 12 points x 2 gaits = 24 cells, all in one chunk.
 const SPEC: &str = r#"
@@ -22,15 +25,6 @@ amplitude = [0.2, 1.0]
 omega = [2.0]
 cycles = 1
 "#;
-
-fn opts(dir: &Path, shard: Shard) -> RunOptions {
-    RunOptions {
-        dir: dir.to_path_buf(),
-        shard,
-        resume: false,
-        force: false,
-    }
-}
 
 fn bytes(dir: &Path) -> (Vec<u8>, Vec<u8>) {
     (

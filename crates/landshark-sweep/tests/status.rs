@@ -2,11 +2,14 @@
 //! leave in a directory: shards complete, missing and damaged, failed
 //! cells with their reasons, and the final files.
 
+mod common;
+use common::*;
+
 use std::fs;
 
 use landshark_sweep::engine::{NoProgress, SHARDS_DIR};
 use landshark_sweep::status::{dir_status, FinalState, ShardState};
-use landshark_sweep::{merge, run, Grid, RunOptions, Shard, SweepSpec};
+use landshark_sweep::{merge, run, Grid, Shard, SweepSpec};
 
 // Near folding with L1 = L2 the velocities blow up: with a small step
 // budget some cells fail, fast.
@@ -23,15 +26,6 @@ amplitude = [0.1, 1.5707963]
 omega = [2.0]
 cycles = 1.5
 "#;
-
-fn opts(dir: &std::path::Path, shard: Shard) -> RunOptions {
-    RunOptions {
-        dir: dir.to_path_buf(),
-        shard,
-        resume: false,
-        force: false,
-    }
-}
 
 #[test]
 fn status_follows_shards_failures_and_the_final_files() {

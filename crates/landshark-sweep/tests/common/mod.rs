@@ -1,0 +1,31 @@
+//! What the engine's tests share: run options, the bytes of an output, a
+//! pool of a given size.
+#![allow(dead_code)] // each test file uses some of these
+
+use std::path::Path;
+
+use landshark_sweep::{RunOptions, Shard};
+
+/// A fresh run of `shard` into `dir` (no resume, no force).
+pub fn opts(dir: &Path, shard: Shard) -> RunOptions {
+    RunOptions {
+        dir: dir.to_path_buf(),
+        shard,
+        resume: false,
+        force: false,
+    }
+}
+
+/// The bytes of `dir/name`.
+pub fn bytes(dir: &Path, name: &str) -> Vec<u8> {
+    std::fs::read(dir.join(name)).unwrap()
+}
+
+/// `f` on a rayon pool of `n` threads.
+pub fn with_threads<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .unwrap()
+        .install(f)
+}
