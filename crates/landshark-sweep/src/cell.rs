@@ -1003,6 +1003,46 @@ cycles = 2
     }
 
     #[test]
+    fn bare_trajectories_end_where_the_scalar_integrator_does() {
+        // The lanes with nothing observed (cell_timing's baseline) are
+        // still the cells' trajectories: the scalar DOP853's end states,
+        // bit for bit, for robots and gaits of very different step counts.
+        let s = SweepSpec::parse(
+            r#"
+name = "t"
+[grid]
+mass_ratio = { values = [0.3, 2.1, 7.0] }
+length_ratio = { values = [0.5, 4.0] }
+[gait]
+amplitude = [0.1, 1.4]
+omega = [2.0]
+cycles = 2
+"#,
+        )
+        .unwrap();
+        let g = Grid::new(&s);
+        let parts: Vec<Partition> = (0..g.points()).map(|p| g.partition(p).unwrap()).collect();
+        let cells: Vec<(&Partition, CellParams)> = (0..g.cells())
+            .map(|c| (&parts[g.cell(c).point], g.cell(c)))
+            .collect();
+        let bare = bare_trajectories(&s, &cells);
+        assert_eq!(bare.len(), cells.len());
+        for ((part, c), lanes) in cells.iter().zip(&bare) {
+            let p = prepare(&s, part, c, Rc::from(Vec::new())).unwrap();
+            let scalar = integrate(
+                &p.model,
+                &p.gait,
+                (0.0, p.y0),
+                p.t_end,
+                &p.tol,
+                &mut NoObserver,
+            )
+            .unwrap();
+            assert_eq!(lanes.as_ref().unwrap(), &scalar.state, "{c:?}");
+        }
+    }
+
+    #[test]
     fn batched_cells_are_the_single_cells() {
         // Every batch size and offset, over cells of different robots and
         // gaits: the same results, bit for bit, as one cell at a time.
