@@ -22,6 +22,7 @@ use crate::engine::{
 use crate::grid::{Grid, Shard};
 use crate::layout::{parse_shard_name, shard_marker, shard_paths, shard_state, State, FAILED_KEY};
 use crate::spec::SweepSpec;
+use crate::tables::spec_in;
 use crate::SweepError;
 
 /// Merges `DIR/shards/*` into `DIR/cells.parquet` and `DIR/map.parquet`.
@@ -76,12 +77,7 @@ pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepE
         Err(_) => {
             let first = found.values().next().cloned().unwrap_or_default();
             let meta = read_metadata(&first).map_err(SweepError::lift)?;
-            let text = meta
-                .get("landshark.spec")
-                .ok_or_else(|| SweepError::NoSpec {
-                    path: first.clone(),
-                })?;
-            SweepSpec::parse(text)?
+            spec_in(&first, &meta)?
         }
     };
     let grid = Grid::new(&spec);

@@ -822,8 +822,8 @@ fn bin_of(i: usize, n: usize, max: usize) -> usize {
     }
 }
 
-/// The spec a map was made from, out of its footer's metadata.
-fn spec_in(
+/// The spec a results file was made from, out of its footer's metadata.
+pub(crate) fn spec_in(
     path: &Path,
     meta: &std::collections::BTreeMap<String, String>,
 ) -> Result<SweepSpec, SweepError> {
