@@ -1002,6 +1002,20 @@ cycles = 2
         );
     }
 
+    /// The grid of `s` and the partition of each of its points.
+    fn grid_points(s: &SweepSpec) -> (Grid, Vec<Partition>) {
+        let g = Grid::new(s);
+        let parts = (0..g.points()).map(|p| g.partition(p).unwrap()).collect();
+        (g, parts)
+    }
+
+    /// Every cell of `g`, with its point's partition.
+    fn every_cell<'p>(g: &Grid, parts: &'p [Partition]) -> Vec<(&'p Partition, CellParams)> {
+        (0..g.cells())
+            .map(|c| (&parts[g.cell(c).point], g.cell(c)))
+            .collect()
+    }
+
     #[test]
     fn bare_trajectories_end_where_the_scalar_integrator_does() {
         // The lanes with nothing observed (cell_timing's baseline) are
@@ -1020,11 +1034,8 @@ cycles = 2
 "#,
         )
         .unwrap();
-        let g = Grid::new(&s);
-        let parts: Vec<Partition> = (0..g.points()).map(|p| g.partition(p).unwrap()).collect();
-        let cells: Vec<(&Partition, CellParams)> = (0..g.cells())
-            .map(|c| (&parts[g.cell(c).point], g.cell(c)))
-            .collect();
+        let (g, parts) = grid_points(&s);
+        let cells = every_cell(&g, &parts);
         let bare = bare_trajectories(&s, &cells);
         assert_eq!(bare.len(), cells.len());
         for ((part, c), lanes) in cells.iter().zip(&bare) {
@@ -1060,11 +1071,8 @@ cycles = 2
 "#,
         )
         .unwrap();
-        let g = Grid::new(&s);
-        let parts: Vec<Partition> = (0..g.points()).map(|p| g.partition(p).unwrap()).collect();
-        let cells: Vec<(&Partition, CellParams)> = (0..g.cells())
-            .map(|c| (&parts[g.cell(c).point], g.cell(c)))
-            .collect();
+        let (g, parts) = grid_points(&s);
+        let cells = every_cell(&g, &parts);
         let single: Vec<CellResult> = cells
             .iter()
             .map(|(p, c)| simulate_cell(&s, p, *c))
