@@ -787,8 +787,8 @@ pub struct MapRaster {
     pub agree: u64,
     /// Grid points read.
     pub points: u64,
-    /// The footer's key-value metadata.
-    pub metadata: std::collections::BTreeMap<String, String>,
+    /// The spec the map was made from (its footer's `landshark.spec`).
+    pub spec: SweepSpec,
 }
 
 /// One drawn cell: the most common empirical region of its grid points.
@@ -949,7 +949,7 @@ pub fn raster_map(path: &Path, max_bins: usize) -> Result<MapRaster, crate::Swee
         cells,
         agree,
         points,
-        metadata: meta,
+        spec,
     })
 }
 

@@ -116,27 +116,19 @@ pub fn render_map(map_path: &Path, dir: &Path) -> anyhow::Result<(u64, u64)> {
         })
         .collect();
     let (agree, total) = (raster.agree, raster.points);
-    let spec = raster
-        .metadata
-        .get("landshark.spec")
-        .cloned()
-        .unwrap_or_default();
-    let parsed = SweepSpec::parse(&spec).ok();
     let binned = if (points.len() as u64) < total {
         format!(" (drawn in {} x {} bins)", raster.mass_ratio.len(), nl)
     } else {
         String::new()
     };
-    let subtitle = match &parsed {
-        Some(s) => format!(
-            "{} model, rtol {:e}; gaits: amplitude {:?} rad, omega {:?} rad/s; {agree} of {total} points agree with Lemmas 1-3 for the |phi| range reached{binned}; black lines: analytic boundaries",
-            s.model, s.rtol, s.family.amplitude, s.family.omega
-        ),
-        None => format!("{agree} of {total} points agree with the analytic partition{binned}"),
-    };
+    let s = &raster.spec;
+    let subtitle = format!(
+        "{} model, rtol {:e}; gaits: amplitude {:?} rad, omega {:?} rad/s; {agree} of {total} points agree with Lemmas 1-3 for the |phi| range reached{binned}; black lines: analytic boundaries",
+        s.model, s.rtol, s.family.amplitude, s.family.omega
+    );
     let title = format!(
         "Fig. 2, measured: sign of rho_dot over the parameter space ({})",
-        parsed.as_ref().map_or("sweep", |s| s.name.as_str())
+        s.name
     );
     let fig = RegionMap {
         title,
