@@ -71,15 +71,16 @@ fn cells() -> Vec<Cell> {
     out
 }
 
-type Method = fn() -> ExplicitRungeKuttaAny;
+/// One cell integrated at one rtol: its end state and its evaluations.
+type Run = dyn Fn(&Cell, f64) -> ([f64; 6], usize);
 
 /// The crate's methods differ in type (their stage counts are type
-/// parameters); one closure per method keeps the loop generic.
-type ExplicitRungeKuttaAny = Box<dyn Fn(&Cell, f64) -> ([f64; 6], usize)>;
+/// parameters); one boxed closure per method keeps the loop generic.
+type Method = fn() -> Box<Run>;
 
 macro_rules! method {
     ($ctor:ident) => {{
-        fn make() -> ExplicitRungeKuttaAny {
+        fn make() -> Box<Run> {
             Box::new(|c: &Cell, rtol: f64| {
                 let atol =
                     Dynamics::absolute_tolerance(&c.model, rtol, &Scales::new(&c.robot, &c.gait));
@@ -139,7 +140,7 @@ fn main() {
         "{:<34} {:>7} {:>12} {:>14} {:>14}",
         "method", "rtol", "evaluations", "median error", "worst error"
     );
-    let report = |name: &str, rtol: f64, run: &dyn Fn(&Cell, f64) -> ([f64; 6], usize)| {
+    let report = |name: &str, rtol: f64, run: &Run| {
         let mut evals = 0usize;
         let mut errors: Vec<f64> = cells
             .iter()
