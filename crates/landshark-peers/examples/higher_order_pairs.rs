@@ -10,8 +10,9 @@
 //! The methods are differential-equations' DOP853 and Verner's 7(6), 8(7)
 //! and 9(8) pairs (the efficient "e" tableaus with the lower-order
 //! interpolant), stepped by the same crate's controller, so that the
-//! comparison is of the tableaus; landshark's own DOP853 is printed beside
-//! them as the check that the crate's DOP853 does the work ours does.
+//! comparison is of the tableaus. landshark's own DOP853, the sweep's
+//! integrator, is printed beside them: the same tableau under its own
+//! controller, which takes fewer evaluations than the crate's.
 
 use differential_equations::ode::{solve_ode, ODE};
 use differential_equations::prelude::ExplicitRungeKutta;
@@ -20,6 +21,7 @@ use differential_equations::solout::DefaultSolout;
 use landshark_dynamics::integrate::{integrate, Dynamics, NoObserver, Scales, Tolerance};
 use landshark_dynamics::simulate::Probe;
 use landshark_dynamics::{FullModel, Gait, Initial, Robot, Waveform};
+use landshark_sweep::{Grid, SweepSpec};
 
 /// The full model as a differential-equations ODE.
 struct Peer<'a> {
@@ -43,32 +45,37 @@ struct Cell {
     t_end: f64,
 }
 
-/// fig2's gaits on a 5 x 5 subgrid of its (M2/M1, L2/L1) log grid.
+/// Grid values of each axis kept: every 32nd of fig2's 129, ends included.
+const SUBGRID_STRIDE: usize = 32;
+
+/// The cells of `sweeps/fig2.toml` on a 5 x 5 subgrid of its (M2/M1, L2/L1)
+/// grid, every gait of its family, set up as the sweep sets them up.
 fn cells() -> Vec<Cell> {
-    let ratios = [0.1, 0.316, 1.0, 3.16, 10.0];
-    let amplitudes = [0.05, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.35, 1.45];
-    let mut out = Vec::new();
-    for &a in &amplitudes {
-        for &mr in &ratios {
-            for &lr in &ratios {
-                let robot = Robot::paper(mr, lr).unwrap();
-                let model = FullModel::new(&robot);
-                let waveform = Waveform::sine(a, 2.0);
-                let gait = Gait::single(waveform).unwrap();
-                let y0 = model.initial_state(&Initial::default(), &gait.eval(0.0));
-                let t_end = 3.0 * std::f64::consts::PI;
-                out.push(Cell {
-                    robot,
-                    model,
-                    waveform,
-                    gait,
-                    y0,
-                    t_end,
-                });
+    let spec = SweepSpec::parse(include_str!("../../../sweeps/fig2.toml")).expect("shipped spec");
+    let grid = Grid::new(&spec);
+    let kept = |i: usize| i.is_multiple_of(SUBGRID_STRIDE);
+    (0..grid.cells())
+        .map(|c| grid.cell(c))
+        .filter(|c| {
+            let n_l = grid.length_ratio.len();
+            kept(c.point / n_l) && kept(c.point % n_l)
+        })
+        .map(|c| {
+            let robot = Robot::paper(c.mass_ratio, c.length_ratio).unwrap();
+            let model = FullModel::new(&robot);
+            let waveform = c.gait.waveform();
+            let gait = Gait::single(waveform).unwrap();
+            let y0 = model.initial_state(&Initial::default(), &gait.eval(0.0));
+            Cell {
+                robot,
+                model,
+                waveform,
+                gait,
+                y0,
+                t_end: c.gait.t_end(spec.family.duration),
             }
-        }
-    }
-    out
+        })
+        .collect()
 }
 
 /// One cell integrated at one rtol: its end state and its evaluations.
@@ -131,8 +138,8 @@ fn main() {
         .map(|c| (method!(rkv989e)())(c, 1e-13).0)
         .collect();
     println!(
-        "{} cells of sweeps/fig2.toml (5 x 5 of its grid x 9 gaits, 3 cycles); \
-         error: the end state's against rkv989e at rtol 1e-13, in units of the \
+        "{} cells of sweeps/fig2.toml (5 x 5 of its grid, every gait); error: \
+         the end state's against rkv989e at rtol 1e-13, in units of the \
          rtol-1e-8 scale",
         cells.len()
     );
