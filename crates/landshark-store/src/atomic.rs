@@ -5,6 +5,11 @@
 //! is synced, then moved into place by `persist` (or `persist_noclobber`,
 //! which refuses atomically when the destination appeared meanwhile), and
 //! the directory is synced so that the rename itself survives a crash.
+//! Scratch files ([`Durability::Scratch`]: a sweep's chunks and their
+//! markers, always verified against their digests before they are read
+//! again) skip the two syncs: the rename is as atomic, and a file lost or
+//! garbled by a crash of the machine costs a recomputation, never a wrong
+//! result.
 //!
 //! While a temporary is being written its writer holds an exclusive
 //! advisory lock on it. A temporary whose lock can be taken therefore
@@ -184,12 +189,32 @@ fn taken(tmp: &Path) -> StoreError {
     )
 }
 
+/// How far [`AtomicFile::commit`] pushes a file towards the disk.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Durability {
+    /// The file is synced before the rename and its directory after it:
+    /// the file survives a crash of the machine (power loss, kernel panic)
+    /// once committed. For results, markers of results, plots and specs.
+    #[default]
+    Synced,
+    /// Renamed into place without either sync: the file survives the death
+    /// of the process (kill -9; the kernel keeps what was written) but not
+    /// necessarily a crash of the machine, after which it may be missing,
+    /// empty or stale. Only for scratch files that are verified against a
+    /// digest before they are read again (a sweep's chunks and their
+    /// markers), where such a loss costs a recomputation. The syncs cost
+    /// the writer thread waits on the disk, and a synced file also costs
+    /// more to remove (docs/BENCHMARKS.md, seventh pass).
+    Scratch,
+}
+
 /// A file that appears at its destination only when [`AtomicFile::commit`]
 /// succeeds. Dropped without commit, the temporary file is removed.
 pub struct AtomicFile {
     dest: PathBuf,
     tmp: PathBuf,
     overwrite: bool,
+    durability: Durability,
     writer: Option<AtomicWriter>,
 }
 
@@ -231,8 +256,14 @@ impl AtomicFile {
             dest: dest.to_path_buf(),
             tmp: path,
             overwrite,
+            durability: Durability::Synced,
             writer: Some(HashingWriter::new(BufWriter::with_capacity(1 << 16, tmp))),
         })
+    }
+
+    /// Sets how the commit syncs ([`Durability::Synced`] unless set).
+    pub fn set_durability(&mut self, durability: Durability) {
+        self.durability = durability;
     }
 
     /// The destination path.
@@ -252,8 +283,8 @@ impl AtomicFile {
         self.writer.take().ok_or_else(|| taken(&self.tmp))
     }
 
-    /// Flushes, syncs and moves into place; returns the SHA-256 (hex) of
-    /// the contents.
+    /// Flushes, syncs (as its [`Durability`] says) and moves into place;
+    /// returns the SHA-256 (hex) of the contents.
     pub fn commit(mut self) -> Result<String, StoreError> {
         let w = self.take_writer()?;
         self.commit_writer(w)
@@ -266,9 +297,12 @@ impl AtomicFile {
         let tmp = inner
             .into_inner()
             .map_err(|e| StoreError::write(&self.dest, e.into_error()))?;
-        tmp.as_file()
-            .sync_all()
-            .map_err(|e| StoreError::write(&self.dest, e))?;
+        let synced = self.durability == Durability::Synced;
+        if synced {
+            tmp.as_file()
+                .sync_all()
+                .map_err(|e| StoreError::write(&self.dest, e))?;
+        }
         let result = if self.overwrite {
             check_replaceable(&self.dest, true)?;
             tmp.persist(&self.dest)
@@ -285,7 +319,9 @@ impl AtomicFile {
             Err(e) => return Err(StoreError::write(&self.dest, e.error)),
         }
         live().remove(&self.tmp);
-        sync_dir(&parent_dir(&self.dest))?;
+        if synced {
+            sync_dir(&parent_dir(&self.dest))?;
+        }
         Ok(digest)
     }
 }
@@ -298,9 +334,21 @@ impl Drop for AtomicFile {
     }
 }
 
-/// Writes `bytes` to `dest` atomically; returns their SHA-256 (hex).
+/// Writes `bytes` to `dest` atomically and synced; returns their SHA-256
+/// (hex).
 pub fn write_bytes(dest: &Path, bytes: &[u8], overwrite: bool) -> Result<String, StoreError> {
+    write_bytes_with(dest, bytes, overwrite, Durability::Synced)
+}
+
+/// [`write_bytes`] with the given [`Durability`].
+pub fn write_bytes_with(
+    dest: &Path,
+    bytes: &[u8],
+    overwrite: bool,
+    durability: Durability,
+) -> Result<String, StoreError> {
     let mut f = AtomicFile::create(dest, overwrite)?;
+    f.set_durability(durability);
     let d = f.dest.clone();
     f.writer()?
         .write_all(bytes)
@@ -362,6 +410,33 @@ mod tests {
         assert_eq!(
             d,
             "2cf24dba5fb0a30e26e83b2ac5b9e29e1b161e5c1fa7425e73043362938b9824"
+        );
+    }
+
+    /// Skipping the syncs changes nothing a process can see: the file
+    /// appears only on commit, whole, with the same digest, refusing an
+    /// existing destination the same way, and leaves no temporary.
+    #[test]
+    fn a_scratch_commit_is_a_synced_one_without_the_syncs() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("a.bin"), dir.path().join("b.bin"));
+        let bytes: Vec<u8> = (0..200_000u32).map(|i| (i * 7 % 251) as u8).collect();
+        let synced = write_bytes(&a, &bytes, false).unwrap();
+        let mut f = AtomicFile::create(&b, false).unwrap();
+        f.set_durability(Durability::Scratch);
+        f.writer().unwrap().write_all(&bytes).unwrap();
+        assert!(!b.exists(), "nothing under the final name before commit");
+        let scratch = f.commit().unwrap();
+        assert_eq!(scratch, synced);
+        assert_eq!(fs::read(&b).unwrap(), bytes);
+        assert_eq!(sha256_file(&b).unwrap(), scratch);
+        assert_eq!(names(dir.path()), ["a.bin", "b.bin"]);
+        let e = write_bytes_with(&b, b"x", false, Durability::Scratch).unwrap_err();
+        assert!(matches!(e, StoreError::Exists { .. }), "{e}");
+        assert_eq!(
+            fs::read(&b).unwrap(),
+            bytes,
+            "the refused write left it as it was"
         );
     }
 

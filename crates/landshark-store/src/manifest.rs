@@ -11,7 +11,7 @@ use std::fs;
 use std::io;
 use std::path::{Path, PathBuf};
 
-use crate::atomic::{sha256_file, write_bytes};
+use crate::atomic::{sha256_file, write_bytes_with, Durability};
 use crate::StoreError;
 
 /// Largest manifest read (a manifest lists a handful of files).
@@ -26,13 +26,25 @@ pub struct Entry {
     pub sha256: String,
 }
 
-/// Writes the manifest `path` listing `entries` (atomically, replacing).
+/// Writes the manifest `path` listing `entries` (atomically, replacing,
+/// synced).
 pub fn write_manifest(path: &Path, entries: &[Entry]) -> Result<(), StoreError> {
+    write_manifest_with(path, entries, Durability::Synced)
+}
+
+/// [`write_manifest`] with the given [`Durability`]: a manifest of scratch
+/// files may itself be scratch, since a lost or garbled one only makes its
+/// files untrusted.
+pub fn write_manifest_with(
+    path: &Path,
+    entries: &[Entry],
+    durability: Durability,
+) -> Result<(), StoreError> {
     let mut text = String::new();
     for e in entries {
         text.push_str(&format!("{}  {}\n", e.sha256, e.name));
     }
-    write_bytes(path, text.as_bytes(), true)?;
+    write_bytes_with(path, text.as_bytes(), true, durability)?;
     Ok(())
 }
 
@@ -144,6 +156,7 @@ pub fn verify_manifest(path: &Path, expected: Option<&[&str]>) -> Result<Verifie
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::atomic::write_bytes;
 
     #[test]
     fn verifies_and_catches_one_flipped_bit_by_name() {

@@ -322,6 +322,13 @@ impl TableWriter {
         })
     }
 
+    /// Sets how [`TableWriter::finish`] syncs the file
+    /// ([`crate::atomic::Durability::Synced`] unless set).
+    pub fn with_durability(mut self, durability: crate::atomic::Durability) -> Self {
+        self.file.set_durability(durability);
+        self
+    }
+
     /// Writes one row group; columns in the order of the fields.
     pub fn write(&mut self, columns: &[Values]) -> Result<(), StoreError> {
         let path = self.file.dest().to_path_buf();

@@ -23,8 +23,8 @@ use rayon::prelude::*;
 
 use landshark_store::atomic::{clean_stale_temporaries, write_bytes};
 use landshark_store::lock::{this_run, DirLock, LockMode, LOCK_FILE};
-use landshark_store::manifest::{write_manifest, Entry};
-use landshark_store::{concat, concat_regrouped, read_metadata, TableWriter};
+use landshark_store::manifest::{write_manifest_with, Entry};
+use landshark_store::{concat, concat_regrouped, read_metadata, Durability, TableWriter};
 
 use landshark_dynamics::lanes::LANES;
 use landshark_dynamics::Partition;
@@ -529,7 +529,7 @@ pub fn run(
         assembly,
         progress,
     )?;
-    write_marker(&marker, &digests, whole.then_some(spec))?;
+    write_marker(&marker, &digests, whole.then_some(spec), Durability::Synced)?;
     progress.stage(stage::MARKER_WRITTEN);
     for (i, k) in range.clone().enumerate() {
         remove_chunk(dir, k)?;
@@ -547,11 +547,12 @@ pub fn run(
 }
 
 /// Writes the marker of a set of outputs: their digests, and for the
-/// results also the spec file's.
+/// results also the spec file's; as durable as the outputs it vouches for.
 pub(crate) fn write_marker(
     marker: &Path,
     digests: &[(PathBuf, String)],
     spec: Option<&SweepSpec>,
+    durability: Durability,
 ) -> Result<(), SweepError> {
     let name = |p: &Path| {
         p.file_name()
@@ -574,7 +575,7 @@ pub(crate) fn write_marker(
             },
         );
     }
-    write_manifest(marker, &entries)?;
+    write_manifest_with(marker, &entries, durability)?;
     Ok(())
 }
 
@@ -825,19 +826,25 @@ fn save_chunk(
     let mut md = final_metadata(spec, grid, "cells");
     md.push((CHUNK_KEY.into(), crate::layout::chunk_key(grid, k)));
     md.push((FAILED_KEY.into(), failed.to_string()));
+    // Scratch files: every chunk is verified against its marker before it
+    // is read (`chunk_state`), so a chunk that a crash of the machine loses
+    // is recomputed, and syncing each one would only make the writer wait.
     let cells_path = chunk_path(dir, "cells", k);
-    let mut w = TableWriter::create(&cells_path, &cells_table(spec).fields(), &md, true)?;
+    let mut w = TableWriter::create(&cells_path, &cells_table(spec).fields(), &md, true)?
+        .with_durability(Durability::Scratch);
     w.write(&cells_table(spec).columns(&cells))?;
     let cells_digest = w.finish()?;
     let mut md = final_metadata(spec, grid, "map");
     md.push((CHUNK_KEY.into(), crate::layout::chunk_key(grid, k)));
     let map_path = chunk_path(dir, "map", k);
-    let mut w = TableWriter::create(&map_path, &map_table(spec).fields(), &md, true)?;
+    let mut w = TableWriter::create(&map_path, &map_table(spec).fields(), &md, true)?
+        .with_durability(Durability::Scratch);
     w.write(&map_table(spec).columns(&rows))?;
     let map_digest = w.finish()?;
     write_marker(
         &chunk_marker(dir, k),
         &[(cells_path, cells_digest), (map_path, map_digest)],
         None,
+        Durability::Scratch,
     )
 }

@@ -134,7 +134,12 @@ pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepE
         Assembly::Results,
         progress,
     )?;
-    write_marker(&marker, &digests, Some(&spec))?;
+    write_marker(
+        &marker,
+        &digests,
+        Some(&spec),
+        landshark_store::Durability::Synced,
+    )?;
     progress.stage(crate::engine::stage::MARKER_WRITTEN);
     // Shard runs leave an empty chunks/ behind (they may not remove it
     // while other shards run); no shard runs now.

@@ -421,6 +421,44 @@ fn a_corrupt_saved_chunk_is_recomputed_on_resume() {
     assert_eq!(bytes(full.path(), MAP_FILE), bytes(cut.path(), MAP_FILE));
 }
 
+/// Chunks and their markers are scratch files, renamed into place without
+/// a sync: after a crash of the machine any of them may be missing, empty
+/// or hold what was there before. Each such loss must only cost the
+/// recomputation of its chunk, never a wrong or a failed result.
+#[test]
+fn what_a_machine_crash_can_leave_of_unsynced_chunks_is_recomputed() {
+    let (full, cut) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let s = spec();
+    run(&s, &opts(full.path(), Shard::WHOLE), &NoProgress).unwrap();
+    let stopped = std::panic::catch_unwind(|| {
+        run(
+            &s,
+            &opts(cut.path(), Shard::WHOLE),
+            &StopAt(stage::CHUNKS_SAVED),
+        )
+    });
+    assert!(stopped.is_err());
+    let chunks = cut.path().join(CHUNKS_DIR);
+    let file = |name: &str| chunks.join(name);
+    // Chunk 0: its cells written empty (data never reached the disk).
+    fs::write(file("cells-000000.parquet"), b"").unwrap();
+    // Chunk 1: its marker empty.
+    fs::write(file("chunk-000001.sha256"), b"").unwrap();
+    // Chunk 2: its map file gone, the marker kept.
+    fs::remove_file(file("map-000002.parquet")).unwrap();
+    // Chunk 3: its marker replaced by zeros of the same length.
+    let len = fs::metadata(file("chunk-000003.sha256")).unwrap().len();
+    fs::write(file("chunk-000003.sha256"), vec![0u8; len as usize]).unwrap();
+    let mut o = opts(cut.path(), Shard::WHOLE);
+    o.resume = true;
+    let out = run(&s, &o, &NoProgress).unwrap();
+    assert_eq!(out.computed_chunks, 4, "{out:?}");
+    assert_eq!(out.recomputed_corrupt.len(), 4, "{out:?}");
+    for f in [CELLS_FILE, MAP_FILE, COMPLETE_FILE] {
+        assert_eq!(bytes(full.path(), f), bytes(cut.path(), f), "{f}");
+    }
+}
+
 #[test]
 fn a_locked_directory_is_refused_naming_the_holder() {
     let dir = tempfile::tempdir().unwrap();
