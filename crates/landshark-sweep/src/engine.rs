@@ -419,8 +419,11 @@ pub fn run(
     // Saved chunks of an interrupted run.
     let mut done = Vec::new();
     let mut corrupt = Vec::new();
-    for k in range.clone() {
-        match chunk_state(dir, spec, &grid, k)? {
+    for (k, state) in range
+        .clone()
+        .zip(chunk_states(dir, spec, &grid, range.clone()))
+    {
+        match state? {
             State::Complete => done.push(k),
             State::Corrupt { path, .. } => corrupt.push((k, path)),
             State::Missing => {}
@@ -492,8 +495,11 @@ pub fn run(
     progress.stage(stage::CHUNKS_SAVED);
     // Verify every chunk (also those just written) right before reading it.
     let mut failed = 0usize;
-    for k in range.clone() {
-        match chunk_state(dir, spec, &grid, k)? {
+    for (k, state) in range
+        .clone()
+        .zip(chunk_states(dir, spec, &grid, range.clone()))
+    {
+        match state? {
             State::Complete => failed += failed_in(&chunk_path(dir, "cells", k))?,
             State::Corrupt { path, reason } => return Err(SweepError::Corrupt { path, reason }),
             State::Missing => {
@@ -544,6 +550,22 @@ pub fn run(
     outcome.reused_chunks = range.len() - computed;
     outcome.failed_cells = failed;
     Ok(outcome)
+}
+
+/// The state of each chunk of `range`, in order, verified on the pool
+/// (reading and hashing every chunk is a serial step of the run
+/// otherwise); the caller meets the lowest chunk's error first, as when
+/// they were verified one by one.
+fn chunk_states(
+    dir: &Path,
+    spec: &SweepSpec,
+    grid: &Grid,
+    range: std::ops::Range<usize>,
+) -> Vec<Result<State, SweepError>> {
+    range
+        .into_par_iter()
+        .map(|k| chunk_state(dir, spec, grid, k))
+        .collect()
 }
 
 /// Writes the marker of a set of outputs: their digests, and for the
