@@ -391,19 +391,21 @@ fn an_interruption_at_every_stage_of_the_assembly_resumes_to_the_same_bytes() {
     }
 }
 
-#[test]
-fn a_corrupt_saved_chunk_is_recomputed_on_resume() {
+/// The test spec run whole in one directory, and stopped at stage `at` in
+/// another.
+fn full_and_stopped_at(at: &'static str) -> (tempfile::TempDir, tempfile::TempDir, SweepSpec) {
     let (full, cut) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let s = spec();
     run(&s, &opts(full.path(), Shard::WHOLE), &NoProgress).unwrap();
-    let stopped = std::panic::catch_unwind(|| {
-        run(
-            &s,
-            &opts(cut.path(), Shard::WHOLE),
-            &StopAt(stage::CHUNKS_SAVED),
-        )
-    });
-    assert!(stopped.is_err());
+    let stopped =
+        std::panic::catch_unwind(|| run(&s, &opts(cut.path(), Shard::WHOLE), &StopAt(at)));
+    assert!(stopped.is_err(), "{at}");
+    (full, cut, s)
+}
+
+#[test]
+fn a_corrupt_saved_chunk_is_recomputed_on_resume() {
+    let (full, cut, s) = full_and_stopped_at(stage::CHUNKS_SAVED);
     let chunk = cut.path().join(CHUNKS_DIR).join("cells-000001.parquet");
     flip_a_bit(&chunk);
     let inv = landshark_sweep::inspect(cut.path(), &s).unwrap();
@@ -427,17 +429,7 @@ fn a_corrupt_saved_chunk_is_recomputed_on_resume() {
 /// recomputation of its chunk, never a wrong or a failed result.
 #[test]
 fn what_a_machine_crash_can_leave_of_unsynced_chunks_is_recomputed() {
-    let (full, cut) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
-    let s = spec();
-    run(&s, &opts(full.path(), Shard::WHOLE), &NoProgress).unwrap();
-    let stopped = std::panic::catch_unwind(|| {
-        run(
-            &s,
-            &opts(cut.path(), Shard::WHOLE),
-            &StopAt(stage::CHUNKS_SAVED),
-        )
-    });
-    assert!(stopped.is_err());
+    let (full, cut, s) = full_and_stopped_at(stage::CHUNKS_SAVED);
     let chunks = cut.path().join(CHUNKS_DIR);
     let file = |name: &str| chunks.join(name);
     // Chunk 0: its cells written empty (data never reached the disk).
