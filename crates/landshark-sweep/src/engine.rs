@@ -24,7 +24,7 @@ use rayon::prelude::*;
 use landshark_store::atomic::{clean_stale_temporaries, write_bytes};
 use landshark_store::lock::{this_run, DirLock, LockMode, LOCK_FILE};
 use landshark_store::manifest::{write_manifest_with, Entry};
-use landshark_store::{concat, concat_regrouped, read_metadata, Durability, TableWriter};
+use landshark_store::{concat, concat_regrouped, Durability, TableWriter};
 
 use landshark_dynamics::lanes::LANES;
 use landshark_dynamics::Partition;
@@ -337,13 +337,6 @@ pub fn write_spec_file(dir: &Path, spec: &SweepSpec) -> Result<String, SweepErro
     Ok(write_bytes(&path, text.as_bytes(), true)?)
 }
 
-fn failed_cells_of_results(path: &Path) -> usize {
-    read_metadata(path)
-        .ok()
-        .and_then(|m| m.get(FAILED_KEY).and_then(|v| v.parse().ok()))
-        .unwrap_or(0)
-}
-
 /// Runs a sweep (or one shard of it) into `opts.dir`.
 pub fn run(
     spec: &SweepSpec,
@@ -390,7 +383,7 @@ pub fn run(
         shard_state(dir, spec, opts.shard)?
     };
     match state {
-        State::Complete if !opts.force => {
+        State::Complete { failed_cells } if !opts.force => {
             // Finished, possibly interrupted while removing its chunks.
             for k in range.clone() {
                 remove_chunk(dir, k)?;
@@ -400,13 +393,13 @@ pub fn run(
             }
             outcome.already_complete = true;
             outcome.reused_chunks = range.len();
-            outcome.failed_cells = failed_cells_of_results(&cells_out);
+            outcome.failed_cells = failed_cells;
             return Ok(outcome);
         }
         State::Corrupt { path, reason } if !opts.force => {
             return Err(SweepError::Corrupt { path, reason })
         }
-        State::Complete | State::Corrupt { .. } => {
+        State::Complete { .. } | State::Corrupt { .. } => {
             remove_if_exists(&marker)?;
             if whole {
                 clear_outputs(dir)?;
@@ -424,7 +417,7 @@ pub fn run(
         .zip(chunk_states(dir, spec, &grid, range.clone()))
     {
         match state? {
-            State::Complete => done.push(k),
+            State::Complete { .. } => done.push(k),
             State::Corrupt { path, .. } => corrupt.push((k, path)),
             State::Missing => {}
         }
@@ -500,7 +493,7 @@ pub fn run(
         .zip(chunk_states(dir, spec, &grid, range.clone()))
     {
         match state? {
-            State::Complete => failed += failed_in(&chunk_path(dir, "cells", k))?,
+            State::Complete { failed_cells } => failed += failed_cells,
             State::Corrupt { path, reason } => return Err(SweepError::Corrupt { path, reason }),
             State::Missing => {
                 return Err(SweepError::Corrupt {
@@ -669,12 +662,6 @@ pub(crate) fn write_results(
         });
     }
     Ok(digests)
-}
-
-/// Number of failed cells recorded in the footer of a chunk or shard file.
-pub(crate) fn failed_in(path: &Path) -> Result<usize, SweepError> {
-    let md = read_metadata(path)?;
-    Ok(md.get(FAILED_KEY).and_then(|v| v.parse().ok()).unwrap_or(0))
 }
 
 /// The results of one chunk, on their way to disk.

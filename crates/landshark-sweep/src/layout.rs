@@ -106,7 +106,11 @@ fn file_name(p: &Path) -> String {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum State {
     /// The marker is there and everything checks.
-    Complete,
+    Complete {
+        /// The failed cells that the set's cells file records in its
+        /// footer (read with the rest of the footer while verifying).
+        failed_cells: usize,
+    },
     /// No marker: never finished (its files, if any, are leftovers).
     Missing,
     /// The marker is there but `path` fails verification.
@@ -121,7 +125,7 @@ pub enum State {
 impl State {
     /// True for [`State::Complete`].
     pub fn is_complete(&self) -> bool {
-        *self == State::Complete
+        matches!(self, State::Complete { .. })
     }
 }
 
@@ -139,7 +143,8 @@ struct Expect<'a> {
     keys: Vec<(&'static str, String)>,
 }
 
-/// Verifies the marker, then the footers of the listed data files.
+/// Verifies the marker, then the footers of the listed data files (the
+/// cells file first: its footer gives [`State::Complete`]'s failed cells).
 fn verify_set(
     marker: &Path,
     files: &[(&Path, Expect<'_>)],
@@ -153,6 +158,7 @@ fn verify_set(
         Verified::Corrupt { path, reason } => return Ok(corrupt(&path, reason)),
         Verified::Intact(_) => {}
     }
+    let mut failed_cells = None;
     for (path, want) in files {
         let (md, rows) = match read_footer(path) {
             Ok(f) => f,
@@ -176,8 +182,12 @@ fn verify_set(
                 format!("it has {rows} rows, the spec gives {}", want.rows),
             ));
         }
+        failed_cells
+            .get_or_insert_with(|| md.get(FAILED_KEY).and_then(|v| v.parse().ok()).unwrap_or(0));
     }
-    Ok(State::Complete)
+    Ok(State::Complete {
+        failed_cells: failed_cells.unwrap_or(0),
+    })
 }
 
 /// Cells and grid points of a range of chunks.
@@ -317,7 +327,7 @@ pub fn inspect(dir: &Path, spec: &SweepSpec) -> Result<Inventory, SweepError> {
             continue;
         }
         match chunk_state(dir, spec, &grid, k)? {
-            State::Complete => chunks_complete.push(k),
+            State::Complete { .. } => chunks_complete.push(k),
             State::Corrupt { path, reason } => chunks_corrupt.push((k, path, reason)),
             State::Missing => {}
         }

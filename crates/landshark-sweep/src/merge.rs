@@ -16,8 +16,8 @@ use std::path::{Path, PathBuf};
 use landshark_store::read_metadata;
 
 use crate::engine::{
-    failed_in, open_dir, write_marker, write_results, write_spec_file, Assembly, NoProgress,
-    Outcome, Progress, CELLS_FILE, CHUNKS_DIR, COMPLETE_FILE, MAP_FILE, SHARDS_DIR, SPEC_FILE,
+    open_dir, write_marker, write_results, write_spec_file, Assembly, NoProgress, Outcome,
+    Progress, CELLS_FILE, CHUNKS_DIR, COMPLETE_FILE, MAP_FILE, SHARDS_DIR, SPEC_FILE,
 };
 use crate::grid::{Grid, Shard};
 use crate::layout::{parse_shard_name, shard_marker, shard_paths, shard_state, State, FAILED_KEY};
@@ -87,7 +87,7 @@ pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepE
     for index in 0..count {
         let shard = Shard { index, count };
         match shard_state(dir, &spec, shard)? {
-            State::Complete => {}
+            State::Complete { failed_cells } => failed += failed_cells,
             State::Missing => {
                 return Err(SweepError::Merge(format!(
                     "shard {shard} is unfinished: {} is missing; run that shard again",
@@ -111,7 +111,6 @@ pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepE
             }
         }
         let (cells, map) = shard_paths(dir, shard);
-        failed += failed_in(&cells)?;
         cell_files.push(cells);
         map_files.push(map);
     }

@@ -10,7 +10,6 @@ use std::path::Path;
 
 use landshark_store::{for_each_row_group, ColumnKind, Field, Values};
 
-use crate::engine::failed_in;
 use crate::grid::{Grid, Shard};
 use crate::layout::{
     chunk_state, results_state, shard_paths, shard_state, State, CELLS_FILE, COMPLETE_FILE,
@@ -207,10 +206,7 @@ pub fn dir_status(dir: &Path, count: Option<usize>) -> Result<DirStatus, SweepEr
 pub fn read_final(dir: &Path, spec: &SweepSpec, grid: &Grid) -> FinalState {
     let (cells, map) = (dir.join(CELLS_FILE), dir.join(MAP_FILE));
     match results_state(dir, spec, grid) {
-        Ok(State::Complete) => match failed_in(&cells) {
-            Ok(failed_cells) => FinalState::Matches { failed_cells },
-            Err(e) => FinalState::Mismatch(e.to_string()),
-        },
+        Ok(State::Complete { failed_cells }) => FinalState::Matches { failed_cells },
         Ok(State::Missing) if !cells.exists() && !map.exists() => FinalState::Absent,
         Ok(State::Missing) => FinalState::Mismatch(format!(
             "{} or {} is there without its completion marker {} (an unfinished assembly)",
@@ -229,10 +225,7 @@ pub fn read_final(dir: &Path, spec: &SweepSpec, grid: &Grid) -> FinalState {
 /// [`crate::layout::shard_state`].
 pub fn read_shard(dir: &Path, spec: &SweepSpec, grid: &Grid, shard: Shard) -> ShardState {
     match shard_state(dir, spec, shard) {
-        Ok(State::Complete) => match failed_in(&shard_paths(dir, shard).0) {
-            Ok(failed_cells) => ShardState::Complete { failed_cells },
-            Err(e) => ShardState::Invalid(e.to_string()),
-        },
+        Ok(State::Complete { failed_cells }) => ShardState::Complete { failed_cells },
         Ok(State::Missing) => chunk_progress(dir, spec, grid, shard),
         Ok(State::Corrupt { path, reason }) => {
             ShardState::Invalid(format!("{}: {reason}", path.display()))
@@ -246,7 +239,7 @@ fn chunk_progress(dir: &Path, spec: &SweepSpec, grid: &Grid, shard: Shard) -> Sh
     let range = grid.shard_chunks(shard.index);
     let chunks = range.len();
     let saved_chunks = range
-        .filter(|&k| matches!(chunk_state(dir, spec, grid, k), Ok(State::Complete)))
+        .filter(|&k| matches!(chunk_state(dir, spec, grid, k), Ok(State::Complete { .. })))
         .count();
     if saved_chunks == 0 {
         ShardState::Missing
