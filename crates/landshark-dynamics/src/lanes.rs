@@ -662,17 +662,27 @@ impl Batch {
         // largest code in the step, and inlining it once per stage made
         // this module most of the workspace's build time. Each arm of
         // `stage_input` still sums its stage with constant coefficients.
-        // (C[11] = 1, and 1 * h = h: the same stage time as `t + h`.)
+        // (C[11] = 1, and 1 * h = h: the same stage time as `t + h`.) The
+        // new point sits at that time too, and its evaluation reuses the
+        // last stage's joint terms, as `Dop853::step` does: computing them
+        // again was 10-15 % of a fig2 sweep's CPU (docs/BENCHMARKS.md,
+        // "Eighth pass").
+        let mut last_terms = None;
         for s in 1..12 {
             let ys = stage_input(s, &y, h, &self.k);
-            self.k[s] = self.eval(t + C[s] * h, &ys);
+            let j = self.model.terms(&self.gait, t + C[s] * h);
+            self.k[s] = self.model.rhs(&ys, &j);
+            if s == 11 {
+                last_terms = Some(j);
+            }
         }
         let t_last = t + h;
+        let last_terms = last_terms.unwrap_or_else(|| self.model.terms(&self.gait, t_last));
         let k = &self.k;
         let incr = combine::<12>(&[V::splat(0.0); N], V::splat(1.0), &B, k);
         let e5 = combine::<12>(&[V::splat(0.0); N], V::splat(1.0), &ER, k);
         let y_new: [V; N] = std::array::from_fn(|i| y[i] + h * incr[i]);
-        let f_new = self.eval(t_last, &y_new);
+        let f_new = self.model.rhs(&y_new, &last_terms);
         // The two error norms of `Dop853::step`, every lane at once (the
         // same operations in the same order per lane).
         let rtol = self.t_vec(|c| c.rtol);
