@@ -702,10 +702,16 @@ impl Batch {
         // (branch-free, so the four lanes share one vector chain; the
         // functions of `Dop853::step`, so the same bits per lane). A lane
         // whose error is not finite never reads its factors.
-        let scaled: [f64; LANES] =
-            std::array::from_fn(|l| scaled_error(err_v.0[l], err2_v.0[l], hv[l], N));
-        let factors: [(f64, f64); LANES] =
-            std::array::from_fn(|l| step_factors(scaled[l], self.ctl[l].facold));
+        // Plain loops, not `array::from_fn`, which the compiler left out of
+        // line, in baseline SSE2 code outside the vector context.
+        let mut scaled = [0.0; LANES];
+        let mut factors = [(0.0, 0.0); LANES];
+        for l in 0..LANES {
+            scaled[l] = scaled_error(err_v.0[l], err2_v.0[l], hv[l], N);
+        }
+        for l in 0..LANES {
+            factors[l] = step_factors(scaled[l], self.ctl[l].facold);
+        }
         let mut any_accepted = false;
         for l in 0..LANES {
             let c = &mut self.ctl[l];
