@@ -131,27 +131,29 @@ fn sin_cos_lanes(x: V) -> (V, V) {
     let sp = (S[0] + z * S[1]) + z2 * (S[2] + z * S[3]) + z4 * (S[4] + z * S[5]);
     let cp = (CC[0] + z * CC[1]) + z2 * (CC[2] + z * CC[3]) + z4 * (CC[4] + z * CC[5]);
     let (sin, cos) = (r + r * z * sp, 1.0 - 0.5 * z + z2 * cp);
-    // (sin, cos), (cos, -sin), (-sin, -cos), (-cos, sin) for q = 0..3.
-    const SIGN: u64 = 1 << 63;
-    let pick = |l: usize| {
-        let (s, c) = (sin.0[l].to_bits(), cos.0[l].to_bits());
-        let swap = 0u64.wrapping_sub(q[l] & 1);
-        let (a, b) = ((s & !swap) | (c & swap), (c & !swap) | (s & swap));
-        let sa = (q[l] & 2) << 62;
-        let sb = ((q[l] + 1) & 2) << 62;
-        (
-            f64::from_bits(a ^ (sa & SIGN)),
-            f64::from_bits(b ^ (sb & SIGN)),
-        )
-    };
-    let mut out = (V::splat(0.0), V::splat(0.0));
-    for l in 0..LANES {
-        let (s, c) = pick(l);
-        out.0 .0[l] = s;
-        out.1 .0[l] = c;
-    }
-    if x.0.iter().any(|&v| hands_to_libm(v)) {
-        // Where the scalar code hands over to libm (rare: |x| > 1e5, NaN).
+    // (sin, cos), (cos, -sin), (-sin, -cos), (-cos, sin) for q = 0..3:
+    // swapped where q is odd, the sine negated where bit 1 of q is set and
+    // the cosine where bit 1 of q + 1 is. Whole-vector bit operations, so
+    // that no lane is picked apart.
+    let (sb, cb): ([u64; LANES], [u64; LANES]) = (
+        std::array::from_fn(|l| sin.0[l].to_bits()),
+        std::array::from_fn(|l| cos.0[l].to_bits()),
+    );
+    let swap: [u64; LANES] = std::array::from_fn(|l| 0u64.wrapping_sub(q[l] & 1));
+    let mut out = (
+        V(std::array::from_fn(|l| {
+            f64::from_bits(((sb[l] & !swap[l]) | (cb[l] & swap[l])) ^ ((q[l] & 2) << 62))
+        })),
+        V(std::array::from_fn(|l| {
+            f64::from_bits(((cb[l] & !swap[l]) | (sb[l] & swap[l])) ^ (((q[l] + 1) & 2) << 62))
+        })),
+    );
+    // Where the scalar code hands over to libm (rare: |x| > 1e5, NaN).
+    // No lane does when the sum of the |x| is at most 1e5 (a NaN makes
+    // the sum NaN): one test for the four lanes, and a closer look only
+    // when it fails.
+    let total = x.0.iter().fold(0.0, |acc, v| acc + v.abs());
+    if !(total <= 1e5) {
         for l in 0..LANES {
             if hands_to_libm(x.0[l]) {
                 let (s, c) = sin_cos(x.0[l]);
@@ -1327,7 +1329,14 @@ mod tests {
             2e5,
             f64::NAN,
             -1234.5678,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -1e5,
+            -2e5,
         ];
+        // And every quadrant, on both sides of each multiple of pi/4.
+        let dense = (-4000..4000).map(|i| i as f64 * (std::f64::consts::FRAC_PI_4 / 97.0));
+        let xs: Vec<f64> = xs.into_iter().chain(dense).collect();
         for chunk in xs.chunks(LANES) {
             let mut v = V::splat(0.1);
             v.0[..chunk.len()].copy_from_slice(chunk);
