@@ -153,7 +153,7 @@ fn sin_cos_lanes(x: V) -> (V, V) {
     // the sum NaN): one test for the four lanes, and a closer look only
     // when it fails.
     let total = x.0.iter().fold(0.0, |acc, v| acc + v.abs());
-    if !(total <= 1e5) {
+    if total.is_nan() || total > 1e5 {
         for l in 0..LANES {
             if hands_to_libm(x.0[l]) {
                 let (s, c) = sin_cos(x.0[l]);
