@@ -140,7 +140,7 @@ fn case2_flipped_bits_are_caught_by_name() {
         &[("LANDSHARK_TEST_STOP_AT", "chunks-saved")],
     );
     assert_eq!(o.status.code(), Some(86));
-    let chunk = cut.join("chunks/cells-000001.parquet");
+    let chunk = cut.join("chunks/cells-000001.arrow");
     flip_a_bit(&chunk);
     let o = sweep(&spec, &cut, &["--resume"]);
     assert!(o.status.success(), "{}", stderr(&o));

@@ -43,6 +43,14 @@ pub enum StoreError {
         /// The missing directory.
         path: PathBuf,
     },
+    /// The file is not a scratch table (Arrow IPC) that can be read.
+    #[error("{path}: not a readable Arrow IPC file ({message})")]
+    Ipc {
+        /// The file.
+        path: PathBuf,
+        /// What the Arrow IPC reader said.
+        message: String,
+    },
     /// The file is not Parquet that can be read.
     #[error("{path}: not a readable Parquet file ({message})")]
     Parquet {
@@ -95,6 +103,13 @@ impl StoreError {
 
     pub(crate) fn parquet(path: &Path, e: impl std::fmt::Display) -> Self {
         StoreError::Parquet {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        }
+    }
+
+    pub(crate) fn ipc(path: &Path, e: impl std::fmt::Display) -> Self {
+        StoreError::Ipc {
             path: path.to_path_buf(),
             message: e.to_string(),
         }

@@ -4,6 +4,13 @@
 //! layout of a file depends only on how the caller groups rows, never on
 //! timing or thread count. Footer key-value metadata is set once, at
 //! creation.
+//!
+//! Scratch tables ([`TableWriter::create_scratch`]), which only landshark
+//! reads back (a sweep's chunks, decoded once into the results), are Arrow
+//! IPC files instead: the same columns and metadata, one record batch per
+//! row group, and no encoding, which for Parquet's dictionaries, statistics
+//! and compression was most of the cost of saving a chunk. Every reader
+//! here takes either format (told apart by their magic bytes).
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -22,7 +29,10 @@ use parquet::basic::Compression;
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 
-use crate::atomic::{AtomicFile, AtomicWriter};
+use arrow_ipc::reader::FileReader;
+use arrow_ipc::writer::FileWriter;
+
+use crate::atomic::{AtomicFile, AtomicWriter, Durability};
 use crate::StoreError;
 
 /// Logical type of a column.
@@ -274,10 +284,25 @@ impl Table {
 pub struct TableWriter {
     fields: Vec<Field>,
     schema: SchemaRef,
-    writer: ArrowWriter<AtomicWriter>,
+    writer: Sink,
     file: AtomicFile,
     rows: usize,
 }
+
+/// The encoder behind a [`TableWriter`].
+enum Sink {
+    Parquet(ArrowWriter<AtomicWriter>),
+    /// A scratch table; its metadata goes into the footer at the end,
+    /// with the row count.
+    Ipc(FileWriter<AtomicWriter>, Vec<(String, String)>),
+}
+
+/// Footer key of a scratch table: its row count, which an Arrow IPC
+/// footer does not hold (read back by [`read_footer`], never shown).
+const ROWS_KEY: &str = "landshark.store.rows";
+
+/// The first bytes of an Arrow IPC file.
+const IPC_MAGIC: &[u8; 6] = b"ARROW1";
 
 impl TableWriter {
     /// Starts `path` with the given columns and footer metadata.
@@ -316,7 +341,32 @@ impl TableWriter {
         Ok(Self {
             fields: fields.to_vec(),
             schema,
-            writer,
+            writer: Sink::Parquet(writer),
+            file,
+            rows: 0,
+        })
+    }
+
+    /// Starts a scratch table at `path`: an Arrow IPC file with the same
+    /// columns, metadata and row groups as [`TableWriter::create`] would
+    /// write, and [`Durability::Scratch`] (unless set otherwise), for files
+    /// that only landshark reads back and that are verified before they
+    /// are.
+    pub fn create_scratch(
+        path: &Path,
+        fields: &[Field],
+        metadata: &[(String, String)],
+        overwrite: bool,
+    ) -> Result<Self, StoreError> {
+        let mut file = AtomicFile::create(path, overwrite)?;
+        file.set_durability(Durability::Scratch);
+        let schema = schema(fields);
+        let writer = FileWriter::try_new(file.take_writer()?, &schema)
+            .map_err(|e| StoreError::write(path, e))?;
+        Ok(Self {
+            fields: fields.to_vec(),
+            schema,
+            writer: Sink::Ipc(writer, metadata.to_vec()),
             file,
             rows: 0,
         })
@@ -366,10 +416,16 @@ impl TableWriter {
     /// SHA-256 (hex) of the file.
     pub fn finish(self) -> Result<String, StoreError> {
         let path = self.file.dest().to_path_buf();
-        let inner = self
-            .writer
-            .into_inner()
-            .map_err(|e| StoreError::write(&path, e))?;
+        let inner = match self.writer {
+            Sink::Parquet(w) => w.into_inner().map_err(|e| StoreError::write(&path, e))?,
+            Sink::Ipc(mut w, metadata) => {
+                for (k, v) in metadata {
+                    w.write_metadata(k, v);
+                }
+                w.write_metadata(ROWS_KEY, self.rows.to_string());
+                w.into_inner().map_err(|e| StoreError::write(&path, e))?
+            }
+        };
         self.file.commit_writer(inner)
     }
 }
@@ -459,6 +515,94 @@ fn key_values(fm: &parquet::file::metadata::FileMetaData) -> BTreeMap<String, St
         .unwrap_or_default()
 }
 
+/// Whether `path` is a scratch table (Arrow IPC) rather than Parquet, by
+/// its first bytes; a file too short to tell goes to the Parquet reader,
+/// which refuses it.
+fn is_scratch(path: &Path) -> Result<bool, StoreError> {
+    use std::io::Read;
+    let mut file = File::open(path).map_err(|e| StoreError::io(path, e))?;
+    let mut magic = [0u8; IPC_MAGIC.len()];
+    match file.read_exact(&mut magic) {
+        Ok(()) => Ok(&magic == IPC_MAGIC),
+        Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => Ok(false),
+        Err(e) => Err(StoreError::io(path, e)),
+    }
+}
+
+/// An opened scratch table: its footer read, its batches still on disk.
+fn open_scratch(path: &Path) -> Result<FileReader<std::io::BufReader<File>>, StoreError> {
+    let file = File::open(path).map_err(|e| StoreError::io(path, e))?;
+    FileReader::try_new_buffered(file, None).map_err(|e| StoreError::ipc(path, e))
+}
+
+/// A scratch table's footer: its metadata and its row count.
+fn scratch_footer(
+    path: &Path,
+    reader: &FileReader<std::io::BufReader<File>>,
+) -> Result<(BTreeMap<String, String>, usize), StoreError> {
+    let mut md: BTreeMap<String, String> = reader
+        .custom_metadata()
+        .iter()
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect();
+    let rows = md
+        .remove(ROWS_KEY)
+        .and_then(|v| v.parse().ok())
+        .ok_or_else(|| StoreError::ipc(path, "its footer has no row count"))?;
+    Ok((md, rows))
+}
+
+/// The position in `schema` of each of the `expected` columns, or the
+/// first one missing, named.
+fn column_indices(
+    path: &Path,
+    schema: &Schema,
+    expected: &[Field],
+) -> Result<Vec<usize>, StoreError> {
+    expected
+        .iter()
+        .map(|field| {
+            schema.index_of(field.name).map_err(|_| {
+                StoreError::schema(
+                    path,
+                    format!(
+                        "missing column `{}`; was it written by landshark?",
+                        field.name
+                    ),
+                )
+            })
+        })
+        .collect()
+}
+
+/// Appends the columns at `position` of `batch` to `columns`.
+fn append_batch(
+    path: &Path,
+    columns: &mut [Column],
+    position: &[usize],
+    batch: &RecordBatch,
+) -> Result<(), StoreError> {
+    for (c, &i) in columns.iter_mut().zip(position) {
+        c.values
+            .append_array(batch.column(i).as_ref())
+            .ok_or_else(|| {
+                StoreError::schema(path, format!("column `{}` has an unexpected type", c.name))
+            })?;
+    }
+    Ok(())
+}
+
+/// Empty columns of the `expected` fields.
+fn empty_columns(expected: &[Field]) -> Vec<Column> {
+    expected
+        .iter()
+        .map(|field| Column {
+            name: field.name.to_string(),
+            values: Values::empty(field.kind),
+        })
+        .collect()
+}
+
 /// Streams a table one row group at a time (each handed over as a small
 /// [`Table`] with the file's metadata), so that memory stays bounded by a
 /// row group whatever the size of the file. Only the `expected` columns are
@@ -468,22 +612,25 @@ pub fn for_each_row_group(
     expected: &[Field],
     mut f: impl FnMut(Table) -> Result<(), StoreError>,
 ) -> Result<(), StoreError> {
+    if is_scratch(path)? {
+        let reader = open_scratch(path)?;
+        let (metadata, _) = scratch_footer(path, &reader)?;
+        let position = column_indices(path, &reader.schema(), expected)?;
+        for batch in reader {
+            let batch = batch.map_err(|e| StoreError::ipc(path, e))?;
+            let mut columns = empty_columns(expected);
+            append_batch(path, &mut columns, &position, &batch)?;
+            f(Table {
+                metadata: metadata.clone(),
+                columns,
+                row_groups: 1,
+            })?;
+        }
+        return Ok(());
+    }
     let opened = Opened::new(path)?;
     let metadata = opened.key_values();
-    let schema = opened.meta.schema().clone();
-    let mut index = Vec::new();
-    for field in expected {
-        let i = schema.index_of(field.name).map_err(|_| {
-            StoreError::schema(
-                path,
-                format!(
-                    "missing column `{}`; was it written by landshark?",
-                    field.name
-                ),
-            )
-        })?;
-        index.push(i);
-    }
+    let index = column_indices(path, opened.meta.schema(), expected)?;
     // The projection keeps the file's column order; map each wanted column
     // to its place among the decoded ones.
     let mut sorted = index.clone();
@@ -495,25 +642,10 @@ pub fn for_each_row_group(
         .collect();
     for rg in 0..opened.row_groups() {
         let reader = opened.row_group(path, rg, Some(&sorted))?;
-        let mut columns: Vec<Column> = expected
-            .iter()
-            .map(|field| Column {
-                name: field.name.to_string(),
-                values: Values::empty(field.kind),
-            })
-            .collect();
+        let mut columns = empty_columns(expected);
         for batch in reader {
             let batch = batch.map_err(|e| StoreError::parquet(path, e))?;
-            for (c, &i) in columns.iter_mut().zip(&position) {
-                c.values
-                    .append_array(batch.column(i).as_ref())
-                    .ok_or_else(|| {
-                        StoreError::schema(
-                            path,
-                            format!("column `{}` has an unexpected type", c.name),
-                        )
-                    })?;
-            }
+            append_batch(path, &mut columns, &position, &batch)?;
         }
         f(Table {
             metadata: metadata.clone(),
@@ -578,9 +710,9 @@ fn decode_inputs(
     schema: &SchemaRef,
     f: &mut dyn FnMut(Input) -> Result<(), StoreError>,
 ) -> Result<(), StoreError> {
-    for input in inputs {
-        let opened = Opened::new(input)?;
-        let file_schema = opened.meta.schema();
+    // Each input batch in `schema`'s types; an input with other columns
+    // is refused.
+    let typed = |input: &Path, file_schema: &Schema, batch: RecordBatch| {
         if file_schema.fields().len() != schema.fields().len()
             || fields.iter().any(|f| file_schema.index_of(f.name).is_err())
         {
@@ -589,12 +721,27 @@ fn decode_inputs(
                 "its columns differ from the other inputs",
             ));
         }
+        RecordBatch::try_new(schema.clone(), batch.columns().to_vec())
+            .map_err(|e| StoreError::schema(input, e.to_string()))
+    };
+    for input in inputs {
+        if is_scratch(input)? {
+            // One record batch per row group.
+            let reader = open_scratch(input)?;
+            let file_schema = reader.schema();
+            for batch in reader {
+                let batch = batch.map_err(|e| StoreError::ipc(input, e))?;
+                f(Input::Batch(typed(input, &file_schema, batch)?))?;
+                f(Input::RowGroupEnd)?;
+            }
+            continue;
+        }
+        let opened = Opened::new(input)?;
+        let file_schema = opened.meta.schema().clone();
         for rg in 0..opened.row_groups() {
             for batch in opened.row_group(input, rg, None)? {
                 let batch = batch.map_err(|e| StoreError::parquet(input, e))?;
-                let batch = RecordBatch::try_new(schema.clone(), batch.columns().to_vec())
-                    .map_err(|e| StoreError::schema(input, e.to_string()))?;
-                f(Input::Batch(batch))?;
+                f(Input::Batch(typed(input, &file_schema, batch)?))?;
             }
             f(Input::RowGroupEnd)?;
         }
@@ -606,16 +753,24 @@ impl TableWriter {
     /// Writes `batch` into the current row group.
     fn write_batch(&mut self, batch: &RecordBatch) -> Result<(), StoreError> {
         self.rows += batch.num_rows();
-        self.writer
-            .write(batch)
-            .map_err(|e| StoreError::write(self.file.dest(), e))
+        match &mut self.writer {
+            Sink::Parquet(w) => w
+                .write(batch)
+                .map_err(|e| StoreError::write(self.file.dest(), e)),
+            Sink::Ipc(w, _) => w
+                .write(batch)
+                .map_err(|e| StoreError::write(self.file.dest(), e)),
+        }
     }
 
-    /// Ends the current row group.
+    /// Ends the current row group (in a scratch table every batch is one).
     fn end_row_group(&mut self) -> Result<(), StoreError> {
-        self.writer
-            .flush()
-            .map_err(|e| StoreError::write(self.file.dest(), e))
+        match &mut self.writer {
+            Sink::Parquet(w) => w
+                .flush()
+                .map_err(|e| StoreError::write(self.file.dest(), e)),
+            Sink::Ipc(..) => Ok(()),
+        }
     }
 }
 
@@ -738,6 +893,9 @@ pub struct Written {
 
 /// Reads only the footer: key-value metadata and the number of rows.
 pub fn read_footer(path: &Path) -> Result<(BTreeMap<String, String>, usize), StoreError> {
+    if is_scratch(path)? {
+        return scratch_footer(path, &open_scratch(path)?);
+    }
     let opened = Opened::new(path)?;
     let fm = opened.meta.metadata().file_metadata();
     Ok((key_values(fm), fm.num_rows().max(0) as usize))
@@ -751,6 +909,7 @@ pub fn read_metadata(path: &Path) -> Result<BTreeMap<String, String>, StoreError
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::PathBuf;
 
     const FIELDS: [Field; 4] = [
         Field::new("a", ColumnKind::F64),
@@ -854,6 +1013,116 @@ mod tests {
         assert_eq!(
             std::fs::read(joined).unwrap(),
             std::fs::read(direct).unwrap()
+        );
+    }
+
+    /// Writes `parts` (row counts, one row group each) at `p`, as Parquet
+    /// or as a scratch table.
+    fn table_at(p: &Path, parts: &[usize], md: &[(String, String)], scratch: bool) -> PathBuf {
+        let mut w = if scratch {
+            TableWriter::create_scratch(p, &FIELDS, md, false).unwrap()
+        } else {
+            TableWriter::create(p, &FIELDS, md, false).unwrap()
+        };
+        for &n in parts {
+            w.write(&cols(n)).unwrap();
+        }
+        w.finish().unwrap();
+        p.to_path_buf()
+    }
+
+    #[test]
+    fn a_scratch_table_reads_back_as_its_parquet_twin() {
+        let dir = tempfile::tempdir().unwrap();
+        let md = vec![("k".to_string(), "v".to_string())];
+        let pq = table_at(&dir.path().join("t.parquet"), &[3, 2], &md, false);
+        let ipc = table_at(&dir.path().join("t.arrow"), &[3, 2], &md, true);
+        assert_eq!(&std::fs::read(&ipc).unwrap()[..6], IPC_MAGIC);
+        // The same footer (the row count is the store's, not shown; the
+        // Parquet writer adds its Arrow schema) ...
+        let mut pq_footer = read_footer(&pq).unwrap();
+        pq_footer.0.remove("ARROW:schema");
+        assert_eq!(read_footer(&ipc).unwrap(), pq_footer);
+        assert_eq!(pq_footer.1, 5);
+        // ... and the same rows, row groups and metadata.
+        let (a, b) = (
+            read_table(&ipc, &FIELDS).unwrap(),
+            read_table(&pq, &FIELDS).unwrap(),
+        );
+        assert_eq!((a.rows(), a.row_groups), (5, 2));
+        assert_eq!(a.metadata, pq_footer.0);
+        assert_eq!(b.metadata.get("k"), a.metadata.get("k"));
+        for f in &FIELDS {
+            assert_eq!(a.column(f.name), b.column(f.name), "{}", f.name);
+        }
+        let wanted = [FIELDS[3], FIELDS[1]];
+        let mut got = Vec::new();
+        for_each_row_group(&ipc, &wanted, |t| {
+            got.push(t.column("d").cloned());
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(got.len(), 2);
+    }
+
+    #[test]
+    fn joining_scratch_tables_gives_the_bytes_of_joining_parquet() {
+        // What a sweep's assembly relies on: the results do not depend on
+        // the format the chunks were saved in.
+        let dir = tempfile::tempdir().unwrap();
+        let md = vec![("k".to_string(), "v".to_string())];
+        let inputs = |scratch: bool| {
+            let ext = if scratch { "arrow" } else { "parquet" };
+            vec![
+                table_at(&dir.path().join(format!("a.{ext}")), &[7, 2], &[], scratch),
+                table_at(&dir.path().join(format!("b.{ext}")), &[3], &[], scratch),
+            ]
+        };
+        let (ipc, pq) = (inputs(true), inputs(false));
+        for (name, regroup) in [("concat", false), ("regrouped", true)] {
+            let join = |inputs: &[PathBuf], out: &str| {
+                let out = dir.path().join(out);
+                if regroup {
+                    concat_regrouped(inputs, &out, &FIELDS, &md, false, (4, 2), &mut || ())
+                        .unwrap();
+                } else {
+                    concat(inputs, &out, &FIELDS, &md, false, 2, &mut || ()).unwrap();
+                }
+                std::fs::read(out).unwrap()
+            };
+            let from_ipc = join(&ipc, &format!("{name}-ipc.parquet"));
+            assert_eq!(from_ipc, join(&pq, &format!("{name}-pq.parquet")), "{name}");
+            // A mix of the two formats, too.
+            let mixed = [ipc[0].clone(), pq[1].clone()];
+            assert_eq!(
+                from_ipc,
+                join(&mixed, &format!("{name}-mixed.parquet")),
+                "{name}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_scratch_table_without_its_row_count_is_refused_by_name() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("t.arrow");
+        let file = std::fs::File::create(&p).unwrap();
+        let mut w = FileWriter::try_new(file, &schema(&FIELDS)).unwrap();
+        w.finish().unwrap();
+        let e = read_footer(&p).unwrap_err();
+        assert!(
+            matches!(&e, StoreError::Ipc { path, .. } if *path == p),
+            "{e}"
+        );
+        assert!(e.to_string().contains("no row count"), "{e}");
+        // A truncated one: the reader's own refusal, naming the file.
+        let full = table_at(&dir.path().join("u.arrow"), &[3], &[], true);
+        let bytes = std::fs::read(&full).unwrap();
+        std::fs::write(&full, &bytes[..bytes.len() / 2]).unwrap();
+        let e = read_footer(&full).unwrap_err();
+        assert!(
+            matches!(&e, StoreError::Ipc { path, .. } if *path == full),
+            "{e}"
         );
     }
 

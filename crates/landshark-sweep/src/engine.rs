@@ -33,8 +33,8 @@ use crate::cell::{simulate_cells, CellResult};
 use crate::classify::{classify_point, MapRow};
 use crate::grid::{CellParams, Grid, Shard};
 pub use crate::layout::{
-    chunk_marker, chunk_path, shard_marker, shard_paths, State, CELLS_FILE, CHUNKS_DIR,
-    COMPLETE_FILE, MAP_FILE, SHARDS_DIR, SPEC_FILE,
+    chunk_marker, chunk_path, legacy_chunk_path, shard_marker, shard_paths, State, CELLS_FILE,
+    CHUNKS_DIR, COMPLETE_FILE, MAP_FILE, SHARDS_DIR, SPEC_FILE,
 };
 use crate::layout::{
     chunk_state, results_state, shard_state, CHUNKS_KEY, CHUNK_KEY, FAILED_KEY, HASH_KEY, SHARD_KEY,
@@ -208,8 +208,12 @@ fn remove_if_exists(path: &Path) -> Result<(), SweepError> {
 /// half-removed chunk is never taken for a saved one).
 fn remove_chunk(dir: &Path, k: usize) -> Result<(), SweepError> {
     remove_if_exists(&chunk_marker(dir, k))?;
-    remove_if_exists(&chunk_path(dir, "cells", k))?;
-    remove_if_exists(&chunk_path(dir, "map", k))
+    for table in ["cells", "map"] {
+        remove_if_exists(&chunk_path(dir, table, k))?;
+        // Left by a version that saved chunks as Parquet.
+        remove_if_exists(&legacy_chunk_path(dir, table, k))?;
+    }
+    Ok(())
 }
 
 /// Removes every file landshark writes in `dir` (and nothing else); the
@@ -230,7 +234,9 @@ fn clear_outputs(dir: &Path) -> Result<(), SweepError> {
                 .map(|e| e.path())
                 .filter(|p| {
                     let n = p.file_name().map(|n| n.to_string_lossy().into_owned());
-                    n.is_some_and(|n| n.ends_with(".parquet") || n.ends_with(".sha256"))
+                    n.is_some_and(|n| {
+                        n.ends_with(".parquet") || n.ends_with(".arrow") || n.ends_with(".sha256")
+                    })
                 })
                 .collect();
             // Markers first.
@@ -835,19 +841,19 @@ fn save_chunk(
     let mut md = final_metadata(spec, grid, "cells");
     md.push((CHUNK_KEY.into(), crate::layout::chunk_key(grid, k)));
     md.push((FAILED_KEY.into(), failed.to_string()));
-    // Scratch files: every chunk is verified against its marker before it
-    // is read (`chunk_state`), so a chunk that a crash of the machine loses
-    // is recomputed, and syncing each one would only make the writer wait.
+    // Scratch tables (Arrow IPC, not synced): every chunk is verified
+    // against its marker before it is read (`chunk_state`), so a chunk that
+    // a crash of the machine loses is recomputed; it is decoded once, into
+    // the results, so encoding it as Parquet would be wasted work, and
+    // syncing it would only make the writer wait.
     let cells_path = chunk_path(dir, "cells", k);
-    let mut w = TableWriter::create(&cells_path, &cells_table(spec).fields(), &md, true)?
-        .with_durability(Durability::Scratch);
+    let mut w = TableWriter::create_scratch(&cells_path, &cells_table(spec).fields(), &md, true)?;
     w.write(&cells_table(spec).columns(&cells))?;
     let cells_digest = w.finish()?;
     let mut md = final_metadata(spec, grid, "map");
     md.push((CHUNK_KEY.into(), crate::layout::chunk_key(grid, k)));
     let map_path = chunk_path(dir, "map", k);
-    let mut w = TableWriter::create(&map_path, &map_table(spec).fields(), &md, true)?
-        .with_durability(Durability::Scratch);
+    let mut w = TableWriter::create_scratch(&map_path, &map_table(spec).fields(), &md, true)?;
     w.write(&map_table(spec).columns(&rows))?;
     let map_digest = w.finish()?;
     write_marker(

@@ -71,8 +71,16 @@ pub fn chunk_key(grid: &Grid, k: usize) -> String {
     format!("{k} (points {}..{})", p.start, p.end)
 }
 
-/// A chunk's data file (`table` is `cells` or `map`).
+/// A chunk's data file (`table` is `cells` or `map`): a scratch table
+/// (Arrow IPC), decoded once into the results.
 pub fn chunk_path(dir: &Path, table: &str, k: usize) -> PathBuf {
+    dir.join(CHUNKS_DIR).join(format!("{table}-{k:06}.arrow"))
+}
+
+/// Where versions before the scratch tables saved chunk `k` (as Parquet);
+/// such a chunk's marker names these files, so it is recomputed, and the
+/// files are removed with the chunk.
+pub fn legacy_chunk_path(dir: &Path, table: &str, k: usize) -> PathBuf {
     dir.join(CHUNKS_DIR).join(format!("{table}-{k:06}.parquet"))
 }
 

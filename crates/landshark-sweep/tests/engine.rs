@@ -406,7 +406,7 @@ fn full_and_stopped_at(at: &'static str) -> (tempfile::TempDir, tempfile::TempDi
 #[test]
 fn a_corrupt_saved_chunk_is_recomputed_on_resume() {
     let (full, cut, s) = full_and_stopped_at(stage::CHUNKS_SAVED);
-    let chunk = cut.path().join(CHUNKS_DIR).join("cells-000001.parquet");
+    let chunk = cut.path().join(CHUNKS_DIR).join("cells-000001.arrow");
     flip_a_bit(&chunk);
     let inv = landshark_sweep::inspect(cut.path(), &s).unwrap();
     assert_eq!(inv.chunks_corrupt.len(), 1, "{inv:?}");
@@ -433,11 +433,11 @@ fn what_a_machine_crash_can_leave_of_unsynced_chunks_is_recomputed() {
     let chunks = cut.path().join(CHUNKS_DIR);
     let file = |name: &str| chunks.join(name);
     // Chunk 0: its cells written empty (data never reached the disk).
-    fs::write(file("cells-000000.parquet"), b"").unwrap();
+    fs::write(file("cells-000000.arrow"), b"").unwrap();
     // Chunk 1: its marker empty.
     fs::write(file("chunk-000001.sha256"), b"").unwrap();
     // Chunk 2: its map file gone, the marker kept.
-    fs::remove_file(file("map-000002.parquet")).unwrap();
+    fs::remove_file(file("map-000002.arrow")).unwrap();
     // Chunk 3: its marker replaced by zeros of the same length.
     let len = fs::metadata(file("chunk-000003.sha256")).unwrap().len();
     fs::write(file("chunk-000003.sha256"), vec![0u8; len as usize]).unwrap();
@@ -449,6 +449,36 @@ fn what_a_machine_crash_can_leave_of_unsynced_chunks_is_recomputed() {
     for f in [CELLS_FILE, MAP_FILE, COMPLETE_FILE] {
         assert_eq!(bytes(full.path(), f), bytes(cut.path(), f), "{f}");
     }
+}
+
+/// Versions before the scratch tables saved chunks as Parquet: such a
+/// chunk (its marker naming `.parquet` files) is recomputed on resume, and
+/// its files go with the chunks directory at the end.
+#[test]
+fn a_chunk_saved_as_parquet_by_an_older_version_is_recomputed_and_removed() {
+    let (full, cut, s) = full_and_stopped_at(stage::CHUNKS_SAVED);
+    let chunks = cut.path().join(CHUNKS_DIR);
+    for table in ["cells", "map"] {
+        let name = format!("{table}-000002");
+        fs::rename(
+            chunks.join(format!("{name}.arrow")),
+            chunks.join(format!("{name}.parquet")),
+        )
+        .unwrap();
+    }
+    let marker = chunks.join("chunk-000002.sha256");
+    let text = fs::read_to_string(&marker)
+        .unwrap()
+        .replace(".arrow", ".parquet");
+    fs::write(&marker, text).unwrap();
+    let mut o = opts(cut.path(), Shard::WHOLE);
+    o.resume = true;
+    let out = run(&s, &o, &NoProgress).unwrap();
+    assert_eq!(out.computed_chunks, 1, "{out:?}");
+    for f in [CELLS_FILE, MAP_FILE, COMPLETE_FILE] {
+        assert_eq!(bytes(full.path(), f), bytes(cut.path(), f), "{f}");
+    }
+    assert!(!chunks.exists(), "the old chunk files are left behind");
 }
 
 #[test]

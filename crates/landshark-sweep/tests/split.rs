@@ -198,7 +198,7 @@ fn a_chunk_of_another_cell_split_is_not_reused() {
         )
     });
     assert!(stopped.is_err());
-    assert!(dir.path().join("chunks/cells-000000.parquet").exists());
+    assert!(dir.path().join("chunks/cells-000000.arrow").exists());
     let mut o = opts(dir.path(), Shard { index: 0, count: 3 });
     o.resume = true;
     let out = run(&spec, &o, &NoProgress).unwrap();
@@ -280,7 +280,7 @@ fn chunks_saved_by_another_split_are_not_taken_for_this_ones() {
     });
     assert!(killed.is_err());
     // Its first chunk (points 0..5) was saved before the kill.
-    assert!(dir.path().join("chunks/cells-000000.parquet").exists());
+    assert!(dir.path().join("chunks/cells-000000.arrow").exists());
     let mut o = opts(dir.path(), Shard { index: 0, count: 3 });
     o.resume = true;
     let out = run(&spec, &o, &NoProgress).unwrap();
