@@ -24,10 +24,15 @@ use arrow_schema::{DataType, Field as ArrowField, Schema, SchemaRef};
 use parquet::arrow::arrow_reader::{
     ArrowReaderMetadata, ArrowReaderOptions, ParquetRecordBatchReaderBuilder,
 };
+use parquet::arrow::arrow_writer::{
+    compute_leaves, ArrowColumnChunk, ArrowColumnWriter, ArrowRowGroupWriterFactory,
+};
 use parquet::arrow::{ArrowWriter, ProjectionMask};
 use parquet::basic::Compression;
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
+use parquet::file::writer::SerializedFileWriter;
+use rayon::prelude::*;
 
 use arrow_ipc::reader::FileReader;
 use arrow_ipc::writer::FileWriter;
@@ -291,10 +296,108 @@ pub struct TableWriter {
 
 /// The encoder behind a [`TableWriter`].
 enum Sink {
-    Parquet(ArrowWriter<AtomicWriter>),
+    Parquet(ParquetSink),
     /// A scratch table; its metadata goes into the footer at the end,
     /// with the row count.
     Ipc(FileWriter<AtomicWriter>, Vec<(String, String)>),
+}
+
+/// The properties of every Parquet file landshark writes.
+fn writer_properties(fields: &[Field], metadata: &[(String, String)]) -> WriterProperties {
+    let kv = metadata
+        .iter()
+        .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
+        .collect();
+    // Column-chunk statistics only (no page index): readers still prune
+    // row groups, and the writer keeps less per row group in memory
+    // until the footer is written, which matters for sweeps of many chunks.
+    let mut props = WriterProperties::builder()
+        .set_compression(Compression::SNAPPY)
+        .set_statistics_enabled(parquet::file::properties::EnabledStatistics::Chunk)
+        .set_key_value_metadata(Some(kv))
+        .set_max_row_group_row_count(None);
+    // No dictionary for floats: measured values rarely repeat, so the
+    // writer hashed every one only to fall back to plain pages. Without
+    // it fig2's final assembly took 0.24 s instead of 0.33 s and its
+    // cells.parquet is 12.6 MB instead of 14.5 (docs/BENCHMARKS.md).
+    for f in fields {
+        if matches!(f.kind, ColumnKind::F64 | ColumnKind::OptF64) {
+            props = props.set_column_dictionary_enabled(f.name.into(), false);
+        }
+    }
+    props.build()
+}
+
+/// What `ArrowWriter` does, with the columns of each batch encoded on
+/// rayon's pool: each column has its own encoder, fed the same leaves in
+/// the same order, so the file is the same bytes, and the final assembly
+/// of a sweep (which has the pool to itself) encodes on every core.
+struct ParquetSink {
+    file: SerializedFileWriter<AtomicWriter>,
+    factory: ArrowRowGroupWriterFactory,
+    /// The encoders of the row group being written, one per column.
+    columns: Option<Vec<ArrowColumnWriter>>,
+}
+
+impl ParquetSink {
+    fn new(writer: ArrowWriter<AtomicWriter>) -> parquet::errors::Result<Self> {
+        let (file, factory) = writer.into_serialized_writer()?;
+        Ok(Self {
+            file,
+            factory,
+            columns: None,
+        })
+    }
+
+    fn write(&mut self, schema: &Schema, batch: &RecordBatch) -> parquet::errors::Result<()> {
+        // ArrowWriter skips empty batches, even before a row group begins.
+        if batch.num_rows() == 0 {
+            return Ok(());
+        }
+        let columns = match &mut self.columns {
+            Some(c) => c,
+            none => none.insert(
+                self.factory
+                    .create_column_writers(self.file.flushed_row_groups().len())?,
+            ),
+        };
+        let mut leaves = Vec::with_capacity(columns.len());
+        for (field, array) in schema.fields().iter().zip(batch.columns()) {
+            leaves.extend(compute_leaves(field, array)?);
+        }
+        if leaves.len() != columns.len() {
+            return Err(parquet::errors::ParquetError::General(format!(
+                "{} leaf columns for {} encoders",
+                leaves.len(),
+                columns.len()
+            )));
+        }
+        columns
+            .par_iter_mut()
+            .zip(leaves.par_iter())
+            .try_for_each(|(w, leaf)| w.write(leaf))
+    }
+
+    fn end_row_group(&mut self) -> parquet::errors::Result<()> {
+        let Some(columns) = self.columns.take() else {
+            return Ok(());
+        };
+        let chunks: Vec<ArrowColumnChunk> = columns
+            .into_par_iter()
+            .map(ArrowColumnWriter::close)
+            .collect::<parquet::errors::Result<_>>()?;
+        let mut row_group = self.file.next_row_group()?;
+        for chunk in chunks {
+            chunk.append_to_row_group(&mut row_group)?;
+        }
+        row_group.close()?;
+        Ok(())
+    }
+
+    fn into_inner(mut self) -> parquet::errors::Result<AtomicWriter> {
+        self.end_row_group()?;
+        self.file.into_inner()
+    }
 }
 
 /// Footer key of a scratch table: its row count, which an Arrow IPC
@@ -314,29 +417,9 @@ impl TableWriter {
     ) -> Result<Self, StoreError> {
         let mut file = AtomicFile::create(path, overwrite)?;
         let schema = schema(fields);
-        let kv = metadata
-            .iter()
-            .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
-            .collect();
-        // Column-chunk statistics only (no page index): readers still prune
-        // row groups, and the writer keeps less per row group in memory
-        // until the footer is written, which matters for sweeps of many chunks.
-        let mut props = WriterProperties::builder()
-            .set_compression(Compression::SNAPPY)
-            .set_statistics_enabled(parquet::file::properties::EnabledStatistics::Chunk)
-            .set_key_value_metadata(Some(kv))
-            .set_max_row_group_row_count(None);
-        // No dictionary for floats: measured values rarely repeat, so the
-        // writer hashed every one only to fall back to plain pages. Without
-        // it fig2's final assembly took 0.24 s instead of 0.33 s and its
-        // cells.parquet is 12.6 MB instead of 14.5 (docs/BENCHMARKS.md).
-        for f in fields {
-            if matches!(f.kind, ColumnKind::F64 | ColumnKind::OptF64) {
-                props = props.set_column_dictionary_enabled(f.name.into(), false);
-            }
-        }
-        let props = props.build();
+        let props = writer_properties(fields, metadata);
         let writer = ArrowWriter::try_new(file.take_writer()?, schema.clone(), Some(props))
+            .and_then(ParquetSink::new)
             .map_err(|e| StoreError::write(path, e))?;
         Ok(Self {
             fields: fields.to_vec(),
@@ -755,7 +838,7 @@ impl TableWriter {
         self.rows += batch.num_rows();
         match &mut self.writer {
             Sink::Parquet(w) => w
-                .write(batch)
+                .write(&self.schema, batch)
                 .map_err(|e| StoreError::write(self.file.dest(), e)),
             Sink::Ipc(w, _) => w
                 .write(batch)
@@ -767,7 +850,7 @@ impl TableWriter {
     fn end_row_group(&mut self) -> Result<(), StoreError> {
         match &mut self.writer {
             Sink::Parquet(w) => w
-                .flush()
+                .end_row_group()
                 .map_err(|e| StoreError::write(self.file.dest(), e)),
             Sink::Ipc(..) => Ok(()),
         }
@@ -1014,6 +1097,51 @@ mod tests {
             std::fs::read(joined).unwrap(),
             std::fs::read(direct).unwrap()
         );
+    }
+
+    #[test]
+    fn columns_encoded_on_the_pool_are_the_bytes_of_arrow_writer() {
+        // Row groups of several batches (the final assembly's), an empty
+        // batch, an empty row group, and every thread count.
+        let groups: [&[usize]; 5] = [&[5, 0, 7], &[], &[0], &[1], &[300, 300, 11]];
+        let md = vec![("k".to_string(), "v".to_string())];
+        let batch = |n: usize| {
+            let arrays: Vec<ArrayRef> = cols(n).iter().map(Values::to_array).collect();
+            RecordBatch::try_new(schema(&FIELDS), arrays).unwrap()
+        };
+        let mut plain = Vec::new();
+        let mut w = ArrowWriter::try_new(
+            &mut plain,
+            schema(&FIELDS),
+            Some(writer_properties(&FIELDS, &md)),
+        )
+        .unwrap();
+        for g in groups {
+            for &n in g {
+                w.write(&batch(n)).unwrap();
+            }
+            w.flush().unwrap();
+        }
+        w.close().unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        for threads in [1, 2, 3] {
+            let p = dir.path().join(format!("t{threads}.parquet"));
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let mut t = TableWriter::create(&p, &FIELDS, &md, false).unwrap();
+                for g in groups {
+                    for &n in g {
+                        t.write_batch(&batch(n)).unwrap();
+                    }
+                    t.end_row_group().unwrap();
+                }
+                t.finish().unwrap();
+            });
+            assert_eq!(std::fs::read(&p).unwrap(), plain, "{threads} threads");
+        }
     }
 
     /// Writes `parts` (row counts, one row group each) at `p`, as Parquet
