@@ -129,6 +129,27 @@ fn sign_of(value: f64, scale: f64) -> i8 {
     }
 }
 
+/// Node counts of the periodic trapezoidal rule of
+/// [`Partition::cycle_rho_change_per_a2_omega`]: the first, and the last
+/// (powers of two).
+const MIN_NODES: usize = 64;
+const MAX_NODES: usize = 1 << 16;
+
+/// `(sin s_j, cos s_j)` at the nodes `s_j = 2 pi j / MAX_NODES` of a
+/// quarter period, computed once per process. The critical amplitude of a
+/// point evaluates its cycle integral at dozens of amplitudes, each at
+/// hundreds of nodes: a `sin_cos` per node was a third of that work, and in
+/// a sweep of one gait that work is more than the cells'.
+fn quarter_period_nodes() -> &'static [(f64, f64)] {
+    static NODES: std::sync::OnceLock<Vec<(f64, f64)>> = std::sync::OnceLock::new();
+    NODES.get_or_init(|| {
+        let h = 2.0 * PI / MAX_NODES as f64;
+        (0..MAX_NODES / 4)
+            .map(|j| crate::angles::sin_cos(j as f64 * h))
+            .collect()
+    })
+}
+
 impl Partition {
     /// The analysis of `robot`.
     pub fn new(robot: &Robot) -> Self {
@@ -247,14 +268,14 @@ impl Partition {
         let scale = PI * k0.abs();
         // The quarter-period sum of the rule with n nodes; doubling n adds
         // the new (odd) nodes to it, so every node is evaluated once.
-        let mut n = 64usize;
+        let mut n = MIN_NODES;
         let mut sum = 0.5 * k0 + self.node_sum(a, n, 1, 1); // s = 0 (cos^2 = 1); s = pi/2 has cos^2 = 0
         let mut prev = 4.0 * sum * (2.0 * PI / n as f64);
         loop {
             n *= 2;
             sum += self.node_sum(a, n, 1, 2);
             let next = 4.0 * sum * (2.0 * PI / n as f64);
-            if (next - prev).abs() <= 1e-14 * (scale + next.abs()) || n >= 1 << 16 {
+            if (next - prev).abs() <= 1e-14 * (scale + next.abs()) || n >= MAX_NODES {
                 return next;
             }
             prev = next;
@@ -265,11 +286,16 @@ impl Partition {
     /// `i = first, first + stride, ...` below `n / 4` (the quarter period of
     /// the periodic trapezoidal rule, `n` a multiple of 4).
     fn node_sum(&self, a: f64, n: usize, first: usize, stride: usize) -> f64 {
-        let h = 2.0 * PI / n as f64;
+        // Node i of n is node i * (MAX_NODES / n) of the finest rule, the
+        // same f64 (2 pi / n is 2 pi scaled by a power of two, so i h rounds
+        // like (i MAX_NODES / n) (2 pi / MAX_NODES)): read off one table
+        // shared by every robot and amplitude instead of a sin_cos each.
+        let nodes = quarter_period_nodes();
+        let step = MAX_NODES / n;
         (first..n / 4)
             .step_by(stride)
             .map(|i| {
-                let (s, c) = crate::angles::sin_cos(i as f64 * h);
+                let (s, c) = nodes[i * step];
                 self.rho_dot_coefficient(a * s) * c * c
             })
             .sum()
