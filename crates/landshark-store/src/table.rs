@@ -415,18 +415,12 @@ impl TableWriter {
         metadata: &[(String, String)],
         overwrite: bool,
     ) -> Result<Self, StoreError> {
-        let mut file = AtomicFile::create(path, overwrite)?;
-        let schema = schema(fields);
-        let props = writer_properties(fields, metadata);
-        let writer = ArrowWriter::try_new(file.take_writer()?, schema.clone(), Some(props))
-            .and_then(ParquetSink::new)
-            .map_err(|e| StoreError::write(path, e))?;
-        Ok(Self {
-            fields: fields.to_vec(),
-            schema,
-            writer: Sink::Parquet(writer),
-            file,
-            rows: 0,
+        Self::start(path, fields, overwrite, |file, schema| {
+            let props = writer_properties(fields, metadata);
+            let writer = ArrowWriter::try_new(file, schema.clone(), Some(props))
+                .and_then(ParquetSink::new)
+                .map_err(|e| StoreError::write(path, e))?;
+            Ok(Sink::Parquet(writer))
         })
     }
 
@@ -441,15 +435,28 @@ impl TableWriter {
         metadata: &[(String, String)],
         overwrite: bool,
     ) -> Result<Self, StoreError> {
+        let writer = Self::start(path, fields, overwrite, |file, schema| {
+            let writer =
+                FileWriter::try_new(file, schema).map_err(|e| StoreError::write(path, e))?;
+            Ok(Sink::Ipc(writer, metadata.to_vec()))
+        })?;
+        Ok(writer.with_durability(Durability::Scratch))
+    }
+
+    /// The temporary beside `path`, with the encoder `sink` makes on it.
+    fn start(
+        path: &Path,
+        fields: &[Field],
+        overwrite: bool,
+        sink: impl FnOnce(AtomicWriter, &SchemaRef) -> Result<Sink, StoreError>,
+    ) -> Result<Self, StoreError> {
         let mut file = AtomicFile::create(path, overwrite)?;
-        file.set_durability(Durability::Scratch);
         let schema = schema(fields);
-        let writer = FileWriter::try_new(file.take_writer()?, &schema)
-            .map_err(|e| StoreError::write(path, e))?;
+        let writer = sink(file.take_writer()?, &schema)?;
         Ok(Self {
             fields: fields.to_vec(),
             schema,
-            writer: Sink::Ipc(writer, metadata.to_vec()),
+            writer,
             file,
             rows: 0,
         })
