@@ -463,8 +463,8 @@ impl TableWriter {
     }
 
     /// Sets how [`TableWriter::finish`] syncs the file
-    /// ([`crate::atomic::Durability::Synced`] unless set).
-    pub fn with_durability(mut self, durability: crate::atomic::Durability) -> Self {
+    /// ([`Durability::Synced`] unless set).
+    pub fn with_durability(mut self, durability: Durability) -> Self {
         self.file.set_durability(durability);
         self
     }
@@ -559,8 +559,7 @@ struct Opened {
 }
 
 impl Opened {
-    fn new(path: &Path) -> Result<Self, StoreError> {
-        let file = File::open(path).map_err(|e| StoreError::io(path, e))?;
+    fn new(path: &Path, file: File) -> Result<Self, StoreError> {
         let meta = ArrowReaderMetadata::load(&file, ArrowReaderOptions::new())
             .map_err(|e| StoreError::parquet(path, e))?;
         Ok(Self { file, meta })
@@ -605,30 +604,44 @@ fn key_values(fm: &parquet::file::metadata::FileMetaData) -> BTreeMap<String, St
         .unwrap_or_default()
 }
 
-/// Whether `path` is a scratch table (Arrow IPC) rather than Parquet, by
-/// its first bytes; a file too short to tell goes to the Parquet reader,
-/// which refuses it.
-fn is_scratch(path: &Path) -> Result<bool, StoreError> {
-    use std::io::Read;
-    let mut file = File::open(path).map_err(|e| StoreError::io(path, e))?;
-    let mut magic = [0u8; IPC_MAGIC.len()];
-    match file.read_exact(&mut magic) {
-        Ok(()) => Ok(&magic == IPC_MAGIC),
-        Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => Ok(false),
-        Err(e) => Err(StoreError::io(path, e)),
-    }
+/// A scratch table opened for reading: its footer read, its batches still
+/// on disk.
+type ScratchReader = FileReader<std::io::BufReader<File>>;
+
+/// A table file opened once for reading, in the format its first bytes
+/// say.
+enum OpenedTable {
+    Parquet(Opened),
+    Scratch(ScratchReader),
 }
 
-/// An opened scratch table: its footer read, its batches still on disk.
-fn open_scratch(path: &Path) -> Result<FileReader<std::io::BufReader<File>>, StoreError> {
-    let file = File::open(path).map_err(|e| StoreError::io(path, e))?;
-    FileReader::try_new_buffered(file, None).map_err(|e| StoreError::ipc(path, e))
+impl OpenedTable {
+    /// Opens `path`; a file too short to tell goes to the Parquet reader,
+    /// which refuses it.
+    fn new(path: &Path) -> Result<Self, StoreError> {
+        use std::io::{Read, Seek};
+        let mut file = File::open(path).map_err(|e| StoreError::io(path, e))?;
+        let mut magic = [0u8; IPC_MAGIC.len()];
+        let scratch = match file.read_exact(&mut magic) {
+            Ok(()) => &magic == IPC_MAGIC,
+            Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => false,
+            Err(e) => return Err(StoreError::io(path, e)),
+        };
+        file.rewind().map_err(|e| StoreError::io(path, e))?;
+        if scratch {
+            let reader =
+                FileReader::try_new_buffered(file, None).map_err(|e| StoreError::ipc(path, e))?;
+            Ok(OpenedTable::Scratch(reader))
+        } else {
+            Ok(OpenedTable::Parquet(Opened::new(path, file)?))
+        }
+    }
 }
 
 /// A scratch table's footer: its metadata and its row count.
 fn scratch_footer(
     path: &Path,
-    reader: &FileReader<std::io::BufReader<File>>,
+    reader: &ScratchReader,
 ) -> Result<(BTreeMap<String, String>, usize), StoreError> {
     let mut md: BTreeMap<String, String> = reader
         .custom_metadata()
@@ -702,23 +715,24 @@ pub fn for_each_row_group(
     expected: &[Field],
     mut f: impl FnMut(Table) -> Result<(), StoreError>,
 ) -> Result<(), StoreError> {
-    if is_scratch(path)? {
-        let reader = open_scratch(path)?;
-        let (metadata, _) = scratch_footer(path, &reader)?;
-        let position = column_indices(path, &reader.schema(), expected)?;
-        for batch in reader {
-            let batch = batch.map_err(|e| StoreError::ipc(path, e))?;
-            let mut columns = empty_columns(expected);
-            append_batch(path, &mut columns, &position, &batch)?;
-            f(Table {
-                metadata: metadata.clone(),
-                columns,
-                row_groups: 1,
-            })?;
+    let opened = match OpenedTable::new(path)? {
+        OpenedTable::Parquet(opened) => opened,
+        OpenedTable::Scratch(reader) => {
+            let (metadata, _) = scratch_footer(path, &reader)?;
+            let position = column_indices(path, &reader.schema(), expected)?;
+            for batch in reader {
+                let batch = batch.map_err(|e| StoreError::ipc(path, e))?;
+                let mut columns = empty_columns(expected);
+                append_batch(path, &mut columns, &position, &batch)?;
+                f(Table {
+                    metadata: metadata.clone(),
+                    columns,
+                    row_groups: 1,
+                })?;
+            }
+            return Ok(());
         }
-        return Ok(());
-    }
-    let opened = Opened::new(path)?;
+    };
     let metadata = opened.key_values();
     let index = column_indices(path, opened.meta.schema(), expected)?;
     // The projection keeps the file's column order; map each wanted column
@@ -800,9 +814,9 @@ fn decode_inputs(
     schema: &SchemaRef,
     f: &mut dyn FnMut(Input) -> Result<(), StoreError>,
 ) -> Result<(), StoreError> {
-    // Each input batch in `schema`'s types; an input with other columns
-    // is refused.
-    let typed = |input: &Path, file_schema: &Schema, batch: RecordBatch| {
+    // An input with other columns is refused; each of its batches is
+    // retyped to `schema`.
+    let check = |input: &Path, file_schema: &Schema| {
         if file_schema.fields().len() != schema.fields().len()
             || fields.iter().any(|f| file_schema.index_of(f.name).is_err())
         {
@@ -811,29 +825,33 @@ fn decode_inputs(
                 "its columns differ from the other inputs",
             ));
         }
+        Ok(())
+    };
+    let typed = |input: &Path, batch: RecordBatch| {
         RecordBatch::try_new(schema.clone(), batch.columns().to_vec())
             .map_err(|e| StoreError::schema(input, e.to_string()))
     };
     for input in inputs {
-        if is_scratch(input)? {
-            // One record batch per row group.
-            let reader = open_scratch(input)?;
-            let file_schema = reader.schema();
-            for batch in reader {
-                let batch = batch.map_err(|e| StoreError::ipc(input, e))?;
-                f(Input::Batch(typed(input, &file_schema, batch)?))?;
-                f(Input::RowGroupEnd)?;
+        match OpenedTable::new(input)? {
+            OpenedTable::Scratch(reader) => {
+                check(input, &reader.schema())?;
+                // One record batch per row group.
+                for batch in reader {
+                    let batch = batch.map_err(|e| StoreError::ipc(input, e))?;
+                    f(Input::Batch(typed(input, batch)?))?;
+                    f(Input::RowGroupEnd)?;
+                }
             }
-            continue;
-        }
-        let opened = Opened::new(input)?;
-        let file_schema = opened.meta.schema().clone();
-        for rg in 0..opened.row_groups() {
-            for batch in opened.row_group(input, rg, None)? {
-                let batch = batch.map_err(|e| StoreError::parquet(input, e))?;
-                f(Input::Batch(typed(input, &file_schema, batch)?))?;
+            OpenedTable::Parquet(opened) => {
+                check(input, opened.meta.schema())?;
+                for rg in 0..opened.row_groups() {
+                    for batch in opened.row_group(input, rg, None)? {
+                        let batch = batch.map_err(|e| StoreError::parquet(input, e))?;
+                        f(Input::Batch(typed(input, batch)?))?;
+                    }
+                    f(Input::RowGroupEnd)?;
+                }
             }
-            f(Input::RowGroupEnd)?;
         }
     }
     Ok(())
@@ -983,10 +1001,10 @@ pub struct Written {
 
 /// Reads only the footer: key-value metadata and the number of rows.
 pub fn read_footer(path: &Path) -> Result<(BTreeMap<String, String>, usize), StoreError> {
-    if is_scratch(path)? {
-        return scratch_footer(path, &open_scratch(path)?);
-    }
-    let opened = Opened::new(path)?;
+    let opened = match OpenedTable::new(path)? {
+        OpenedTable::Parquet(opened) => opened,
+        OpenedTable::Scratch(reader) => return scratch_footer(path, &reader),
+    };
     let fm = opened.meta.metadata().file_metadata();
     Ok((key_values(fm), fm.num_rows().max(0) as usize))
 }

@@ -13,7 +13,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use landshark_store::read_metadata;
+use landshark_store::{read_metadata, Durability};
 
 use crate::engine::{
     open_dir, write_marker, write_results, write_spec_file, Assembly, NoProgress, Outcome,
@@ -133,12 +133,7 @@ pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepE
         Assembly::Results,
         progress,
     )?;
-    write_marker(
-        &marker,
-        &digests,
-        Some(&spec),
-        landshark_store::Durability::Synced,
-    )?;
+    write_marker(&marker, &digests, Some(&spec), Durability::Synced)?;
     progress.stage(crate::engine::stage::MARKER_WRITTEN);
     // Shard runs leave an empty chunks/ behind (they may not remove it
     // while other shards run); no shard runs now.
