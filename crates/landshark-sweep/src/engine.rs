@@ -781,10 +781,14 @@ fn compute_chunk(
         .flat_map(|(i, span)| span.clone().map(move |c| (i, c)))
         .collect();
     // Batches of cells across points, a few lanes each (results in order,
-    // each cell's result independent of its batch).
-    let all: Vec<CellResult> = jobs
+    // each cell's result independent of its batch). Collected per batch and
+    // then moved once into a vector of the exact size: a flat parallel
+    // collect of ~2000 cell results appends a chain of vectors, and those
+    // fresh megabyte buffers cost a page fault per page (docs/BENCHMARKS.md,
+    // ninth pass).
+    let batches: Vec<Vec<CellResult>> = jobs
         .par_chunks(CELLS_PER_TASK)
-        .flat_map_iter(|batch| {
+        .map(|batch| {
             let cells: Vec<(&Partition, CellParams)> = batch
                 .iter()
                 .map(|&(i, c)| (&parts[i], grid.cell(c)))
@@ -795,6 +799,10 @@ fn compute_chunk(
             results
         })
         .collect();
+    let mut all = Vec::with_capacity(jobs.len());
+    for b in batches {
+        all.extend(b);
+    }
     let mut offset = 0;
     let per_point_cells: Vec<&[CellResult]> = spans
         .iter()
@@ -804,28 +812,19 @@ fn compute_chunk(
             cells
         })
         .collect();
-    let per_point: Vec<(Vec<CellResult>, Option<MapRow>)> = points
+    let rows: Vec<MapRow> = points
         .par_iter()
         .zip(parts.par_iter())
         .zip(per_point_cells.par_iter())
-        .map(|((&p, part), cells)| {
-            let row = rows_of
-                .contains(&p)
-                .then(|| classify_point(grid, p, part, cells));
-            let mine = cells
-                .iter()
-                .filter(|r| owned.contains(&r.params.index))
-                .cloned()
-                .collect();
-            (mine, row)
-        })
+        .filter(|((p, _), _)| rows_of.contains(*p))
+        .map(|((&p, part), cells)| classify_point(grid, p, part, cells))
         .collect();
-    let mut cells = Vec::with_capacity(owned.len());
-    let mut rows = Vec::with_capacity(rows_of.len());
-    for (c, r) in per_point {
-        cells.extend(c);
-        rows.extend(r);
-    }
+    // The chunk's own cells, moved: the others were simulated again only to
+    // classify the points whose rows it writes.
+    let cells: Vec<CellResult> = all
+        .into_iter()
+        .filter(|r| owned.contains(&r.params.index))
+        .collect();
     Ok(ComputedChunk { k, cells, rows })
 }
 
