@@ -360,7 +360,7 @@ pub(crate) const BETA: f64 = 0.04;
 /// The error of a step of size `h` from the sums of squares of its
 /// 5th-order (`err`) and 3rd-order (`err2`) estimates over `n` components,
 /// as in Hairer's `dop853.f`. Shared by `Dop853::step` and the lanes, so
-/// that a lane takes the scalar stepper's steps bit for bit.
+/// that a lane controls its steps as the scalar stepper does.
 #[inline(always)]
 pub(crate) fn scaled_error(err: f64, err2: f64, h: f64, n: usize) -> f64 {
     let deno = err + 0.01 * err2;

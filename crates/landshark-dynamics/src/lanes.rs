@@ -8,17 +8,29 @@
 //! registers per value on baseline x86-64) and the core four chains to
 //! overlap.
 //!
-//! **Bit for bit the scalar path.** Every lane performs exactly the IEEE
-//! operations of [`crate::dop853::Dop853`] stepping
+//! **The scalar path's steps, each multiply-add rounded once.** Every lane
+//! performs the operations of [`crate::dop853::Dop853`] stepping
 //! [`crate::full::FullModel`] along one sinusoid, in the same order: the
 //! same tableau sums, the same joint terms, the same `sin_cos` (its
-//! small-angle branch is reproduced by a per-lane select, which gives the
-//! same bits), and no fused multiply-add (Rust never contracts `a * b + c`).
+//! small-angle branch is reproduced by a per-lane select). The one
+//! difference: the integrator's multiply-adds (`a * b + c` in the tableau
+//! sums, the evaluation and `sin_cos`'s kernels) are fused, rounded once
+//! (`f64::mul_add`), where the scalar code rounds the product and then the
+//! sum. A fused multiply-add is exactly rounded whether the processor does
+//! it (`vfmadd` on the x86-64-v3 path) or libm does (the portable path), so
+//! the lanes give the same bits on every machine and path; they differ from
+//! the scalar integrator by rounding (measured at most 1.4e-12 of the
+//! scales over a few cycles, with the same steps). With separate rounding
+//! (`Separate`) the lanes are the scalar integrator bit for bit, which the
+//! tests check, so the lanes' logic is checked exactly and their fused
+//! arithmetic to the rounding (`lanes_are_the_scalar_integrator_bit_for_bit`,
+//! `fused_lanes_are_one_result_on_every_path_and_the_scalar_one_to_the_tolerance`).
 //! Each lane has its own step size, its own accept/reject decision and its
 //! own end, so a lane's trajectory does not depend on the other lanes or on
-//! how cells are batched (tested against the scalar integrator, bit for bit,
-//! in `lanes_are_the_scalar_integrator_bit_for_bit`). The step-size control
-//! (a few `powf` per step) stays scalar per lane.
+//! how cells are batched. The step-size control (a few `powf` per step)
+//! stays scalar per lane. The measurement of `rho_dot` at samples
+//! ([`rho_and_rate_on_constraints`]) keeps separate rounding: it is the
+//! scalar code's, bit for bit.
 //!
 //! Observers are the scalar [`Observer`]s, one per lane, called after each
 //! of their lane's accepted steps with that lane's dense output.
@@ -103,9 +115,56 @@ impl Neg for V {
     }
 }
 
+impl From<f64> for V {
+    #[inline(always)]
+    fn from(x: f64) -> V {
+        V::splat(x)
+    }
+}
+
+/// How the lanes round the multiply-adds `a * b + c` of the evaluation and
+/// the tableau sums.
+trait Rounding {
+    /// `a * b + c` in every lane.
+    fn mad(a: impl Into<V>, b: impl Into<V>, c: impl Into<V>) -> V;
+}
+
+/// Rounded once (`f64::mul_add`): the integrator's arithmetic. The same
+/// bits on every machine, since a fused multiply-add is exactly rounded
+/// whether the processor does it (`vfmadd` on the x86-64-v3 path) or libm
+/// does (the portable path).
+struct Fused;
+
+impl Rounding for Fused {
+    // An index loop over the lanes, as `lane_op!`'s, which the compiler
+    // turns into one vector instruction.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
+    fn mad(a: impl Into<V>, b: impl Into<V>, c: impl Into<V>) -> V {
+        let (a, b, c) = (a.into(), b.into(), c.into());
+        let mut r = [0.0; LANES];
+        for l in 0..LANES {
+            r[l] = a.0[l].mul_add(b.0[l], c.0[l]);
+        }
+        V(r)
+    }
+}
+
+/// Rounded twice, the product and then the sum: the scalar code's
+/// arithmetic, operation for operation (the sampling of `rho_dot`, and the
+/// tests that check the lanes' logic against the scalar integrator).
+struct Separate;
+
+impl Rounding for Separate {
+    #[inline(always)]
+    fn mad(a: impl Into<V>, b: impl Into<V>, c: impl Into<V>) -> V {
+        a.into() * b.into() + c.into()
+    }
+}
+
 /// [`crate::angles::sin_cos`] in every lane, with the same bits.
 #[inline(always)]
-fn sin_cos_lanes(x: V) -> (V, V) {
+fn sin_cos_lanes<R: Rounding>(x: V) -> (V, V) {
     const FRAC_2_PI: f64 = std::f64::consts::FRAC_2_PI;
     const CC: [f64; 6] = COS_KERNEL;
     const S: [f64; 6] = SIN_KERNEL;
@@ -124,13 +183,21 @@ fn sin_cos_lanes(x: V) -> (V, V) {
     }));
     // The quadrant: the low bits of the shifted value are k's.
     let q: [u64; LANES] = std::array::from_fn(|l| shifted.0[l].to_bits() & 3 & reduce[l]);
-    let r = (x - k * PIO2_1) - k * PIO2_1T;
+    let r = R::mad(-k, PIO2_1T, R::mad(-k, PIO2_1, x));
     let z = r * r;
     let z2 = z * z;
     let z4 = z2 * z2;
-    let sp = (S[0] + z * S[1]) + z2 * (S[2] + z * S[3]) + z4 * (S[4] + z * S[5]);
-    let cp = (CC[0] + z * CC[1]) + z2 * (CC[2] + z * CC[3]) + z4 * (CC[4] + z * CC[5]);
-    let (sin, cos) = (r + r * z * sp, 1.0 - 0.5 * z + z2 * cp);
+    let sp = R::mad(
+        z4,
+        R::mad(z, S[5], S[4]),
+        R::mad(z2, R::mad(z, S[3], S[2]), R::mad(z, S[1], S[0])),
+    );
+    let cp = R::mad(
+        z4,
+        R::mad(z, CC[5], CC[4]),
+        R::mad(z2, R::mad(z, CC[3], CC[2]), R::mad(z, CC[1], CC[0])),
+    );
+    let (sin, cos) = (R::mad(r * z, sp, r), R::mad(z2, cp, R::mad(-0.5, z, 1.0)));
     // (sin, cos), (cos, -sin), (-sin, -cos), (-cos, sin) for q = 0..3:
     // swapped where q is odd, the sine negated where bit 1 of q is set and
     // the cosine where bit 1 of q + 1 is. Whole-vector bit operations, so
@@ -302,31 +369,31 @@ impl LaneModel {
     /// `Waveform::eval` and then `FullModel::joint_terms`, operation for
     /// operation.
     #[inline(always)]
-    fn terms(&self, g: &LaneGait, t: V) -> LaneTerms {
-        let (sw, cw) = sin_cos_lanes(g.omega * t + g.phase);
-        let phi = g.offset + g.amplitude * sw;
+    fn terms<R: Rounding>(&self, g: &LaneGait, t: V) -> LaneTerms {
+        let (sw, cw) = sin_cos_lanes::<R>(g.omega * t + g.phase);
+        let phi = R::mad(g.amplitude, sw, g.offset);
         let pd = g.amplitude * g.omega * cw;
         let pdd = -g.amplitude * g.omega * g.omega * sw;
         // PhiTrig::new.
-        let (s, c) = sin_cos_lanes(phi);
+        let (s, c) = sin_cos_lanes::<R>(phi);
         let s2 = 2.0 * s * c;
         let c2 = (c - s) * (c + s);
         // Inertia::shape_at.
         let cross = self.i_cross * c2;
         let dcross = -2.0 * self.i_cross * s2;
-        let s11 = self.i_alpha + self.i_beta + 2.0 * cross;
+        let s11 = R::mad(2.0, cross, self.i_alpha + self.i_beta);
         let s12 = self.i_beta - self.i_alpha;
         let ds11 = 2.0 * dcross;
         // Constraints::shape_columns.
-        let w02 = -self.mu2 * (self.l1 + self.l2 * c2);
-        let wp0 = self.mu2 * (self.l1 - self.l2 * c2);
-        let w12 = self.mu1 * (self.l1 * c2 + self.l2);
-        let wp1 = self.mu1 * (self.l2 - self.l1 * c2);
+        let w02 = -self.mu2 * R::mad(self.l2, c2, self.l1);
+        let wp0 = self.mu2 * R::mad(-self.l2, c2, self.l1);
+        let w12 = self.mu1 * R::mad(self.l1, c2, self.l2);
+        let wp1 = self.mu1 * R::mad(-self.l1, c2, self.l2);
         let m = self.m;
-        let a00 = s11 + m * w02 * w02;
-        let a11 = s11 + m * w12 * w12;
-        let a01 = c2 * s11 + m * w02 * w12;
-        let det = a00 * a11 - a01 * a01;
+        let a00 = R::mad(m * w02, w02, s11);
+        let a11 = R::mad(m * w12, w12, s11);
+        let a01 = R::mad(m * w02, w12, c2 * s11);
+        let det = R::mad(a00, a11, -(a01 * a01));
         let r = 1.0 / (s11 * det);
         let q = m * s11 * s11 * r;
         let s2pd = 2.0 * s2 * pd;
@@ -352,32 +419,36 @@ impl LaneModel {
 
     /// `FullModel::rhs_terms`, operation for operation.
     #[inline(always)]
-    fn rhs(&self, y: &[V; N], j: &LaneTerms) -> [V; N] {
-        self.rhs_headings(y, j, &Headings::new(sin_cos_lanes(y[2]), j))
+    fn rhs<R: Rounding>(&self, y: &[V; N], j: &LaneTerms) -> [V; N] {
+        self.rhs_headings::<R>(y, j, &Headings::new::<R>(sin_cos_lanes::<R>(y[2]), j))
     }
 
     /// [`LaneModel::rhs`] with the link headings at hand
     /// (`FullModel::solve_headings`).
     #[inline(always)]
-    fn rhs_headings(&self, y: &[V; N], j: &LaneTerms, hd: &Headings) -> [V; N] {
+    fn rhs_headings<R: Rounding>(&self, y: &[V; N], j: &LaneTerms, hd: &Headings) -> [V; N] {
         let Headings { sa, ca, sb, cb } = *hd;
         let (xd, yd, thd) = (y[3], y[4], y[5]);
         let (pd, pdd) = (j.pd, j.pdd);
-        let rdq0 = -(thd - pd) * (ca * xd + sa * yd) + j.k1 * (thd + pd);
-        let rdq1 = -(thd + pd) * (cb * xd + sb * yd) - j.k2 * thd + j.k2 * pd;
-        let h2 = -j.s12 * pdd - j.ds11 * pd * thd;
+        let rdq0 = R::mad(j.k1, thd + pd, -(thd - pd) * R::mad(ca, xd, sa * yd));
+        let rdq1 = R::mad(
+            j.k2,
+            pd,
+            R::mad(-j.k2, thd, -(thd + pd) * R::mad(cb, xd, sb * yd)),
+        );
+        let h2 = R::mad(-j.s12, pdd, -(j.ds11 * pd * thd));
         let y2 = h2 * j.inv_k11;
-        let r0 = j.w_theta[0] * y2 + j.w_phi[0] * pdd + rdq0;
-        let r1 = j.w_theta[1] * y2 + j.w_phi[1] * pdd + rdq1;
-        let l0 = j.s_inv[0][0] * r0 + j.s_inv[0][1] * r1;
-        let l1 = j.s_inv[1][0] * r0 + j.s_inv[1][1] * r1;
+        let r0 = R::mad(j.w_phi[0], pdd, j.w_theta[0] * y2) + rdq0;
+        let r1 = R::mad(j.w_phi[1], pdd, j.w_theta[1] * y2) + rdq1;
+        let l0 = R::mad(j.s_inv[0][0], r0, j.s_inv[0][1] * r1);
+        let l1 = R::mad(j.s_inv[1][0], r0, j.s_inv[1][1] * r1);
         [
             xd,
             yd,
             thd,
-            (sa * l0 + sb * l1) * self.inv_m,
-            -(ca * l0 + cb * l1) * self.inv_m,
-            (h2 - j.w_theta[0] * l0 - j.w_theta[1] * l1) * j.inv_k11,
+            R::mad(sa, l0, sb * l1) * self.inv_m,
+            -R::mad(ca, l0, cb * l1) * self.inv_m,
+            R::mad(-j.w_theta[1], l1, R::mad(-j.w_theta[0], l0, h2)) * j.inv_k11,
         ]
     }
 }
@@ -394,12 +465,12 @@ struct Headings {
 impl Headings {
     /// `PhiTrig::link_headings` from `(sin theta, cos theta)`.
     #[inline(always)]
-    fn new((st, ct): (V, V), j: &LaneTerms) -> Self {
+    fn new<R: Rounding>((st, ct): (V, V), j: &LaneTerms) -> Self {
         Headings {
-            sa: st * j.c - ct * j.s,
-            ca: ct * j.c + st * j.s,
-            sb: st * j.c + ct * j.s,
-            cb: ct * j.c - st * j.s,
+            sa: R::mad(st, j.c, -(ct * j.s)),
+            ca: R::mad(ct, j.c, st * j.s),
+            sb: R::mad(st, j.c, ct * j.s),
+            cb: R::mad(ct, j.c, -(st * j.s)),
         }
     }
 }
@@ -411,9 +482,9 @@ impl LaneModel {
     /// `Momentum::rho_and_rate_from_full_at`), operation for operation.
     #[inline(always)]
     fn rho_and_rate_on_constraints(&self, g: &LaneGait, t: V, state: &[V; N]) -> [V; 3] {
-        let j = self.terms(g, t);
-        let sc = sin_cos_lanes(state[2]);
-        let hd = Headings::new(sc, &j);
+        let j = self.terms::<Separate>(g, t);
+        let sc = sin_cos_lanes::<Separate>(state[2]);
+        let hd = Headings::new::<Separate>(sc, &j);
         let Headings { sa, ca, sb, cb } = hd;
         let (xd, yd, thd, pd) = (state[3], state[4], state[5], j.pd);
         // FullModel::velocity_jump with no change of the joint rate.
@@ -429,7 +500,7 @@ impl LaneModel {
             yd - (ca * l0 + cb * l1) * self.inv_m,
             thd + (-j.w_theta[0] * l0 - j.w_theta[1] * l1) * j.inv_k11,
         ];
-        let f = self.rhs_headings(&on, &j, &hd);
+        let f = self.rhs_headings::<Separate>(&on, &j, &hd);
         let (v, qdd) = ([on[3], on[4], on[5]], [f[3], f[4], f[5]]);
         // Momentum::rho_and_rate_from_full_at.
         let (s, c) = sc;
@@ -471,27 +542,32 @@ impl LaneModel {
 /// `base + h sum_j coeffs[j] k[j]` over the first `S` stages, skipping the
 /// tableau's zeros: `dop853::combine_fixed` per lane.
 #[inline(always)]
-fn combine<const S: usize>(base: &[V; N], h: V, coeffs: &[f64], k: &[[V; N]; 16]) -> [V; N] {
+fn combine<R: Rounding, const S: usize>(
+    base: &[V; N],
+    h: V,
+    coeffs: &[f64],
+    k: &[[V; N]; 16],
+) -> [V; N] {
     let mut acc = [V::splat(0.0); N];
     for j in 0..S {
         let c = coeffs[j];
         if c != 0.0 {
             for i in 0..N {
-                acc[i] = acc[i] + c * k[j][i];
+                acc[i] = R::mad(c, k[j][i], acc[i]);
             }
         }
     }
-    std::array::from_fn(|i| base[i] + h * acc[i])
+    std::array::from_fn(|i| R::mad(h, acc[i], base[i]))
 }
 
 /// The state at which stage `s` (1 to 11) of a step is evaluated:
 /// [`combine`] with that stage's row of the tableau.
 #[inline(always)]
-fn stage_input(s: usize, y: &[V; N], h: V, k: &[[V; N]; 16]) -> [V; N] {
+fn stage_input<R: Rounding>(s: usize, y: &[V; N], h: V, k: &[[V; N]; 16]) -> [V; N] {
     macro_rules! arms {
         ($($s:literal),*) => {
             match s {
-                $($s => combine::<$s>(y, h, &A[$s], k),)*
+                $($s => combine::<R, $s>(y, h, &A[$s], k),)*
                 _ => unreachable!("DOP853 has stages 1 to 11"),
             }
         };
@@ -527,7 +603,8 @@ struct Control {
 }
 
 /// Four trajectories of the full model, each along its own sinusoid.
-struct Batch {
+struct Batch<R> {
+    rounding: std::marker::PhantomData<R>,
     model: LaneModel,
     gait: LaneGait,
     ctl: [Control; LANES],
@@ -540,13 +617,13 @@ struct Batch {
 }
 
 /// One lane's view of the batch's dense output.
-struct LaneDense<'a> {
-    batch: &'a mut Batch,
+struct LaneDense<'a, R> {
+    batch: &'a mut Batch<R>,
     lane: usize,
     wanted: &'a mut [bool; LANES],
 }
 
-impl Dense<N> for LaneDense<'_> {
+impl<R: Rounding> Dense<N> for LaneDense<'_, R> {
     #[inline(always)]
     fn at(&mut self, t: f64) -> [f64; N] {
         let l = self.lane;
@@ -586,10 +663,11 @@ impl Dense<N> for LaneDense<'_> {
     }
 }
 
-impl Batch {
+impl<R: Rounding> Batch<R> {
     #[inline(always)]
     fn eval(&self, t: V, y: &[V; N]) -> [V; N] {
-        self.model.rhs(y, &self.model.terms(&self.gait, t))
+        self.model
+            .rhs::<R>(y, &self.model.terms::<R>(&self.gait, t))
     }
 
     #[inline(always)]
@@ -604,7 +682,7 @@ impl Batch {
         let h = self.t_vec(|c| c.h_prev);
         let y = self.y_prev;
         for s in 13..16 {
-            let ys = combine::<15>(&y, h, &A[s], &self.k);
+            let ys = combine::<R, 15>(&y, h, &A[s], &self.k);
             self.k[s] = self.eval(t + C[s] * h, &ys);
         }
         let k = &self.k;
@@ -617,7 +695,7 @@ impl Batch {
             self.cont[3][i] = ydiff - h * k[12][i] - bspl;
         }
         for (r, d) in D.iter().enumerate() {
-            self.cont[4 + r] = combine::<16>(&[V::splat(0.0); N], h, d, k);
+            self.cont[4 + r] = combine::<R, 16>(&[V::splat(0.0); N], h, d, k);
         }
     }
 
@@ -671,20 +749,20 @@ impl Batch {
         // "Eighth pass").
         let mut last_terms = None;
         for s in 1..12 {
-            let ys = stage_input(s, &y, h, &self.k);
-            let j = self.model.terms(&self.gait, t + C[s] * h);
-            self.k[s] = self.model.rhs(&ys, &j);
+            let ys = stage_input::<R>(s, &y, h, &self.k);
+            let j = self.model.terms::<R>(&self.gait, t + C[s] * h);
+            self.k[s] = self.model.rhs::<R>(&ys, &j);
             if s == 11 {
                 last_terms = Some(j);
             }
         }
         let t_last = t + h;
-        let last_terms = last_terms.unwrap_or_else(|| self.model.terms(&self.gait, t_last));
+        let last_terms = last_terms.unwrap_or_else(|| self.model.terms::<R>(&self.gait, t_last));
         let k = &self.k;
-        let incr = combine::<12>(&[V::splat(0.0); N], V::splat(1.0), &B, k);
-        let e5 = combine::<12>(&[V::splat(0.0); N], V::splat(1.0), &ER, k);
+        let incr = combine::<R, 12>(&[V::splat(0.0); N], V::splat(1.0), &B, k);
+        let e5 = combine::<R, 12>(&[V::splat(0.0); N], V::splat(1.0), &ER, k);
         let y_new: [V; N] = std::array::from_fn(|i| y[i] + h * incr[i]);
-        let f_new = self.model.rhs(&y_new, &last_terms);
+        let f_new = self.model.rhs::<R>(&y_new, &last_terms);
         // The two error norms of `Dop853::step`, every lane at once (the
         // same operations in the same order per lane).
         let rtol = self.t_vec(|c| c.rtol);
@@ -816,10 +894,11 @@ pub struct LaneTask<'a> {
     pub tol: Tolerance<N>,
 }
 
-/// Integrates any number of trajectories, [`LANES`] at a time, each
-/// exactly as [`crate::integrate::integrate`] integrates it alone (same
-/// steps, same bits, same observer calls), handing each task's steps to its
-/// own observer. A lane whose task ends takes the next task at once. A task
+/// Integrates any number of trajectories, [`LANES`] at a time, each as
+/// [`crate::integrate::integrate`] integrates it alone (the same steps and
+/// observer calls, each multiply-add rounded once: see the module's notes),
+/// handing each task's steps to its own observer. A task's result does not
+/// depend on the other tasks, their order or the machine. A lane whose task ends takes the next task at once. A task
 /// whose waveform is not a sinusoid, or with a bad end, gets its error; the
 /// others are unaffected. Tasks of like length side by side waste least at
 /// the end, where fewer tasks than lanes are left.
@@ -844,12 +923,26 @@ fn integrate_lanes_dyn(
     tasks: &[LaneTask<'_>],
     observers: &mut [&mut dyn Observer<N>],
 ) -> Vec<Result<Integrated<N>, SimError>> {
-    pulp::Arch::new().dispatch(Job { tasks, observers })
+    integrate_lanes_rounded::<Fused>(tasks, observers)
+}
+
+/// [`integrate_lanes`] with the multiply-adds rounded as `R` says, on the
+/// best instruction set of the processor.
+fn integrate_lanes_rounded<R: Rounding>(
+    tasks: &[LaneTask<'_>],
+    observers: &mut [&mut dyn Observer<N>],
+) -> Vec<Result<Integrated<N>, SimError>> {
+    pulp::Arch::new().dispatch(Job::<R> {
+        tasks,
+        observers,
+        rounding: std::marker::PhantomData,
+    })
 }
 
 /// Which code path [`integrate_lanes`] takes on this machine: `"x86-64-v3"`
-/// (AVX2, chosen at run time) or `"portable"`. Both give the same bits
-/// (tested): the vector code has no fused multiply-add.
+/// (AVX2 and FMA, chosen at run time) or `"portable"`. Both give the same
+/// bits (tested): their fused multiply-adds are exactly rounded, by the
+/// processor on the first and by libm on the second.
 pub fn simd_path() -> &'static str {
     #[cfg(target_arch = "x86_64")]
     if pulp::x86::V3::try_new().is_some() {
@@ -923,23 +1016,24 @@ fn rho_and_rate_here(samples: &[LaneSample<'_>]) -> Vec<[f64; 3]> {
 
 /// The batch as a `pulp` operation: compiled once per instruction set and
 /// run with the best one the processor has.
-struct Job<'a, 'b, 'c> {
+struct Job<'a, 'b, 'c, R> {
     tasks: &'a [LaneTask<'b>],
     observers: &'a mut [&'c mut dyn Observer<N>],
+    rounding: std::marker::PhantomData<R>,
 }
 
-impl pulp::WithSimd for Job<'_, '_, '_> {
+impl<R: Rounding> pulp::WithSimd for Job<'_, '_, '_, R> {
     type Output = Vec<Result<Integrated<N>, SimError>>;
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
-        integrate_lanes_here(self.tasks, self.observers)
+        integrate_lanes_here::<R>(self.tasks, self.observers)
     }
 }
 
 /// [`integrate_lanes`] with the instruction set of the caller.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)]
-fn integrate_lanes_here(
+fn integrate_lanes_here<R: Rounding>(
     tasks: &[LaneTask<'_>],
     observers: &mut [&mut dyn Observer<N>],
 ) -> Vec<Result<Integrated<N>, SimError>> {
@@ -964,7 +1058,8 @@ fn integrate_lanes_here(
         stats: Stats::default(),
         state: LaneState::Finished,
     };
-    let mut batch = Batch {
+    let mut batch = Batch::<R> {
+        rounding: std::marker::PhantomData,
         model: LaneModel::gather(first.clone().map(|t| t.model)),
         gait: LaneGait::gather(first.map(|t| t.waveform)),
         ctl: [idle; LANES],
@@ -1067,8 +1162,8 @@ fn integrate_lanes_here(
 /// get their outcome at once. `None` when no task is left: the lane idles.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)]
-fn start_next(
-    batch: &mut Batch,
+fn start_next<R: Rounding>(
+    batch: &mut Batch<R>,
     l: usize,
     tasks: &[LaneTask<'_>],
     observers: &mut [&mut dyn Observer<N>],
@@ -1227,12 +1322,12 @@ mod tests {
                     .collect();
                 for path in ["dispatched", "portable"] {
                     let mut obs: Vec<Record> = idx.iter().map(|_| Record::default()).collect();
+                    let mut refs: Vec<&mut dyn Observer<N>> =
+                        obs.iter_mut().map(|o| o as &mut dyn Observer<N>).collect();
                     let ends = if path == "portable" {
-                        let mut refs: Vec<&mut dyn Observer<N>> =
-                            obs.iter_mut().map(|o| o as &mut dyn Observer<N>).collect();
-                        integrate_lanes_here(&tasks, &mut refs)
+                        integrate_lanes_here::<Separate>(&tasks, &mut refs)
                     } else {
-                        integrate_lanes(&tasks, &mut obs)
+                        integrate_lanes_rounded::<Separate>(&tasks, &mut refs)
                     };
                     for (k, &i) in idx.iter().enumerate() {
                         let end = ends[k].as_ref().unwrap();
@@ -1250,9 +1345,125 @@ mod tests {
             }
         }
         eprintln!(
-            "batched integrator: {} path checked against portable and scalar",
+            "batched integrator, multiply-adds rounded twice: {} path checked against portable and scalar",
             simd_path()
         );
+    }
+
+    #[test]
+    fn fused_lanes_are_one_result_on_every_path_and_the_scalar_one_to_the_tolerance() {
+        // The integrator's own rounding (one per multiply-add): the same bits
+        // on the dispatched and the portable path, in every batch, and the
+        // scalar integrator's trajectory to within the error its tolerance
+        // allows (the two differ by rounding, which the steps carry on).
+        let cases = [
+            (2.1, 0.5, 0.5, 2.0, 0.0, 0.0, 2.0),
+            (0.48, 2.0, 1.45, 2.0, 0.0, 0.0, 3.0),
+            (5.0, 0.2, 0.05, 3.0, 0.3, 0.1, 1.5),
+            (0.2, 5.0, 1.2, 1.0, -0.4, 0.0, 2.5),
+            (3.0, 0.7, 1.0, 0.5, 1.0, -0.3, 2.0),
+        ];
+        let mut runs = Vec::new();
+        for &(mu, ell, a, w, psi, off, cycles) in &cases {
+            let robot = Robot::paper(mu, ell).unwrap();
+            let model = FullModel::new(&robot);
+            let waveform = Waveform::Sinusoid {
+                offset: off,
+                amplitude: a,
+                omega: w,
+                phase: psi,
+            };
+            let gait = Gait::single(waveform).unwrap();
+            let tol = Tolerance::for_model(&model, 1e-8, &Scales::new(&robot, &gait)).unwrap();
+            let y0 = model.initial_state(&Initial::default(), &gait.eval(0.0));
+            let t_end = cycles * std::f64::consts::TAU / w;
+            let scalar = integrate(&model, &gait, (0.0, y0), t_end, &tol, &mut NoObserver).unwrap();
+            runs.push((
+                model,
+                waveform,
+                y0,
+                t_end,
+                tol,
+                scalar,
+                Scales::new(&robot, &gait),
+            ));
+        }
+        let tasks: Vec<LaneTask<'_>> = runs
+            .iter()
+            .map(|(model, waveform, y0, t_end, tol, _, _)| LaneTask {
+                model,
+                waveform: *waveform,
+                y0: *y0,
+                t_end: *t_end,
+                tol: *tol,
+            })
+            .collect();
+        let run = |portable: bool, tasks: &[LaneTask<'_>]| {
+            let mut obs: Vec<Record> = tasks.iter().map(|_| Record::default()).collect();
+            let mut refs: Vec<&mut dyn Observer<N>> =
+                obs.iter_mut().map(|o| o as &mut dyn Observer<N>).collect();
+            let ends = if portable {
+                integrate_lanes_here::<Fused>(tasks, &mut refs)
+            } else {
+                integrate_lanes(tasks, &mut obs)
+            };
+            let ends: Vec<Integrated<N>> = ends.into_iter().map(Result::unwrap).collect();
+            (ends, obs)
+        };
+        let bits = |s: &[f64; N]| s.map(f64::to_bits);
+        let (all, all_obs) = run(false, &tasks);
+        let (portable, portable_obs) = run(true, &tasks);
+        for (i, (a, b)) in all.iter().zip(&portable).enumerate() {
+            assert_eq!(
+                bits(&a.state),
+                bits(&b.state),
+                "case {i}: dispatched against portable"
+            );
+            assert_eq!(a.stats, b.stats, "case {i}");
+            for (x, y) in all_obs[i].0.iter().zip(&portable_obs[i].0) {
+                assert_eq!(
+                    (x.0.to_bits(), bits(&x.1)),
+                    (y.0.to_bits(), bits(&y.1)),
+                    "case {i}"
+                );
+            }
+        }
+        // Alone, or in a batch started elsewhere: the same bits.
+        for start in 1..tasks.len() {
+            let (part, _) = run(false, &tasks[start..]);
+            for (k, end) in part.iter().enumerate() {
+                assert_eq!(
+                    bits(&end.state),
+                    bits(&all[start + k].state),
+                    "case {}",
+                    start + k
+                );
+            }
+        }
+        for (i, (end, run)) in all.iter().zip(&runs).enumerate() {
+            let (scalar, scales) = (&run.5, &run.6);
+            // Positions against the lengths, velocities against the speeds
+            // and rates of the run. Measured: at most 1.4e-12 of them (the
+            // rounding of one run against the other's), against the 1e-8
+            // the tolerance allows; the bound is a tenth of that.
+            let speed = scales.length * scales.rate;
+            let scale = [scales.length, scales.length, 1.0, speed, speed, scales.rate];
+            for k in 0..N {
+                let d = (end.state[k] - scalar.state[k]).abs();
+                assert!(
+                    d <= 1e-9 * (scale[k] + scalar.state[k].abs()),
+                    "case {i} component {k}: {} against {} (scale {})",
+                    end.state[k],
+                    scalar.state[k],
+                    scale[k]
+                );
+            }
+            let (a, b) = (end.stats.accepted as f64, scalar.stats.accepted as f64);
+            assert!(
+                (a - b).abs() <= 0.02 * b + 1.0,
+                "case {i}: {a} steps against {b}"
+            );
+        }
     }
 
     #[test]
@@ -1340,11 +1551,31 @@ mod tests {
         for chunk in xs.chunks(LANES) {
             let mut v = V::splat(0.1);
             v.0[..chunk.len()].copy_from_slice(chunk);
-            let (s, c) = sin_cos_lanes(v);
+            let (s, c) = sin_cos_lanes::<Separate>(v);
+            let (fs, fc) = sin_cos_lanes::<Fused>(v);
             for l in 0..LANES {
-                let (s0, c0) = sin_cos(v.0[l]);
-                assert_eq!(s.0[l].to_bits(), s0.to_bits(), "sin {}", v.0[l]);
-                assert_eq!(c.0[l].to_bits(), c0.to_bits(), "cos {}", v.0[l]);
+                let x = v.0[l];
+                let (s0, c0) = sin_cos(x);
+                assert_eq!(s.0[l].to_bits(), s0.to_bits(), "sin {x}");
+                assert_eq!(c.0[l].to_bits(), c0.to_bits(), "cos {x}");
+                // Fused: as accurate (against libm, within 2e-16 of 1, as the
+                // separate kernel is), and the libm hand-over the same.
+                if x.is_finite() {
+                    let (s1, c1) = x.sin_cos();
+                    assert!(
+                        (fs.0[l] - s1).abs() <= 2.3e-16,
+                        "fused sin {x}: {}",
+                        fs.0[l] - s1
+                    );
+                    assert!(
+                        (fc.0[l] - c1).abs() <= 2.3e-16,
+                        "fused cos {x}: {}",
+                        fc.0[l] - c1
+                    );
+                    assert!((s0 - s1).abs() <= 2.3e-16 && (c0 - c1).abs() <= 2.3e-16);
+                } else {
+                    assert!(fs.0[l].is_nan() && fc.0[l].is_nan(), "fused {x}");
+                }
             }
         }
     }

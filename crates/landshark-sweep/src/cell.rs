@@ -241,8 +241,22 @@ impl Sampling {
 }
 
 /// Simulates one cell of the grid point whose analysis is `point` (from
-/// [`crate::Grid::partition`]).
+/// [`crate::Grid::partition`]): a full-model cell in the batched integrator
+/// (a batch of one), as [`simulate_cells`] simulates it in any batch, so
+/// that a cell has one result whatever its partners; other models with the
+/// scalar integrator.
 pub fn simulate_cell(spec: &SweepSpec, point: &Partition, params: CellParams) -> CellResult {
+    if params.model(spec) == ModelKind::Full {
+        let mut one = simulate_cells(spec, &[(point, params)]);
+        if let Some(r) = one.pop() {
+            return r;
+        }
+    }
+    simulate_cell_alone(spec, point, params)
+}
+
+/// [`simulate_cell`] with the scalar integrator.
+fn simulate_cell_alone(spec: &SweepSpec, point: &Partition, params: CellParams) -> CellResult {
     let t_end = params.gait.t_end(spec.family.duration);
     let robot = *point.robot();
     let waveform = params.gait.waveform();
@@ -317,18 +331,27 @@ fn failure(e: &SimError, spec: &SweepSpec) -> String {
 
 /// Simulates `cells` (each beside the analysis of its grid point), with
 /// the same results as [`simulate_cell`] one by one: full-model cells go
-/// [`landshark_dynamics::lanes::LANES`] at a time through the batched integrator
-/// ([`landshark_dynamics::lanes`], bit for bit the scalar one, whatever
-/// the batch), other models one by one.
+/// [`landshark_dynamics::lanes::LANES`] at a time through the batched
+/// integrator ([`landshark_dynamics::lanes`]: a lane's result does not
+/// depend on its partners or on the batch), other models one by one
+/// through the scalar one.
 pub fn simulate_cells(spec: &SweepSpec, cells: &[(&Partition, CellParams)]) -> Vec<CellResult> {
-    // Only the ideal full model has a batched integrator: any cell whose
-    // model is another (the reduced one, or a cell with a slip law) must go
-    // through simulate_cell.
-    if cells.iter().any(|(_, c)| c.model(spec) != ModelKind::Full) {
-        return cells
-            .iter()
-            .map(|(p, c)| simulate_cell(spec, p, *c))
-            .collect();
+    // Only the ideal full model has a batched integrator; the others (the
+    // reduced model, a slip law) go one by one, and the results go back in
+    // order.
+    let (full, other): (Vec<usize>, Vec<usize>) =
+        (0..cells.len()).partition(|&i| cells[i].1.model(spec) == ModelKind::Full);
+    if !other.is_empty() {
+        let mut results: Vec<Option<CellResult>> = vec![None; cells.len()];
+        for &i in &other {
+            let (p, c) = cells[i];
+            results[i] = Some(simulate_cell_alone(spec, p, c));
+        }
+        let batch: Vec<(&Partition, CellParams)> = full.iter().map(|&i| cells[i]).collect();
+        for (&i, r) in full.iter().zip(simulate_cells(spec, &batch)) {
+            results[i] = Some(r);
+        }
+        return results.into_iter().flatten().collect();
     }
     // The lanes take the cells in turn, each the next as soon as its own
     // ends, and the work of a cell follows its gait far more than its
@@ -1019,8 +1042,11 @@ cycles = 2
     #[test]
     fn bare_trajectories_end_where_the_scalar_integrator_does() {
         // The lanes with nothing observed (cell_timing's baseline) are
-        // still the cells' trajectories: the scalar DOP853's end states,
-        // bit for bit, for robots and gaits of very different step counts.
+        // still the cells' trajectories: the scalar DOP853's end states, for
+        // robots and gaits of very different step counts, to the rounding
+        // (the lanes round each multiply-add once, the scalar code twice;
+        // landshark-dynamics' lane tests bound the difference) and in the
+        // same number of steps.
         let s = SweepSpec::parse(
             r#"
 name = "t"
@@ -1049,14 +1075,24 @@ cycles = 2
                 &mut NoObserver,
             )
             .unwrap();
-            assert_eq!(lanes.as_ref().unwrap(), &scalar.state, "{c:?}");
+            let lanes = lanes.as_ref().unwrap();
+            let length = p.model.constraints.l1 + p.model.constraints.l2;
+            for (k, (a, b)) in lanes.iter().zip(&scalar.state).enumerate() {
+                // Lengths and speeds of order one here (rates up to 2.8/s).
+                let scale = if k == 2 { 1.0 } else { length * 3.0 };
+                assert!(
+                    (a - b).abs() <= 1e-9 * (scale + b.abs()),
+                    "{c:?} component {k}: {a} against {b}"
+                );
+            }
         }
     }
 
     #[test]
     fn batched_cells_are_the_single_cells() {
         // Every batch size and offset, over cells of different robots and
-        // gaits: the same results, bit for bit, as one cell at a time.
+        // gaits: the same results, bit for bit, as one cell at a time; and
+        // the same as the scalar integrator's cells to the rounding.
         let s = SweepSpec::parse(
             r#"
 name = "t"
@@ -1083,6 +1119,61 @@ cycles = 2
             assert_eq!(batched, single, "batches offset by {skip}");
         }
         assert!(single.iter().all(|r| r.outcome.is_ok()));
+        for (r, (p, c)) in single.iter().zip(&cells) {
+            let alone = simulate_cell_alone(&s, p, *c);
+            let (a, b) = (r.outcome.as_ref().unwrap(), alone.outcome.as_ref().unwrap());
+            assert_eq!(
+                (a.low, a.high),
+                (b.low, b.high),
+                "{c:?}: the signs and where"
+            );
+            assert_eq!(a.steps, b.steps, "{c:?}");
+            let close = |x: f64, y: f64, scale: f64| (x - y).abs() <= 1e-9 * (scale + y.abs());
+            let rate_scale = a.rho_dot_max.abs().max(a.rho_dot_min.abs());
+            assert!(close(a.rho_dot_max, b.rho_dot_max, rate_scale), "{c:?}");
+            assert!(close(a.rho_dot_min, b.rho_dot_min, rate_scale), "{c:?}");
+            assert!(close(a.net_distance, b.net_distance, 1.0), "{c:?}");
+        }
+    }
+
+    #[test]
+    fn a_batch_mixing_models_gives_each_cell_its_own_result() {
+        // Full-model cells beside cells of another model (here slip cells,
+        // half of them made ideal by hand; a spec has one model per sweep):
+        // each full-model cell takes the batched integrator whatever batch
+        // it is in, so that its result does not depend on its partners.
+        let s = SweepSpec::parse(
+            r#"
+name = "t"
+[grid]
+mass_ratio = { values = [0.3, 2.1] }
+length_ratio = { values = [0.5] }
+[gait]
+amplitude = [0.3, 1.2]
+omega = [2.0]
+cycles = 1
+[slip]
+model = "linear"
+a = { values = [0.1] }
+"#,
+        )
+        .unwrap();
+        let (g, parts) = grid_points(&s);
+        let mut cells = every_cell(&g, &parts);
+        for (_, c) in cells.iter_mut().step_by(2) {
+            c.slip = None;
+        }
+        assert!(cells.iter().any(|(_, c)| c.model(&s) == ModelKind::Full));
+        assert!(cells.iter().any(|(_, c)| c.model(&s) != ModelKind::Full));
+        let single: Vec<CellResult> = cells
+            .iter()
+            .map(|(p, c)| simulate_cell(&s, p, *c))
+            .collect();
+        for skip in 0..cells.len() {
+            let mut batched = single[..skip].to_vec();
+            batched.extend(simulate_cells(&s, &cells[skip..]));
+            assert_eq!(batched, single, "batches offset by {skip}");
+        }
     }
 
     #[test]
