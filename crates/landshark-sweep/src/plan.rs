@@ -11,12 +11,14 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use landshark_dynamics::lanes::LANES;
+use landshark_dynamics::Partition;
 use landshark_store::TableWriter;
 
-use crate::cell::{simulate_cell, CellResult};
+use crate::cell::{simulate_cells, CellResult};
 use crate::classify::classify_point;
 use crate::engine::final_metadata;
-use crate::grid::{Grid, Shard};
+use crate::grid::{CellParams, Grid, Shard};
 use crate::spec::SweepSpec;
 use crate::tables::{cells_table, map_table};
 use crate::SweepError;
@@ -154,9 +156,18 @@ pub fn calibrate(
     let sample = calibration_cells(grid, n.clamp(1, MAX_CALIBRATION_CELLS));
     let started = Instant::now();
     let mut results: Vec<CellResult> = Vec::with_capacity(sample.len());
-    for i in spread_order(sample.len()) {
-        let cell = grid.cell(sample[i]);
-        results.push(simulate_cell(spec, &grid.partition(cell.row)?, cell));
+    // A few cells at a time, as the engine runs them (in the batched
+    // integrator's lanes), so that the time measured is the engine's.
+    for batch in spread_order(sample.len()).chunks(4 * LANES) {
+        let cells: Vec<(Partition, CellParams)> = batch
+            .iter()
+            .map(|&i| {
+                let cell = grid.cell(sample[i]);
+                Ok((grid.partition(cell.row)?, cell))
+            })
+            .collect::<Result<_, SweepError>>()?;
+        let refs: Vec<(&Partition, CellParams)> = cells.iter().map(|(p, c)| (p, *c)).collect();
+        results.extend(simulate_cells(spec, &refs));
         if started.elapsed().as_secs_f64() > CALIBRATION_BUDGET_SECONDS {
             break;
         }
