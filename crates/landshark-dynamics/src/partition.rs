@@ -364,8 +364,22 @@ impl Partition {
         let a_max = FRAC_PI_2 * (1.0 - 1e-9);
         let n = 64;
         let mut a_prev = 1e-6;
+        // Below the MTI angle K keeps the sign of K(0) at every node, so F
+        // does too: the scan would find no change there. It starts at the
+        // last grid amplitude below 0.999 phi* (the margin keeps K's
+        // computed sign clear of rounding), where it would have arrived
+        // with the same state, so the result is the same bits.
+        let first = self.mti_angle().map_or(0, |phi_star| {
+            (1..=n)
+                .take_while(|&i| a_max * i as f64 / n as f64 <= 0.999 * phi_star)
+                .last()
+                .unwrap_or(0)
+        });
+        if first > 0 {
+            a_prev = a_max * first as f64 / n as f64;
+        }
         let mut f_prev = f(a_prev);
-        for i in 1..=n {
+        for i in first + 1..=n {
             let a = a_max * i as f64 / n as f64;
             let fa = f(a);
             if fa == 0.0 {
