@@ -498,6 +498,51 @@ mod tests {
     }
 
     #[test]
+    fn the_scan_from_the_mti_angle_finds_what_the_whole_scan_finds() {
+        // The scan of every amplitude from the start, as before the skip
+        // below phi*: the same root, to the bit, over gait-dependent points
+        // of both kinds with phi* anywhere in (0, pi/2).
+        let whole = |p: &Partition| {
+            let f = |a: f64| p.cycle_rho_change_per_a2_omega(a);
+            let a_max = FRAC_PI_2 * (1.0 - 1e-9);
+            let (mut a_prev, n) = (1e-6, 64);
+            let mut f_prev = f(a_prev);
+            for i in 1..=n {
+                let a = a_max * i as f64 / n as f64;
+                let fa = f(a);
+                if fa == 0.0 {
+                    return Some(a);
+                }
+                if fa.signum() != f_prev.signum() {
+                    return brent(f, a_prev, a, 1e-13);
+                }
+                a_prev = a;
+                f_prev = fa;
+            }
+            None
+        };
+        let mut checked = 0;
+        for i in 0..24 {
+            for j in 0..24 {
+                let mu = 10f64.powf(-1.0 + 2.0 * i as f64 / 23.0);
+                let ell = 10f64.powf(-1.0 + 2.0 * j as f64 / 23.0);
+                let p = part(mu, ell);
+                if !p.region().is_gait_dependent() {
+                    continue;
+                }
+                let (got, want) = (p.critical_amplitude(), whole(&p));
+                assert_eq!(
+                    got.map(f64::to_bits),
+                    want.map(f64::to_bits),
+                    "mu {mu} ell {ell}"
+                );
+                checked += usize::from(p.mti_angle().is_some_and(|s| s > 0.05));
+            }
+        }
+        assert!(checked > 20, "only {checked} points skip part of the scan");
+    }
+
+    #[test]
     fn critical_amplitude_against_direct_quadrature() {
         for (mu, ell) in [(2.1, 0.5), (0.48, 2.0), (5.0, 0.3), (0.2, 6.0)] {
             let p = part(mu, ell);
