@@ -150,6 +150,14 @@ fn quarter_period_nodes() -> &'static [(f64, f64)] {
     })
 }
 
+/// Amplitudes of the critical amplitude's scan: `a_max i / SCAN_STEPS`.
+const SCAN_STEPS: usize = 64;
+
+/// Amplitude `i` of the scan, up to just below folding.
+fn scan_amplitude(i: usize) -> f64 {
+    FRAC_PI_2 * (1.0 - 1e-9) * i as f64 / SCAN_STEPS as f64
+}
+
 impl Partition {
     /// The analysis of `robot`.
     pub fn new(robot: &Robot) -> Self {
@@ -357,30 +365,34 @@ impl Partition {
         if !self.region().is_gait_dependent() {
             return None;
         }
-        let f = |a: f64| self.cycle_rho_change_per_a2_omega(a);
-        // The sign for small amplitude is that of K(0); scan upwards for the
-        // first change (F is smooth in a: steps of pi/128 cannot hide a pair
-        // of roots in practice) and refine it.
-        let a_max = FRAC_PI_2 * (1.0 - 1e-9);
-        let n = 64;
-        let mut a_prev = 1e-6;
         // Below the MTI angle K keeps the sign of K(0) at every node, so F
         // does too: the scan would find no change there. It starts at the
         // last grid amplitude below 0.999 phi* (the margin keeps K's
         // computed sign clear of rounding), where it would have arrived
         // with the same state, so the result is the same bits.
         let first = self.mti_angle().map_or(0, |phi_star| {
-            (1..=n)
-                .take_while(|&i| a_max * i as f64 / n as f64 <= 0.999 * phi_star)
+            (1..=SCAN_STEPS)
+                .take_while(|&i| scan_amplitude(i) <= 0.999 * phi_star)
                 .last()
                 .unwrap_or(0)
         });
-        if first > 0 {
-            a_prev = a_max * first as f64 / n as f64;
-        }
+        self.scan_from(first)
+    }
+
+    /// The scan of `F` on the grid `scan_amplitude(i)` from `i = first`
+    /// (from `a = 1e-6` when `first` is 0) to the first change of sign,
+    /// refined by Brent's method (F is smooth in `a`: steps of about
+    /// pi/128 cannot hide a pair of roots in practice).
+    fn scan_from(&self, first: usize) -> Option<f64> {
+        let f = |a: f64| self.cycle_rho_change_per_a2_omega(a);
+        let mut a_prev = if first > 0 {
+            scan_amplitude(first)
+        } else {
+            1e-6
+        };
         let mut f_prev = f(a_prev);
-        for i in first + 1..=n {
-            let a = a_max * i as f64 / n as f64;
+        for i in first + 1..=SCAN_STEPS {
+            let a = scan_amplitude(i);
             let fa = f(a);
             if fa == 0.0 {
                 return Some(a);
@@ -502,25 +514,7 @@ mod tests {
         // The scan of every amplitude from the start, as before the skip
         // below phi*: the same root, to the bit, over gait-dependent points
         // of both kinds with phi* anywhere in (0, pi/2).
-        let whole = |p: &Partition| {
-            let f = |a: f64| p.cycle_rho_change_per_a2_omega(a);
-            let a_max = FRAC_PI_2 * (1.0 - 1e-9);
-            let (mut a_prev, n) = (1e-6, 64);
-            let mut f_prev = f(a_prev);
-            for i in 1..=n {
-                let a = a_max * i as f64 / n as f64;
-                let fa = f(a);
-                if fa == 0.0 {
-                    return Some(a);
-                }
-                if fa.signum() != f_prev.signum() {
-                    return brent(f, a_prev, a, 1e-13);
-                }
-                a_prev = a;
-                f_prev = fa;
-            }
-            None
-        };
+        let whole = |p: &Partition| p.scan_from(0);
         let mut checked = 0;
         for i in 0..24 {
             for j in 0..24 {
