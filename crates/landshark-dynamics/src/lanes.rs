@@ -1268,16 +1268,21 @@ mod tests {
         }
     }
 
+    /// Robots and gaits of the integrator tests: `(M2/M1, L2/L1, amplitude,
+    /// omega, phase, offset, cycles)`, from short smooth runs to one near
+    /// folding.
+    const CASES: [(f64, f64, f64, f64, f64, f64, f64); 6] = [
+        (2.1, 0.5, 0.5, 2.0, 0.0, 0.0, 2.0),
+        (0.48, 2.0, 1.45, 2.0, 0.0, 0.0, 3.0),
+        (5.0, 0.2, 0.05, 3.0, 0.3, 0.1, 1.5),
+        (0.2, 5.0, 1.2, 1.0, -0.4, 0.0, 2.5),
+        (1.0, 1.0, 0.8, 2.0, 0.0, 0.2, 1.0),
+        (3.0, 0.7, 1.0, 0.5, 1.0, -0.3, 2.0),
+    ];
+
     #[test]
     fn lanes_are_the_scalar_integrator_bit_for_bit() {
-        let cases = [
-            (2.1, 0.5, 0.5, 2.0, 0.0, 0.0, 2.0),
-            (0.48, 2.0, 1.45, 2.0, 0.0, 0.0, 3.0),
-            (5.0, 0.2, 0.05, 3.0, 0.3, 0.1, 1.5),
-            (0.2, 5.0, 1.2, 1.0, -0.4, 0.0, 2.5),
-            (1.0, 1.0, 0.8, 2.0, 0.0, 0.2, 1.0),
-            (3.0, 0.7, 1.0, 0.5, 1.0, -0.3, 2.0),
-        ];
+        let cases = CASES;
         let mut robots = Vec::new();
         let mut tasks_in = Vec::new();
         for &(mu, ell, a, w, psi, off, cycles) in &cases {
@@ -1356,13 +1361,7 @@ mod tests {
         // on the dispatched and the portable path, in every batch, and the
         // scalar integrator's trajectory to within the error its tolerance
         // allows (the two differ by rounding, which the steps carry on).
-        let cases = [
-            (2.1, 0.5, 0.5, 2.0, 0.0, 0.0, 2.0),
-            (0.48, 2.0, 1.45, 2.0, 0.0, 0.0, 3.0),
-            (5.0, 0.2, 0.05, 3.0, 0.3, 0.1, 1.5),
-            (0.2, 5.0, 1.2, 1.0, -0.4, 0.0, 2.5),
-            (3.0, 0.7, 1.0, 0.5, 1.0, -0.3, 2.0),
-        ];
+        let cases = CASES;
         let mut runs = Vec::new();
         for &(mu, ell, a, w, psi, off, cycles) in &cases {
             let robot = Robot::paper(mu, ell).unwrap();
