@@ -246,13 +246,10 @@ impl Sampling {
 /// that a cell has one result whatever its partners; other models with the
 /// scalar integrator.
 pub fn simulate_cell(spec: &SweepSpec, point: &Partition, params: CellParams) -> CellResult {
-    if params.model(spec) == ModelKind::Full {
-        let mut one = simulate_cells(spec, &[(point, params)]);
-        if let Some(r) = one.pop() {
-            return r;
-        }
-    }
-    simulate_cell_alone(spec, point, params)
+    // `simulate_cells` alone decides which integrator a cell takes.
+    simulate_cells(spec, &[(point, params)])
+        .pop()
+        .expect("simulate_cells gives one result per cell")
 }
 
 /// [`simulate_cell`] with the scalar integrator.
@@ -347,9 +344,11 @@ pub fn simulate_cells(spec: &SweepSpec, cells: &[(&Partition, CellParams)]) -> V
             let (p, c) = cells[i];
             results[i] = Some(simulate_cell_alone(spec, p, c));
         }
-        let batch: Vec<(&Partition, CellParams)> = full.iter().map(|&i| cells[i]).collect();
-        for (&i, r) in full.iter().zip(simulate_cells(spec, &batch)) {
-            results[i] = Some(r);
+        if !full.is_empty() {
+            let batch: Vec<(&Partition, CellParams)> = full.iter().map(|&i| cells[i]).collect();
+            for (&i, r) in full.iter().zip(simulate_cells(spec, &batch)) {
+                results[i] = Some(r);
+            }
         }
         return results.into_iter().flatten().collect();
     }

@@ -53,7 +53,7 @@ pub const CHUNKS_PER_ROW_GROUP: usize = 16;
 /// full (it takes a task's cells most work first, a lane taking the next as
 /// its own ends; a task holds a few points' gait families), few enough
 /// that a chunk still makes tens of tasks for the threads to share.
-const CELLS_PER_TASK: usize = 16 * LANES;
+pub(crate) const CELLS_PER_TASK: usize = 16 * LANES;
 
 /// Plot files that belong to a finished sweep (written by the caller).
 pub const PLOT_FILES: [&str; 2] = ["map.png", "map.svg"];

@@ -11,13 +11,12 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use landshark_dynamics::lanes::LANES;
 use landshark_dynamics::Partition;
 use landshark_store::TableWriter;
 
 use crate::cell::{simulate_cells, CellResult};
 use crate::classify::classify_point;
-use crate::engine::final_metadata;
+use crate::engine::{final_metadata, CELLS_PER_TASK};
 use crate::grid::{CellParams, Grid, Shard};
 use crate::spec::SweepSpec;
 use crate::tables::{cells_table, map_table};
@@ -156,9 +155,9 @@ pub fn calibrate(
     let sample = calibration_cells(grid, n.clamp(1, MAX_CALIBRATION_CELLS));
     let started = Instant::now();
     let mut results: Vec<CellResult> = Vec::with_capacity(sample.len());
-    // A few cells at a time, as the engine runs them (in the batched
-    // integrator's lanes), so that the time measured is the engine's.
-    for batch in spread_order(sample.len()).chunks(4 * LANES) {
+    // A task's worth of cells at a time, as the engine runs them (in the
+    // batched integrator's lanes), so that the time measured is the engine's.
+    for batch in spread_order(sample.len()).chunks(CELLS_PER_TASK) {
         let cells: Vec<(Partition, CellParams)> = batch
             .iter()
             .map(|&i| {
