@@ -234,6 +234,7 @@ fn sin_cos_lanes<R: Rounding>(x: V) -> (V, V) {
 
 /// The robot constants of [`FullModel::joint_terms`] and
 /// [`FullModel::solve_terms`], one robot per lane.
+#[derive(Clone, Copy)]
 struct LaneModel {
     m: V,
     i_alpha: V,
@@ -991,9 +992,26 @@ impl pulp::WithSimd for SampleJob<'_, '_> {
 #[inline(always)]
 fn rho_and_rate_here(samples: &[LaneSample<'_>]) -> Vec<[f64; 3]> {
     let mut out = Vec::with_capacity(samples.len());
+    // A trajectory's samples are side by side, so most chunks have the
+    // robots and gaits of the chunk before (gathering them was a fifth of
+    // the measure's instructions).
+    let Some(first) = samples.first() else {
+        return out;
+    };
+    let mut model = LaneModel::gather(std::iter::once(first.model));
+    let mut gait = LaneGait::gather(std::iter::once(first.waveform));
+    let mut prev: &[LaneSample<'_>] = &[];
     for chunk in samples.chunks(LANES) {
-        let model = LaneModel::gather(chunk.iter().map(|p| p.model));
-        let gait = LaneGait::gather(chunk.iter().map(|p| p.waveform));
+        let same = prev.len() == chunk.len()
+            && prev
+                .iter()
+                .zip(chunk)
+                .all(|(a, b)| std::ptr::eq(a.model, b.model) && a.waveform == b.waveform);
+        if !same {
+            model = LaneModel::gather(chunk.iter().map(|p| p.model));
+            gait = LaneGait::gather(chunk.iter().map(|p| p.waveform));
+        }
+        prev = chunk;
         let t = V(std::array::from_fn(|l| chunk.get(l).map_or(0.0, |p| p.t)));
         let state: [V; N] = std::array::from_fn(|i| {
             V(std::array::from_fn(|l| {

@@ -524,8 +524,9 @@ fn simulate_batch(
             r.states.push((p.t_end, end.state));
         }
     }
-    let measured = measure_recorded(&ready, &recorders);
-    let mut done = ends.into_iter().zip(measured).zip(&ready);
+    let (measured, starts) = measure_recorded(&ready, &recorders);
+    let per_cell = starts.windows(2).map(|w| &measured[w[0]..w[1]]);
+    let mut done = ends.into_iter().zip(per_cell).zip(&ready);
     batch
         .iter()
         .zip(&prepared)
@@ -534,9 +535,9 @@ fn simulate_batch(
             let outcome = match p {
                 Err(e) => Err(e.clone()),
                 Ok(_) => match done.next() {
-                    Some(((Ok(end), (samples, rho0)), p)) => {
-                        let (samples, end) = finish(&p.model, &p.gait, t_end, samples, rho0, &end);
-                        Ok(summarise(&samples, floor(point, params), end))
+                    Some(((Ok(end), samples), p)) => {
+                        let end = finish(&p.model, &p.gait, t_end, samples, &end);
+                        Ok(summarise(samples, floor(point, params), end))
                     }
                     Some(((Err(e), _), _)) => Err(failure(&e, spec)),
                     None => Err("internal: the batch lost a cell".to_string()),
@@ -569,7 +570,7 @@ struct Measure<'a> {
 }
 
 impl ModelTask for Measure<'_> {
-    type Output = Result<(Vec<(f64, f64)>, End), SimError>;
+    type Output = Result<(Vec<[f64; 3]>, End), SimError>;
     fn run<const N: usize, P: Probe<N>>(self, model: &P) -> Self::Output {
         measure(
             model,
@@ -591,19 +592,24 @@ fn measure<const N: usize, P: Probe<N>>(
     times: &[f64],
     spec: &SweepSpec,
     read: Read,
-) -> Result<(Vec<(f64, f64)>, End), SimError> {
+) -> Result<(Vec<[f64; 3]>, End), SimError> {
     let mut tol = Tolerance::for_model(probe, spec.rtol, &Scales::new(robot, gait))?;
     tol.max_steps = spec.max_steps as usize;
     let y0 = probe.initial_state(&Initial::default(), &gait.eval(0.0));
     let mut recorder = StateRecorder::new(times, read);
     let end = integrate(probe, gait, (0.0, y0), t_end, &tol, &mut recorder)?;
     recorder.states.push((t_end, end.state));
-    let (samples, rho0) = samples_and_rho0(recorder.states.iter().map(|(t, y)| {
-        let joint = gait.eval(*t);
-        let (rho, rho_dot) = probe.rho_and_rate_on_constraints(y, &joint);
-        [joint.phi.abs(), rho, rho_dot]
-    }));
-    Ok(finish(probe, gait, t_end, samples, rho0, &end))
+    let samples: Vec<[f64; 3]> = recorder
+        .states
+        .iter()
+        .map(|(t, y)| {
+            let joint = gait.eval(*t);
+            let (rho, rho_dot) = probe.rho_and_rate_on_constraints(y, &joint);
+            [joint.phi.abs(), rho, rho_dot]
+        })
+        .collect();
+    let end = finish(probe, gait, t_end, &samples, &end);
+    Ok((samples, end))
 }
 
 /// How a cell's states are read between the integrator's steps (chosen by
@@ -672,73 +678,52 @@ impl<const N: usize> Observer<N> for StateRecorder<'_, N> {
     }
 }
 
-/// `(|phi|, rho_dot)` of each measured `[|phi|, rho, rho_dot]`, and `rho`
-/// at the first (the cell's start).
-fn samples_and_rho0(measured: impl Iterator<Item = [f64; 3]>) -> (Vec<(f64, f64)>, Option<f64>) {
-    let mut rho0 = None;
-    let samples = measured
-        .map(|[abs_phi, rho, rho_dot]| {
-            rho0.get_or_insert(rho);
-            (abs_phi, rho_dot)
-        })
-        .collect();
-    (samples, rho0)
-}
-
-/// [`samples_and_rho0`] of every cell of a batch, its states measured
-/// [`LANES`] samples at a time across the cells (bit for bit the one-by-one
-/// measure of `measure`).
-#[allow(clippy::type_complexity)]
+/// The measured `[|phi|, rho, rho_dot]` of every cell of a batch, at its
+/// recorded states (bit for bit the one-by-one measure of `measure`), and
+/// where each cell's begin: cell `i`'s are `measured[starts[i]..starts[i + 1]]`.
 fn measure_recorded(
     ready: &[&Prepared],
     recorders: &[StateRecorder<'_, FULL_DIM>],
-) -> Vec<(Vec<(f64, f64)>, Option<f64>)> {
-    let samples: Vec<LaneSample<'_>> = ready
-        .iter()
-        .zip(recorders)
-        .flat_map(|(p, r)| {
-            let waveform = p.gait.segments()[0].waveform;
-            r.states.iter().map(move |&(t, state)| LaneSample {
-                model: &p.model,
-                waveform,
-                t,
-                state,
-            })
-        })
-        .collect();
-    let mut measured = rho_and_rate_on_constraints(&samples).into_iter();
-    recorders
-        .iter()
-        .map(|r| samples_and_rho0(measured.by_ref().take(r.states.len())))
-        .collect()
+) -> (Vec<[f64; 3]>, Vec<usize>) {
+    let mut starts = Vec::with_capacity(recorders.len() + 1);
+    starts.push(0);
+    for r in recorders {
+        starts.push(starts.last().copied().unwrap_or(0) + r.states.len());
+    }
+    let mut samples = Vec::with_capacity(starts.last().copied().unwrap_or(0));
+    for (p, r) in ready.iter().zip(recorders) {
+        let waveform = p.gait.segments()[0].waveform;
+        samples.extend(r.states.iter().map(|&(t, state)| LaneSample {
+            model: &p.model,
+            waveform,
+            t,
+            state,
+        }));
+    }
+    (rho_and_rate_on_constraints(&samples), starts)
 }
 
-/// The samples and the end of an integrated cell (its samples end with
-/// the end state's, measured with the others).
+/// The end of an integrated cell whose measured samples (`[|phi|, rho,
+/// rho_dot]`, the first at the start, the last at the end) are `samples`.
 fn finish<const N: usize, P: Probe<N>>(
     probe: &P,
     gait: &Gait,
     t_end: f64,
-    samples: Vec<(f64, f64)>,
-    rho0: Option<f64>,
+    samples: &[[f64; 3]],
     end: &Integrated<N>,
-) -> (Vec<(f64, f64)>, End) {
+) -> End {
     let joint = gait.eval(t_end);
     let last = probe.sample(t_end, &end.state, &joint);
     let v = last.velocity();
-    let rho0 = rho0.unwrap_or(0.0);
-    (
-        samples,
-        End {
-            rho0,
-            rho: last.rho,
-            x: last.x,
-            y: last.y,
-            theta: last.theta,
-            speed: v[0].hypot(v[1]),
-            steps: end.stats.accepted as u64,
-        },
-    )
+    End {
+        rho0: samples.first().map_or(0.0, |s| s[1]),
+        rho: last.rho,
+        x: last.x,
+        y: last.y,
+        theta: last.theta,
+        speed: v[0].hypot(v[1]),
+        steps: end.stats.accepted as u64,
+    }
 }
 
 fn sign(v: f64, floor: f64) -> i8 {
@@ -751,13 +736,14 @@ fn sign(v: f64, floor: f64) -> i8 {
     }
 }
 
-fn summarise(samples: &[(f64, f64)], floor: f64, end: End) -> CellMeasures {
+/// The cell's measures from its samples (`[|phi|, rho, rho_dot]`) and end.
+fn summarise(samples: &[[f64; 3]], floor: f64, end: End) -> CellMeasures {
     let n = samples.len() as f64;
     let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
     let (mut pos, mut neg) = (0usize, 0usize);
     let mut low: Option<(f64, i8)> = None;
     let mut high: Option<(f64, i8)> = None;
-    for &(phi, rd) in samples {
+    for &[phi, _, rd] in samples {
         min = min.min(rd);
         max = max.max(rd);
         let s = sign(rd, floor);
