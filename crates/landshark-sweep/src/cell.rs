@@ -33,6 +33,7 @@ use landshark_dynamics::integrate::{
 use landshark_dynamics::lanes::{
     integrate_lanes, rho_and_rate_on_constraints, LaneSample, LaneTask,
 };
+use landshark_dynamics::se2;
 use landshark_dynamics::simulate::{ModelTask, Probe};
 use landshark_dynamics::{FullModel, Gait, Initial, ModelKind, Partition, Region, Robot, SimError};
 
@@ -536,7 +537,7 @@ fn simulate_batch(
                 Err(e) => Err(e.clone()),
                 Ok(_) => match done.next() {
                     Some(((Ok(end), samples), p)) => {
-                        let end = finish(&p.model, &p.gait, t_end, samples, &end);
+                        let end = finish_full(&p.model, &p.gait, t_end, samples, &end);
                         Ok(summarise(samples, floor(point, params), end))
                     }
                     Some(((Err(e), _), _)) => Err(failure(&e, spec)),
@@ -721,6 +722,32 @@ fn finish<const N: usize, P: Probe<N>>(
         x: last.x,
         y: last.y,
         theta: last.theta,
+        speed: v[0].hypot(v[1]),
+        steps: end.stats.accepted as u64,
+    }
+}
+
+/// [`finish`] of a full-model cell, without the full sample's solve for
+/// the accelerations and multipliers, which the end does not use: `rho`
+/// (`Probe::rho`) and the velocity (through the body frame and back) in
+/// the operations of `FullModel`'s sample, so the same bits
+/// (`the_full_models_end_is_its_samples`).
+fn finish_full(
+    model: &FullModel,
+    gait: &Gait,
+    t_end: f64,
+    samples: &[[f64; 3]],
+    end: &Integrated<FULL_DIM>,
+) -> End {
+    let st = &end.state;
+    let xi = se2::body_from_spatial(st[2], [st[3], st[4], st[5]]);
+    let v = se2::spatial_from_body(st[2], xi);
+    End {
+        rho0: samples.first().map_or(0.0, |s| s[1]),
+        rho: model.rho(st, &gait.eval(t_end)),
+        x: st[0],
+        y: st[1],
+        theta: st[2],
         speed: v[0].hypot(v[1]),
         steps: end.stats.accepted as u64,
     }
@@ -1177,6 +1204,53 @@ a = { values = [0.1] }
             assert!((a.net_dx - b.net_dx).abs() < 1e-6);
             assert_eq!(a.low.map(|l| l.1), b.low.map(|l| l.1));
             assert_eq!(a.high.map(|l| l.1), b.high.map(|l| l.1));
+        }
+    }
+
+    #[test]
+    fn the_full_models_end_is_its_samples() {
+        // States off the constraints, so that nothing cancels, robots of
+        // every kind, and a gait with every term.
+        let gait = Gait::single(
+            GaitParams {
+                amplitude: 0.7,
+                omega: 1.3,
+                phase: 0.4,
+                offset: 0.1,
+            }
+            .waveform(),
+        )
+        .unwrap();
+        let robots = [
+            Robot::paper(2.1, 0.5).unwrap(),
+            Robot::paper(0.48, 2.0).unwrap(),
+            Robot::new(1.3, 0.4, 0.8, 1.9, Some(0.2), Some(2.0)).unwrap(),
+        ];
+        let samples = [[0.3, -0.8, 0.1]];
+        for robot in &robots {
+            let model = landshark_dynamics::FullModel::new(robot);
+            for k in 0..12 {
+                let x = k as f64;
+                let end = Integrated {
+                    t: 0.0,
+                    state: [
+                        0.4 * x - 1.0,
+                        0.3 - 0.2 * x,
+                        (1.7 * x).sin() * 3.0,
+                        (0.7 * x).cos(),
+                        (0.9 * x).sin(),
+                        0.3 - 0.05 * x,
+                    ],
+                    stopped: false,
+                    stats: Default::default(),
+                };
+                let t_end = 0.37 * x;
+                let a = finish(&model, &gait, t_end, &samples, &end);
+                let b = finish_full(&model, &gait, t_end, &samples, &end);
+                let bits = |e: &End| [e.rho0, e.rho, e.x, e.y, e.theta, e.speed].map(f64::to_bits);
+                assert_eq!(bits(&a), bits(&b), "state {k}");
+                assert_eq!(a.steps, b.steps);
+            }
         }
     }
 }
