@@ -371,35 +371,65 @@ pub fn simulate_cells(spec: &SweepSpec, cells: &[(&Partition, CellParams)]) -> V
     results.into_iter().flatten().collect()
 }
 
-/// The sampling instants of each cell, computed once for each run of
-/// cells with the same gait and duration (the instants depend on nothing
-/// else, and `work_order` puts such cells side by side).
+/// The sampling instants of each cell. They depend only on the cell's gait,
+/// duration, grid instant count and [`Sampling`], which few cells differ
+/// in, so each thread keeps those of the last [`INSTANT_SETS`] it computed
+/// (recomputing them took 3 % of a cell's classification on cell-64, in
+/// tasks of 16 cells of one gait).
 fn shared_sample_times(spec: &SweepSpec, cells: &[(&Partition, CellParams)]) -> Vec<Rc<[f64]>> {
-    let mut last: Option<(GaitParams, Rc<[f64]>)> = None;
-    cells
-        .iter()
-        .map(|(_, c)| match &last {
-            Some((g, times)) if same_bits(g, &c.gait) => Rc::clone(times),
-            _ => {
+    INSTANTS.with_borrow_mut(|known| {
+        cells
+            .iter()
+            .map(|(_, c)| {
                 let t_end = c.gait.t_end(spec.family.duration);
-                let times: Rc<[f64]> = sample_times(
-                    &c.gait,
-                    t_end,
-                    grid_instants(spec, c, t_end),
-                    &Sampling::of(c, t_end),
-                )
-                .into();
-                last = Some((c.gait, Rc::clone(&times)));
+                let n = grid_instants(spec, c, t_end);
+                let sampling = Sampling::of(c, t_end);
+                let key = InstantsKey::new(&c.gait, t_end, n, &sampling);
+                if let Some((_, times)) = known.iter().find(|(k, _)| *k == key) {
+                    return Rc::clone(times);
+                }
+                let times: Rc<[f64]> = sample_times(&c.gait, t_end, n, &sampling).into();
+                if known.len() == INSTANT_SETS {
+                    known.remove(0);
+                }
+                known.push((key, Rc::clone(&times)));
                 times
-            }
-        })
-        .collect()
+            })
+            .collect()
+    })
 }
 
-/// Gaits equal to the bit (so `-0.0` is not `0.0`), hence the same instants.
-fn same_bits(a: &GaitParams, b: &GaitParams) -> bool {
-    let bits = |g: &GaitParams| [g.amplitude, g.omega, g.phase, g.offset].map(f64::to_bits);
-    bits(a) == bits(b)
+/// How many sets of sampling instants a thread keeps.
+const INSTANT_SETS: usize = 16;
+
+thread_local! {
+    /// The sampling instants this thread computed last, by what they
+    /// depend on.
+    static INSTANTS: std::cell::RefCell<Vec<(InstantsKey, Rc<[f64]>)>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Everything [`sample_times`] depends on, to the bit (so `-0.0` is not
+/// `0.0`, and equal keys give equal instants).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct InstantsKey {
+    gait: [u64; 4],
+    t_end: u64,
+    n: usize,
+    end: u64,
+    one_sided: bool,
+}
+
+impl InstantsKey {
+    fn new(g: &GaitParams, t_end: f64, n: usize, sampling: &Sampling) -> Self {
+        InstantsKey {
+            gait: [g.amplitude, g.omega, g.phase, g.offset].map(f64::to_bits),
+            t_end: t_end.to_bits(),
+            n,
+            end: sampling.end.to_bits(),
+            one_sided: sampling.one_sided,
+        }
+    }
 }
 
 /// Cells in order of their gaits (duration, then amplitude times rate,
