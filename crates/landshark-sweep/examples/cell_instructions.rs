@@ -1,4 +1,4 @@
-//! The cells of a sweep spec as the engine batches them (16 cells to a
+//! The cells of a sweep spec as the engine batches them (64 cells to a
 //! `simulate_cells` call, on the calling thread), or only their bare
 //! trajectories in lanes: a steady workload for counting instructions,
 //! where timings drift with the machine.
@@ -16,8 +16,9 @@ use landshark_sweep::cell::{bare_trajectories, simulate_cells};
 use landshark_sweep::grid::CellParams;
 use landshark_sweep::{Grid, SweepSpec};
 
-/// Cells per `simulate_cells` call, as the engine's tasks have.
-const BATCH: usize = 16;
+/// Cells per `simulate_cells` call, as the engine's tasks have
+/// (`CELLS_PER_TASK`, 16 times the lanes).
+const BATCH: usize = 16 * landshark_dynamics::lanes::LANES;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
