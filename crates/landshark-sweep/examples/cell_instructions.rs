@@ -11,10 +11,11 @@
 //! reads, the rho_dot samples, the summary); `none` counts the set-up
 //! (reading the spec, the grid's analysis) that both include.
 
+mod common;
+
 use landshark_dynamics::Partition;
 use landshark_sweep::cell::{bare_trajectories, simulate_cells};
 use landshark_sweep::grid::CellParams;
-use landshark_sweep::{Grid, SweepSpec};
 
 /// Cells per `simulate_cells` call, as the engine's tasks have
 /// (`CELLS_PER_TASK`, 16 times the lanes).
@@ -28,15 +29,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if !["cells", "bare", "none"].contains(&mode.as_str()) {
         return Err(format!("unknown mode {mode:?}; {usage}").into());
     }
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{path}: {e}"))?;
-    let spec = SweepSpec::parse(&text).map_err(|e| format!("{path}: {e}"))?;
-    let grid = Grid::new(&spec);
-    let cells: Vec<(Partition, CellParams)> = (0..grid.cells())
-        .map(|i| {
-            let c = grid.cell(i);
-            Ok((grid.partition(c.point)?, c))
-        })
-        .collect::<Result<_, landshark_sweep::SweepError>>()?;
+    let (spec, cells) = common::spec_cells(&path)?;
     let mut done = 0usize;
     for batch in cells.chunks(BATCH) {
         let refs: Vec<(&Partition, CellParams)> = batch.iter().map(|(p, c)| (p, *c)).collect();

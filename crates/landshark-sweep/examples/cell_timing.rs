@@ -18,6 +18,8 @@
 //! --threads 1` measures those too). The peers' scripts quote the `landshark per cell`
 //! line.
 
+mod common;
+
 use std::time::Instant;
 
 use landshark_dynamics::integrate::{integrate, NoObserver, Scales, Tolerance};
@@ -26,7 +28,7 @@ use landshark_dynamics::simulate::{ModelTask, Probe};
 use landshark_dynamics::{Gait, Initial, ModelKind, Partition};
 use landshark_sweep::cell::{bare_trajectories, simulate_cell, simulate_cells};
 use landshark_sweep::grid::CellParams;
-use landshark_sweep::{Grid, SweepSpec};
+use landshark_sweep::SweepSpec;
 
 /// The bare trajectory of a cell, as `simulate_cell` integrates it.
 struct Bare<'a> {
@@ -125,15 +127,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some(p) => p.parse().map_err(|e| format!("PASSES = {p:?}: {e}"))?,
         None => 7,
     };
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{path}: {e}"))?;
-    let spec = SweepSpec::parse(&text).map_err(|e| format!("{path}: {e}"))?;
-    let grid = Grid::new(&spec);
-    let cells: Vec<(Partition, CellParams)> = (0..grid.cells())
-        .map(|i| {
-            let c = grid.cell(i);
-            Ok((grid.partition(c.point)?, c))
-        })
-        .collect::<Result<_, landshark_sweep::SweepError>>()?;
+    let (spec, cells) = common::spec_cells(&path)?;
 
     let results: Vec<_> = cells
         .iter()

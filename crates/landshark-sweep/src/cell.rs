@@ -590,6 +590,29 @@ struct End {
     steps: u64,
 }
 
+impl End {
+    /// The end of a trajectory whose measured samples (`[|phi|, rho,
+    /// rho_dot]`, the first at the start) are `samples`, with `rho`, the
+    /// pose `[x, y, theta]` and the planar velocity at its end.
+    fn new<const N: usize>(
+        samples: &[[f64; 3]],
+        rho: f64,
+        [x, y, theta]: [f64; 3],
+        v: [f64; 2],
+        end: &Integrated<N>,
+    ) -> Self {
+        End {
+            rho0: samples.first().map_or(0.0, |s| s[1]),
+            rho,
+            x,
+            y,
+            theta,
+            speed: v[0].hypot(v[1]),
+            steps: end.stats.accepted as u64,
+        }
+    }
+}
+
 /// [`measure`] for whichever model the spec names.
 struct Measure<'a> {
     robot: &'a Robot,
@@ -745,16 +768,13 @@ fn finish<const N: usize, P: Probe<N>>(
 ) -> End {
     let joint = gait.eval(t_end);
     let last = probe.sample(t_end, &end.state, &joint);
-    let v = last.velocity();
-    End {
-        rho0: samples.first().map_or(0.0, |s| s[1]),
-        rho: last.rho,
-        x: last.x,
-        y: last.y,
-        theta: last.theta,
-        speed: v[0].hypot(v[1]),
-        steps: end.stats.accepted as u64,
-    }
+    End::new(
+        samples,
+        last.rho,
+        [last.x, last.y, last.theta],
+        last.velocity(),
+        end,
+    )
 }
 
 /// [`finish`] of a full-model cell, without the full sample's solve for
@@ -772,15 +792,8 @@ fn finish_full(
     let st = &end.state;
     let xi = se2::body_from_spatial(st[2], [st[3], st[4], st[5]]);
     let v = se2::spatial_from_body(st[2], xi);
-    End {
-        rho0: samples.first().map_or(0.0, |s| s[1]),
-        rho: model.rho(st, &gait.eval(t_end)),
-        x: st[0],
-        y: st[1],
-        theta: st[2],
-        speed: v[0].hypot(v[1]),
-        steps: end.stats.accepted as u64,
-    }
+    let rho = model.rho(st, &gait.eval(t_end));
+    End::new(samples, rho, [st[0], st[1], st[2]], [v[0], v[1]], end)
 }
 
 fn sign(v: f64, floor: f64) -> i8 {

@@ -1,0 +1,23 @@
+//! What the per-cell examples share: a spec's cells with their grid
+//! points' analyses, read from a TOML file.
+
+use landshark_dynamics::Partition;
+use landshark_sweep::grid::CellParams;
+use landshark_sweep::{Grid, SweepSpec};
+
+/// The spec at `path` and every cell of its grid, beside the analysis of
+/// the cell's grid point, in the grid's order.
+pub fn spec_cells(
+    path: &str,
+) -> Result<(SweepSpec, Vec<(Partition, CellParams)>), Box<dyn std::error::Error>> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
+    let spec = SweepSpec::parse(&text).map_err(|e| format!("{path}: {e}"))?;
+    let grid = Grid::new(&spec);
+    let cells = (0..grid.cells())
+        .map(|i| {
+            let c = grid.cell(i);
+            Ok((grid.partition(c.point)?, c))
+        })
+        .collect::<Result<_, landshark_sweep::SweepError>>()?;
+    Ok((spec, cells))
+}
