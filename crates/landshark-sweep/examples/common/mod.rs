@@ -5,11 +5,11 @@ use landshark_dynamics::Partition;
 use landshark_sweep::grid::CellParams;
 use landshark_sweep::{Grid, SweepSpec};
 
-/// The spec at `path` and every cell of its grid, beside the analysis of
-/// the cell's grid point, in the grid's order.
-pub fn spec_cells(
-    path: &str,
-) -> Result<(SweepSpec, Vec<(Partition, CellParams)>), Box<dyn std::error::Error>> {
+/// Every cell of a grid, beside the analysis of its grid point.
+pub type Cells = Vec<(Partition, CellParams)>;
+
+/// The spec at `path` and its grid's [`Cells`], in the grid's order.
+pub fn spec_cells(path: &str) -> Result<(SweepSpec, Cells), Box<dyn std::error::Error>> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
     let spec = SweepSpec::parse(&text).map_err(|e| format!("{path}: {e}"))?;
     let grid = Grid::new(&spec);
