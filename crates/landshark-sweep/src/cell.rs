@@ -1144,6 +1144,75 @@ cycles = 2
     }
 
     #[test]
+    fn kept_sampling_instants_are_each_cells_own() {
+        // Specs that differ in what the instants depend on (the even
+        // grid's count, the duration), one with more gaits than a thread
+        // keeps instants for, in turn on this thread: every cell gets the
+        // instants computed for it.
+        let spec_with = |samples_per_cycle: u32, cycles: u32, gaits: usize, extra: &str| {
+            let amplitudes: Vec<String> = (0..gaits)
+                .map(|k| format!("{:.2}", 0.05 + 0.06 * k as f64))
+                .collect();
+            SweepSpec::parse(&format!(
+                r#"
+name = "t"
+samples_per_cycle = {samples_per_cycle}
+[grid]
+mass_ratio = {{ values = [2.1] }}
+length_ratio = {{ values = [0.5, 3.0] }}
+[gait]
+amplitude = [{}]
+omega = [2.0]
+cycles = {cycles}
+{extra}
+"#,
+                amplitudes.join(", ")
+            ))
+            .unwrap()
+        };
+        // The first four's gaits all fit in what a thread keeps, so a key
+        // that missed a difference would show; the last's do not.
+        let specs = [
+            spec_with(128, 2, 3, ""),
+            spec_with(40, 2, 3, ""),
+            spec_with(128, 3, 3, ""),
+            // The first's even-grid count, over twice the time.
+            spec_with(64, 4, 3, ""),
+            // Gaits that differ in their offset or phase alone.
+            spec_with(128, 2, 1, "offset = [0.0, 0.2]\nphase = [0.0, 0.5]"),
+            spec_with(128, 2, INSTANT_SETS + 4, ""),
+        ];
+        // Each cell's instants as computed afresh, and as this thread hands
+        // them out, round after round, the specs in turn.
+        let direct = |s: &SweepSpec| -> Vec<Vec<u64>> {
+            let (g, parts) = grid_points(s);
+            every_cell(&g, &parts)
+                .iter()
+                .map(|(_, c)| {
+                    let t_end = c.gait.t_end(s.family.duration);
+                    let n = grid_instants(s, c, t_end);
+                    let times = sample_times(&c.gait, t_end, n, &Sampling::of(c, t_end));
+                    times.iter().map(|t| t.to_bits()).collect()
+                })
+                .collect()
+        };
+        let want: Vec<Vec<Vec<u64>>> = specs.iter().map(direct).collect();
+        for k in 1..4 {
+            assert_ne!(want[0][0], want[k][0], "spec {k}'s instants are its own");
+        }
+        for round in 0..3 {
+            for (s, want) in specs.iter().zip(&want) {
+                let (g, parts) = grid_points(s);
+                let got: Vec<Vec<u64>> = shared_sample_times(s, &every_cell(&g, &parts))
+                    .iter()
+                    .map(|times| times.iter().map(|t| t.to_bits()).collect())
+                    .collect();
+                assert_eq!(&got, want, "round {round}");
+            }
+        }
+    }
+
+    #[test]
     fn batched_cells_are_the_single_cells() {
         // Every batch size and offset, over cells of different robots and
         // gaits: the same results, bit for bit, as one cell at a time; and
