@@ -373,9 +373,11 @@ pub fn simulate_cells(spec: &SweepSpec, cells: &[(&Partition, CellParams)]) -> V
 
 /// The sampling instants of each cell. They depend only on the cell's gait,
 /// duration, grid instant count and [`Sampling`], which few cells differ
-/// in, so each thread keeps those of the last [`INSTANT_SETS`] it computed
-/// (recomputing them took 3 % of a cell's classification on cell-64, in
-/// tasks of 16 cells of one gait).
+/// in, so each thread keeps the last [`INSTANT_SETS`] sets it used (a
+/// fig2 task of 64 cells holds seven points' nine gaits, and computing the
+/// nine sets again in every task was 2 % of fig2's instructions). The
+/// cells of a task come in runs of like gaits, so the set used last is
+/// tried first.
 fn shared_sample_times(spec: &SweepSpec, cells: &[(&Partition, CellParams)]) -> Vec<Rc<[f64]>> {
     INSTANTS.with_borrow_mut(|known| {
         cells
@@ -385,22 +387,33 @@ fn shared_sample_times(spec: &SweepSpec, cells: &[(&Partition, CellParams)]) -> 
                 let n = grid_instants(spec, c, t_end);
                 let sampling = Sampling::of(c, t_end);
                 let key = InstantsKey::new(&c.gait, t_end, n, &sampling);
-                if let Some((_, times)) = known.iter().find(|(k, _)| *k == key) {
-                    return Rc::clone(times);
+                if let Some((k, times)) = known.last() {
+                    if *k == key {
+                        return Rc::clone(times);
+                    }
                 }
-                let times: Rc<[f64]> = sample_times(&c.gait, t_end, n, &sampling).into();
-                if known.len() == INSTANT_SETS {
-                    known.remove(0);
-                }
-                known.push((key, Rc::clone(&times)));
+                // Least recently used first: a set found again goes last.
+                let entry = match known.iter().position(|(k, _)| *k == key) {
+                    Some(i) => known.remove(i),
+                    None => {
+                        if known.len() == INSTANT_SETS {
+                            known.remove(0);
+                        }
+                        (key, sample_times(&c.gait, t_end, n, &sampling).into())
+                    }
+                };
+                let times = Rc::clone(&entry.1);
+                known.push(entry);
                 times
             })
             .collect()
     })
 }
 
-/// How many sets of sampling instants a thread keeps.
-const INSTANT_SETS: usize = 16;
+/// How many sets of sampling instants a thread keeps: as many as an
+/// engine task can have gaits (`CELLS_PER_TASK`), so that a task's like
+/// gaits never push each other out.
+const INSTANT_SETS: usize = crate::engine::CELLS_PER_TASK;
 
 thread_local! {
     /// The sampling instants this thread computed last, by what they
@@ -1151,7 +1164,7 @@ cycles = 2
         // instants computed for it.
         let spec_with = |samples_per_cycle: u32, cycles: u32, gaits: usize, extra: &str| {
             let amplitudes: Vec<String> = (0..gaits)
-                .map(|k| format!("{:.2}", 0.05 + 0.06 * k as f64))
+                .map(|k| format!("{:.4}", 0.05 + 1.3 * k as f64 / gaits as f64))
                 .collect();
             SweepSpec::parse(&format!(
                 r#"
@@ -1170,8 +1183,9 @@ cycles = {cycles}
             ))
             .unwrap()
         };
-        // The first four's gaits all fit in what a thread keeps, so a key
-        // that missed a difference would show; the last's do not.
+        // The gaits of all but the last fit together in what a thread
+        // keeps, so a key that missed a difference would show; the last
+        // has more gaits than that.
         let specs = [
             spec_with(128, 2, 3, ""),
             spec_with(40, 2, 3, ""),
