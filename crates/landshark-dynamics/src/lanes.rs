@@ -1002,11 +1002,14 @@ fn rho_and_rate_here(samples: &[LaneSample<'_>]) -> Vec<[f64; 3]> {
     let mut gait = LaneGait::gather(std::iter::once(first.waveform));
     let mut prev: &[LaneSample<'_>] = &[];
     for chunk in samples.chunks(LANES) {
+        // To the bit: `-0.0 == 0.0`, but they are not the same offset.
+        let same_gait = |a: &Waveform, b: &Waveform| {
+            sinusoid(a).map(|w| w.map(f64::to_bits)) == sinusoid(b).map(|w| w.map(f64::to_bits))
+        };
         let same = prev.len() == chunk.len()
-            && prev
-                .iter()
-                .zip(chunk)
-                .all(|(a, b)| std::ptr::eq(a.model, b.model) && a.waveform == b.waveform);
+            && prev.iter().zip(chunk).all(|(a, b)| {
+                std::ptr::eq(a.model, b.model) && same_gait(&a.waveform, &b.waveform)
+            });
         if !same {
             model = LaneModel::gather(chunk.iter().map(|p| p.model));
             gait = LaneGait::gather(chunk.iter().map(|p| p.waveform));
