@@ -753,11 +753,13 @@ fn measure_recorded(
     recorders: &[StateRecorder<'_, FULL_DIM>],
 ) -> (Vec<[f64; 3]>, Vec<usize>) {
     let mut starts = Vec::with_capacity(recorders.len() + 1);
-    starts.push(0);
+    let mut total = 0;
+    starts.push(total);
     for r in recorders {
-        starts.push(starts.last().copied().unwrap_or(0) + r.states.len());
+        total += r.states.len();
+        starts.push(total);
     }
-    let mut samples = Vec::with_capacity(starts.last().copied().unwrap_or(0));
+    let mut samples = Vec::with_capacity(total);
     for (p, r) in ready.iter().zip(recorders) {
         let waveform = p.gait.segments()[0].waveform;
         samples.extend(r.states.iter().map(|&(t, state)| LaneSample {
