@@ -23,8 +23,8 @@ use rayon::prelude::*;
 
 use landshark_store::atomic::{clean_stale_temporaries, write_bytes};
 use landshark_store::lock::{this_run, DirLock, LockMode, LOCK_FILE};
-use landshark_store::manifest::{write_manifest_with, Entry};
-use landshark_store::{concat, concat_regrouped, Durability, TableWriter};
+use landshark_store::manifest::{read_manifest, write_manifest_with, Entry};
+use landshark_store::{concat, concat_regrouped, Durability, StoreError, TableWriter};
 
 use landshark_dynamics::lanes::LANES;
 use landshark_dynamics::Partition;
@@ -382,8 +382,21 @@ pub fn run(
         cleaned_temporaries: cleaned,
         merged_shards: None,
     };
-    // The outputs of this run, if they are already there.
-    let state = if whole {
+    // The outputs of this run, if they are already there. `--force`
+    // discards them whatever their state, so it only asks whether their
+    // marker exists: verifying them first hashed every byte of results
+    // about to be removed (fig2: 20 ms of a 2.1 s run).
+    let state = if opts.force {
+        match read_manifest(&marker) {
+            Ok(None) => State::Missing,
+            Ok(Some(_)) => State::Corrupt {
+                path: marker.clone(),
+                reason: "not verified: --force discards it".into(),
+            },
+            Err(StoreError::Corrupt { path, reason }) => State::Corrupt { path, reason },
+            Err(e) => return Err(SweepError::lift(e)),
+        }
+    } else if whole {
         results_state(dir, spec, &grid)?
     } else {
         shard_state(dir, spec, opts.shard)?
@@ -475,8 +488,15 @@ pub fn run(
         // one being written, at most `CHUNKS_IN_FLIGHT + 2` are in memory.
         let (tx, rx) = std::sync::mpsc::sync_channel::<ComputedChunk>(1);
         let writer = scope.spawn(|| -> Result<(), SweepError> {
+            // The footers every chunk shares (the spec's text, its hash and
+            // the column descriptions), formatted once per run rather than
+            // twice per chunk (0.19 M instructions a chunk).
+            let footers = ChunkFooters {
+                cells: final_metadata(spec, &grid, "cells"),
+                map: final_metadata(spec, &grid, "map"),
+            };
             for chunk in rx {
-                save_chunk(spec, &grid, dir, chunk)?;
+                save_chunk(spec, &footers, &grid, dir, chunk)?;
             }
             Ok(())
         });
@@ -828,16 +848,24 @@ fn compute_chunk(
     Ok(ComputedChunk { k, cells, rows })
 }
 
+/// The footer metadata of the final files ([`final_metadata`]), which
+/// every chunk's files carry too.
+struct ChunkFooters {
+    cells: Vec<(String, String)>,
+    map: Vec<(String, String)>,
+}
+
 /// Saves a computed chunk: its two files, then its marker.
 fn save_chunk(
     spec: &SweepSpec,
+    footers: &ChunkFooters,
     grid: &Grid,
     dir: &Path,
     chunk: ComputedChunk,
 ) -> Result<(), SweepError> {
     let ComputedChunk { k, cells, rows } = chunk;
     let failed = cells.iter().filter(|c| c.outcome.is_err()).count();
-    let mut md = final_metadata(spec, grid, "cells");
+    let mut md = footers.cells.clone();
     md.push((CHUNK_KEY.into(), crate::layout::chunk_key(grid, k)));
     md.push((FAILED_KEY.into(), failed.to_string()));
     // Scratch tables (Arrow IPC, not synced): every chunk is verified
@@ -849,7 +877,7 @@ fn save_chunk(
     let mut w = TableWriter::create_scratch(&cells_path, &cells_table(spec).fields(), &md, true)?;
     w.write(&cells_table(spec).columns(&cells))?;
     let cells_digest = w.finish()?;
-    let mut md = final_metadata(spec, grid, "map");
+    let mut md = footers.map.clone();
     md.push((CHUNK_KEY.into(), crate::layout::chunk_key(grid, k)));
     let map_path = chunk_path(dir, "map", k);
     let mut w = TableWriter::create_scratch(&map_path, &map_table(spec).fields(), &md, true)?;
