@@ -8,11 +8,16 @@
 #   * sweeps/fig2.toml on 1 and on 2 threads, alternated round by round so
 #     that the machine's drift falls on both alike: wall time, peak RSS,
 #     the ratio of the medians, the agreement line, and whether the two
-#     thread counts wrote the same bytes.
+#     thread counts wrote the same bytes;
+#   * what bounds that ratio: fig2 on one thread pinned to one core
+#     (taskset, when there is one), the CPU time of a 1-thread run per
+#     second of its wall time (its writer thread runs on the other core:
+#     two threads cannot beat 2 / that figure), and from `--timings` the
+#     chunk phase and the serial start and end of each run.
 #
 #   bash scripts/bench/issue9_targets.sh [--rounds N] [--out DIR]
 #
-# Needs cargo and GNU time (/usr/bin/time). Takes about 2 minutes for the
+# Needs cargo and GNU time (/usr/bin/time). Takes about 2.5 minutes for the
 # default 5 rounds on two cores after the build. Prints min / median / max
 # of each figure and the target beside it; exits 0 whatever the figures
 # (the targets are judged by a reader, on the machine in question).
@@ -82,6 +87,8 @@ median() { stats | awk -F' / ' '{print $2}'; }
 : >"$out/t1"
 : >"$out/t2"
 : >"$out/rss"
+: >"$out/tc1"
+taskset="$(command -v taskset || true)"
 same=yes
 agreement=""
 for r in $(seq 1 "$rounds"); do
@@ -89,23 +96,48 @@ for r in $(seq 1 "$rounds"); do
   "$timing" sweeps/bench/cell-64.toml 9 >"$out/timing.txt"
   sed -n 's/^landshark per cell: \([0-9.]*\) us.*/\1/p' "$out/timing.txt" >>"$out/cell_us"
   sed -n 's/.*classification.*(\([0-9.]*\) % of the cell).*/\1/p' "$out/timing.txt" >>"$out/class_pct"
-  for t in 1 2; do
-    /usr/bin/time -f "%e %M" -o "$out/time.txt" \
-      "$bin" sweep sweeps/fig2.toml --out "$out/fig2-t$t" --force --quiet --threads "$t" \
-      >"$out/sweep.txt" 2>&1
-    read -r wall rss <"$out/time.txt"
+  for t in 1 2 c1; do
+    # c1: one thread pinned to one core, writer and all.
+    case "$t" in
+      c1) run=(taskset -c 0 "$bin" sweep sweeps/fig2.toml --out "$out/fig2-c1" --threads 1) ;;
+      *) run=("$bin" sweep sweeps/fig2.toml --out "$out/fig2-t$t" --threads "$t") ;;
+    esac
+    [ "$t" = c1 ] && [ -z "$taskset" ] && continue
+    /usr/bin/time -f "%e %M %U %S" -o "$out/time.txt" \
+      "${run[@]}" --force --quiet --timings >"$out/sweep.txt" 2>&1
+    read -r wall rss user sys <"$out/time.txt"
     echo "$wall" >>"$out/t$t"
+    [ "$t" = c1 ] && continue
     echo "$rss" >>"$out/rss"
+    awk -v w="$wall" -v u="$user" -v s="$sys" 'BEGIN {printf "%.3f\n", (u + s) / w}' >>"$out/cpu_per_wall$t"
+    # The --timings report: the chunk phase, and the serial start and end.
+    awk '$3 == "set-up" {s = $1} $3 == "chunks-saved" {c = $1} $3 == "plotted" {p = $1}
+      END {printf "%.3f %.3f\n", c - s, s + (p - c)}' "$out/sweep.txt" >"$out/phases.txt"
+    read -r chunks serial <"$out/phases.txt"
+    echo "$chunks" >>"$out/chunks$t"
+    echo "$serial" >>"$out/serial$t"
     agreement="$(grep -o '[0-9]* of [0-9]* grid points' "$out/sweep.txt" || true)"
   done
   for f in cells.parquet map.parquet map.png map.svg; do
     cmp -s "$out/fig2-t1/$f" "$out/fig2-t2/$f" || same="no ($f differs)"
+    if [ -n "$taskset" ]; then
+      cmp -s "$out/fig2-t1/$f" "$out/fig2-c1/$f" || same="no ($f differs on one core)"
+    fi
   done
 done
 
 m1="$(median <"$out/t1")"
 m2="$(median <"$out/t2")"
 ratio="$(awk -v a="$m1" -v b="$m2" 'BEGIN {printf "%.2f", a / b}')"
+if [ -s "$out/tc1" ]; then
+  mc1="$(median <"$out/tc1")"
+  ratio_c1="$(awk -v a="$mc1" -v b="$m2" 'BEGIN {printf "%.2fx", a / b}')"
+else
+  ratio_c1="not measured (no taskset)"
+fi
+# A 2-thread run needs at least the CPU time of a 1-thread one, on two
+# cores: T2 >= CPU1 / 2, so T1 / T2 <= 2 T1 / CPU1 = 2 / (CPU1 / T1).
+bound="$(awk -v c="$(median <"$out/cpu_per_wall1")" 'BEGIN {printf "%.2fx", 2 / c}')"
 rss_mib="$(awk '{printf "%.1f\n", $1 / 1024}' "$out/rss" | stats)"
 echo
 echo "issue 9's targets on $(nproc) cores ($rounds rounds; min / median / max):"
@@ -115,6 +147,14 @@ printf '  %-40s %-30s %s\n' "cell-64, classification (% of the cell)" "$(stats <
 printf '  %-40s %-30s %s\n' "fig2, 2 threads (s)" "$(stats <"$out/t2")" "<= 3"
 printf '  %-40s %-30s %s\n' "fig2, 1 thread (s)" "$(stats <"$out/t1")" ""
 printf '  %-40s %-30s %s\n' "2 threads against 1 (medians)" "${ratio}x" ">= 1.9x"
+printf '  %-40s %-30s %s\n' "fig2, 1 thread pinned to 1 core (s)" "$(stats <"$out/tc1")" ""
+printf '  %-40s %-30s %s\n' "2 threads against 1 core (medians)" "$ratio_c1" ""
+printf '  %-40s %-30s %s\n' "1 thread: CPU time / wall time" "$(stats <"$out/cpu_per_wall1")" ""
+printf '  %-40s %-30s %s\n' "  so 2 threads against 1 is at most" "$bound" "(2 / that median)"
+printf '  %-40s %-30s %s\n' "chunk phase, 1 thread (s)" "$(stats <"$out/chunks1")" ""
+printf '  %-40s %-30s %s\n' "chunk phase, 2 threads (s)" "$(stats <"$out/chunks2")" ""
+printf '  %-40s %-30s %s\n' "serial start + end, 1 thread (s)" "$(stats <"$out/serial1")" ""
+printf '  %-40s %-30s %s\n' "serial start + end, 2 threads (s)" "$(stats <"$out/serial2")" ""
 printf '  %-40s %-30s %s\n' "fig2 peak RSS (MiB)" "$rss_mib" "independent of the grid"
 printf '  %-40s %-30s %s\n' "fig2 agreement" "${agreement:-not printed}" "all points"
 printf '  %-40s %-30s %s\n' "same bytes on 1 and 2 threads" "$same" "yes"

@@ -164,6 +164,76 @@ fn sharded_sweep_merges_and_bad_shards_are_refused() {
     assert!(stderr(&o).contains("I/N"));
 }
 
+/// The `(step, seconds since the start)` lines of a `--timings` report.
+fn timing_lines(stderr: &str) -> Vec<(String, f64)> {
+    let Some((_, report)) = stderr.split_once("timings (") else {
+        return Vec::new();
+    };
+    report
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let mut w = l.split_whitespace();
+            let at = w.next()?.parse().ok()?;
+            let _own = w.next()?;
+            Some((w.next()?.to_string(), at))
+        })
+        .collect()
+}
+
+#[test]
+fn timings_mark_every_step_of_a_sweep_in_order() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(
+        tmp.path(),
+        "sweep.toml",
+        &SWEEP.replace("70] }", "12] }").replace("60] }", "10] }"),
+    );
+    let out = tmp.path().join("out");
+    let run = |extra: &[&str]| {
+        let mut args = vec!["sweep", &spec, "--out", out.to_str().unwrap(), "-q"];
+        args.extend_from_slice(extra);
+        landshark(&args)
+    };
+    let o = run(&["--timings"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let marks = timing_lines(&stderr(&o));
+    let steps: Vec<&str> = marks.iter().map(|(s, _)| s.as_str()).collect();
+    assert_eq!(
+        steps,
+        [
+            "set-up",
+            "chunks-saved",
+            "cells-joining",
+            "cells-written",
+            "map-written",
+            "marker-written",
+            "chunks-removing",
+            "finished",
+            "plotted"
+        ],
+        "{}",
+        stderr(&o)
+    );
+    assert!(
+        marks.windows(2).all(|w| w[0].1 <= w[1].1) && marks[0].1 >= 0.0,
+        "{}",
+        stderr(&o)
+    );
+    // A finished sweep only verifies and redraws: the last steps alone.
+    let o = run(&["--timings"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let steps: Vec<String> = timing_lines(&stderr(&o))
+        .into_iter()
+        .map(|(s, _)| s)
+        .collect();
+    assert_eq!(steps, ["finished", "plotted"], "{}", stderr(&o));
+    // Without the flag, no report.
+    let o = run(&["--force"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(!stderr(&o).contains("timings"), "{}", stderr(&o));
+}
+
 #[test]
 fn help_teaches() {
     let o = landshark(&["--help"]);

@@ -2,9 +2,11 @@
 //! no ETA until one can be estimated.
 
 use std::io::IsTerminal;
+use std::sync::Mutex;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
+use landshark_sweep::engine::stage;
 use landshark_sweep::Progress;
 
 /// Progress on stderr; hidden when quiet or when stderr is not a terminal.
@@ -92,6 +94,105 @@ impl Progress for Bar {
     }
     fn stage(&self, name: &str) {
         crate::exit::test_stop(name);
+    }
+}
+
+/// `sweep --timings`: when each step of a run ended, printed on stderr at
+/// the end. The start and the end of a sweep are serial around its
+/// parallel middle; these marks are how docs/BENCHMARKS.md measures them.
+pub struct Timings {
+    started: Instant,
+    marks: Mutex<Vec<(&'static str, f64)>>,
+}
+
+/// The steps [`Timings`] marks, in order, with what ends at each.
+const STEPS: [(&str, &str); 9] = [
+    ("set-up", "locks, checks of what DIR holds, the spec file"),
+    (stage::CHUNKS_SAVED, "every chunk computed and saved"),
+    (
+        stage::CELLS_JOINING,
+        "chunks verified, first row group joined",
+    ),
+    (stage::CELLS_WRITTEN, "cells.parquet written and synced"),
+    (stage::MAP_WRITTEN, "map.parquet written and synced"),
+    (stage::MARKER_WRITTEN, "complete.sha256 written"),
+    (stage::CHUNKS_REMOVING, "the first chunk removed"),
+    (
+        FINISHED,
+        "the engine is done (outputs in place, chunks removed)",
+    ),
+    (PLOTTED, "map.png and map.svg drawn"),
+];
+
+/// The two steps after the engine's last stage, marked by the command.
+pub const FINISHED: &str = "finished";
+pub const PLOTTED: &str = "plotted";
+
+impl Timings {
+    /// Times from `started`.
+    pub fn new(started: Instant) -> Self {
+        Self {
+            started,
+            marks: Mutex::new(Vec::new()),
+        }
+    }
+
+    /// Marks the end of step `name` (one of [`STEPS`]; others are ignored).
+    pub fn mark(&self, name: &str) {
+        let Some(&(step, _)) = STEPS.iter().find(|(s, _)| *s == name) else {
+            return;
+        };
+        let at = self.started.elapsed().as_secs_f64();
+        self.marks
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .push((step, at));
+    }
+
+    /// One line per step reached: seconds since the start, the step's own
+    /// seconds, its name and what ended there. A finished sweep run again
+    /// reaches only the last steps.
+    pub fn report(&self) -> String {
+        let marks = self
+            .marks
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut out =
+            String::from("timings (seconds since the sweep started, then the step's own):\n");
+        let mut last = 0.0;
+        for (step, at) in marks.iter() {
+            let what = STEPS.iter().find(|(s, _)| s == step).map_or("", |(_, w)| w);
+            out.push_str(&format!(
+                "  {at:>9.3}  {:>+8.3}  {step:<16} {what}\n",
+                at - last
+            ));
+            last = *at;
+        }
+        out
+    }
+}
+
+/// A [`Progress`] that also marks [`Timings`].
+pub struct Timed<'a> {
+    pub inner: &'a dyn Progress,
+    pub timings: &'a Timings,
+}
+
+impl Progress for Timed<'_> {
+    fn start(&self, total: u64, done: u64) {
+        self.timings.mark("set-up");
+        self.inner.start(total, done);
+    }
+    fn advance(&self, cells: u64) {
+        self.inner.advance(cells);
+    }
+    fn finish(&self) {
+        self.inner.finish();
+    }
+    fn stage(&self, name: &str) {
+        // Before the inner stage, which may end the process (tests).
+        self.timings.mark(name);
+        self.inner.stage(name);
     }
 }
 

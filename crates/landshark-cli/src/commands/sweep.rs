@@ -9,7 +9,7 @@ use landshark_sweep::engine::PLOT_FILES;
 use landshark_sweep::tables::{raster_map, raster_slip_map, SlipRaster};
 use landshark_sweep::{Outcome, Progress, RunOptions, Shard, SweepSpec};
 
-use super::progress::Bar;
+use super::progress::{Bar, Timed, Timings, FINISHED, PLOTTED};
 use super::read_spec;
 use crate::exit::{input, on_interrupt, test_stop, AllFailed};
 
@@ -59,6 +59,10 @@ pub struct Args {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
+    /// Print on stderr, at the end, when each step of the run ended (the
+    /// set-up, the chunks, each file of the final assembly, the plots).
+    #[arg(long)]
+    timings: bool,
 }
 
 /// Merge the shards of a sweep (DIR/shards/) into DIR/cells.parquet and
@@ -354,8 +358,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         force: args.force,
     };
     let bar = Bar::new(args.quiet);
-    let outcome = landshark_sweep::run(&spec, &opts, &bar)?;
-    report(&outcome, &dir, started)
+    let Some(timings) = args.timings.then(|| Timings::new(started)) else {
+        let outcome = landshark_sweep::run(&spec, &opts, &bar)?;
+        return report(&outcome, &dir, started);
+    };
+    let timed = Timed {
+        inner: &bar,
+        timings: &timings,
+    };
+    let outcome = landshark_sweep::run(&spec, &opts, &timed)?;
+    timings.mark(FINISHED);
+    let reported = report(&outcome, &dir, started);
+    timings.mark(PLOTTED);
+    eprint!("{}", timings.report());
+    reported
 }
 
 /// Only the test-only stop hook: merge has no progress bar.
