@@ -72,10 +72,81 @@ fn hex(d: &[u8]) -> String {
     d.iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// The hash a file's digest is taken with: 256 bits either way, 64 hex
+/// digits in a manifest.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DigestKind {
+    /// SHA-256: results, their markers, shards, plots and specs, which
+    /// users check with `sha256sum -c`.
+    #[default]
+    Sha256,
+    /// BLAKE3: scratch files only landshark reads back (a sweep's chunks),
+    /// which are hashed when written and again when verified. It hashes
+    /// 2.2x faster than SHA-256 here (SHA-NI), and chunks are most of the
+    /// bytes a sweep writes (docs/BENCHMARKS.md, eleventh pass); `b3sum -c`
+    /// checks their markers.
+    Blake3,
+}
+
+impl DigestKind {
+    /// The digest a manifest lists: BLAKE3 for `*.b3`, else SHA-256.
+    pub fn of_manifest(path: &Path) -> Self {
+        match path.extension() {
+            Some(e) if e == "b3" => DigestKind::Blake3,
+            _ => DigestKind::Sha256,
+        }
+    }
+
+    /// Its name, for messages.
+    pub fn label(self) -> &'static str {
+        match self {
+            DigestKind::Sha256 => "SHA-256",
+            DigestKind::Blake3 => "BLAKE3",
+        }
+    }
+
+    fn hasher(self) -> Hasher {
+        match self {
+            DigestKind::Sha256 => Hasher::Sha256(Box::default()),
+            DigestKind::Blake3 => Hasher::Blake3(Box::new(blake3::Hasher::new())),
+        }
+    }
+}
+
+/// A running digest of either kind (boxed: a hasher's state is larger
+/// than the writer it rides in).
+enum Hasher {
+    Sha256(Box<Sha256>),
+    Blake3(Box<blake3::Hasher>),
+}
+
+impl Hasher {
+    fn update(&mut self, bytes: &[u8]) {
+        match self {
+            Hasher::Sha256(h) => h.update(bytes),
+            Hasher::Blake3(h) => {
+                h.update(bytes);
+            }
+        }
+    }
+
+    fn finish_hex(self) -> String {
+        match self {
+            Hasher::Sha256(h) => hex(&h.finalize()),
+            Hasher::Blake3(h) => hex(h.finalize().as_bytes()),
+        }
+    }
+}
+
 /// Hex SHA-256 of a file's contents, read in pieces.
 pub fn sha256_file(path: &Path) -> Result<String, StoreError> {
+    digest_file(path, DigestKind::Sha256)
+}
+
+/// Hex digest of a file's contents, read in pieces.
+pub fn digest_file(path: &Path, kind: DigestKind) -> Result<String, StoreError> {
     let mut f = File::open(path).map_err(|e| StoreError::io(path, e))?;
-    let mut h = Sha256::new();
+    let mut h = kind.hasher();
     let mut buf = vec![0u8; 1 << 16];
     loop {
         let n = f.read(&mut buf).map_err(|e| StoreError::io(path, e))?;
@@ -84,22 +155,27 @@ pub fn sha256_file(path: &Path) -> Result<String, StoreError> {
         }
         h.update(&buf[..n]);
     }
-    Ok(hex(&h.finalize()))
+    Ok(h.finish_hex())
 }
 
 /// A writer that hashes what passes through it, so that a file's digest
 /// is known when it is written without reading it back.
 pub struct HashingWriter<W: Write> {
     inner: W,
-    hasher: Sha256,
+    hasher: Hasher,
 }
 
 impl<W: Write> HashingWriter<W> {
-    fn new(inner: W) -> Self {
+    fn new(inner: W, kind: DigestKind) -> Self {
         Self {
             inner,
-            hasher: Sha256::new(),
+            hasher: kind.hasher(),
         }
+    }
+
+    /// Hashes with `kind` from now on: only before anything was written.
+    fn set_kind(&mut self, kind: DigestKind) {
+        self.hasher = kind.hasher();
     }
 }
 
@@ -216,6 +292,8 @@ pub struct AtomicFile {
     overwrite: bool,
     durability: Durability,
     writer: Option<AtomicWriter>,
+    /// The writer was handed out: the digest can no longer change.
+    written: bool,
 }
 
 impl AtomicFile {
@@ -257,13 +335,33 @@ impl AtomicFile {
             tmp: path,
             overwrite,
             durability: Durability::Synced,
-            writer: Some(HashingWriter::new(BufWriter::with_capacity(1 << 16, tmp))),
+            writer: Some(HashingWriter::new(
+                BufWriter::with_capacity(1 << 16, tmp),
+                DigestKind::Sha256,
+            )),
+            written: false,
         })
     }
 
     /// Sets how the commit syncs ([`Durability::Synced`] unless set).
     pub fn set_durability(&mut self, durability: Durability) {
         self.durability = durability;
+    }
+
+    /// Sets the digest [`AtomicFile::commit`] returns (SHA-256 unless
+    /// set); refused once the writer was handed out, since what it wrote
+    /// was hashed the old way.
+    pub fn set_digest(&mut self, kind: DigestKind) -> Result<(), StoreError> {
+        match (&mut self.writer, self.written) {
+            (Some(w), false) => {
+                w.set_kind(kind);
+                Ok(())
+            }
+            _ => Err(StoreError::io(
+                &self.tmp,
+                io::Error::other("the digest is chosen before anything is written"),
+            )),
+        }
     }
 
     /// The destination path.
@@ -274,17 +372,20 @@ impl AtomicFile {
     /// The writer of the temporary file.
     pub fn writer(&mut self) -> Result<&mut AtomicWriter, StoreError> {
         let tmp = &self.tmp;
+        self.written = true;
         self.writer.as_mut().ok_or_else(|| taken(tmp))
     }
 
     /// Takes the writer out, for APIs that want to own it; give it back
     /// with [`AtomicFile::commit_writer`].
     pub fn take_writer(&mut self) -> Result<AtomicWriter, StoreError> {
+        self.written = true;
         self.writer.take().ok_or_else(|| taken(&self.tmp))
     }
 
     /// Flushes, syncs (as its [`Durability`] says) and moves into place;
-    /// returns the SHA-256 (hex) of the contents.
+    /// returns the digest (hex; SHA-256 unless [`AtomicFile::set_digest`]
+    /// chose another) of the contents.
     pub fn commit(mut self) -> Result<String, StoreError> {
         let w = self.take_writer()?;
         self.commit_writer(w)
@@ -293,7 +394,7 @@ impl AtomicFile {
     /// Commits with a writer previously taken by [`AtomicFile::take_writer`].
     pub fn commit_writer(self, writer: AtomicWriter) -> Result<String, StoreError> {
         let HashingWriter { inner, hasher } = writer;
-        let digest = hex(&hasher.finalize());
+        let digest = hasher.finish_hex();
         let tmp = inner
             .into_inner()
             .map_err(|e| StoreError::write(&self.dest, e.into_error()))?;
@@ -410,6 +511,33 @@ mod tests {
         assert_eq!(
             d,
             "2cf24dba5fb0a30e26e83b2ac5b9e29e1b161e5c1fa7425e73043362938b9824"
+        );
+    }
+
+    /// The digest is chosen before the first byte: BLAKE3 when asked for
+    /// (the known test vector), refused once the writer was handed out.
+    #[test]
+    fn a_blake3_digest_is_chosen_before_writing() {
+        let dir = tempfile::tempdir().unwrap();
+        let dest = dir.path().join("a.txt");
+        let mut f = AtomicFile::create(&dest, false).unwrap();
+        f.set_digest(DigestKind::Blake3).unwrap();
+        f.writer().unwrap().write_all(b"hello").unwrap();
+        assert!(f.set_digest(DigestKind::Sha256).is_err());
+        let d = f.commit().unwrap();
+        assert_eq!(
+            d,
+            "ea8f163db38682925e4491c5e58d4bb3506ef8c14eb78a86e908c5624a67200f"
+        );
+        assert_eq!(d, digest_file(&dest, DigestKind::Blake3).unwrap());
+        assert_ne!(d, sha256_file(&dest).unwrap());
+        assert_eq!(
+            DigestKind::of_manifest(Path::new("x/chunk-000001.b3")),
+            DigestKind::Blake3
+        );
+        assert_eq!(
+            DigestKind::of_manifest(Path::new("complete.sha256")),
+            DigestKind::Sha256
         );
     }
 

@@ -26,7 +26,7 @@ pub mod schema;
 pub mod table;
 pub mod trajectory;
 
-pub use atomic::{AtomicFile, Durability};
+pub use atomic::{AtomicFile, DigestKind, Durability};
 pub use error::StoreError;
 pub use schema::{ColumnDef, Extract, TableDef};
 pub use table::{

@@ -1,7 +1,9 @@
-//! Manifests: the SHA-256 digests of a set of files, written atomically
-//! after the files themselves, in the format of `sha256sum` (one line
-//! `HEX  NAME` per file, names relative to the manifest's directory), so
-//! that `sha256sum -c` checks them too.
+//! Manifests: the digests of a set of files, written atomically after the
+//! files themselves, in the format of `sha256sum` (one line `HEX  NAME` per
+//! file, names relative to the manifest's directory), so that
+//! `sha256sum -c` checks them too. A manifest named `*.b3` lists BLAKE3
+//! digests instead ([`DigestKind::of_manifest`]; `b3sum -c` checks it):
+//! those of scratch files, which only landshark reads back.
 //!
 //! A manifest is both a completion marker and the record against which
 //! every later read is verified: the files it lists are trusted only when
@@ -11,7 +13,7 @@ use std::fs;
 use std::io;
 use std::path::{Path, PathBuf};
 
-use crate::atomic::{sha256_file, write_bytes_with, Durability};
+use crate::atomic::{digest_file, write_bytes_with, DigestKind, Durability};
 use crate::StoreError;
 
 /// Largest manifest read (a manifest lists a handful of files).
@@ -22,8 +24,8 @@ const MAX_MANIFEST_BYTES: u64 = 1 << 20;
 pub struct Entry {
     /// The file's name, relative to the manifest's directory.
     pub name: String,
-    /// Its SHA-256, hex.
-    pub sha256: String,
+    /// Its digest, hex (the manifest's [`DigestKind`]).
+    pub digest: String,
 }
 
 /// Writes the manifest `path` listing `entries` (atomically, replacing,
@@ -42,7 +44,7 @@ pub fn write_manifest_with(
 ) -> Result<(), StoreError> {
     let mut text = String::new();
     for e in entries {
-        text.push_str(&format!("{}  {}\n", e.sha256, e.name));
+        text.push_str(&format!("{}  {}\n", e.digest, e.name));
     }
     write_bytes_with(path, text.as_bytes(), true, durability)?;
     Ok(())
@@ -73,7 +75,12 @@ pub fn read_manifest(path: &Path) -> Result<Option<Vec<Entry>>, StoreError> {
             .filter(|(s, n)| {
                 s.len() == 64 && s.bytes().all(|b| b.is_ascii_hexdigit()) && !n.is_empty()
             })
-            .ok_or_else(|| bad(format!("line {} is not `SHA256  NAME`", i + 1)))?;
+            .ok_or_else(|| {
+                bad(format!(
+                    "line {} is not `DIGEST  NAME` (64 hex digits, two spaces, a name)",
+                    i + 1
+                ))
+            })?;
         if name.contains('/') || name.contains('\\') || name == ".." {
             return Err(bad(format!(
                 "line {} names a file outside its directory",
@@ -82,7 +89,7 @@ pub fn read_manifest(path: &Path) -> Result<Option<Vec<Entry>>, StoreError> {
         }
         entries.push(Entry {
             name: name.to_string(),
-            sha256: sha.to_ascii_lowercase(),
+            digest: sha.to_ascii_lowercase(),
         });
     }
     Ok(Some(entries))
@@ -127,9 +134,10 @@ pub fn verify_manifest(path: &Path, expected: Option<&[&str]>) -> Result<Verifie
         }
     }
     let dir = path.parent().unwrap_or(Path::new("."));
+    let kind = DigestKind::of_manifest(path);
     for e in &entries {
         let file = dir.join(&e.name);
-        let actual = match sha256_file(&file) {
+        let actual = match digest_file(&file, kind) {
             Ok(d) => d,
             Err(StoreError::Io { source, .. }) if source.kind() == io::ErrorKind::NotFound => {
                 return Ok(Verified::Corrupt {
@@ -139,12 +147,13 @@ pub fn verify_manifest(path: &Path, expected: Option<&[&str]>) -> Result<Verifie
             }
             Err(e) => return Err(e),
         };
-        if actual != e.sha256 {
+        if actual != e.digest {
             return Ok(Verified::Corrupt {
                 path: file,
                 reason: format!(
-                    "its SHA-256 is {actual}, not {} as recorded in {} when it was written",
-                    e.sha256,
+                    "its {} is {actual}, not {} as recorded in {} when it was written",
+                    kind.label(),
+                    e.digest,
                     path.display()
                 ),
             });
@@ -166,18 +175,18 @@ mod tests {
         let entries = vec![
             Entry {
                 name: "a.bin".into(),
-                sha256: write_bytes(&a, &[7u8; 1000], false).unwrap(),
+                digest: write_bytes(&a, &[7u8; 1000], false).unwrap(),
             },
             Entry {
                 name: "b.bin".into(),
-                sha256: write_bytes(&b, b"bee", false).unwrap(),
+                digest: write_bytes(&b, b"bee", false).unwrap(),
             },
         ];
         let m = dir.path().join("set.sha256");
         assert_eq!(verify_manifest(&m, None).unwrap(), Verified::Absent);
         write_manifest(&m, &entries).unwrap();
         let text = fs::read_to_string(&m).unwrap();
-        assert!(text.starts_with(&format!("{}  a.bin\n", entries[0].sha256)));
+        assert!(text.starts_with(&format!("{}  a.bin\n", entries[0].digest)));
         assert_eq!(
             verify_manifest(&m, Some(&["b.bin", "a.bin"])).unwrap(),
             Verified::Intact(entries.clone())
@@ -201,6 +210,43 @@ mod tests {
         assert!(matches!(
             verify_manifest(&m, None).unwrap(),
             Verified::Corrupt { path, .. } if path == m
+        ));
+    }
+
+    /// A `*.b3` manifest is checked with BLAKE3: the digests of scratch
+    /// files pass, SHA-256 digests of the same bytes do not, and a flipped
+    /// bit is named with the right hash.
+    #[test]
+    fn a_b3_manifest_is_checked_with_blake3() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.bin");
+        let mut f = crate::AtomicFile::create(&a, false).unwrap();
+        f.set_digest(DigestKind::Blake3).unwrap();
+        std::io::Write::write_all(f.writer().unwrap(), &[9u8; 5000]).unwrap();
+        let b3 = f.commit().unwrap();
+        assert_eq!(b3, blake3::hash(&[9u8; 5000]).to_hex().as_str());
+        let entry = |digest: &str| Entry {
+            name: "a.bin".into(),
+            digest: digest.into(),
+        };
+        let m = dir.path().join("set.b3");
+        write_manifest(&m, &[entry(&b3)]).unwrap();
+        assert_eq!(
+            verify_manifest(&m, Some(&["a.bin"])).unwrap(),
+            Verified::Intact(vec![entry(&b3)])
+        );
+        let sha = crate::atomic::sha256_file(&a).unwrap();
+        write_manifest(&m, &[entry(&sha)]).unwrap();
+        assert!(matches!(
+            verify_manifest(&m, None).unwrap(),
+            Verified::Corrupt { path, reason } if path == a && reason.contains("BLAKE3")
+        ));
+        // The same SHA-256 digest passes in a `*.sha256` manifest.
+        let m = dir.path().join("set.sha256");
+        write_manifest(&m, &[entry(&sha)]).unwrap();
+        assert!(matches!(
+            verify_manifest(&m, None).unwrap(),
+            Verified::Intact(_)
         ));
     }
 }

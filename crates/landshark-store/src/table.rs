@@ -37,7 +37,7 @@ use rayon::prelude::*;
 use arrow_ipc::reader::FileReader;
 use arrow_ipc::writer::FileWriter;
 
-use crate::atomic::{AtomicFile, AtomicWriter, Durability};
+use crate::atomic::{AtomicFile, AtomicWriter, DigestKind, Durability};
 use crate::StoreError;
 
 /// Logical type of a column.
@@ -415,42 +415,58 @@ impl TableWriter {
         metadata: &[(String, String)],
         overwrite: bool,
     ) -> Result<Self, StoreError> {
-        Self::start(path, fields, overwrite, |file, schema| {
-            let props = writer_properties(fields, metadata);
-            let writer = ArrowWriter::try_new(file, schema.clone(), Some(props))
-                .and_then(ParquetSink::new)
-                .map_err(|e| StoreError::write(path, e))?;
-            Ok(Sink::Parquet(writer))
-        })
+        Self::start(
+            path,
+            fields,
+            overwrite,
+            DigestKind::Sha256,
+            |file, schema| {
+                let props = writer_properties(fields, metadata);
+                let writer = ArrowWriter::try_new(file, schema.clone(), Some(props))
+                    .and_then(ParquetSink::new)
+                    .map_err(|e| StoreError::write(path, e))?;
+                Ok(Sink::Parquet(writer))
+            },
+        )
     }
 
     /// Starts a scratch table at `path`: an Arrow IPC file with the same
     /// columns, metadata and row groups as [`TableWriter::create`] would
-    /// write, and [`Durability::Scratch`] (unless set otherwise), for files
-    /// that only landshark reads back and that are verified before they
-    /// are.
+    /// write, [`Durability::Scratch`] (unless set otherwise) and a BLAKE3
+    /// digest ([`DigestKind::Blake3`]), for files that only landshark reads
+    /// back and that are verified before they are (against a `*.b3`
+    /// manifest).
     pub fn create_scratch(
         path: &Path,
         fields: &[Field],
         metadata: &[(String, String)],
         overwrite: bool,
     ) -> Result<Self, StoreError> {
-        let writer = Self::start(path, fields, overwrite, |file, schema| {
-            let writer =
-                FileWriter::try_new(file, schema).map_err(|e| StoreError::write(path, e))?;
-            Ok(Sink::Ipc(writer, metadata.to_vec()))
-        })?;
+        let writer = Self::start(
+            path,
+            fields,
+            overwrite,
+            DigestKind::Blake3,
+            |file, schema| {
+                let writer =
+                    FileWriter::try_new(file, schema).map_err(|e| StoreError::write(path, e))?;
+                Ok(Sink::Ipc(writer, metadata.to_vec()))
+            },
+        )?;
         Ok(writer.with_durability(Durability::Scratch))
     }
 
-    /// The temporary beside `path`, with the encoder `sink` makes on it.
+    /// The temporary beside `path`, hashed with `digest`, with the encoder
+    /// `sink` makes on it.
     fn start(
         path: &Path,
         fields: &[Field],
         overwrite: bool,
+        digest: DigestKind,
         sink: impl FnOnce(AtomicWriter, &SchemaRef) -> Result<Sink, StoreError>,
     ) -> Result<Self, StoreError> {
         let mut file = AtomicFile::create(path, overwrite)?;
+        file.set_digest(digest)?;
         let schema = schema(fields);
         let writer = sink(file.take_writer()?, &schema)?;
         Ok(Self {
@@ -502,8 +518,8 @@ impl TableWriter {
         self.rows
     }
 
-    /// Writes the footer and moves the file into place; returns the
-    /// SHA-256 (hex) of the file.
+    /// Writes the footer and moves the file into place; returns the digest
+    /// (hex) of the file: SHA-256, or BLAKE3 for a scratch table.
     pub fn finish(self) -> Result<String, StoreError> {
         let path = self.file.dest().to_path_buf();
         let inner = match self.writer {

@@ -33,8 +33,8 @@ use crate::cell::{simulate_cells, CellResult};
 use crate::classify::{classify_point, MapRow};
 use crate::grid::{CellParams, Grid, Shard};
 pub use crate::layout::{
-    chunk_marker, chunk_path, legacy_chunk_path, shard_marker, shard_paths, State, CELLS_FILE,
-    CHUNKS_DIR, COMPLETE_FILE, MAP_FILE, SHARDS_DIR, SPEC_FILE,
+    chunk_marker, chunk_path, legacy_chunk_marker, legacy_chunk_path, shard_marker, shard_paths,
+    State, CELLS_FILE, CHUNKS_DIR, COMPLETE_FILE, MAP_FILE, SHARDS_DIR, SPEC_FILE,
 };
 use crate::layout::{
     chunk_state, results_state, shard_state, CHUNKS_KEY, CHUNK_KEY, FAILED_KEY, HASH_KEY, SHARD_KEY,
@@ -208,12 +208,18 @@ fn remove_if_exists(path: &Path) -> Result<(), SweepError> {
 /// half-removed chunk is never taken for a saved one).
 fn remove_chunk(dir: &Path, k: usize) -> Result<(), SweepError> {
     remove_if_exists(&chunk_marker(dir, k))?;
+    remove_if_exists(&legacy_chunk_marker(dir, k))?;
     for table in ["cells", "map"] {
         remove_if_exists(&chunk_path(dir, table, k))?;
         // Left by a version that saved chunks as Parquet.
         remove_if_exists(&legacy_chunk_path(dir, table, k))?;
     }
     Ok(())
+}
+
+/// A marker's name: `*.sha256`, or `*.b3` for a chunk's.
+fn is_marker(name: &str) -> bool {
+    name.ends_with(".sha256") || name.ends_with(".b3")
 }
 
 /// Removes every file landshark writes in `dir` (and nothing else); the
@@ -235,12 +241,12 @@ fn clear_outputs(dir: &Path) -> Result<(), SweepError> {
                 .filter(|p| {
                     let n = p.file_name().map(|n| n.to_string_lossy().into_owned());
                     n.is_some_and(|n| {
-                        n.ends_with(".parquet") || n.ends_with(".arrow") || n.ends_with(".sha256")
+                        n.ends_with(".parquet") || n.ends_with(".arrow") || is_marker(&n)
                     })
                 })
                 .collect();
             // Markers first.
-            names.sort_by_key(|p| !p.to_string_lossy().ends_with(".sha256"));
+            names.sort_by_key(|p| !is_marker(&p.to_string_lossy()));
             for p in names {
                 remove_if_exists(&p)?;
             }
@@ -604,7 +610,7 @@ pub(crate) fn write_marker(
         .iter()
         .map(|(p, d)| Entry {
             name: name(p),
-            sha256: d.clone(),
+            digest: d.clone(),
         })
         .collect();
     if let Some(spec) = spec {
@@ -612,7 +618,7 @@ pub(crate) fn write_marker(
             0,
             Entry {
                 name: SPEC_FILE.into(),
-                sha256: landshark_store::atomic::sha256_hex(spec_file_text(spec).as_bytes()),
+                digest: landshark_store::atomic::sha256_hex(spec_file_text(spec).as_bytes()),
             },
         );
     }

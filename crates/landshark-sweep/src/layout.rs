@@ -6,16 +6,16 @@
 //! DIR/sweep.toml                      the canonical spec the outputs come from
 //! DIR/cells.parquet, DIR/map.parquet  the results
 //! DIR/complete.sha256                 completion marker: digests of the three above
-//! DIR/chunks/cells-NNNNNN.parquet     chunk NNNNNN of a running or interrupted sweep,
-//! DIR/chunks/map-NNNNNN.parquet         its map rows,
-//! DIR/chunks/chunk-NNNNNN.sha256        and its marker (digests of the two)
+//! DIR/chunks/cells-NNNNNN.arrow       chunk NNNNNN of a running or interrupted sweep,
+//! DIR/chunks/map-NNNNNN.arrow           its map rows,
+//! DIR/chunks/chunk-NNNNNN.b3            and its marker (BLAKE3 digests of the two)
 //! DIR/shards/shard-IIII-of-NNNN.{cells,map}.parquet   slice I of N (`--shard I/N`),
 //! DIR/shards/shard-IIII-of-NNNN.sha256                and its marker
 //! DIR/.../.landshark-tmp-*            a file being written (or left by a killed run)
 //! ```
 //!
-//! Every marker is a `sha256sum` file written atomically after the files it
-//! lists: a set (the results, a chunk, a shard) is complete exactly when its
+//! Every marker is a `sha256sum` file (`b3sum` for a chunk's, which only
+//! landshark reads back) written atomically after the files it lists: a set (the results, a chunk, a shard) is complete exactly when its
 //! marker exists and every digest matches, so that an interruption at any
 //! instant leaves either a complete set or one that is recomputed. Every
 //! read of a saved file is preceded by this verification, and the footer of
@@ -84,8 +84,14 @@ pub fn legacy_chunk_path(dir: &Path, table: &str, k: usize) -> PathBuf {
     dir.join(CHUNKS_DIR).join(format!("{table}-{k:06}.parquet"))
 }
 
-/// A chunk's marker.
+/// A chunk's marker: BLAKE3 digests, as its scratch files are hashed.
 pub fn chunk_marker(dir: &Path, k: usize) -> PathBuf {
+    dir.join(CHUNKS_DIR).join(format!("chunk-{k:06}.b3"))
+}
+
+/// Where versions before BLAKE3 chunk markers put chunk `k`'s (SHA-256)
+/// marker: not read, so its chunk is recomputed, and removed with it.
+pub fn legacy_chunk_marker(dir: &Path, k: usize) -> PathBuf {
     dir.join(CHUNKS_DIR).join(format!("chunk-{k:06}.sha256"))
 }
 
@@ -215,6 +221,16 @@ pub fn chunk_state(
     grid: &Grid,
     k: usize,
 ) -> Result<State, SweepError> {
+    let legacy = legacy_chunk_marker(dir, k);
+    if !chunk_marker(dir, k).exists() && legacy.exists() {
+        // Saved by an older version: not trusted, as a chunk that fails
+        // verification is not (so a run without --resume still refuses to
+        // discard it).
+        return Ok(corrupt(
+            &legacy,
+            "a SHA-256 marker of an older landshark, which chunks no longer have",
+        ));
+    }
     let hash = spec.hash();
     let (cells, points) = sizes(grid, k..k + 1);
     let (c, m) = (chunk_path(dir, "cells", k), chunk_path(dir, "map", k));

@@ -435,12 +435,12 @@ fn what_a_machine_crash_can_leave_of_unsynced_chunks_is_recomputed() {
     // Chunk 0: its cells written empty (data never reached the disk).
     fs::write(file("cells-000000.arrow"), b"").unwrap();
     // Chunk 1: its marker empty.
-    fs::write(file("chunk-000001.sha256"), b"").unwrap();
+    fs::write(file("chunk-000001.b3"), b"").unwrap();
     // Chunk 2: its map file gone, the marker kept.
     fs::remove_file(file("map-000002.arrow")).unwrap();
     // Chunk 3: its marker replaced by zeros of the same length.
-    let len = fs::metadata(file("chunk-000003.sha256")).unwrap().len();
-    fs::write(file("chunk-000003.sha256"), vec![0u8; len as usize]).unwrap();
+    let len = fs::metadata(file("chunk-000003.b3")).unwrap().len();
+    fs::write(file("chunk-000003.b3"), vec![0u8; len as usize]).unwrap();
     let mut o = opts(cut.path(), Shard::WHOLE);
     o.resume = true;
     let out = run(&s, &o, &NoProgress).unwrap();
@@ -449,6 +449,48 @@ fn what_a_machine_crash_can_leave_of_unsynced_chunks_is_recomputed() {
     for f in [CELLS_FILE, MAP_FILE, COMPLETE_FILE] {
         assert_eq!(bytes(full.path(), f), bytes(cut.path(), f), "{f}");
     }
+}
+
+/// Versions before BLAKE3 chunk markers wrote `chunk-NNNNNN.sha256` (with
+/// SHA-256 digests): such a chunk is not trusted, so a run without
+/// `--resume` refuses to discard it, `--resume` computes it again, and its
+/// marker goes with the chunks directory at the end.
+#[test]
+fn a_chunk_with_an_older_versions_sha256_marker_is_recomputed_and_removed() {
+    let (full, cut, s) = full_and_stopped_at(stage::CHUNKS_SAVED);
+    let chunks = cut.path().join(CHUNKS_DIR);
+    let (b3, sha) = (
+        chunks.join("chunk-000002.b3"),
+        chunks.join("chunk-000002.sha256"),
+    );
+    let names: Vec<String> = fs::read_to_string(&b3)
+        .unwrap()
+        .lines()
+        .map(|l| l.split_once("  ").unwrap().1.to_string())
+        .collect();
+    let text: String = names
+        .iter()
+        .map(|n| {
+            let d = landshark_store::atomic::sha256_file(&chunks.join(n)).unwrap();
+            format!("{d}  {n}\n")
+        })
+        .collect();
+    fs::write(&sha, text).unwrap();
+    fs::remove_file(&b3).unwrap();
+    let e = run(&s, &opts(cut.path(), Shard::WHOLE), &NoProgress).unwrap_err();
+    assert!(matches!(e, SweepError::Interrupted { .. }), "{e}");
+    let mut o = opts(cut.path(), Shard::WHOLE);
+    o.resume = true;
+    let out = run(&s, &o, &NoProgress).unwrap();
+    assert_eq!(out.computed_chunks, 1, "{out:?}");
+    assert_eq!(out.recomputed_corrupt, [sha], "{out:?}");
+    for f in [CELLS_FILE, MAP_FILE, COMPLETE_FILE] {
+        assert_eq!(bytes(full.path(), f), bytes(cut.path(), f), "{f}");
+    }
+    assert!(
+        !chunks.exists(),
+        "the chunks and the old marker are removed"
+    );
 }
 
 /// Versions before the scratch tables saved chunks as Parquet: such a
@@ -466,7 +508,7 @@ fn a_chunk_saved_as_parquet_by_an_older_version_is_recomputed_and_removed() {
         )
         .unwrap();
     }
-    let marker = chunks.join("chunk-000002.sha256");
+    let marker = chunks.join("chunk-000002.b3");
     let text = fs::read_to_string(&marker)
         .unwrap()
         .replace(".arrow", ".parquet");
