@@ -47,7 +47,7 @@ fn main() {
                 }
             })
             .collect();
-        w.write(&cols).expect("write");
+        w.write(cols).expect("write");
     }
     w.finish().expect("finish");
     let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);

@@ -190,8 +190,12 @@ impl<W: Write> Write for HashingWriter<W> {
     }
 }
 
-/// The writer of an [`AtomicFile`]: buffered, hashing, into the temporary.
-pub type AtomicWriter = HashingWriter<BufWriter<NamedTempFile>>;
+/// The writer of an [`AtomicFile`]: buffered, then hashed as it goes into
+/// the temporary. The hasher sits under the buffer so that it sees 64 KiB
+/// at a time rather than an encoder's every small write: BLAKE3 hashes
+/// long inputs several 1 KiB chunks at once (AVX2), short ones one at a
+/// time (docs/BENCHMARKS.md, eleventh pass).
+pub type AtomicWriter = BufWriter<HashingWriter<NamedTempFile>>;
 
 /// What kind of thing a path is, for refusals.
 fn kind_of(meta: &fs::Metadata) -> &'static str {
@@ -335,9 +339,9 @@ impl AtomicFile {
             tmp: path,
             overwrite,
             durability: Durability::Synced,
-            writer: Some(HashingWriter::new(
-                BufWriter::with_capacity(1 << 16, tmp),
-                DigestKind::Sha256,
+            writer: Some(BufWriter::with_capacity(
+                1 << 16,
+                HashingWriter::new(tmp, DigestKind::Sha256),
             )),
             written: false,
         })
@@ -354,7 +358,7 @@ impl AtomicFile {
     pub fn set_digest(&mut self, kind: DigestKind) -> Result<(), StoreError> {
         match (&mut self.writer, self.written) {
             (Some(w), false) => {
-                w.set_kind(kind);
+                w.get_mut().set_kind(kind);
                 Ok(())
             }
             _ => Err(StoreError::io(
@@ -393,11 +397,10 @@ impl AtomicFile {
 
     /// Commits with a writer previously taken by [`AtomicFile::take_writer`].
     pub fn commit_writer(self, writer: AtomicWriter) -> Result<String, StoreError> {
-        let HashingWriter { inner, hasher } = writer;
-        let digest = hasher.finish_hex();
-        let tmp = inner
+        let HashingWriter { inner: tmp, hasher } = writer
             .into_inner()
             .map_err(|e| StoreError::write(&self.dest, e.into_error()))?;
+        let digest = hasher.finish_hex();
         let synced = self.durability == Durability::Synced;
         if synced {
             tmp.as_file()

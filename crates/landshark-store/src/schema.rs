@@ -239,7 +239,7 @@ mod tests {
             label: "z",
         }];
         let mut w = crate::TableWriter::create(&path, &TABLE.fields(), &[], false).unwrap();
-        w.write(&TABLE.columns(&rows)).unwrap();
+        w.write(TABLE.columns(&rows)).unwrap();
         w.finish().unwrap();
         let file = std::fs::File::open(&path).unwrap();
         let builder =

@@ -140,14 +140,16 @@ impl Values {
         }
     }
 
-    fn to_array(&self) -> ArrayRef {
+    /// The Arrow array of these values; numbers without nulls keep their
+    /// buffer (no copy).
+    fn into_array(self) -> ArrayRef {
         match self {
-            Values::F64(v) => Arc::new(Float64Array::from(v.clone())),
-            Values::OptF64(v) => Arc::new(Float64Array::from(v.clone())),
-            Values::I64(v) => Arc::new(Int64Array::from(v.clone())),
-            Values::OptI64(v) => Arc::new(Int64Array::from(v.clone())),
+            Values::F64(v) => Arc::new(Float64Array::from(v)),
+            Values::OptF64(v) => Arc::new(Float64Array::from(v)),
+            Values::I64(v) => Arc::new(Int64Array::from(v)),
+            Values::OptI64(v) => Arc::new(Int64Array::from(v)),
             Values::Str(v) => Arc::new(StringArray::from_iter_values(v.iter())),
-            Values::Bool(v) => Arc::new(BooleanArray::from(v.clone())),
+            Values::Bool(v) => Arc::new(BooleanArray::from(v)),
         }
     }
 
@@ -485,8 +487,9 @@ impl TableWriter {
         self
     }
 
-    /// Writes one row group; columns in the order of the fields.
-    pub fn write(&mut self, columns: &[Values]) -> Result<(), StoreError> {
+    /// Writes one row group; columns in the order of the fields (taken,
+    /// so that their buffers become the batch's without a copy).
+    pub fn write(&mut self, columns: Vec<Values>) -> Result<(), StoreError> {
         let path = self.file.dest().to_path_buf();
         if columns.len() != self.fields.len() {
             return Err(StoreError::schema(
@@ -506,7 +509,7 @@ impl TableWriter {
                 ));
             }
         }
-        let arrays: Vec<ArrayRef> = columns.iter().map(Values::to_array).collect();
+        let arrays: Vec<ArrayRef> = columns.into_iter().map(Values::into_array).collect();
         let batch = RecordBatch::try_new(self.schema.clone(), arrays)
             .map_err(|e| StoreError::schema(&path, e.to_string()))?;
         self.write_batch(&batch)?;
@@ -1057,8 +1060,8 @@ mod tests {
         let p = dir.path().join("t.parquet");
         let md = vec![("k".to_string(), "v".to_string())];
         let mut w = TableWriter::create(&p, &FIELDS, &md, false).unwrap();
-        w.write(&cols(3)).unwrap();
-        w.write(&cols(2)).unwrap();
+        w.write(cols(3)).unwrap();
+        w.write(cols(2)).unwrap();
         w.finish().unwrap();
         let t = read_table(&p, &FIELDS).unwrap();
         assert_eq!(t.rows(), 5);
@@ -1083,7 +1086,7 @@ mod tests {
         let write = |name: &str| {
             let p = dir.path().join(name);
             let mut w = TableWriter::create(&p, &FIELDS, &[], false).unwrap();
-            w.write(&cols(100)).unwrap();
+            w.write(cols(100)).unwrap();
             w.finish().unwrap();
             std::fs::read(p).unwrap()
         };
@@ -1096,7 +1099,7 @@ mod tests {
         let part = |name: &str, n: usize| {
             let p = dir.path().join(name);
             let mut w = TableWriter::create(&p, &FIELDS, &[], false).unwrap();
-            w.write(&cols(n)).unwrap();
+            w.write(cols(n)).unwrap();
             w.finish().unwrap();
             p
         };
@@ -1131,8 +1134,8 @@ mod tests {
         assert_eq!((t.rows(), t.row_groups), (10, 1));
         let direct = dir.path().join("d.parquet");
         let mut w = TableWriter::create(&direct, &FIELDS, &md, false).unwrap();
-        w.write(&cols(7)).unwrap();
-        w.write(&cols(3)).unwrap();
+        w.write(cols(7)).unwrap();
+        w.write(cols(3)).unwrap();
         w.finish().unwrap();
         assert_eq!(
             std::fs::read(joined).unwrap(),
@@ -1147,7 +1150,7 @@ mod tests {
         let groups: [&[usize]; 5] = [&[5, 0, 7], &[], &[0], &[1], &[300, 300, 11]];
         let md = vec![("k".to_string(), "v".to_string())];
         let batch = |n: usize| {
-            let arrays: Vec<ArrayRef> = cols(n).iter().map(Values::to_array).collect();
+            let arrays: Vec<ArrayRef> = cols(n).into_iter().map(Values::into_array).collect();
             RecordBatch::try_new(schema(&FIELDS), arrays).unwrap()
         };
         let mut plain = Vec::new();
@@ -1194,7 +1197,7 @@ mod tests {
             TableWriter::create(p, &FIELDS, md, false).unwrap()
         };
         for &n in parts {
-            w.write(&cols(n)).unwrap();
+            w.write(cols(n)).unwrap();
         }
         w.finish().unwrap();
         p.to_path_buf()
@@ -1300,8 +1303,8 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("t.parquet");
         let mut w = TableWriter::create(&p, &FIELDS, &[], false).unwrap();
-        w.write(&cols(3)).unwrap();
-        w.write(&cols(4)).unwrap();
+        w.write(cols(3)).unwrap();
+        w.write(cols(4)).unwrap();
         w.finish().unwrap();
         let wanted = [FIELDS[3], FIELDS[0]];
         let mut groups = Vec::new();
@@ -1342,7 +1345,7 @@ mod tests {
                     for r in [at..mid, mid..at + n] {
                         if !r.is_empty() {
                             let c: Vec<Values> = all.iter().map(|v| slice(v, r.clone())).collect();
-                            w.write(&c).unwrap();
+                            w.write(c.clone()).unwrap();
                         }
                     }
                     w.finish().unwrap();
@@ -1378,7 +1381,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("t.parquet");
         let mut w = TableWriter::create(&p, &FIELDS[..1], &[], false).unwrap();
-        w.write(&cols(2)[..1]).unwrap();
+        w.write(cols(2)[..1].to_vec()).unwrap();
         w.finish().unwrap();
         let e = read_table(&p, &FIELDS).unwrap_err();
         assert!(e.to_string().contains("missing column `b`"), "{e}");

@@ -370,7 +370,7 @@ fn flush(
 ) -> Result<(), StoreError> {
     let columns = def.columns(buffer);
     buffer.clear();
-    writer.write(&columns)
+    writer.write(columns)
 }
 
 /// Reads a trajectory written by [`TrajectoryWriter`] (Parquet).

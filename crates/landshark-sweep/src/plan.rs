@@ -219,7 +219,7 @@ fn measure_sizes(
         let path: PathBuf = scratch.join(name);
         let mut w = TableWriter::create(&path, fields, &final_metadata(spec, grid, table), true)?;
         if let Some(c) = columns {
-            w.write(&c)?;
+            w.write(c)?;
         }
         w.finish()?;
         let len = fs::metadata(&path)
