@@ -204,9 +204,9 @@ fn timings_mark_every_step_of_a_sweep_in_order() {
         [
             "set-up",
             "chunks-saved",
+            "map-written",
             "cells-joining",
             "cells-written",
-            "map-written",
             "marker-written",
             "chunks-removing",
             "finished",
@@ -232,6 +232,39 @@ fn timings_mark_every_step_of_a_sweep_in_order() {
     let o = run(&["--force"]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(!stderr(&o).contains("timings"), "{}", stderr(&o));
+}
+
+/// A run draws its map while it joins its cells; a finished sweep whose
+/// pictures are gone draws them from its results: the same bytes.
+#[test]
+fn the_map_drawn_during_the_run_is_the_one_drawn_from_its_results() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(
+        tmp.path(),
+        "sweep.toml",
+        &SWEEP.replace("70] }", "12] }").replace("60] }", "10] }"),
+    );
+    let out = tmp.path().join("out");
+    let run = || landshark(&["sweep", &spec, "--out", out.to_str().unwrap(), "-q"]);
+    let o = run();
+    assert!(o.status.success(), "{}", text(&o));
+    let early: Vec<Vec<u8>> = ["map.png", "map.svg"]
+        .iter()
+        .map(|f| std::fs::read(out.join(f)).unwrap())
+        .collect();
+    assert!(early[0].starts_with(b"\x89PNG") && early[1].starts_with(b"<svg"));
+    for f in ["map.png", "map.svg"] {
+        std::fs::remove_file(out.join(f)).unwrap();
+    }
+    let o = run();
+    assert!(
+        o.status.success() && stdout(&o).contains("plots redrawn"),
+        "{}",
+        text(&o)
+    );
+    for (f, bytes) in ["map.png", "map.svg"].iter().zip(&early) {
+        assert_eq!(&std::fs::read(out.join(f)).unwrap(), bytes, "{f}");
+    }
 }
 
 #[test]

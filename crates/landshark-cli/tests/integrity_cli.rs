@@ -193,9 +193,9 @@ fn case4_resume_finishes_from_every_stage_of_the_assembly() {
     let whole = reference(tmp.path(), &spec);
     let stages = [
         "chunks-saved",
+        "map-written",
         "cells-joining",
         "cells-written",
-        "map-written",
         "marker-written",
         "chunks-removing",
     ];
@@ -215,6 +215,11 @@ fn case4_resume_finishes_from_every_stage_of_the_assembly() {
         );
         let marked = cut.join("complete.sha256").exists();
         assert_eq!(marked, i >= 4, "{at}");
+        // The map is drawn while the cells are joined, but the pictures
+        // are written only by a run that finished.
+        for f in ["map.png", "map.svg"] {
+            assert!(!cut.join(f).exists(), "{at}: {f} of an unfinished run");
+        }
         // Without --resume: advice before the marker, a summary after.
         let o = sweep(&spec, &cut, &[]);
         if marked {

@@ -49,60 +49,72 @@ pub(crate) trait Figure {
     ) -> Result<(), String>;
 }
 
-/// Renders a figure twice, to PNG and SVG, each moved into place only when
-/// complete.
-pub(crate) fn render_both(
-    fig: &(impl Figure + Sync),
-    png: &Path,
-    svg: &Path,
-) -> Result<(), PlotError> {
+/// A figure drawn in memory, as PNG bytes and SVG text, for its caller to
+/// write when it is ready: a sweep draws its map while it still joins its
+/// cells, and writes the pictures once the results are complete.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Rendered {
+    /// The encoded PNG.
+    pub png: Vec<u8>,
+    /// The SVG document.
+    pub svg: String,
+}
+
+impl Rendered {
+    /// Writes the two files, each moved into place only when complete.
+    pub fn write(&self, png: &Path, svg: &Path) -> Result<(), PlotError> {
+        landshark_store::atomic::write_bytes(png, &self.png, true)?;
+        landshark_store::atomic::write_bytes(svg, self.svg.as_bytes(), true)?;
+        Ok(())
+    }
+}
+
+/// Renders a figure twice, as PNG and SVG.
+pub(crate) fn render_both(fig: &(impl Figure + Sync)) -> Result<Rendered, PlotError> {
     register_fonts();
     // The two renderings are independent: on two threads, a sweep's last
     // serial step is about half as long.
     std::thread::scope(|scope| {
-        let png_done = scope.spawn(|| render_png(fig, png));
-        let svg_done = render_svg(fig, svg);
-        let png_done = png_done
-            .join()
-            .unwrap_or_else(|p| std::panic::resume_unwind(p));
-        png_done.and(svg_done)
+        let png = scope.spawn(|| render_png(fig));
+        let svg = render_svg(fig);
+        let png = png.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+        Ok(Rendered {
+            png: png?,
+            svg: svg?,
+        })
     })
 }
 
-/// The PNG: rendered into a buffer, encoded, written atomically.
-fn render_png(fig: &impl Figure, png: &Path) -> Result<(), PlotError> {
+/// The PNG: rendered into a buffer, encoded.
+fn render_png(fig: &impl Figure) -> Result<Vec<u8>, PlotError> {
     use plotters::prelude::*;
     let size = fig.size();
     let mut buf = vec![0u8; (size.0 * size.1 * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
-        fig.draw(root)
-            .map_err(|e| PlotError::Draw(png.to_path_buf(), e))?;
+        fig.draw(root).map_err(|e| PlotError::Render("PNG", e))?;
     }
     let img = image::RgbImage::from_raw(size.0, size.1, buf)
-        .ok_or_else(|| PlotError::Draw(png.to_path_buf(), "bad buffer".into()))?;
+        .ok_or_else(|| PlotError::Render("PNG", "bad buffer".into()))?;
     let mut bytes = Vec::new();
     img.write_to(
         &mut std::io::Cursor::new(&mut bytes),
         image::ImageFormat::Png,
     )
-    .map_err(|e| PlotError::Draw(png.to_path_buf(), e.to_string()))?;
-    landshark_store::atomic::write_bytes(png, &bytes, true)?;
-    Ok(())
+    .map_err(|e| PlotError::Render("PNG", e.to_string()))?;
+    Ok(bytes)
 }
 
-/// The SVG: rendered into a string, written atomically.
-fn render_svg(fig: &impl Figure, svg: &Path) -> Result<(), PlotError> {
+/// The SVG: rendered into a string.
+fn render_svg(fig: &impl Figure) -> Result<String, PlotError> {
     use plotters::prelude::*;
     let size = fig.size();
     let mut text = String::new();
     {
         let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
-        fig.draw(root)
-            .map_err(|e| PlotError::Draw(svg.to_path_buf(), e))?;
+        fig.draw(root).map_err(|e| PlotError::Render("SVG", e))?;
     }
-    landshark_store::atomic::write_bytes(svg, text.as_bytes(), true)?;
-    Ok(())
+    Ok(text)
 }
 
 /// Tick labels with as many decimals as the value needs (the ticks are

@@ -217,7 +217,7 @@ impl PanelFigure {
         if self.panels.iter().all(|p| bounds(p).is_none()) {
             return Err(PlotError::Empty("every panel is empty".into()));
         }
-        render_both(self, png, svg)
+        render_both(self)?.write(png, svg)
     }
 }
 

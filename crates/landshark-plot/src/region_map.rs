@@ -9,7 +9,7 @@ use plotters::prelude::*;
 use plotters::coord::combinators::WithKeyPoints;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use crate::{de, render_both, tick_label, Figure, PlotError, FONT};
+use crate::{de, render_both, tick_label, Figure, PlotError, Rendered, FONT};
 
 /// One grid point of the map.
 #[derive(Debug, Clone, PartialEq)]
@@ -383,10 +383,15 @@ where
 impl RegionMap {
     /// Writes the map to `png` and `svg`.
     pub fn render(&self, png: &Path, svg: &Path) -> Result<(), PlotError> {
+        self.rendered()?.write(png, svg)
+    }
+
+    /// The map drawn in memory, to write later.
+    pub fn rendered(&self) -> Result<Rendered, PlotError> {
         if self.points.is_empty() {
             return Err(PlotError::Empty("the map has no points".into()));
         }
-        render_both(self, png, svg)
+        render_both(self)
     }
 
     fn axes(&self) -> Axes {

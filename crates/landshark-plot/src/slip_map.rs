@@ -12,7 +12,7 @@ use crate::region_map::{
     draw_annotations, draw_boundaries, draw_swatch, index_of, log_chart, AnnotationSize, Axes,
     Swatch,
 };
-use crate::{de, render_both, Figure, MapAnnotation, PlotError, FONT};
+use crate::{de, render_both, Figure, MapAnnotation, PlotError, Rendered, FONT};
 
 /// One slip setting.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,6 +54,11 @@ const KEY: u32 = 70;
 impl SlipMap {
     /// Writes the figure to `png` and `svg`.
     pub fn render(&self, png: &Path, svg: &Path) -> Result<(), PlotError> {
+        self.rendered()?.write(png, svg)
+    }
+
+    /// The figure drawn in memory, to write later.
+    pub fn rendered(&self) -> Result<Rendered, PlotError> {
         let n = self.mass_ratio.len() * self.length_ratio.len();
         if self.panels.is_empty() || n == 0 {
             return Err(PlotError::Empty(
@@ -67,7 +72,7 @@ impl SlipMap {
                 p.cells.len()
             )));
         }
-        render_both(self, png, svg)
+        render_both(self)
     }
 
     fn columns(&self) -> usize {

@@ -63,13 +63,14 @@ pub const PLOT_FILES: [&str; 2] = ["map.png", "map.svg"];
 pub mod stage {
     /// Every chunk of the run is saved; nothing of the join is written.
     pub const CHUNKS_SAVED: &str = "chunks-saved";
+    /// The map output is in place, the cells output is not (nor the
+    /// marker): a caller may start drawing the map.
+    pub const MAP_WRITTEN: &str = "map-written";
     /// The first row group of the joined cells file is written to its
     /// temporary (a half-written temporary exists).
     pub const CELLS_JOINING: &str = "cells-joining";
-    /// The cells output is in place, the map output is not.
-    pub const CELLS_WRITTEN: &str = "cells-written";
     /// Both outputs are in place, their marker is not.
-    pub const MAP_WRITTEN: &str = "map-written";
+    pub const CELLS_WRITTEN: &str = "cells-written";
     /// The marker is written; the chunks are not yet removed.
     pub const MARKER_WRITTEN: &str = "marker-written";
     /// The first chunk is removed, the others are still there.
@@ -77,9 +78,9 @@ pub mod stage {
     /// Every stage, in order.
     pub const ALL: [&str; 6] = [
         CHUNKS_SAVED,
+        MAP_WRITTEN,
         CELLS_JOINING,
         CELLS_WRITTEN,
-        MAP_WRITTEN,
         MARKER_WRITTEN,
         CHUNKS_REMOVING,
     ];
@@ -651,7 +652,10 @@ pub(crate) fn write_results(
 ) -> Result<Vec<(PathBuf, String)>, SweepError> {
     let mut digests = Vec::new();
     let ppc = Grid::new(spec).points_per_chunk;
+    // The map first: it is small, and once it is in place a caller can
+    // draw it while the cells are joined ([`stage::MAP_WRITTEN`]).
     for (files, out, fields, table, batch_rows) in [
+        (map_files, map_out, map_table(spec).fields(), "map", ppc),
         (
             cell_files,
             cells_out,
@@ -659,7 +663,6 @@ pub(crate) fn write_results(
             "cells",
             ppc * grid.gaits.len(),
         ),
-        (map_files, map_out, map_table(spec).fields(), "map", ppc),
     ] {
         let mut md = final_metadata(spec, grid, table);
         md.extend(
@@ -693,6 +696,8 @@ pub(crate) fn write_results(
             stage::MAP_WRITTEN
         });
     }
+    // The marker lists the cells first, as it always has.
+    digests.reverse();
     Ok(digests)
 }
 

@@ -110,11 +110,14 @@ const STEPS: [(&str, &str); 9] = [
     ("set-up", "locks, checks of what DIR holds, the spec file"),
     (stage::CHUNKS_SAVED, "every chunk computed and saved"),
     (
+        stage::MAP_WRITTEN,
+        "chunks verified, map.parquet written and synced",
+    ),
+    (
         stage::CELLS_JOINING,
-        "chunks verified, first row group joined",
+        "first row group of cells.parquet joined",
     ),
     (stage::CELLS_WRITTEN, "cells.parquet written and synced"),
-    (stage::MAP_WRITTEN, "map.parquet written and synced"),
     (stage::MARKER_WRITTEN, "complete.sha256 written"),
     (stage::CHUNKS_REMOVING, "the first chunk removed"),
     (

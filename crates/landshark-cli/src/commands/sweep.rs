@@ -1,11 +1,12 @@
 //! `landshark sweep` and `landshark merge`: parameter sweeps on all cores.
 
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::time::Instant;
 
 use anyhow::Context;
-use landshark_plot::{MapAnnotation, MapPoint, RegionMap, SlipMap, SlipMapPanel};
-use landshark_sweep::engine::PLOT_FILES;
+use landshark_plot::{MapAnnotation, MapPoint, RegionMap, Rendered, SlipMap, SlipMapPanel};
+use landshark_sweep::engine::{stage, PLOT_FILES};
 use landshark_sweep::tables::{raster_map, raster_slip_map, SlipRaster};
 use landshark_sweep::{Outcome, Progress, RunOptions, Shard, SweepSpec};
 
@@ -103,8 +104,9 @@ fn table1_annotations() -> Vec<MapAnnotation> {
 /// the SVG) the same size whatever the grid.
 const MAX_DRAWN_BINS: usize = 200;
 
-/// Draws DIR/map.png and DIR/map.svg from DIR/map.parquet.
-pub fn render_map(map_path: &Path, dir: &Path) -> anyhow::Result<(u64, u64)> {
+/// Draws the map of DIR/map.parquet (for DIR/map.png and DIR/map.svg);
+/// also returns how many of its points agree with Lemmas 1-3, of how many.
+fn render_map(map_path: &Path) -> anyhow::Result<(Rendered, (u64, u64))> {
     let raster = raster_map(map_path, MAX_DRAWN_BINS)?;
     let nl = raster.length_ratio.len();
     let points: Vec<MapPoint> = raster
@@ -140,14 +142,13 @@ pub fn render_map(map_path: &Path, dir: &Path) -> anyhow::Result<(u64, u64)> {
         points,
         annotations: table1_annotations(),
     };
-    fig.render(&dir.join(PLOT_FILES[0]), &dir.join(PLOT_FILES[1]))?;
-    Ok((agree, total))
+    Ok((fig.rendered()?, (agree, total)))
 }
 
-/// Draws DIR/map.png and DIR/map.svg of a sweep with `[slip]`: one panel
-/// per slip setting, where the ideal partition still predicts the sign of
-/// the net momentum change.
-fn render_slip_map(raster: &SlipRaster, dir: &Path) -> anyhow::Result<()> {
+/// Draws the map of a sweep with `[slip]` (for DIR/map.png and
+/// DIR/map.svg): one panel per slip setting, where the ideal partition
+/// still predicts the sign of the net momentum change.
+fn render_slip_map(raster: &SlipRaster) -> anyhow::Result<Rendered> {
     let s = &raster.spec;
     let nl = raster.length_ratio.len();
     let binned = if raster.mass_ratio.len() * nl < s.mass_ratio.len() * s.length_ratio.len() {
@@ -178,8 +179,92 @@ fn render_slip_map(raster: &SlipRaster, dir: &Path) -> anyhow::Result<()> {
             .collect(),
         annotations: table1_annotations(),
     };
-    fig.render(&dir.join(PLOT_FILES[0]), &dir.join(PLOT_FILES[1]))?;
-    Ok(())
+    Ok(fig.rendered()?)
+}
+
+/// What a sweep's report takes from its map.parquet: the pictures, when
+/// they are to be drawn, and the figures it prints.
+struct MapDrawing {
+    plots: Option<Rendered>,
+    agree: u64,
+    total: u64,
+    slip: Option<SlipRaster>,
+}
+
+/// Reads the map at `map` and draws it when `redraw`.
+fn draw(map: &Path, redraw: bool) -> anyhow::Result<MapDrawing> {
+    let slip = raster_slip_map(map, MAX_DRAWN_BINS)?;
+    let (plots, (agree, total)) = match (&slip, redraw) {
+        (Some(raster), _) => {
+            let plots = redraw.then(|| render_slip_map(raster)).transpose()?;
+            let r = raster_map(map, 1)?;
+            (plots, (r.agree, r.points))
+        }
+        (None, true) => {
+            let (plots, counts) = render_map(map)?;
+            (Some(plots), counts)
+        }
+        (None, false) => {
+            let r = raster_map(map, 1)?;
+            (None, (r.agree, r.points))
+        }
+    };
+    Ok(MapDrawing {
+        plots,
+        agree,
+        total,
+        slip,
+    })
+}
+
+/// Draws a whole run's map as soon as the engine has put map.parquet in
+/// place ([`stage::MAP_WRITTEN`]), on a thread of its own, while the engine
+/// joins the cells (which leaves a core partly idle): the drawing is most
+/// of what was left after the results. The pictures are written only once
+/// the run is complete, so a failed run leaves none.
+struct EarlyDrawing<'a> {
+    inner: &'a dyn Progress,
+    map: PathBuf,
+    drawing: Mutex<Option<std::thread::JoinHandle<anyhow::Result<MapDrawing>>>>,
+}
+
+impl EarlyDrawing<'_> {
+    /// The drawing started during the run, if it was.
+    fn take(&self) -> Option<anyhow::Result<MapDrawing>> {
+        let handle = self
+            .drawing
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .take()?;
+        Some(
+            handle
+                .join()
+                .unwrap_or_else(|p| std::panic::resume_unwind(p)),
+        )
+    }
+}
+
+impl Progress for EarlyDrawing<'_> {
+    fn start(&self, total: u64, done: u64) {
+        self.inner.start(total, done);
+    }
+    fn advance(&self, cells: u64) {
+        self.inner.advance(cells);
+    }
+    fn finish(&self) {
+        self.inner.finish();
+    }
+    fn stage(&self, name: &str) {
+        if name == stage::MAP_WRITTEN {
+            let map = self.map.clone();
+            let handle = std::thread::spawn(move || draw(&map, true));
+            *self
+                .drawing
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner) = Some(handle);
+        }
+        self.inner.stage(name);
+    }
 }
 
 /// The answer of a slip sweep, one line per slip setting.
@@ -205,7 +290,14 @@ fn plots_missing(dir: &Path) -> bool {
     PLOT_FILES.iter().any(|f| !dir.join(f).is_file())
 }
 
-fn report(outcome: &Outcome, dir: &Path, started: Instant) -> anyhow::Result<()> {
+/// Prints what a run did, and writes its pictures: from `drawing` when the
+/// run drew them early, else drawn now.
+fn report(
+    outcome: &Outcome,
+    dir: &Path,
+    started: Instant,
+    drawing: Option<anyhow::Result<MapDrawing>>,
+) -> anyhow::Result<()> {
     let secs = started.elapsed().as_secs_f64();
     for p in &outcome.cleaned_temporaries {
         eprintln!(
@@ -244,21 +336,18 @@ fn report(outcome: &Outcome, dir: &Path, started: Instant) -> anyhow::Result<()>
         }
         return all_failed(outcome);
     }
-    // Drawn from map.parquet, which the engine verified just now.
+    // Drawn from map.parquet, which the engine verified (or wrote) just now.
     let redraw = !outcome.already_complete || plots_missing(dir);
-    let slip = raster_slip_map(&outcome.map, MAX_DRAWN_BINS)?;
-    let (agree, total) = if let Some(raster) = &slip {
-        if redraw {
-            render_slip_map(raster, dir)?;
-        }
-        let r = raster_map(&outcome.map, 1)?;
-        (r.agree, r.points)
-    } else if redraw {
-        render_map(&outcome.map, dir)?
-    } else {
-        let r = raster_map(&outcome.map, 1)?;
-        (r.agree, r.points)
+    let drawing = match drawing {
+        Some(d) if !outcome.already_complete => d?,
+        _ => draw(&outcome.map, redraw)?,
     };
+    if let Some(plots) = &drawing.plots {
+        plots.write(&dir.join(PLOT_FILES[0]), &dir.join(PLOT_FILES[1]))?;
+    }
+    let MapDrawing {
+        agree, total, slip, ..
+    } = drawing;
     let head = match (outcome.already_complete, outcome.merged_shards) {
         (true, _) => format!(
             "already complete (verified against {}): {failures}{}",
@@ -358,17 +447,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         force: args.force,
     };
     let bar = Bar::new(args.quiet);
+    // A shard draws nothing.
+    let whole = shard.is_whole();
+    let early = EarlyDrawing {
+        inner: &bar,
+        map: dir.join(landshark_sweep::engine::MAP_FILE),
+        drawing: Mutex::new(None),
+    };
+    let progress: &dyn Progress = if whole { &early } else { &bar };
     let Some(timings) = args.timings.then(|| Timings::new(started)) else {
-        let outcome = landshark_sweep::run(&spec, &opts, &bar)?;
-        return report(&outcome, &dir, started);
+        let outcome = landshark_sweep::run(&spec, &opts, progress)?;
+        return report(&outcome, &dir, started, early.take());
     };
     let timed = Timed {
-        inner: &bar,
+        inner: progress,
         timings: &timings,
     };
     let outcome = landshark_sweep::run(&spec, &opts, &timed)?;
     timings.mark(FINISHED);
-    let reported = report(&outcome, &dir, started);
+    let reported = report(&outcome, &dir, started, early.take());
     timings.mark(PLOTTED);
     eprint!("{}", timings.report());
     reported
@@ -387,5 +484,5 @@ pub fn merge(args: MergeArgs) -> anyhow::Result<()> {
     let started = Instant::now();
     on_interrupt(String::new());
     let outcome = landshark_sweep::merge::merge_with(&args.dir, &MergeStages)?;
-    report(&outcome, &args.dir, started)
+    report(&outcome, &args.dir, started, None)
 }
