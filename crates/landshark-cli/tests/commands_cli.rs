@@ -4,6 +4,8 @@
 mod common;
 use common::*;
 
+use std::path::{Path, PathBuf};
+
 fn row3(second_amplitude: f64, output_dt: f64) -> String {
     format!(
         r#"
@@ -181,20 +183,28 @@ fn timing_lines(stderr: &str) -> Vec<(String, f64)> {
         .collect()
 }
 
-#[test]
-fn timings_mark_every_step_of_a_sweep_in_order() {
-    let tmp = tempfile::tempdir().unwrap();
+/// A 12 x 10 sweep's spec in `tmp` and its output directory.
+fn small_sweep(tmp: &Path) -> (String, PathBuf) {
     let spec = write(
-        tmp.path(),
+        tmp,
         "sweep.toml",
         &SWEEP.replace("70] }", "12] }").replace("60] }", "10] }"),
     );
-    let out = tmp.path().join("out");
-    let run = |extra: &[&str]| {
-        let mut args = vec!["sweep", &spec, "--out", out.to_str().unwrap(), "-q"];
-        args.extend_from_slice(extra);
-        landshark(&args)
-    };
+    (spec, tmp.join("out"))
+}
+
+/// Runs `sweep SPEC --out OUT -q` with `extra`.
+fn sweep_into(spec: &str, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["sweep", spec, "--out", out.to_str().unwrap(), "-q"];
+    args.extend_from_slice(extra);
+    landshark(&args)
+}
+
+#[test]
+fn timings_mark_every_step_of_a_sweep_in_order() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (spec, out) = small_sweep(tmp.path());
+    let run = |extra: &[&str]| sweep_into(&spec, &out, extra);
     let o = run(&["--timings"]);
     assert!(o.status.success(), "{}", text(&o));
     let marks = timing_lines(&stderr(&o));
@@ -239,13 +249,8 @@ fn timings_mark_every_step_of_a_sweep_in_order() {
 #[test]
 fn the_map_drawn_during_the_run_is_the_one_drawn_from_its_results() {
     let tmp = tempfile::tempdir().unwrap();
-    let spec = write(
-        tmp.path(),
-        "sweep.toml",
-        &SWEEP.replace("70] }", "12] }").replace("60] }", "10] }"),
-    );
-    let out = tmp.path().join("out");
-    let run = || landshark(&["sweep", &spec, "--out", out.to_str().unwrap(), "-q"]);
+    let (spec, out) = small_sweep(tmp.path());
+    let run = || sweep_into(&spec, &out, &[]);
     let o = run();
     assert!(o.status.success(), "{}", text(&o));
     let early: Vec<Vec<u8>> = ["map.png", "map.svg"]

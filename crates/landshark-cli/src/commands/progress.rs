@@ -175,30 +175,6 @@ impl Timings {
     }
 }
 
-/// A [`Progress`] that also marks [`Timings`].
-pub struct Timed<'a> {
-    pub inner: &'a dyn Progress,
-    pub timings: &'a Timings,
-}
-
-impl Progress for Timed<'_> {
-    fn start(&self, total: u64, done: u64) {
-        self.timings.mark("set-up");
-        self.inner.start(total, done);
-    }
-    fn advance(&self, cells: u64) {
-        self.inner.advance(cells);
-    }
-    fn finish(&self) {
-        self.inner.finish();
-    }
-    fn stage(&self, name: &str) {
-        // Before the inner stage, which may end the process (tests).
-        self.timings.mark(name);
-        self.inner.stage(name);
-    }
-}
-
 #[cfg(test)]
 mod bar_tests {
     use super::*;

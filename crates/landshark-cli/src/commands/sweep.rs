@@ -10,7 +10,7 @@ use landshark_sweep::engine::{stage, PLOT_FILES};
 use landshark_sweep::tables::{raster_map, raster_slip_map, SlipRaster};
 use landshark_sweep::{Outcome, Progress, RunOptions, Shard, SweepSpec};
 
-use super::progress::{Bar, Timed, Timings, FINISHED, PLOTTED};
+use super::progress::{Bar, Timings, FINISHED, PLOTTED};
 use super::read_spec;
 use crate::exit::{input, on_interrupt, test_stop, AllFailed};
 
@@ -222,13 +222,31 @@ fn draw(map: &Path, redraw: bool) -> anyhow::Result<MapDrawing> {
 /// joins the cells (which leaves a core partly idle): the drawing is most
 /// of what was left after the results. The pictures are written only once
 /// the run is complete, so a failed run leaves none.
-struct EarlyDrawing<'a> {
-    inner: &'a dyn Progress,
+struct EarlyDrawing {
     map: PathBuf,
     drawing: Mutex<Option<std::thread::JoinHandle<anyhow::Result<MapDrawing>>>>,
 }
 
-impl EarlyDrawing<'_> {
+impl EarlyDrawing {
+    fn new(map: PathBuf) -> Self {
+        Self {
+            map,
+            drawing: Mutex::new(None),
+        }
+    }
+
+    /// Starts drawing when the run reaches `stage::MAP_WRITTEN`.
+    fn at_stage(&self, name: &str) {
+        if name == stage::MAP_WRITTEN {
+            let map = self.map.clone();
+            let handle = std::thread::spawn(move || draw(&map, true));
+            *self
+                .drawing
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner) = Some(handle);
+        }
+    }
+
     /// The drawing started during the run, if it was.
     fn take(&self) -> Option<anyhow::Result<MapDrawing>> {
         let handle = self
@@ -244,26 +262,36 @@ impl EarlyDrawing<'_> {
     }
 }
 
-impl Progress for EarlyDrawing<'_> {
+/// A sweep's progress as the CLI follows it: the bar, the `--timings`
+/// marks, and the map drawn early (whole runs only: a shard draws nothing).
+struct RunProgress<'a> {
+    bar: &'a Bar,
+    timings: Option<&'a Timings>,
+    early: Option<&'a EarlyDrawing>,
+}
+
+impl Progress for RunProgress<'_> {
     fn start(&self, total: u64, done: u64) {
-        self.inner.start(total, done);
+        if let Some(t) = self.timings {
+            t.mark("set-up");
+        }
+        self.bar.start(total, done);
     }
     fn advance(&self, cells: u64) {
-        self.inner.advance(cells);
+        self.bar.advance(cells);
     }
     fn finish(&self) {
-        self.inner.finish();
+        self.bar.finish();
     }
     fn stage(&self, name: &str) {
-        if name == stage::MAP_WRITTEN {
-            let map = self.map.clone();
-            let handle = std::thread::spawn(move || draw(&map, true));
-            *self
-                .drawing
-                .lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner) = Some(handle);
+        if let Some(t) = self.timings {
+            t.mark(name);
         }
-        self.inner.stage(name);
+        if let Some(e) = self.early {
+            e.at_stage(name);
+        }
+        // Last: the bar's test hook may end the process here.
+        self.bar.stage(name);
     }
 }
 
@@ -447,23 +475,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         force: args.force,
     };
     let bar = Bar::new(args.quiet);
-    // A shard draws nothing.
-    let whole = shard.is_whole();
-    let early = EarlyDrawing {
-        inner: &bar,
-        map: dir.join(landshark_sweep::engine::MAP_FILE),
-        drawing: Mutex::new(None),
+    let timings = args.timings.then(|| Timings::new(started));
+    let early = EarlyDrawing::new(dir.join(landshark_sweep::engine::MAP_FILE));
+    let progress = RunProgress {
+        bar: &bar,
+        timings: timings.as_ref(),
+        early: shard.is_whole().then_some(&early),
     };
-    let progress: &dyn Progress = if whole { &early } else { &bar };
-    let Some(timings) = args.timings.then(|| Timings::new(started)) else {
-        let outcome = landshark_sweep::run(&spec, &opts, progress)?;
+    let outcome = landshark_sweep::run(&spec, &opts, &progress)?;
+    let Some(timings) = &timings else {
         return report(&outcome, &dir, started, early.take());
     };
-    let timed = Timed {
-        inner: progress,
-        timings: &timings,
-    };
-    let outcome = landshark_sweep::run(&spec, &opts, &timed)?;
     timings.mark(FINISHED);
     let reported = report(&outcome, &dir, started, early.take());
     timings.mark(PLOTTED);
