@@ -28,7 +28,7 @@ use parquet::arrow::arrow_writer::{
     compute_leaves, ArrowColumnChunk, ArrowColumnWriter, ArrowRowGroupWriterFactory,
 };
 use parquet::arrow::{ArrowWriter, ProjectionMask};
-use parquet::basic::Compression;
+use parquet::basic::{Compression, Encoding};
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 use parquet::file::writer::SerializedFileWriter;
@@ -322,9 +322,21 @@ fn writer_properties(fields: &[Field], metadata: &[(String, String)]) -> WriterP
     // writer hashed every one only to fall back to plain pages. Without
     // it fig2's final assembly took 0.24 s instead of 0.33 s and its
     // cells.parquet is 12.6 MB instead of 14.5 (docs/BENCHMARKS.md).
+    // Integers are numbers of cells and points (runs of consecutive
+    // values), counts and signs (a few values): delta-packed, not hashed
+    // into a dictionary. fig2's `cell` column went from 192 KB to 103
+    // bytes, `cells.parquet` from 12.6 MB to 11.6 (eleventh pass).
     for f in fields {
-        if matches!(f.kind, ColumnKind::F64 | ColumnKind::OptF64) {
-            props = props.set_column_dictionary_enabled(f.name.into(), false);
+        match f.kind {
+            ColumnKind::F64 | ColumnKind::OptF64 => {
+                props = props.set_column_dictionary_enabled(f.name.into(), false);
+            }
+            ColumnKind::I64 | ColumnKind::OptI64 => {
+                props = props
+                    .set_column_dictionary_enabled(f.name.into(), false)
+                    .set_column_encoding(f.name.into(), Encoding::DELTA_BINARY_PACKED);
+            }
+            ColumnKind::Str | ColumnKind::Bool => {}
         }
     }
     props.build()
