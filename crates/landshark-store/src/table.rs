@@ -981,8 +981,13 @@ pub fn concat_regrouped(
                     pending: &mut Vec<RecordBatch>,
                     after_group: &mut dyn FnMut()|
      -> Result<(), StoreError> {
-        let batch = arrow_select::concat::concat_batches(&writer.schema, pending.iter())
-            .map_err(|e| StoreError::schema(output, e.to_string()))?;
+        // One slice (a chunk is one batch of the output) is written as it
+        // is: concatenating it would only copy it.
+        let batch = match pending.as_slice() {
+            [one] => one.clone(),
+            _ => arrow_select::concat::concat_batches(&writer.schema, pending.iter())
+                .map_err(|e| StoreError::schema(output, e.to_string()))?,
+        };
         pending.clear();
         writer.write_batch(&batch)?;
         in_group += 1;
