@@ -223,13 +223,26 @@ fn is_marker(name: &str) -> bool {
     name.ends_with(".sha256") || name.ends_with(".b3")
 }
 
-/// Removes every file landshark writes in `dir` (and nothing else); the
-/// completion marker goes first.
-fn clear_outputs(dir: &Path) -> Result<(), SweepError> {
+/// What [`clear_outputs`] does with `DIR/sweep.toml`.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum SpecFile {
+    /// Removed: it is another spec's.
+    Remove,
+    /// Kept: it is this run's (removing it only to write the same bytes
+    /// again cost two syncs, 10-15 ms, in every `--force` run).
+    Keep,
+}
+
+/// Removes every file landshark writes in `dir` (and nothing else), the
+/// spec file as `spec` says; the completion marker goes first.
+fn clear_outputs(dir: &Path, spec: SpecFile) -> Result<(), SweepError> {
     for name in [COMPLETE_FILE, SPEC_FILE, CELLS_FILE, MAP_FILE]
         .iter()
         .chain(PLOT_FILES.iter())
     {
+        if *name == SPEC_FILE && spec == SpecFile::Keep {
+            continue;
+        }
         remove_if_exists(&dir.join(name))?;
     }
     for sub in [CHUNKS_DIR, SHARDS_DIR] {
@@ -322,7 +335,7 @@ pub(crate) fn open_dir(
                     remove_if_exists(&dir.join(name))?;
                 }
             } else {
-                clear_outputs(dir)?;
+                clear_outputs(dir, SpecFile::Remove)?;
             }
         }
     }
@@ -428,7 +441,9 @@ pub fn run(
         State::Complete { .. } | State::Corrupt { .. } => {
             remove_if_exists(&marker)?;
             if whole {
-                clear_outputs(dir)?;
+                // The spec file, if any, is this spec's: `open_dir` removed
+                // another's.
+                clear_outputs(dir, SpecFile::Keep)?;
             }
         }
         State::Missing => {}
