@@ -578,21 +578,12 @@ pub fn run(
     )?;
     write_marker(&marker, &digests, whole.then_some(spec), Durability::Synced)?;
     progress.stage(stage::MARKER_WRITTEN);
-    if let Some(first) = range.clone().next() {
-        remove_chunk(dir, first)?;
-        progress.stage(stage::CHUNKS_REMOVING);
+    for (i, k) in range.clone().enumerate() {
+        remove_chunk(dir, k)?;
+        if i == 0 {
+            progress.stage(stage::CHUNKS_REMOVING);
+        }
     }
-    // The rest on the pool, in any order (each chunk's marker goes first):
-    // freeing a large sweep's gigabytes of page cache took seconds on one
-    // thread. The lowest chunk's error is reported, whatever the timing.
-    let removed: Vec<Result<(), SweepError>> = range
-        .clone()
-        .skip(1)
-        .collect::<Vec<_>>()
-        .into_par_iter()
-        .map(|k| remove_chunk(dir, k))
-        .collect();
-    removed.into_iter().collect::<Result<(), _>>()?;
     if whole {
         let _ = fs::remove_dir(dir.join(CHUNKS_DIR));
     }
