@@ -238,6 +238,20 @@ fn timings_mark_every_step_of_a_sweep_in_order() {
         .map(|(s, _)| s)
         .collect();
     assert_eq!(steps, ["finished", "plotted"], "{}", stderr(&o));
+    // A shard has no pictures to draw.
+    let shard = tmp.path().join("shard");
+    let o = sweep_into(&spec, &shard, &["--shard", "0/2", "--timings"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let steps: Vec<String> = timing_lines(&stderr(&o))
+        .into_iter()
+        .map(|(s, _)| s)
+        .collect();
+    assert_eq!(
+        steps.last().map(String::as_str),
+        Some("finished"),
+        "{}",
+        stderr(&o)
+    );
     // Without the flag, no report.
     let o = run(&["--force"]);
     assert!(o.status.success(), "{}", text(&o));

@@ -488,7 +488,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     timings.mark(FINISHED);
     let reported = report(&outcome, &dir, started, early.take());
-    timings.mark(PLOTTED);
+    // A shard draws nothing.
+    if outcome.complete {
+        timings.mark(PLOTTED);
+    }
     eprint!("{}", timings.report());
     reported
 }
