@@ -172,11 +172,6 @@ impl<W: Write> HashingWriter<W> {
             hasher: kind.hasher(),
         }
     }
-
-    /// Hashes with `kind` from now on: only before anything was written.
-    fn set_kind(&mut self, kind: DigestKind) {
-        self.hasher = kind.hasher();
-    }
 }
 
 impl<W: Write> Write for HashingWriter<W> {
@@ -296,8 +291,6 @@ pub struct AtomicFile {
     overwrite: bool,
     durability: Durability,
     writer: Option<AtomicWriter>,
-    /// The writer was handed out: the digest can no longer change.
-    written: bool,
 }
 
 impl AtomicFile {
@@ -305,6 +298,16 @@ impl AtomicFile {
     /// exists and `overwrite` is false, and always when `dest` is not a
     /// regular file (a symlink, FIFO, device or directory is never replaced).
     pub fn create(dest: &Path, overwrite: bool) -> Result<Self, StoreError> {
+        Self::create_with_digest(dest, overwrite, DigestKind::Sha256)
+    }
+
+    /// [`AtomicFile::create`], with the digest [`AtomicFile::commit`]
+    /// returns taken by `digest`.
+    pub fn create_with_digest(
+        dest: &Path,
+        overwrite: bool,
+        digest: DigestKind,
+    ) -> Result<Self, StoreError> {
         check_replaceable(dest, overwrite)?;
         let dir = parent_dir(dest);
         if !dir.is_dir() {
@@ -341,31 +344,14 @@ impl AtomicFile {
             durability: Durability::Synced,
             writer: Some(BufWriter::with_capacity(
                 1 << 16,
-                HashingWriter::new(tmp, DigestKind::Sha256),
+                HashingWriter::new(tmp, digest),
             )),
-            written: false,
         })
     }
 
     /// Sets how the commit syncs ([`Durability::Synced`] unless set).
     pub fn set_durability(&mut self, durability: Durability) {
         self.durability = durability;
-    }
-
-    /// Sets the digest [`AtomicFile::commit`] returns (SHA-256 unless
-    /// set); refused once the writer was handed out, since what it wrote
-    /// was hashed the old way.
-    pub fn set_digest(&mut self, kind: DigestKind) -> Result<(), StoreError> {
-        match (&mut self.writer, self.written) {
-            (Some(w), false) => {
-                w.get_mut().set_kind(kind);
-                Ok(())
-            }
-            _ => Err(StoreError::io(
-                &self.tmp,
-                io::Error::other("the digest is chosen before anything is written"),
-            )),
-        }
     }
 
     /// The destination path.
@@ -376,20 +362,18 @@ impl AtomicFile {
     /// The writer of the temporary file.
     pub fn writer(&mut self) -> Result<&mut AtomicWriter, StoreError> {
         let tmp = &self.tmp;
-        self.written = true;
         self.writer.as_mut().ok_or_else(|| taken(tmp))
     }
 
     /// Takes the writer out, for APIs that want to own it; give it back
     /// with [`AtomicFile::commit_writer`].
     pub fn take_writer(&mut self) -> Result<AtomicWriter, StoreError> {
-        self.written = true;
         self.writer.take().ok_or_else(|| taken(&self.tmp))
     }
 
     /// Flushes, syncs (as its [`Durability`] says) and moves into place;
-    /// returns the digest (hex; SHA-256 unless [`AtomicFile::set_digest`]
-    /// chose another) of the contents.
+    /// returns the digest (hex; SHA-256 unless
+    /// [`AtomicFile::create_with_digest`] chose another) of the contents.
     pub fn commit(mut self) -> Result<String, StoreError> {
         let w = self.take_writer()?;
         self.commit_writer(w)
@@ -517,16 +501,14 @@ mod tests {
         );
     }
 
-    /// The digest is chosen before the first byte: BLAKE3 when asked for
-    /// (the known test vector), refused once the writer was handed out.
+    /// A file created for a BLAKE3 digest commits with it (the known test
+    /// vector).
     #[test]
-    fn a_blake3_digest_is_chosen_before_writing() {
+    fn a_blake3_digest_is_the_files_blake3() {
         let dir = tempfile::tempdir().unwrap();
         let dest = dir.path().join("a.txt");
-        let mut f = AtomicFile::create(&dest, false).unwrap();
-        f.set_digest(DigestKind::Blake3).unwrap();
+        let mut f = AtomicFile::create_with_digest(&dest, false, DigestKind::Blake3).unwrap();
         f.writer().unwrap().write_all(b"hello").unwrap();
-        assert!(f.set_digest(DigestKind::Sha256).is_err());
         let d = f.commit().unwrap();
         assert_eq!(
             d,

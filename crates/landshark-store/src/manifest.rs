@@ -220,8 +220,7 @@ mod tests {
     fn a_b3_manifest_is_checked_with_blake3() {
         let dir = tempfile::tempdir().unwrap();
         let a = dir.path().join("a.bin");
-        let mut f = crate::AtomicFile::create(&a, false).unwrap();
-        f.set_digest(DigestKind::Blake3).unwrap();
+        let mut f = crate::AtomicFile::create_with_digest(&a, false, DigestKind::Blake3).unwrap();
         std::io::Write::write_all(f.writer().unwrap(), &[9u8; 5000]).unwrap();
         let b3 = f.commit().unwrap();
         assert_eq!(b3, blake3::hash(&[9u8; 5000]).to_hex().as_str());

@@ -479,8 +479,7 @@ impl TableWriter {
         digest: DigestKind,
         sink: impl FnOnce(AtomicWriter, &SchemaRef) -> Result<Sink, StoreError>,
     ) -> Result<Self, StoreError> {
-        let mut file = AtomicFile::create(path, overwrite)?;
-        file.set_digest(digest)?;
+        let mut file = AtomicFile::create_with_digest(path, overwrite, digest)?;
         let schema = schema(fields);
         let writer = sink(file.take_writer()?, &schema)?;
         Ok(Self {
