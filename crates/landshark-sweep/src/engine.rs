@@ -23,8 +23,8 @@ use rayon::prelude::*;
 
 use landshark_store::atomic::{clean_stale_temporaries, write_bytes};
 use landshark_store::lock::{this_run, DirLock, LockMode, LOCK_FILE};
-use landshark_store::manifest::{read_manifest, write_manifest_with, Entry};
-use landshark_store::{concat, concat_regrouped, Durability, StoreError, TableWriter};
+use landshark_store::manifest::{write_manifest_with, Entry};
+use landshark_store::{concat, concat_regrouped, Durability, TableWriter};
 
 use landshark_dynamics::lanes::LANES;
 use landshark_dynamics::Partition;
@@ -406,39 +406,11 @@ pub fn run(
     // discards them whatever their state, so it only asks whether their
     // marker exists: verifying them first hashed every byte of results
     // about to be removed (fig2: 20 ms of a 2.1 s run).
-    let state = if opts.force {
-        match read_manifest(&marker) {
-            Ok(None) => State::Missing,
-            Ok(Some(_)) => State::Corrupt {
-                path: marker.clone(),
-                reason: "not verified: --force discards it".into(),
-            },
-            Err(StoreError::Corrupt { path, reason }) => State::Corrupt { path, reason },
-            Err(e) => return Err(SweepError::lift(e)),
-        }
-    } else if whole {
-        results_state(dir, spec, &grid)?
-    } else {
-        shard_state(dir, spec, opts.shard)?
-    };
-    match state {
-        State::Complete { failed_cells } if !opts.force => {
-            // Finished, possibly interrupted while removing its chunks.
-            for k in range.clone() {
-                remove_chunk(dir, k)?;
-            }
-            if whole {
-                let _ = fs::remove_dir(dir.join(CHUNKS_DIR));
-            }
-            outcome.already_complete = true;
-            outcome.reused_chunks = range.len();
-            outcome.failed_cells = failed_cells;
-            return Ok(outcome);
-        }
-        State::Corrupt { path, reason } if !opts.force => {
-            return Err(SweepError::Corrupt { path, reason })
-        }
-        State::Complete { .. } | State::Corrupt { .. } => {
+    if opts.force {
+        if marker
+            .try_exists()
+            .map_err(|e| SweepError::io(&marker, e))?
+        {
             remove_if_exists(&marker)?;
             if whole {
                 // The spec file, if any, is this spec's: `open_dir` removed
@@ -446,7 +418,29 @@ pub fn run(
                 clear_outputs(dir, SpecFile::Keep)?;
             }
         }
-        State::Missing => {}
+    } else {
+        let state = if whole {
+            results_state(dir, spec, &grid)?
+        } else {
+            shard_state(dir, spec, opts.shard)?
+        };
+        match state {
+            State::Complete { failed_cells } => {
+                // Finished, possibly interrupted while removing its chunks.
+                for k in range.clone() {
+                    remove_chunk(dir, k)?;
+                }
+                if whole {
+                    let _ = fs::remove_dir(dir.join(CHUNKS_DIR));
+                }
+                outcome.already_complete = true;
+                outcome.reused_chunks = range.len();
+                outcome.failed_cells = failed_cells;
+                return Ok(outcome);
+            }
+            State::Corrupt { path, reason } => return Err(SweepError::Corrupt { path, reason }),
+            State::Missing => {}
+        }
     }
     fs::create_dir_all(dir.join(CHUNKS_DIR))
         .map_err(|e| SweepError::io(dir.join(CHUNKS_DIR), e))?;
