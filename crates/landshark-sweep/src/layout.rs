@@ -15,7 +15,8 @@
 //! ```
 //!
 //! Every marker is a `sha256sum` file (`b3sum` for a chunk's, which only
-//! landshark reads back) written atomically after the files it lists: a set (the results, a chunk, a shard) is complete exactly when its
+//! landshark reads back) written atomically after the files it lists: a
+//! set (the results, a chunk, a shard) is complete exactly when its
 //! marker exists and every digest matches, so that an interruption at any
 //! instant leaves either a complete set or one that is recomputed. Every
 //! read of a saved file is preceded by this verification, and the footer of
@@ -221,21 +222,11 @@ pub fn chunk_state(
     grid: &Grid,
     k: usize,
 ) -> Result<State, SweepError> {
-    let legacy = legacy_chunk_marker(dir, k);
-    if !chunk_marker(dir, k).exists() && legacy.exists() {
-        // Saved by an older version: not trusted, as a chunk that fails
-        // verification is not (so a run without --resume still refuses to
-        // discard it).
-        return Ok(corrupt(
-            &legacy,
-            "a SHA-256 marker of an older landshark, which chunks no longer have",
-        ));
-    }
     let hash = spec.hash();
     let (cells, points) = sizes(grid, k..k + 1);
     let (c, m) = (chunk_path(dir, "cells", k), chunk_path(dir, "map", k));
     let keys = || vec![(CHUNK_KEY, chunk_key(grid, k))];
-    verify_set(
+    let state = verify_set(
         &chunk_marker(dir, k),
         &[
             (
@@ -256,7 +247,18 @@ pub fn chunk_state(
             ),
         ],
         &[],
-    )
+    )?;
+    let legacy = legacy_chunk_marker(dir, k);
+    if state == State::Missing && legacy.exists() {
+        // Saved by an older version: not trusted, as a chunk that fails
+        // verification is not (so a run without --resume still refuses to
+        // discard it).
+        return Ok(corrupt(
+            &legacy,
+            "a SHA-256 marker of an older landshark, which chunks no longer have",
+        ));
+    }
+    Ok(state)
 }
 
 /// The state of the outputs of `shard` (cut into chunks as its split
