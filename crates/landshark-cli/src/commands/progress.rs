@@ -107,7 +107,7 @@ pub struct Timings {
 
 /// The steps [`Timings`] marks, in order, with what ends at each.
 const STEPS: [(&str, &str); 9] = [
-    ("set-up", "locks, checks of what DIR holds, the spec file"),
+    (SET_UP, "locks, checks of what DIR holds, the spec file"),
     (stage::CHUNKS_SAVED, "every chunk computed and saved"),
     (
         stage::MAP_WRITTEN,
@@ -127,7 +127,9 @@ const STEPS: [(&str, &str); 9] = [
     (PLOTTED, "map.png and map.svg drawn"),
 ];
 
-/// The two steps after the engine's last stage, marked by the command.
+/// The steps that are not the engine's stages, marked by the command:
+/// the set-up before the chunks, and the two after the last stage.
+pub const SET_UP: &str = "set-up";
 pub const FINISHED: &str = "finished";
 pub const PLOTTED: &str = "plotted";
 

@@ -10,7 +10,7 @@ use landshark_sweep::engine::{stage, PLOT_FILES};
 use landshark_sweep::tables::{raster_map, raster_slip_map, SlipRaster};
 use landshark_sweep::{Outcome, Progress, RunOptions, Shard, SweepSpec};
 
-use super::progress::{Bar, Timings, FINISHED, PLOTTED};
+use super::progress::{Bar, Timings, FINISHED, PLOTTED, SET_UP};
 use super::read_spec;
 use crate::exit::{input, on_interrupt, test_stop, AllFailed};
 
@@ -270,11 +270,18 @@ struct RunProgress<'a> {
     early: Option<&'a EarlyDrawing>,
 }
 
+impl RunProgress<'_> {
+    /// Marks a step for `--timings`, when it was asked for.
+    fn mark(&self, step: &str) {
+        if let Some(t) = self.timings {
+            t.mark(step);
+        }
+    }
+}
+
 impl Progress for RunProgress<'_> {
     fn start(&self, total: u64, done: u64) {
-        if let Some(t) = self.timings {
-            t.mark("set-up");
-        }
+        self.mark(SET_UP);
         self.bar.start(total, done);
     }
     fn advance(&self, cells: u64) {
@@ -284,9 +291,7 @@ impl Progress for RunProgress<'_> {
         self.bar.finish();
     }
     fn stage(&self, name: &str) {
-        if let Some(t) = self.timings {
-            t.mark(name);
-        }
+        self.mark(name);
         if let Some(e) = self.early {
             e.at_stage(name);
         }
@@ -483,16 +488,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         early: shard.is_whole().then_some(&early),
     };
     let outcome = landshark_sweep::run(&spec, &opts, &progress)?;
-    let Some(timings) = &timings else {
-        return report(&outcome, &dir, started, early.take());
-    };
-    timings.mark(FINISHED);
+    progress.mark(FINISHED);
     let reported = report(&outcome, &dir, started, early.take());
     // A shard draws nothing.
     if outcome.complete {
-        timings.mark(PLOTTED);
+        progress.mark(PLOTTED);
     }
-    eprint!("{}", timings.report());
+    if let Some(t) = &timings {
+        eprint!("{}", t.report());
+    }
     reported
 }
 
