@@ -65,7 +65,7 @@ run() { # binary label threads
   /usr/bin/time -f "$2 $3 %e %U %S" -o "$out/time.txt" \
     "$1" sweep sweeps/fig2.toml --out "$out/$2-$3" --force --quiet --threads "$3" \
     >/dev/null 2>&1
-  cat "$out/time.txt" | tee -a "$out/all.txt"
+  tee -a "$out/all.txt" <"$out/time.txt"
 }
 for r in $(seq 1 "$rounds"); do
   if [ $((r % 2)) = 1 ]; then

@@ -109,7 +109,9 @@ for r in $(seq 1 "$rounds"); do
     echo "$wall" >>"$out/t$t"
     [ "$t" = c1 ] && continue
     echo "$rss" >>"$out/rss"
-    awk -v w="$wall" -v u="$user" -v s="$sys" 'BEGIN {printf "%.3f\n", (u + s) / w}' >>"$out/cpu_per_wall$t"
+    if [ "$t" = 1 ]; then
+      awk -v w="$wall" -v u="$user" -v s="$sys" 'BEGIN {printf "%.3f\n", (u + s) / w}' >>"$out/cpu_per_wall1"
+    fi
     # The --timings report: the chunk phase, and the serial start and end.
     awk '$3 == "set-up" {s = $1} $3 == "chunks-saved" {c = $1} $3 == "plotted" {p = $1}
       END {printf "%.3f %.3f\n", c - s, s + (p - c)}' "$out/sweep.txt" >"$out/phases.txt"
