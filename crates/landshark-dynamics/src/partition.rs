@@ -88,6 +88,17 @@ impl Region {
         }
     }
 
+    /// [`Region::lemma`] as the label the outputs use: `lemma1`, `lemma2`,
+    /// `lemma3`, or `none` for the neutral point.
+    pub fn lemma_label(&self) -> &'static str {
+        match self {
+            Region::Increasing => "lemma1",
+            Region::Decreasing => "lemma2",
+            Region::GaitDependentPlus | Region::GaitDependentMinus => "lemma3",
+            Region::Neutral => "none",
+        }
+    }
+
     /// True for the two regions where the gait decides.
     pub fn is_gait_dependent(&self) -> bool {
         matches!(self, Region::GaitDependentPlus | Region::GaitDependentMinus)
@@ -413,6 +424,16 @@ mod tests {
 
     fn part(mu: f64, ell: f64) -> Partition {
         Partition::new(&Robot::paper(mu, ell).unwrap())
+    }
+
+    #[test]
+    fn lemma_labels_name_the_lemma_numbers() {
+        for r in Region::ALL {
+            let expected = r
+                .lemma()
+                .map_or("none".to_string(), |n| format!("lemma{n}"));
+            assert_eq!(r.lemma_label(), expected, "{r:?}");
+        }
     }
 
     /// The lemmas exactly as printed in section 3.

@@ -7,6 +7,10 @@
 //! generated from it, so a column cannot be written under another column's
 //! name: its name and the function that computes it are one entry.
 
+use std::sync::Arc;
+
+use arrow_array::{ArrayRef, StringArray};
+
 use crate::table::{ColumnKind, Field, Values};
 
 /// How a column's value is read off one row of type `R`; the variant fixes
@@ -20,8 +24,9 @@ pub enum Extract<R> {
     I64(fn(&R) -> i64),
     /// An integer that may be missing (null).
     OptI64(fn(&R) -> Option<i64>),
-    /// Text.
-    Str(fn(&R) -> String),
+    /// Text, borrowed from the row or static: a label costs no allocation
+    /// per row when a table is written (`TableWriter::write_rows`).
+    Str(for<'a> fn(&'a R) -> &'a str),
     /// A boolean.
     Bool(fn(&R) -> bool),
 }
@@ -64,8 +69,20 @@ impl<R> ColumnDef<R> {
             Extract::OptF64(f) => Values::OptF64(rows.iter().map(f).collect()),
             Extract::I64(f) => Values::I64(rows.iter().map(f).collect()),
             Extract::OptI64(f) => Values::OptI64(rows.iter().map(f).collect()),
-            Extract::Str(f) => Values::Str(rows.iter().map(f).collect()),
+            Extract::Str(f) => Values::Str(rows.iter().map(|r| f(r).to_owned()).collect()),
             Extract::Bool(f) => Values::Bool(rows.iter().map(f).collect()),
+        }
+    }
+
+    /// The column over `rows` as an Arrow array, the writer's form: text
+    /// goes straight into the array's buffer rather than through a
+    /// `String` per row (a third of the writer thread's instructions
+    /// were those allocations and copies; docs/BENCHMARKS.md, twelfth
+    /// pass).
+    pub fn array(&self, rows: &[R]) -> ArrayRef {
+        match self.value {
+            Extract::Str(f) => Arc::new(StringArray::from_iter_values(rows.iter().map(f))),
+            _ => self.values(rows).into_array(),
         }
     }
 }
@@ -91,6 +108,12 @@ impl<R> TableDef<R> {
     /// The columns of a row group made of `rows`, in file order.
     pub fn columns(&self, rows: &[R]) -> Vec<Values> {
         self.columns.iter().map(|c| c.values(rows)).collect()
+    }
+
+    /// The columns of a row group made of `rows` as Arrow arrays, in file
+    /// order (what [`crate::TableWriter::write_rows`] writes).
+    pub fn arrays(&self, rows: &[R]) -> Vec<ArrayRef> {
+        self.columns.iter().map(|c| c.array(rows)).collect()
     }
 
     /// Column names, in file order.
@@ -197,7 +220,7 @@ mod tests {
                 name: "label",
                 unit: "",
                 description: "a label",
-                value: Extract::Str(|r| r.label.to_string()),
+                value: Extract::Str(|r| r.label),
             },
         ],
     };
@@ -251,6 +274,57 @@ mod tests {
         // No unit: no key.
         let b = schema.field_with_name("b").unwrap().metadata();
         assert!(!b.contains_key("unit") && b.contains_key("description"));
+    }
+
+    /// The writer's direct path (text straight into the arrays) writes
+    /// the bytes of the row-by-row columns, and refuses rows of a table
+    /// the file was not created for.
+    #[test]
+    fn rows_written_directly_are_the_bytes_of_their_columns() {
+        let dir = tempfile::tempdir().unwrap();
+        let rows = [
+            Row {
+                a: 0.5,
+                b: None,
+                label: "first",
+            },
+            Row {
+                a: 7.0,
+                b: Some(-4),
+                label: "",
+            },
+            Row {
+                a: -1.0,
+                b: Some(9),
+                label: "last one",
+            },
+        ];
+        let write = |name: &str, direct: bool| {
+            let path = dir.path().join(name);
+            let mut w = crate::TableWriter::create(&path, &TABLE.fields(), &[], false).unwrap();
+            if direct {
+                w.write_rows(&TABLE, &rows).unwrap();
+            } else {
+                w.write(TABLE.columns(&rows)).unwrap();
+            }
+            w.finish().unwrap();
+            std::fs::read(path).unwrap()
+        };
+        assert_eq!(
+            write("direct.parquet", true),
+            write("columns.parquet", false)
+        );
+        let other: TableDef<Row> = TableDef {
+            columns: &TABLE.columns[..2],
+            ..TABLE
+        };
+        let path = dir.path().join("wrong.parquet");
+        let mut w = crate::TableWriter::create(&path, &TABLE.fields(), &[], false).unwrap();
+        let err = w.write_rows(&other, &rows).unwrap_err().to_string();
+        assert!(
+            err.contains("not the ones this file was created with"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -142,7 +142,7 @@ impl Values {
 
     /// The Arrow array of these values; numbers without nulls keep their
     /// buffer (no copy).
-    fn into_array(self) -> ArrayRef {
+    pub(crate) fn into_array(self) -> ArrayRef {
         match self {
             Values::F64(v) => Arc::new(Float64Array::from(v)),
             Values::OptF64(v) => Arc::new(Float64Array::from(v)),
@@ -520,9 +520,39 @@ impl TableWriter {
                 ));
             }
         }
-        let arrays: Vec<ArrayRef> = columns.into_iter().map(Values::into_array).collect();
+        self.write_arrays(columns.into_iter().map(Values::into_array).collect())
+    }
+
+    /// Writes one row group made of `rows` of the table `def`, whose
+    /// fields this writer was created with; text columns go straight from
+    /// the rows into the file's arrays ([`crate::ColumnDef::array`]).
+    pub fn write_rows<R>(
+        &mut self,
+        def: &crate::TableDef<R>,
+        rows: &[R],
+    ) -> Result<(), StoreError> {
+        let path = self.file.dest().to_path_buf();
+        if !def
+            .columns
+            .iter()
+            .map(crate::ColumnDef::field)
+            .eq(self.fields.iter().copied())
+        {
+            return Err(StoreError::schema(
+                &path,
+                format!(
+                    "the rows are of table {}, whose columns are not the ones this file was created with",
+                    def.file
+                ),
+            ));
+        }
+        self.write_arrays(def.arrays(rows))
+    }
+
+    /// Writes one row group of arrays that match the fields.
+    fn write_arrays(&mut self, arrays: Vec<ArrayRef>) -> Result<(), StoreError> {
         let batch = RecordBatch::try_new(self.schema.clone(), arrays)
-            .map_err(|e| StoreError::schema(&path, e.to_string()))?;
+            .map_err(|e| StoreError::schema(self.file.dest(), e.to_string()))?;
         self.write_batch(&batch)?;
         self.end_row_group()
     }

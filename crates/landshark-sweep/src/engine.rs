@@ -895,13 +895,13 @@ fn save_chunk(
     // syncing it would only make the writer wait.
     let cells_path = chunk_path(dir, "cells", k);
     let mut w = TableWriter::create_scratch(&cells_path, &cells_table(spec).fields(), &md, true)?;
-    w.write(cells_table(spec).columns(&cells))?;
+    w.write_rows(cells_table(spec), &cells)?;
     let cells_digest = w.finish()?;
     let mut md = footers.map.clone();
     md.push((CHUNK_KEY.into(), crate::layout::chunk_key(grid, k)));
     let map_path = chunk_path(dir, "map", k);
     let mut w = TableWriter::create_scratch(&map_path, &map_table(spec).fields(), &md, true)?;
-    w.write(map_table(spec).columns(&rows))?;
+    w.write_rows(map_table(spec), &rows)?;
     let map_digest = w.finish()?;
     write_marker(
         &chunk_marker(dir, k),

@@ -94,16 +94,16 @@ fn v_eps(s: Option<SlipSetting>) -> f64 {
     }
 }
 
-fn surface(s: Option<SlipSetting>) -> String {
+fn surface(s: Option<SlipSetting>) -> &'static str {
     match s {
         Some(SlipSetting {
             surface: Some(p), ..
-        }) => p.as_str().to_string(),
+        }) => p.as_str(),
         Some(SlipSetting {
             law: SlipLaw::Pacejka { .. },
             ..
-        }) => "custom".to_string(),
-        _ => String::new(),
+        }) => "custom",
+        _ => "",
     }
 }
 
@@ -113,7 +113,7 @@ macro_rules! with_slip_columns {
     ($get:ident => $table:ident!($notes:expr, $row:expr; $($extra:tt)*)) => {
         $table!($notes, $row;
         column("slip", "", "slip setting number, from 0: the settings are the cartesian product of the [slip] keys' values in the key order a, a1, a2, surface, B, C, D, E, g, v_eps (first key outermost)", Extract::I64(|x| $get(x).map_or(0, |s| s.index as i64))),
-        column("slip_model", "", "the slip law: `linear` (the paper's skid angle delta = a lambda, eqs. 26-29) or `pacejka` (Magic-Formula tyres after Sidek & Sarkar)", Extract::Str(|x| $get(x).map_or("none", |s| s.law.name()).to_string())),
+        column("slip_model", "", "the slip law: `linear` (the paper's skid angle delta = a lambda, eqs. 26-29) or `pacejka` (Magic-Formula tyres after Sidek & Sarkar)", Extract::Str(|x| $get(x).map_or("none", |s| s.law.name()))),
         column("surface", "", "pacejka: the surface preset that gave B, C, D, E (dry, wet, snow, ice), or `custom` when they were given; empty for linear", Extract::Str(|x| surface($get(x)))),
         column("a1", "rad/N", "linear: skid compliance of wheel pair 1 (link 1); null for pacejka", Extract::OptF64(|x| linear_a($get(x), 0))),
         column("a2", "rad/N", "linear: skid compliance of wheel pair 2 (link 2); null for pacejka", Extract::OptF64(|x| linear_a($get(x), 1))),
@@ -249,13 +249,13 @@ macro_rules! cells_table {
             "region_analytic",
             "",
             "region of the grid point by Lemmas 1-3: one of increasing, decreasing, gait_dependent_plus, gait_dependent_minus, neutral",
-            Extract::Str(|c| c.region_analytic.label().to_string()),
+            Extract::Str(|c| c.region_analytic.label()),
         ),
         column(
             "region_analytic_in_range",
             "",
             "region by Lemmas 1-3 restricted to the |phi| range this cell's gait reaches, [|offset| - amplitude clipped at 0, |offset| + amplitude]: what the cell can show",
-            Extract::Str(|c| c.region_analytic_in_range.label().to_string()),
+            Extract::Str(|c| c.region_analytic_in_range.label()),
         ),
         column(
             "lambda",
@@ -268,8 +268,8 @@ macro_rules! cells_table {
             "",
             "`ok`, or why the cell failed (the integrator's message); a failed cell has nulls in every measured column",
             Extract::Str(|c| match &c.outcome {
-                Ok(_) => "ok".to_string(),
-                Err(e) => e.clone(),
+                Ok(_) => "ok",
+                Err(e) => e,
             }),
         ),
             $($extra)*
@@ -328,18 +328,18 @@ macro_rules! map_table {
             "the paper's Lambda = (L1^2 M1 - L2^2 M2) / (L1 L2 (M2 - M1)); null when M1 = M2",
             Extract::OptF64(|r| r.lambda),
         ),
-        column("region_analytic", "", "region by Lemmas 1-3: one of increasing, decreasing, gait_dependent_plus, gait_dependent_minus, neutral", Extract::Str(|r| r.region_analytic.label().to_string())),
+        column("region_analytic", "", "region by Lemmas 1-3: one of increasing, decreasing, gait_dependent_plus, gait_dependent_minus, neutral", Extract::Str(|r| r.region_analytic.label())),
         column(
             "region_analytic_in_range",
             "",
             "region by Lemmas 1-3 restricted to the |phi| range [phi_abs_min, phi_abs_max] the gait family reaches",
-            Extract::Str(|r| r.region_analytic_in_range.label().to_string()),
+            Extract::Str(|r| r.region_analytic_in_range.label()),
         ),
         column(
             "region_empirical",
             "",
             "region read off the simulations: rho_dot_sign_low and rho_dot_sign_high turned into a label by the rule of the notes; `neutral` when no sample of any cell is significant, `undetermined` when no cell succeeded",
-            Extract::Str(|r| region_label(r.region_empirical).to_string()),
+            Extract::Str(|r| region_label(r.region_empirical)),
         ),
         column(
             "agree",
@@ -407,7 +407,7 @@ macro_rules! map_table {
             "analytic_lemma",
             "",
             "the lemma that names region_analytic: `lemma1`, `lemma2`, `lemma3`, or `none` (the neutral point)",
-            Extract::Str(|r| r.region_analytic.lemma().map_or("none".to_string(), |n| format!("lemma{n}"))),
+            Extract::Str(|r| r.region_analytic.lemma_label()),
         ),
         column(
             "critical_amplitude_in_family",
