@@ -291,6 +291,55 @@ pub struct AtomicFile {
     overwrite: bool,
     durability: Durability,
     writer: Option<AtomicWriter>,
+    writeback: Option<Writeback>,
+}
+
+/// Syncs a file's data on a thread of its own while the file is still
+/// being written, so that the sync before the rename finds little left to
+/// write: the disk works while the encoder does. Requests that arrive
+/// during a sync are served by one more sync. fig2's `cells.parquet`
+/// (11.6 MB) waited 18-21 ms on its final sync; 736 MB (the 1025^2 sweep)
+/// take 0.85 s to sync at once on this machine (docs/BENCHMARKS.md,
+/// twelfth pass).
+struct Writeback {
+    requests: Option<std::sync::mpsc::Sender<()>>,
+    thread: Option<std::thread::JoinHandle<io::Result<()>>>,
+}
+
+impl Writeback {
+    fn start(file: File) -> io::Result<Self> {
+        let (tx, rx) = std::sync::mpsc::channel::<()>();
+        let thread = std::thread::Builder::new()
+            .name("landshark-writeback".into())
+            .spawn(move || {
+                while rx.recv().is_ok() {
+                    while rx.try_recv().is_ok() {}
+                    file.sync_data()?;
+                }
+                Ok(())
+            })?;
+        Ok(Self {
+            requests: Some(tx),
+            thread: Some(thread),
+        })
+    }
+
+    fn request(&self) {
+        // A thread that stopped on an error reports it at `finish`.
+        if let Some(tx) = &self.requests {
+            let _ = tx.send(());
+        }
+    }
+
+    /// Waits for the syncs asked for; the first error of any of them.
+    fn finish(mut self) -> io::Result<()> {
+        drop(self.requests.take());
+        match self.thread.take().map(std::thread::JoinHandle::join) {
+            Some(Ok(r)) => r,
+            Some(Err(p)) => std::panic::resume_unwind(p),
+            None => Ok(()),
+        }
+    }
 }
 
 impl AtomicFile {
@@ -346,7 +395,31 @@ impl AtomicFile {
                 1 << 16,
                 HashingWriter::new(tmp, digest),
             )),
+            writeback: None,
         })
+    }
+
+    /// Asks for what has reached the temporary so far to be synced in the
+    /// background ([`Durability::Synced`] files only; a scratch file is
+    /// never synced), so that [`AtomicFile::commit`]'s sync has less to
+    /// wait for. An error of such a sync fails the commit.
+    pub fn sync_in_background(&mut self) -> Result<(), StoreError> {
+        if self.durability != Durability::Synced {
+            return Ok(());
+        }
+        if self.writeback.is_none() {
+            // A handle of its own: the writer may be owned by an encoder.
+            let file = fs::OpenOptions::new()
+                .write(true)
+                .open(&self.tmp)
+                .map_err(|e| StoreError::io(&self.tmp, e))?;
+            let wb = Writeback::start(file).map_err(|e| StoreError::io(&self.tmp, e))?;
+            self.writeback = Some(wb);
+        }
+        if let Some(wb) = &self.writeback {
+            wb.request();
+        }
+        Ok(())
     }
 
     /// Sets how the commit syncs ([`Durability::Synced`] unless set).
@@ -380,10 +453,13 @@ impl AtomicFile {
     }
 
     /// Commits with a writer previously taken by [`AtomicFile::take_writer`].
-    pub fn commit_writer(self, writer: AtomicWriter) -> Result<String, StoreError> {
+    pub fn commit_writer(mut self, writer: AtomicWriter) -> Result<String, StoreError> {
         let HashingWriter { inner: tmp, hasher } = writer
             .into_inner()
             .map_err(|e| StoreError::write(&self.dest, e.into_error()))?;
+        if let Some(wb) = self.writeback.take() {
+            wb.finish().map_err(|e| StoreError::write(&self.dest, e))?;
+        }
         let digest = hasher.finish_hex();
         let synced = self.durability == Durability::Synced;
         if synced {
@@ -575,6 +651,49 @@ mod tests {
             f.writer().unwrap().write_all(b"partial").unwrap();
         }
         assert!(names(dir.path()).is_empty());
+    }
+
+    /// Syncs asked for while the file is written change nothing in what
+    /// is committed, and a file dropped after them still leaves nothing.
+    #[test]
+    fn background_syncs_change_nothing_committed() {
+        let dir = tempfile::tempdir().unwrap();
+        let dest = dir.path().join("a.bin");
+        let mut f = AtomicFile::create(&dest, false).unwrap();
+        let mut expected = Vec::new();
+        for i in 0..5u8 {
+            let part = vec![i; 100_000];
+            f.writer().unwrap().write_all(&part).unwrap();
+            f.writer().unwrap().flush().unwrap();
+            expected.extend_from_slice(&part);
+            f.sync_in_background().unwrap();
+            f.sync_in_background().unwrap();
+        }
+        assert!(f.writeback.is_some());
+        let digest = f.commit().unwrap();
+        assert_eq!(fs::read(&dest).unwrap(), expected);
+        assert_eq!(digest, sha256_hex(&expected));
+        assert_eq!(names(dir.path()), ["a.bin"]);
+
+        let other = dir.path().join("b.bin");
+        {
+            let mut f = AtomicFile::create(&other, false).unwrap();
+            f.writer().unwrap().write_all(b"partial").unwrap();
+            f.sync_in_background().unwrap();
+        }
+        assert_eq!(names(dir.path()), ["a.bin"]);
+    }
+
+    /// A scratch file is never synced, in the background either.
+    #[test]
+    fn a_scratch_file_is_not_synced_in_the_background() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut f = AtomicFile::create(&dir.path().join("s.bin"), false).unwrap();
+        f.set_durability(Durability::Scratch);
+        f.writer().unwrap().write_all(b"scratch").unwrap();
+        f.sync_in_background().unwrap();
+        assert!(f.writeback.is_none());
+        f.commit().unwrap();
     }
 
     #[test]

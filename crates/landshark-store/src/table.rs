@@ -934,9 +934,14 @@ impl TableWriter {
     /// Ends the current row group (in a scratch table every batch is one).
     fn end_row_group(&mut self) -> Result<(), StoreError> {
         match &mut self.writer {
-            Sink::Parquet(w) => w
-                .end_row_group()
-                .map_err(|e| StoreError::write(self.file.dest(), e)),
+            Sink::Parquet(w) => {
+                w.end_row_group()
+                    .map_err(|e| StoreError::write(self.file.dest(), e))?;
+                // The row group is in the file (bar the last 64 KiB, still
+                // buffered): the disk can take it while the next one is
+                // encoded.
+                self.file.sync_in_background()
+            }
             Sink::Ipc(..) => Ok(()),
         }
     }
