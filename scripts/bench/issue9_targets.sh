@@ -13,11 +13,14 @@
 #     (taskset, when there is one), the CPU time of a 1-thread run per
 #     second of its wall time (its writer thread runs on the other core:
 #     two threads cannot beat 2 / that figure), and from `--timings` the
-#     chunk phase and the serial start and end of each run.
+#     chunk phase and the serial start and end of each run;
+#   * the machine's own ceiling: fig2's cells on 1 and on 2 threads with
+#     nothing else (landshark-sweep's cell_scaling example: no chunks, no
+#     files, no writer thread), in the same rounds.
 #
 #   bash scripts/bench/issue9_targets.sh [--rounds N] [--out DIR]
 #
-# Needs cargo and GNU time (/usr/bin/time). Takes about 2.5 minutes for the
+# Needs cargo and GNU time (/usr/bin/time). Takes about 3 minutes for the
 # default 5 rounds on two cores after the build. Prints min / median / max
 # of each figure and the target beside it; exits 0 whatever the figures
 # (the targets are judged by a reader, on the machine in question).
@@ -69,8 +72,10 @@ mkdir -p "$out"
 echo "== building (release)"
 cargo build --release --quiet -p landshark-cli
 cargo build --release --quiet -p landshark-sweep --example cell_timing
+cargo build --release --quiet -p landshark-sweep --example cell_scaling
 bin=target/release/landshark
 timing=target/release/examples/cell_timing
+scaling=target/release/examples/cell_scaling
 
 # min / median / max of the numbers on stdin, one per line.
 stats() {
@@ -88,6 +93,8 @@ median() { stats | awk -F' / ' '{print $2}'; }
 : >"$out/t2"
 : >"$out/rss"
 : >"$out/tc1"
+: >"$out/pure1"
+: >"$out/pure2"
 taskset="$(command -v taskset || true)"
 same=yes
 agreement=""
@@ -96,6 +103,9 @@ for r in $(seq 1 "$rounds"); do
   "$timing" sweeps/bench/cell-64.toml 9 >"$out/timing.txt"
   sed -n 's/^landshark per cell: \([0-9.]*\) us.*/\1/p' "$out/timing.txt" >>"$out/cell_us"
   sed -n 's/.*classification.*(\([0-9.]*\) % of the cell).*/\1/p' "$out/timing.txt" >>"$out/class_pct"
+  for t in 1 2; do
+    "$scaling" sweeps/fig2.toml "$t" | awk '{print $4}' >>"$out/pure$t"
+  done
   for t in 1 2 c1; do
     # c1: one thread pinned to one core, writer and all.
     case "$t" in
@@ -140,6 +150,7 @@ fi
 # A 2-thread run needs at least the CPU time of a 1-thread one, on two
 # cores: T2 >= CPU1 / 2, so T1 / T2 <= 2 T1 / CPU1 = 2 / (CPU1 / T1).
 bound="$(awk -v c="$(median <"$out/cpu_per_wall1")" 'BEGIN {printf "%.2fx", 2 / c}')"
+pure_ratio="$(awk -v a="$(median <"$out/pure1")" -v b="$(median <"$out/pure2")" 'BEGIN {printf "%.2fx", a / b}')"
 rss_mib="$(awk '{printf "%.1f\n", $1 / 1024}' "$out/rss" | stats)"
 echo
 echo "issue 9's targets on $(nproc) cores ($rounds rounds; min / median / max):"
@@ -153,6 +164,9 @@ printf '  %-40s %-30s %s\n' "fig2, 1 thread pinned to 1 core (s)" "$(stats <"$ou
 printf '  %-40s %-30s %s\n' "2 threads against 1 core (medians)" "$ratio_c1" ""
 printf '  %-40s %-30s %s\n' "1 thread: CPU time / wall time" "$(stats <"$out/cpu_per_wall1")" ""
 printf '  %-40s %-30s %s\n' "  so 2 threads against 1 is at most" "$bound" "(2 / that median)"
+printf '  %-40s %-30s %s\n' "fig2's cells alone, 1 thread (s)" "$(stats <"$out/pure1")" ""
+printf '  %-40s %-30s %s\n' "fig2's cells alone, 2 threads (s)" "$(stats <"$out/pure2")" ""
+printf '  %-40s %-30s %s\n' "  2 threads against 1 (the machine's)" "$pure_ratio" "(ceiling, medians)"
 printf '  %-40s %-30s %s\n' "chunk phase, 1 thread (s)" "$(stats <"$out/chunks1")" ""
 printf '  %-40s %-30s %s\n' "chunk phase, 2 threads (s)" "$(stats <"$out/chunks2")" ""
 printf '  %-40s %-30s %s\n' "serial start + end, 1 thread (s)" "$(stats <"$out/serial1")" ""
