@@ -76,9 +76,8 @@ impl<R> ColumnDef<R> {
 
     /// The column over `rows` as an Arrow array, the writer's form: text
     /// goes straight into the array's buffer rather than through a
-    /// `String` per row (a third of the writer thread's instructions
-    /// were those allocations and copies; docs/BENCHMARKS.md, twelfth
-    /// pass).
+    /// `String` per row (two fifths of a sweep chunk's writing were those
+    /// allocations and copies; docs/BENCHMARKS.md, twelfth pass).
     pub fn array(&self, rows: &[R]) -> ArrayRef {
         match self.value {
             Extract::Str(f) => Arc::new(StringArray::from_iter_values(rows.iter().map(f))),
