@@ -291,7 +291,17 @@ pub struct AtomicFile {
     overwrite: bool,
     durability: Durability,
     writer: Option<AtomicWriter>,
-    writeback: Option<Writeback>,
+    writeback: Background,
+}
+
+/// Where an [`AtomicFile`]'s background syncs stand.
+enum Background {
+    /// None asked for yet.
+    NotStarted,
+    Syncing(Writeback),
+    /// The thread or its handle could not be had: the commit's own sync
+    /// does all the work, as it would without background syncs.
+    Unavailable,
 }
 
 /// Syncs a file's data on a thread of its own while the file is still
@@ -336,7 +346,7 @@ impl Writeback {
         drop(self.requests.take());
         match self.thread.take().map(std::thread::JoinHandle::join) {
             Some(Ok(r)) => r,
-            Some(Err(p)) => std::panic::resume_unwind(p),
+            Some(Err(_)) => Err(io::Error::other("the background sync's thread panicked")),
             None => Ok(()),
         }
     }
@@ -395,31 +405,35 @@ impl AtomicFile {
                 1 << 16,
                 HashingWriter::new(tmp, digest),
             )),
-            writeback: None,
+            writeback: Background::NotStarted,
         })
     }
 
     /// Asks for what has reached the temporary so far to be synced in the
     /// background ([`Durability::Synced`] files only; a scratch file is
     /// never synced), so that [`AtomicFile::commit`]'s sync has less to
-    /// wait for. An error of such a sync fails the commit.
-    pub fn sync_in_background(&mut self) -> Result<(), StoreError> {
+    /// wait for. An error of such a sync fails the commit (after a failed
+    /// sync the kernel may call the pages clean, so a later sync would not
+    /// tell). When no thread or handle can be had, nothing is synced
+    /// early and the commit's sync does it all.
+    pub fn sync_in_background(&mut self) {
         if self.durability != Durability::Synced {
-            return Ok(());
+            return;
         }
-        if self.writeback.is_none() {
+        if let Background::NotStarted = self.writeback {
             // A handle of its own: the writer may be owned by an encoder.
-            let file = fs::OpenOptions::new()
+            let started = fs::OpenOptions::new()
                 .write(true)
                 .open(&self.tmp)
-                .map_err(|e| StoreError::io(&self.tmp, e))?;
-            let wb = Writeback::start(file).map_err(|e| StoreError::io(&self.tmp, e))?;
-            self.writeback = Some(wb);
+                .and_then(Writeback::start);
+            self.writeback = match started {
+                Ok(wb) => Background::Syncing(wb),
+                Err(_) => Background::Unavailable,
+            };
         }
-        if let Some(wb) = &self.writeback {
+        if let Background::Syncing(wb) = &self.writeback {
             wb.request();
         }
-        Ok(())
     }
 
     /// Sets how the commit syncs ([`Durability::Synced`] unless set).
@@ -457,7 +471,9 @@ impl AtomicFile {
         let HashingWriter { inner: tmp, hasher } = writer
             .into_inner()
             .map_err(|e| StoreError::write(&self.dest, e.into_error()))?;
-        if let Some(wb) = self.writeback.take() {
+        if let Background::Syncing(wb) =
+            std::mem::replace(&mut self.writeback, Background::NotStarted)
+        {
             wb.finish().map_err(|e| StoreError::write(&self.dest, e))?;
         }
         let digest = hasher.finish_hex();
@@ -666,10 +682,10 @@ mod tests {
             f.writer().unwrap().write_all(&part).unwrap();
             f.writer().unwrap().flush().unwrap();
             expected.extend_from_slice(&part);
-            f.sync_in_background().unwrap();
-            f.sync_in_background().unwrap();
+            f.sync_in_background();
+            f.sync_in_background();
         }
-        assert!(f.writeback.is_some());
+        assert!(matches!(f.writeback, Background::Syncing(_)));
         let digest = f.commit().unwrap();
         assert_eq!(fs::read(&dest).unwrap(), expected);
         assert_eq!(digest, sha256_hex(&expected));
@@ -679,7 +695,7 @@ mod tests {
         {
             let mut f = AtomicFile::create(&other, false).unwrap();
             f.writer().unwrap().write_all(b"partial").unwrap();
-            f.sync_in_background().unwrap();
+            f.sync_in_background();
         }
         assert_eq!(names(dir.path()), ["a.bin"]);
     }
@@ -691,8 +707,8 @@ mod tests {
         let mut f = AtomicFile::create(&dir.path().join("s.bin"), false).unwrap();
         f.set_durability(Durability::Scratch);
         f.writer().unwrap().write_all(b"scratch").unwrap();
-        f.sync_in_background().unwrap();
-        assert!(f.writeback.is_none());
+        f.sync_in_background();
+        assert!(matches!(f.writeback, Background::NotStarted));
         f.commit().unwrap();
     }
 

@@ -940,7 +940,8 @@ impl TableWriter {
                 // The row group is in the file (bar the last 64 KiB, still
                 // buffered): the disk can take it while the next one is
                 // encoded.
-                self.file.sync_in_background()
+                self.file.sync_in_background();
+                Ok(())
             }
             Sink::Ipc(..) => Ok(()),
         }
