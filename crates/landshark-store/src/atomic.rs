@@ -312,8 +312,8 @@ enum Background {
 /// take 0.85 s to sync at once on this machine (docs/BENCHMARKS.md,
 /// twelfth pass).
 struct Writeback {
-    requests: Option<std::sync::mpsc::Sender<()>>,
-    thread: Option<std::thread::JoinHandle<io::Result<()>>>,
+    requests: std::sync::mpsc::Sender<()>,
+    thread: std::thread::JoinHandle<io::Result<()>>,
 }
 
 impl Writeback {
@@ -329,26 +329,24 @@ impl Writeback {
                 Ok(())
             })?;
         Ok(Self {
-            requests: Some(tx),
-            thread: Some(thread),
+            requests: tx,
+            thread,
         })
     }
 
     fn request(&self) {
         // A thread that stopped on an error reports it at `finish`.
-        if let Some(tx) = &self.requests {
-            let _ = tx.send(());
-        }
+        let _ = self.requests.send(());
     }
 
     /// Waits for the syncs asked for; the first error of any of them.
-    fn finish(mut self) -> io::Result<()> {
-        drop(self.requests.take());
-        match self.thread.take().map(std::thread::JoinHandle::join) {
-            Some(Ok(r)) => r,
-            Some(Err(_)) => Err(io::Error::other("the background sync's thread panicked")),
-            None => Ok(()),
-        }
+    fn finish(self) -> io::Result<()> {
+        let Self { requests, thread } = self;
+        // No more requests: the thread ends after its last sync.
+        drop(requests);
+        thread
+            .join()
+            .unwrap_or_else(|_| Err(io::Error::other("the background sync's thread panicked")))
     }
 }
 

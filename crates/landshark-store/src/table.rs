@@ -531,7 +531,6 @@ impl TableWriter {
         def: &crate::TableDef<R>,
         rows: &[R],
     ) -> Result<(), StoreError> {
-        let path = self.file.dest().to_path_buf();
         if !def
             .columns
             .iter()
@@ -539,7 +538,7 @@ impl TableWriter {
             .eq(self.fields.iter().copied())
         {
             return Err(StoreError::schema(
-                &path,
+                self.file.dest(),
                 format!(
                     "the rows are of table {}, whose columns are not the ones this file was created with",
                     def.file

@@ -411,11 +411,12 @@ pub fn run(
             .try_exists()
             .map_err(|e| SweepError::io(&marker, e))?
         {
-            remove_if_exists(&marker)?;
             if whole {
-                // The spec file, if any, is this spec's: `open_dir` removed
-                // another's.
+                // The marker first, then the rest; the spec file, if any,
+                // is this spec's (`open_dir` removed another's).
                 clear_outputs(dir, SpecFile::Keep)?;
+            } else {
+                remove_if_exists(&marker)?;
             }
         }
     } else {
