@@ -5,10 +5,14 @@
 #   * the per-cell cost on sweeps/bench/cell-64.toml (landshark-sweep's
 #     cell_timing example, best of 9 per batch, one thread) and the share
 #     of the classification in it;
-#   * sweeps/fig2.toml on 1 and on 2 threads, alternated round by round so
-#     that the machine's drift falls on both alike: wall time, peak RSS,
-#     the ratio of the medians, the agreement line, and whether the two
-#     thread counts wrote the same bytes;
+#   * sweeps/fig2.toml on 1 and on 2 threads, side by side in every round
+#     and in turned order (1 then 2 in odd rounds, 2 then 1 in even ones:
+#     on a shared machine the second of two runs tends to be the slower),
+#     so that the machine's drift falls on both alike: wall time, peak RSS,
+#     the ratio of the medians, the ratio within each round (which a slow
+#     minute shifts for both of its runs, not for one of them), the
+#     agreement line, and whether the two thread counts wrote the same
+#     bytes;
 #   * what bounds that ratio: fig2 on one thread pinned to one core
 #     (taskset, when there is one), the CPU time of a 1-thread run per
 #     second of its wall time (its writer thread runs on the other core:
@@ -95,6 +99,9 @@ median() { stats | awk -F' / ' '{print $2}'; }
 : >"$out/tc1"
 : >"$out/pure1"
 : >"$out/pure2"
+: >"$out/pure_pair"
+: >"$out/pair"
+: >"$out/pair_c1"
 taskset="$(command -v taskset || true)"
 same=yes
 agreement=""
@@ -103,10 +110,16 @@ for r in $(seq 1 "$rounds"); do
   "$timing" sweeps/bench/cell-64.toml 9 >"$out/timing.txt"
   sed -n 's/^landshark per cell: \([0-9.]*\) us.*/\1/p' "$out/timing.txt" >>"$out/cell_us"
   sed -n 's/.*classification.*(\([0-9.]*\) % of the cell).*/\1/p' "$out/timing.txt" >>"$out/class_pct"
-  for t in 1 2; do
+  # Odd rounds 1 thread first, even rounds 2 threads first; the pinned
+  # run sits next to the 2-thread one either way.
+  if [ $((r % 2)) = 1 ]; then order="1 2 c1"; else order="c1 2 1"; fi
+  for t in ${order% c1}; do
+    [ "$t" = c1 ] && continue
     "$scaling" sweeps/fig2.toml "$t" | awk '{print $4}' >>"$out/pure$t"
   done
-  for t in 1 2 c1; do
+  awk -v a="$(tail -n 1 "$out/pure1")" -v b="$(tail -n 1 "$out/pure2")" \
+    'BEGIN {printf "%.3f\n", a / b}' >>"$out/pure_pair"
+  for t in $order; do
     # c1: one thread pinned to one core, writer and all.
     case "$t" in
       c1) run=(taskset -c 0 "$bin" sweep sweeps/fig2.toml --out "$out/fig2-c1" --threads 1) ;;
@@ -130,6 +143,12 @@ for r in $(seq 1 "$rounds"); do
     echo "$serial" >>"$out/serial$t"
     agreement="$(grep -o '[0-9]* of [0-9]* grid points' "$out/sweep.txt" || true)"
   done
+  awk -v a="$(tail -n 1 "$out/t1")" -v b="$(tail -n 1 "$out/t2")" \
+    'BEGIN {printf "%.3f\n", a / b}' >>"$out/pair"
+  if [ -s "$out/tc1" ]; then
+    awk -v a="$(tail -n 1 "$out/tc1")" -v b="$(tail -n 1 "$out/t2")" \
+      'BEGIN {printf "%.3f\n", a / b}' >>"$out/pair_c1"
+  fi
   for f in cells.parquet map.parquet map.png map.svg; do
     cmp -s "$out/fig2-t1/$f" "$out/fig2-t2/$f" || same="no ($f differs)"
     if [ -n "$taskset" ]; then
@@ -160,13 +179,16 @@ printf '  %-40s %-30s %s\n' "cell-64, classification (% of the cell)" "$(stats <
 printf '  %-40s %-30s %s\n' "fig2, 2 threads (s)" "$(stats <"$out/t2")" "<= 3"
 printf '  %-40s %-30s %s\n' "fig2, 1 thread (s)" "$(stats <"$out/t1")" ""
 printf '  %-40s %-30s %s\n' "2 threads against 1 (medians)" "${ratio}x" ">= 1.9x"
+printf '  %-40s %-30s %s\n' "  the same within each round" "$(stats <"$out/pair")" ">= 1.9"
 printf '  %-40s %-30s %s\n' "fig2, 1 thread pinned to 1 core (s)" "$(stats <"$out/tc1")" ""
 printf '  %-40s %-30s %s\n' "2 threads against 1 core (medians)" "$ratio_c1" ""
+printf '  %-40s %-30s %s\n' "  the same within each round" "$(stats <"$out/pair_c1")" ""
 printf '  %-40s %-30s %s\n' "1 thread: CPU time / wall time" "$(stats <"$out/cpu_per_wall1")" ""
 printf '  %-40s %-30s %s\n' "  so 2 threads against 1 is at most" "$bound" "(2 / that median)"
 printf '  %-40s %-30s %s\n' "fig2's cells alone, 1 thread (s)" "$(stats <"$out/pure1")" ""
 printf '  %-40s %-30s %s\n' "fig2's cells alone, 2 threads (s)" "$(stats <"$out/pure2")" ""
 printf '  %-40s %-30s %s\n' "  2 threads against 1 (the machine's)" "$pure_ratio" "(ceiling, medians)"
+printf '  %-40s %-30s %s\n' "  the same within each round" "$(stats <"$out/pure_pair")" ""
 printf '  %-40s %-30s %s\n' "chunk phase, 1 thread (s)" "$(stats <"$out/chunks1")" ""
 printf '  %-40s %-30s %s\n' "chunk phase, 2 threads (s)" "$(stats <"$out/chunks2")" ""
 printf '  %-40s %-30s %s\n' "serial start + end, 1 thread (s)" "$(stats <"$out/serial1")" ""
