@@ -2,11 +2,29 @@
 
 use thiserror::Error;
 
+/// A number as an error message shows it: as written for everyday sizes,
+/// in scientific notation beyond them, so that `1e300` reads `1e300`
+/// rather than 301 digits (Rust's `{}` spells an `f64` out in full).
+/// Both forms are the shortest that reads back as the same `f64`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Num(pub f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0;
+        if !x.is_finite() || x == 0.0 || (1e-4..1e7).contains(&x.abs()) {
+            write!(f, "{x}")
+        } else {
+            write!(f, "{x:e}")
+        }
+    }
+}
+
 /// A robot parameter is out of range.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ParamError {
     /// A parameter is NaN or infinite.
-    #[error("`{field}` = {value} is not a finite number; give a finite value > 0")]
+    #[error("`{field}` = {} is not a finite number; give a finite value > 0", Num(*.value))]
     NotFinite {
         /// The parameter (`m1`, `l2`, `mass_ratio`, ...).
         field: &'static str,
@@ -14,7 +32,7 @@ pub enum ParamError {
         value: f64,
     },
     /// A parameter is zero or negative.
-    #[error("`{field}` = {value} must be > 0 (masses, lengths and inertias are positive)")]
+    #[error("`{field}` = {} must be > 0 (masses, lengths and inertias are positive)", Num(*.value))]
     NotPositive {
         /// The parameter.
         field: &'static str,
@@ -30,7 +48,7 @@ pub enum GaitError {
     #[error("the gait has no segments; give it at least one")]
     Empty,
     /// A waveform parameter is NaN or infinite.
-    #[error("gait segment {segment}: `{field}` = {value} is not a finite number")]
+    #[error("gait segment {segment}: `{field}` = {} is not a finite number", Num(*.value))]
     NotFinite {
         /// The segment, counted from 1.
         segment: usize,
@@ -40,7 +58,7 @@ pub enum GaitError {
         value: f64,
     },
     /// A frequency is zero or negative.
-    #[error("gait segment {segment}: `omega` = {value} must be > 0 (rad/s)")]
+    #[error("gait segment {segment}: `omega` = {} must be > 0 (rad/s)", Num(*.value))]
     NonPositiveOmega {
         /// The segment, counted from 1.
         segment: usize,
@@ -49,9 +67,10 @@ pub enum GaitError {
     },
     /// The links would fold (`|offset| + |amplitude| >= pi/2`).
     #[error(
-        "gait segment {segment}: |offset| + |amplitude| = {reach:.6} rad reaches pi/2 or more; \
+        "gait segment {segment}: |offset| + |amplitude| = {} rad reaches pi/2 or more; \
          the links would fold onto each other, where the model is singular. \
-         Keep |offset| + |amplitude| < pi/2 (1.5707963...)"
+         Keep |offset| + |amplitude| < pi/2 (1.5707963...)",
+        Num(*.reach)
     )]
     Folds {
         /// The segment, counted from 1.
@@ -61,7 +80,9 @@ pub enum GaitError {
     },
     /// A switch time is not after the previous one.
     #[error(
-        "gait segment {segment}: `until` = {until} must be later than the previous switch at {previous}"
+        "gait segment {segment}: `until` = {} must be later than the previous switch at {}",
+        Num(*.until),
+        Num(*.previous)
     )]
     UntilNotIncreasing {
         /// The segment, counted from 1.
@@ -81,8 +102,9 @@ pub enum GaitError {
     },
     /// The last segment has a switch time.
     #[error(
-        "the last gait segment ({segment}) has `until` = {until}; the last segment runs to the end \
-         of the simulation, so remove `until` from it"
+        "the last gait segment ({segment}) has `until` = {}; the last segment runs to the end \
+         of the simulation, so remove `until` from it",
+        Num(*.until)
     )]
     LastHasUntil {
         /// The last segment, counted from 1.
@@ -92,9 +114,10 @@ pub enum GaitError {
     },
     /// `phi` jumps at a switch.
     #[error(
-        "the gait jumps at t = {t} s between segment {before} (phi = {phi_before:.9} rad) and \
+        "the gait jumps at t = {} s between segment {before} (phi = {phi_before:.9} rad) and \
          segment {after} (phi = {phi_after:.9} rad); phi must be continuous at a switch \
-         (phi-dot may jump). Adjust `phase` or `offset` of segment {after}"
+         (phi-dot may jump). Adjust `phase` or `offset` of segment {after}",
+        Num(*.t)
     )]
     Discontinuous {
         /// The switch time (s).
@@ -117,10 +140,10 @@ pub enum SimError {
     #[error("invalid tolerance: {0}")]
     Tolerance(String),
     /// The end time is not a finite positive number.
-    #[error("t_end = {0} must be finite and > 0 (s)")]
+    #[error("t_end = {} must be finite and > 0 (s)", Num(*.0))]
     BadEnd(f64),
     /// The output interval is not in `(0, t_end]`.
-    #[error("output_dt = {dt} must be finite, > 0 and <= t_end = {t_end} (s)")]
+    #[error("output_dt = {} must be finite, > 0 and <= t_end = {} (s)", Num(*.dt), Num(*.t_end))]
     BadOutputDt {
         /// The output interval given (s).
         dt: f64,
@@ -128,7 +151,7 @@ pub enum SimError {
         t_end: f64,
     },
     /// `t_end` is beyond [`crate::simulate::MAX_T_END`].
-    #[error("t_end = {t_end} s is beyond the limit of {max} s of one simulation; simulate a shorter time")]
+    #[error("t_end = {} s is beyond the limit of {max} s of one simulation; simulate a shorter time", Num(*.t_end))]
     EndTooLate {
         /// The end time given (s).
         t_end: f64,
@@ -138,8 +161,10 @@ pub enum SimError {
     /// The output grid would have more than
     /// [`crate::simulate::MAX_OUTPUT_ROWS`] rows.
     #[error(
-        "output_dt = {dt} s over t_end = {t_end} s asks for {rows:.3e} output rows, more than the \
-         limit of {max}; give output_dt >= {min_dt:e} s (or a shorter t_end)"
+        "output_dt = {} s over t_end = {} s asks for {rows:.3e} output rows, more than the \
+         limit of {max}; give output_dt >= {min_dt:e} s (or a shorter t_end)",
+        Num(*.dt),
+        Num(*.t_end)
     )]
     TooManyRows {
         /// The output interval given (s).
@@ -183,7 +208,7 @@ pub enum SimError {
 
 /// A slip-model parameter is out of range.
 #[derive(Debug, Clone, PartialEq, Error)]
-#[error("`{field}` = {value}: {fix}")]
+#[error("`{field}` = {}: {fix}", Num(self.value))]
 pub struct SlipError {
     /// The key in the `[slip]` table.
     pub field: &'static str,
@@ -201,5 +226,57 @@ impl SlipError {
             value,
             fix: fix.into(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Everyday sizes as written, the rest in scientific notation; either
+    /// way the text reads back as the same number.
+    #[test]
+    fn numbers_in_messages_are_short_and_exact() {
+        for (x, text) in [
+            (0.0, "0"),
+            (0.5, "0.5"),
+            (-2.0, "-2"),
+            (2048.0, "2048"),
+            (1e-4, "0.0001"),
+            (9_999_999.0, "9999999"),
+            (std::f64::consts::FRAC_PI_2, "1.5707963267948966"),
+            (1e7, "1e7"),
+            (1e308, "1e308"),
+            (-2.5e-7, "-2.5e-7"),
+            (1e-300, "1e-300"),
+            (6.02214076e23, "6.02214076e23"),
+            (f64::NAN, "NaN"),
+            (f64::INFINITY, "inf"),
+            (f64::NEG_INFINITY, "-inf"),
+        ] {
+            let shown = Num(x).to_string();
+            assert_eq!(shown, text);
+            if x.is_finite() {
+                assert_eq!(shown.parse::<f64>().unwrap(), x, "{shown}");
+            }
+        }
+    }
+
+    /// Before, `{}` spelt 1e300 out in 301 digits.
+    #[test]
+    fn a_huge_value_in_an_error_is_one_short_number() {
+        let e = ParamError::NotPositive {
+            field: "m1",
+            value: -1e300,
+        };
+        assert_eq!(
+            e.to_string(),
+            "`m1` = -1e300 must be > 0 (masses, lengths and inertias are positive)"
+        );
+        let e = GaitError::Folds {
+            segment: 2,
+            reach: 1e200,
+        };
+        assert!(e.to_string().contains("= 1e200 rad reaches pi/2"), "{e}");
     }
 }

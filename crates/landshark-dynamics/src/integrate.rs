@@ -153,7 +153,8 @@ pub fn check_rtol(rtol: f64) -> Result<f64, SimError> {
     let (lo, hi) = RTOL_RANGE;
     if !rtol.is_finite() || !(lo..=hi).contains(&rtol) {
         return Err(SimError::Tolerance(format!(
-            "rtol = {rtol} is outside [{lo:e}, {hi:e}]; use e.g. 1e-8 for sweeps, 1e-10 for reference runs"
+            "rtol = {} is outside [{lo:e}, {hi:e}]; use e.g. 1e-8 for sweeps, 1e-10 for reference runs",
+            crate::error::Num(rtol)
         )));
     }
     Ok(rtol)

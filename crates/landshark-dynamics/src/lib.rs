@@ -48,7 +48,7 @@ pub mod slip;
 pub mod stiff;
 pub mod stop;
 
-pub use error::{GaitError, ParamError, SimError, SlipError};
+pub use error::{GaitError, Num, ParamError, SimError, SlipError};
 pub use full::FullModel;
 pub use gait::{Gait, JointState, Segment, Waveform};
 pub use params::{RatioOptions, Robot};

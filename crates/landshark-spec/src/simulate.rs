@@ -34,8 +34,8 @@
 use serde::Deserialize;
 
 use landshark_dynamics::{
-    Gait, GaitError, Initial, Method, ModelKind, ParamError, Robot, Segment, SimError, Simulation,
-    Waveform,
+    Gait, GaitError, Initial, Method, ModelKind, Num, ParamError, Robot, Segment, SimError,
+    Simulation, Waveform,
 };
 
 use crate::slip::SlipSpec;
@@ -202,7 +202,7 @@ impl RobotSpec {
                 if !(v.is_finite() && v > 0.0) {
                     return Err(SpecError::invalid(
                         format!("[robot] {key}"),
-                        format!("{v} must be a finite number > 0"),
+                        format!("{} must be a finite number > 0", Num(v)),
                     ));
                 }
             }
@@ -267,7 +267,7 @@ impl SimulateSpec {
             if !v.is_finite() {
                 return Err(SpecError::invalid(
                     format!("[initial] {key}"),
-                    format!("{v} is not a finite number"),
+                    format!("{} is not a finite number", Num(v)),
                 ));
             }
         }

@@ -31,7 +31,7 @@ use sha2::{Digest, Sha256};
 
 use landshark_dynamics::integrate::check_rtol;
 use landshark_dynamics::simulate::MAX_T_END;
-use landshark_dynamics::{ModelKind, Robot};
+use landshark_dynamics::{ModelKind, Num, Robot};
 
 use crate::{default_model, from_toml, SpecError};
 
@@ -45,6 +45,11 @@ pub const DEFAULT_SAMPLES_PER_CYCLE: u32 = 128;
 /// Default number of cells per chunk: enough to keep every core busy
 /// between writes, few enough that a chunk's results stay small.
 pub const DEFAULT_CHUNK_CELLS: u32 = 2048;
+/// Most cells per chunk. A run holds up to four chunks of results at once
+/// (two computing, one queued, one being written), about 3 KB of memory
+/// per cell of `chunk_cells` (fig2's peak RSS: 33 MiB at 2048, 52 MiB at
+/// 8100), so this bounds that part of a run's memory near 0.8 GB.
+pub const MAX_CHUNK_CELLS: u32 = 262_144;
 /// Default cap on integrator steps per cell.
 pub const DEFAULT_MAX_STEPS: u64 = 1_000_000;
 
@@ -61,6 +66,8 @@ pub const MAX_SAMPLES_PER_CELL: f64 = 2_000_000.0;
 pub const RATIO_LIMIT: f64 = 1e6;
 /// Largest |phase| (rad): give phases modulo 2 pi.
 pub const MAX_PHASE: f64 = 1000.0;
+/// Most points on one axis of a `logspace` or `linspace`.
+pub const MAX_AXIS_POINTS: f64 = 10_000_000.0;
 
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -290,19 +297,26 @@ fn parse_axis(field: &str, raw: &RawAxis) -> Result<Axis, SpecError> {
         if !(positive(lo) && positive(hi)) {
             return Err(invalid(
                 field,
-                format!("{kind}: lo and hi are ratios and must be finite and > 0 (got {lo}, {hi})"),
+                format!(
+                    "{kind}: lo and hi are ratios and must be finite and > 0 (got {}, {})",
+                    Num(lo),
+                    Num(hi)
+                ),
             ));
         }
-        if n.fract() != 0.0 || !(1.0..=1e7).contains(&n) {
+        if n.fract() != 0.0 || !(1.0..=MAX_AXIS_POINTS).contains(&n) {
             return Err(invalid(
                 field,
-                format!("{kind}: n = {n} must be a whole number of points >= 1"),
+                format!(
+                    "{kind}: n = {} must be a whole number of points from 1 to {MAX_AXIS_POINTS}",
+                    Num(n)
+                ),
             ));
         }
         if n > 1.0 && lo >= hi {
             return Err(invalid(
                 field,
-                format!("{kind}: lo = {lo} must be < hi = {hi}"),
+                format!("{kind}: lo = {} must be < hi = {}", Num(lo), Num(hi)),
             ));
         }
         Ok((lo, hi, n as usize))
@@ -322,7 +336,7 @@ fn parse_axis(field: &str, raw: &RawAxis) -> Result<Axis, SpecError> {
     if let Some(bad) = v.iter().find(|x| !positive(**x)) {
         return Err(invalid(
             field,
-            format!("value {bad} is not a finite ratio > 0"),
+            format!("value {} is not a finite ratio > 0", Num(*bad)),
         ));
     }
     if v.windows(2).any(|w| w[0] >= w[1]) {
@@ -342,7 +356,10 @@ fn check_robots(mass: &Axis, length: &Axis) -> Result<(), SpecError> {
         {
             return Err(invalid(
                 field,
-                format!("ratio {x} is outside [1e-6, 1e6], where the derived inertias lose their digits"),
+                format!(
+                    "ratio {} is outside [1e-6, 1e6], where the derived inertias lose their digits",
+                    Num(*x)
+                ),
             ));
         }
     }
@@ -352,7 +369,11 @@ fn check_robots(mass: &Axis, length: &Axis) -> Result<(), SpecError> {
             Robot::paper(m, l).map_err(|e| {
                 invalid(
                     "[grid]",
-                    format!("the robot at mass_ratio {m}, length_ratio {l} is not valid: {e}"),
+                    format!(
+                        "the robot at mass_ratio {}, length_ratio {} is not valid: {e}",
+                        Num(m),
+                        Num(l)
+                    ),
                 )
             })?;
         }
@@ -366,7 +387,7 @@ fn check_distinct(field: &str, v: &[f64]) -> Result<(), SpecError> {
         if v[..i].contains(x) {
             return Err(invalid(
                 field,
-                format!("{x} is listed twice; list each value once"),
+                format!("{} is listed twice; list each value once", Num(*x)),
             ));
         }
     }
@@ -386,20 +407,20 @@ fn check_work(d: Duration, omega: &[f64], samples_per_cycle: u32) -> Result<(), 
     if t_end > MAX_T_END {
         return Err(invalid(
             field,
-            format!("with omega = {lo} a cell runs {t_end:.3e} s, beyond the limit of {MAX_T_END} s; use fewer cycles or a faster gait"),
+            format!("with omega = {} a cell runs {t_end:.3e} s, beyond the limit of {MAX_T_END} s; use fewer cycles or a faster gait", Num(lo)),
         ));
     }
     if cycles > MAX_CYCLES {
         return Err(invalid(
             field,
-            format!("with omega = {hi} a cell runs {cycles:.3e} periods, beyond the limit of {MAX_CYCLES}; give a shorter t_end"),
+            format!("with omega = {} a cell runs {cycles:.3e} periods, beyond the limit of {MAX_CYCLES}; give a shorter t_end", Num(hi)),
         ));
     }
     let samples = cycles * f64::from(samples_per_cycle);
     if samples > MAX_SAMPLES_PER_CELL {
         return Err(invalid(
             field,
-            format!("{cycles} periods x samples_per_cycle {samples_per_cycle} = {samples:.3e} samples per cell, beyond the limit of {MAX_SAMPLES_PER_CELL:e}; use fewer cycles or samples_per_cycle"),
+            format!("{} periods x samples_per_cycle {samples_per_cycle} = {samples:.3e} samples per cell, beyond the limit of {MAX_SAMPLES_PER_CELL:e}; use fewer cycles or samples_per_cycle", Num(cycles)),
         ));
     }
     Ok(())
@@ -416,7 +437,7 @@ fn check_list(field: &str, v: &[f64], positive: bool) -> Result<(), SpecError> {
             } else {
                 "a finite number"
             };
-            return Err(invalid(field, format!("{x} is not {need}")));
+            return Err(invalid(field, format!("{} is not {need}", Num(*x))));
         }
     }
     Ok(())
@@ -445,8 +466,14 @@ impl SweepSpec {
             ));
         }
         let chunk_cells = raw.chunk_cells.unwrap_or(DEFAULT_CHUNK_CELLS);
-        if chunk_cells == 0 {
-            return Err(invalid("chunk_cells", "must be >= 1"));
+        if !(1..=MAX_CHUNK_CELLS).contains(&chunk_cells) {
+            return Err(invalid(
+                "chunk_cells",
+                format!(
+                    "{chunk_cells} is outside [1, {MAX_CHUNK_CELLS}]: a run holds up to four chunks \
+                     in memory, about 3 KB per cell of chunk_cells; the default is {DEFAULT_CHUNK_CELLS}"
+                ),
+            ));
         }
         let max_steps = raw.max_steps.unwrap_or(DEFAULT_MAX_STEPS);
         if max_steps < 10 {
@@ -466,7 +493,10 @@ impl SweepSpec {
         if let Some(p) = g.phase.iter().find(|p| p.abs() > MAX_PHASE) {
             return Err(invalid(
                 "[gait] phase",
-                format!("{p} rad is beyond +-{MAX_PHASE}; give the phase modulo 2 pi"),
+                format!(
+                    "{} rad is beyond +-{MAX_PHASE}; give the phase modulo 2 pi",
+                    Num(*p)
+                ),
             ));
         }
         for (field, v) in [
@@ -514,8 +544,8 @@ impl SweepSpec {
             return Err(invalid(
                 "[gait] amplitude",
                 format!(
-                    "largest |offset| + amplitude = {:.6} reaches pi/2, where the links fold and the model is singular; keep it below 1.5707963",
-                    max_a + max_o
+                    "largest |offset| + amplitude = {} reaches pi/2, where the links fold and the model is singular; keep it below 1.5707963",
+                    Num(max_a + max_o)
                 ),
             ));
         }
@@ -533,14 +563,17 @@ impl SweepSpec {
             (Some(c), None) => {
                 return Err(invalid(
                     "[gait] cycles",
-                    format!("{c} must be > 0 and at most {MAX_CYCLES} periods per cell"),
+                    format!(
+                        "{} must be > 0 and at most {MAX_CYCLES} periods per cell",
+                        Num(c)
+                    ),
                 ))
             }
             (None, Some(t)) if t.is_finite() && t > 0.0 && t <= MAX_T_END => Duration::Seconds(t),
             (None, Some(t)) => {
                 return Err(invalid(
                     "[gait] t_end",
-                    format!("{t} must be > 0 and at most {MAX_T_END} s"),
+                    format!("{} must be > 0 and at most {MAX_T_END} s", Num(t)),
                 ))
             }
         };
@@ -736,6 +769,31 @@ dir = "results/fig2"
                 "listed twice",
             ),
             (FIG2.replace("dir = \"results/fig2\"", "dir = \"\""), "[output] dir"),
+            // Bounds are stated, and numbers are shown short.
+            (
+                FIG2.replace("rtol = 1e-8", "rtol = 1e-8\nchunk_cells = 4294967295"),
+                "4294967295 is outside [1, 262144]",
+            ),
+            (
+                FIG2.replace("rtol = 1e-8", "rtol = 1e-8\nchunk_cells = 0"),
+                "chunk_cells",
+            ),
+            (
+                FIG2.replace(
+                    "length_ratio = { logspace = [0.1, 10.0, 65] }",
+                    "length_ratio = { logspace = [0.1, 10.0, 1e8] }",
+                ),
+                "n = 1e8 must be a whole number of points from 1 to 10000000",
+            ),
+            (
+                FIG2.replace(
+                    "amplitude = [0.05, 0.4, 0.8, 1.2, 1.45]",
+                    "amplitude = [1e308]",
+                ),
+                "amplitude = 1e308 reaches pi/2",
+            ),
+            (FIG2.replace("rtol = 1e-8", "rtol = 1e-300"), "rtol = 1e-300 is outside"),
+            (FIG2.replace("omega = [2.0]", "omega = [1e-300]"), "with omega = 1e-300 a cell"),
         ];
         for (text, needle) in cases {
             let e = SweepSpec::parse(&text).unwrap_err().to_string();

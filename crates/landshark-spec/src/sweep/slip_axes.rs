@@ -18,7 +18,7 @@
 //! simulate spec's `[slip]` would be. `model = "none"` with no other key is
 //! the ideal sweep, the same spec as no `[slip]` at all.
 
-use landshark_dynamics::{SlipLaw, Surface};
+use landshark_dynamics::{Num, SlipLaw, Surface};
 
 use super::{invalid, parse_axis, RawAxis};
 use crate::slip::SlipSpec;
@@ -127,7 +127,7 @@ fn check_numbers(key: &str, values: Vec<f64>) -> Result<Vec<f64>, SpecError> {
             "E" => "must be a finite number",
             _ => "must be a finite number > 0; or give a surface preset (dry, wet, snow, ice)",
         };
-        return Err(invalid(&field(key), format!("{x}: {what}")));
+        return Err(invalid(&field(key), format!("{}: {what}", Num(*x))));
     }
     Ok(values)
 }
