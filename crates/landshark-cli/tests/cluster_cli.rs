@@ -441,10 +441,14 @@ fn bad_cluster_input_is_refused_with_the_fix() {
         text(&o)
     );
     assert_eq!(std::fs::read(&shard).unwrap(), before);
-    // Not a sweep directory at all.
+    // Not a sweep directory at all, and not a directory.
     refused(
         &["status", tmp.path().to_str().unwrap()],
         &["holds no sweep"],
+    );
+    refused(
+        &["status", &file],
+        &["is a file, not a directory", "--out DIR"],
     );
 }
 
