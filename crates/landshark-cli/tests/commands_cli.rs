@@ -101,6 +101,15 @@ fn reproduce_writes_its_outputs() {
     }
     let o = landshark(&["reproduce", "--rtol", "2"]);
     assert_eq!(o.status.code(), Some(2));
+    // A file as DIR is refused before anything is simulated.
+    let file = dir.path().join("report.md");
+    let o = landshark(&["reproduce", "--out", file.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("is a file, not a directory"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 const SWEEP: &str = r#"

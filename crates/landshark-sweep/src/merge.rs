@@ -32,6 +32,17 @@ pub fn merge(dir: &Path) -> Result<Outcome, SweepError> {
 
 /// [`merge`], reporting the stages of the assembly to `progress`.
 pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepError> {
+    if !dir.is_dir() {
+        let what = if dir.exists() {
+            "is not a directory"
+        } else {
+            "does not exist"
+        };
+        return Err(SweepError::Merge(format!(
+            "{} {what}; give the --out DIR that the shards were written to",
+            dir.display()
+        )));
+    }
     let shards_dir = dir.join(SHARDS_DIR);
     if !shards_dir.is_dir() {
         return Err(SweepError::NoShards { dir: shards_dir });

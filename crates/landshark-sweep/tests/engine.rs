@@ -128,6 +128,16 @@ fn merge_refuses_missing_or_foreign_shards() {
         merge(empty.path()),
         Err(SweepError::NoShards { .. })
     ));
+    // No directory at all: said as such, and nothing is created.
+    let gone = empty.path().join("gone");
+    let e = merge(&gone).unwrap_err();
+    assert!(matches!(e, SweepError::Merge(_)), "{e}");
+    assert!(e.to_string().contains("does not exist"), "{e}");
+    assert!(!gone.exists());
+    let file = empty.path().join("plain");
+    fs::write(&file, "x").unwrap();
+    let e = merge(&file).unwrap_err();
+    assert!(e.to_string().contains("is not a directory"), "{e}");
 }
 
 /// Progress that aborts the run (by panicking in a worker) after `n` cells,

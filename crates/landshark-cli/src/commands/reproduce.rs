@@ -42,13 +42,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !(args.rtol.is_finite() && (lo..=hi).contains(&args.rtol)) {
         return Err(input(format!(
             "--rtol {}: give a value in [{lo:e}, {hi:e}]",
-            args.rtol
+            landshark_dynamics::Num(args.rtol)
         )));
     }
     if !(args.output_dt.is_finite() && args.output_dt > 0.0 && args.output_dt <= 1.0) {
         return Err(input(format!(
             "--output-dt {}: give a value in (0, 1] s",
-            args.output_dt
+            landshark_dynamics::Num(args.output_dt)
+        )));
+    }
+    // Before the simulations, not after them: a DIR that cannot be one.
+    if args.out.exists() && !args.out.is_dir() {
+        return Err(input(format!(
+            "--out {}: it is a file, not a directory; give a directory (it is created if missing)",
+            args.out.display()
         )));
     }
     let mut repro =
