@@ -417,6 +417,22 @@ fn cases7_8_10_12_unbounded_or_meaningless_input_is_refused() {
         assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
         assert!(stderr(&o).contains(needle), "{}", stderr(&o));
     }
+    // An output directory that cannot be made (under a file) is the
+    // input's fault, and a refused argument leaves no directory behind.
+    let spec = write(tmp.path(), "ok.toml", SWEEP);
+    let file = write(tmp.path(), "plain", "x");
+    let o = sweep(&spec, &Path::new(&file).join("sub"), &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("cannot create the output directory")
+            && stderr(&o).contains("give --out a directory you can write"),
+        "{}",
+        stderr(&o)
+    );
+    let never = tmp.path().join("never");
+    let o = sweep(&spec, &never, &["--shard", "3/2"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(!never.exists());
 }
 
 /// Case 9: a spec that never ends is refused at the size cap.

@@ -75,7 +75,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ("--length-ratio", args.length_ratio),
     ] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(input(format!("{flag} {v}: give a finite ratio > 0")));
+            return Err(input(format!(
+                "{flag} {}: give a finite ratio > 0",
+                landshark_dynamics::Num(v)
+            )));
         }
     }
     let robot =
@@ -99,7 +102,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         println!("{v}");
         return Ok(());
     }
-    println!("M2/M1 = {}, L2/L1 = {}", args.mass_ratio, args.length_ratio);
+    println!(
+        "M2/M1 = {}, L2/L1 = {}",
+        landshark_dynamics::Num(args.mass_ratio),
+        landshark_dynamics::Num(args.length_ratio)
+    );
     for line in lambda_and_mti(&p) {
         println!("{line}");
     }

@@ -147,8 +147,16 @@ impl JobOptions {
                 ));
             }
         }
+        let max = super::sweep::MAX_THREADS;
         if self.cpus_per_task == 0 {
             return Err("--cpus-per-task 0: give at least 1".into());
+        }
+        if self.cpus_per_task > max {
+            // A task runs that many worker threads (RAYON_NUM_THREADS).
+            return Err(format!(
+                "--cpus-per-task {}: give at most {max}, as for `landshark sweep --threads`",
+                self.cpus_per_task
+            ));
         }
         for a in &self.extra {
             if !a.starts_with('-') || a.contains('\n') || a.contains('\r') {
@@ -808,6 +816,7 @@ mod tests {
         assert!(bad(&|o| o.partition = Some("a b".into())).contains("--partition"));
         assert!(bad(&|o| o.extra = vec!["qos=low".into()]).contains("--sbatch-arg"));
         assert!(bad(&|o| o.cpus_per_task = 0).contains("at least 1"));
+        assert!(bad(&|o| o.cpus_per_task = 100_000).contains("at most 1024"));
     }
 
     #[test]

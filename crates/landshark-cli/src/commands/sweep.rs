@@ -80,7 +80,7 @@ pub struct MergeArgs {
 }
 
 /// Most worker threads accepted by --threads.
-const MAX_THREADS: usize = 1024;
+pub(crate) const MAX_THREADS: usize = 1024;
 
 /// The four robots of the paper's Table 1, marked on every map.
 fn table1_annotations() -> Vec<MapAnnotation> {
@@ -468,6 +468,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .build_global()
             .context("cannot start the worker threads")?;
     }
+    // Once the arguments are checked (a refused command leaves nothing
+    // behind): a DIR that cannot be made, under a file or without
+    // permission, is the input's fault, not a failed I/O of the run.
+    std::fs::create_dir_all(&dir).map_err(|e| {
+        input(format!(
+            "cannot create the output directory {}: {e}; give --out a directory you can write",
+            dir.display()
+        ))
+    })?;
     on_interrupt(format!(
         "interrupted: finished chunks are saved in {}; run the same command with --resume to finish",
         dir.join(landshark_sweep::engine::CHUNKS_DIR).display()
