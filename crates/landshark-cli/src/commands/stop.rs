@@ -58,8 +58,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let max_rest = landshark_dynamics::simulate::MAX_T_END - sim.t_end;
     if !(args.rest.is_finite() && args.rest >= 0.0 && args.rest <= max_rest) {
         return Err(crate::exit::input(format!(
-            "--rest {}: give a time >= 0 and at most {max_rest} s (t_end + rest is at most {} s)",
-            args.rest,
+            "--rest {}: give a time >= 0 and at most {} s (t_end + rest is at most {} s)",
+            landshark_dynamics::Num(args.rest),
+            landshark_dynamics::Num(max_rest),
             landshark_dynamics::simulate::MAX_T_END
         )));
     }
