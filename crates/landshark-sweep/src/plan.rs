@@ -9,7 +9,7 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use landshark_dynamics::Partition;
 use landshark_store::TableWriter;
@@ -97,6 +97,18 @@ pub struct Calibration {
     pub failed: usize,
     /// Wall time of the sample on one thread.
     pub seconds: f64,
+    /// Of which simulating the cells.
+    pub cell_seconds: f64,
+    /// Of which the map rows' own work (a row is a grid point, with a slip
+    /// setting if any): the analysis (Lemmas 1-3, the critical amplitude)
+    /// and the classification, once per row.
+    pub point_seconds: f64,
+    /// Map rows the sample touched.
+    pub points: usize,
+    /// Map rows per cell of the sweep (1 / its gaits): a sweep does a row's
+    /// work once for all its cells, the sample (about one cell per row)
+    /// once per cell.
+    pub points_per_cell: f64,
     /// Parquet bytes per row of `cells.parquet`, from the sample.
     pub cell_row_bytes: f64,
     /// Parquet bytes per row of `map.parquet`, from the sample.
@@ -108,9 +120,11 @@ pub struct Calibration {
 }
 
 impl Calibration {
-    /// Mean seconds per cell on one core.
+    /// Mean seconds per cell of the sweep on one core: a cell's
+    /// simulation, and its share of its grid point's work.
     pub fn seconds_per_cell(&self) -> f64 {
-        self.seconds / self.cells.max(1) as f64
+        self.cell_seconds / self.cells.max(1) as f64
+            + self.point_seconds / self.points.max(1) as f64 * self.points_per_cell
     }
 
     /// Approximate sizes of `cells.parquet` and `map.parquet` for `grid`.
@@ -155,18 +169,25 @@ pub fn calibrate(
     let sample = calibration_cells(grid, n.clamp(1, MAX_CALIBRATION_CELLS));
     let started = Instant::now();
     let mut results: Vec<CellResult> = Vec::with_capacity(sample.len());
+    // Each sampled point's analysis, once, as a chunk of the engine does it.
+    let mut parts: std::collections::BTreeMap<usize, Partition> = Default::default();
+    let (mut cell_time, mut point_time) = (Duration::ZERO, Duration::ZERO);
     // A task's worth of cells at a time, as the engine runs them (in the
     // batched integrator's lanes), so that the time measured is the engine's.
     for batch in spread_order(sample.len()).chunks(CELLS_PER_TASK) {
-        let cells: Vec<(Partition, CellParams)> = batch
-            .iter()
-            .map(|&i| {
-                let cell = grid.cell(sample[i]);
-                Ok((grid.partition(cell.row)?, cell))
-            })
-            .collect::<Result<_, SweepError>>()?;
-        let refs: Vec<(&Partition, CellParams)> = cells.iter().map(|(p, c)| (p, *c)).collect();
+        let t = Instant::now();
+        let cells: Vec<CellParams> = batch.iter().map(|&i| grid.cell(sample[i])).collect();
+        for c in &cells {
+            if let std::collections::btree_map::Entry::Vacant(e) = parts.entry(c.row) {
+                e.insert(grid.partition(c.row)?);
+            }
+        }
+        point_time += t.elapsed();
+        let t = Instant::now();
+        let refs: Vec<(&Partition, CellParams)> =
+            cells.iter().map(|c| (&parts[&c.row], *c)).collect();
         results.extend(simulate_cells(spec, &refs));
+        cell_time += t.elapsed();
         if started.elapsed().as_secs_f64() > CALIBRATION_BUDGET_SECONDS {
             break;
         }
@@ -174,11 +195,13 @@ pub fn calibrate(
     results.sort_by_key(|r| r.params.index);
     // One map row per sampled point, from the cells sampled there: the
     // classification (critical amplitude included) is part of the cost.
+    let t = Instant::now();
     let mut rows = Vec::new();
     for group in results.chunk_by(|a, b| a.params.row == b.params.row) {
         let p = group[0].params.row;
-        rows.push(classify_point(grid, p, &grid.partition(p)?, group));
+        rows.push(classify_point(grid, p, &parts[&p], group));
     }
+    point_time += t.elapsed();
     let seconds = started.elapsed().as_secs_f64();
     let failed = results.iter().filter(|r| r.outcome.is_err()).count();
     fs::create_dir_all(scratch).map_err(|e| SweepError::io(scratch, e))?;
@@ -192,6 +215,10 @@ pub fn calibrate(
         cells: results.len(),
         failed,
         seconds,
+        cell_seconds: cell_time.as_secs_f64(),
+        point_seconds: point_time.as_secs_f64(),
+        points: rows.len(),
+        points_per_cell: grid.points() as f64 / grid.cells().max(1) as f64,
         cell_row_bytes: per_row(cells_sizes, results.len()),
         map_row_bytes: per_row(map_sizes, rows.len()),
         cells_footer_bytes: cells_sizes.0,
@@ -346,4 +373,23 @@ mod tests {
         // Never more cells than the sweep has.
         assert_eq!(calibration_cells(&grid((1, 1), 2, 10), 50).len(), 2);
     }
+
+    /// The sample does a row's work for about every cell; the sweep does it
+    /// once for the row's cells (here 4 gaits), and the estimate says so.
+    #[test]
+    fn a_rows_work_is_shared_by_its_cells_in_the_estimate() {
+        let spec = SweepSpec::parse(FOUR_GAITS).unwrap();
+        let g = Grid::new(&spec);
+        let dir = tempfile::tempdir().unwrap();
+        let c = calibrate(&spec, &g, 8, dir.path()).unwrap();
+        assert_eq!((c.cells, c.points), (8, 8));
+        assert_eq!(c.points_per_cell, 0.25);
+        assert!(c.cell_seconds > 0.0 && c.point_seconds > 0.0);
+        assert!(c.cell_seconds + c.point_seconds <= c.seconds);
+        let per_cell = c.cell_seconds / 8.0 + c.point_seconds / 8.0 / 4.0;
+        assert!((c.seconds_per_cell() - per_cell).abs() <= 1e-12 * per_cell);
+        assert!(c.seconds_per_cell() < c.seconds / 8.0);
+    }
+
+    const FOUR_GAITS: &str = "name = \"t\"\n[grid]\nmass_ratio = { logspace = [0.2, 5.0, 4] }\nlength_ratio = { logspace = [0.2, 5.0, 5] }\n[gait]\namplitude = [0.1, 0.2, 0.3, 0.4]\nomega = [2.0]\ncycles = 1\n";
 }
