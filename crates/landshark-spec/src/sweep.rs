@@ -903,8 +903,8 @@ dir = "results/fig2"
             ),
             ("model = \"linear\"\na = { values = [] }", "[slip] a"),
             ("model = \"linear\"\na = { range = [1, 2] }", "[slip] a"),
-            ("model = \"linear\"\na = [0.1, 0.2]", "[slip] a"),
-            ("model = \"linear\"\na = \"big\"", "[slip] a"),
+            ("model = \"linear\"\na = [0.1, 0.2]", "`[slip] a`: is an array; give"),
+            ("model = \"linear\"\na = \"big\"", "`[slip] a`: is a string; give"),
             (
                 "model = \"linear\"\na1 = 0.1\na2 = { values = [0.2, -1] }",
                 "[slip] a2",

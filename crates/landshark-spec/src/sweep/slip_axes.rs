@@ -103,8 +103,8 @@ fn numbers(key: &str, v: &toml::Value) -> Result<(Vec<f64>, toml::Value), SpecEr
         return Err(invalid(
             &f,
             format!(
-                "is a {}; give a number or an axis {{ logspace = [lo, hi, n] }}, {{ linspace = [lo, hi, n] }} or {{ values = [...] }}",
-                v.type_str()
+                "is {}; give a number or an axis {{ logspace = [lo, hi, n] }}, {{ linspace = [lo, hi, n] }} or {{ values = [...] }}",
+                a_kind(v)
             ),
         ));
     };
@@ -154,8 +154,8 @@ fn names(v: &toml::Value) -> Result<(Vec<String>, toml::Value), SpecError> {
             return Err(invalid(
                 &f,
                 format!(
-                    "is a {}; give a surface name or a list of them (\"dry\", \"wet\", \"snow\", \"ice\")",
-                    other.type_str()
+                    "is {}; give a surface name or a list of them (\"dry\", \"wet\", \"snow\", \"ice\")",
+                    a_kind(other)
                 ),
             ))
         }
@@ -205,8 +205,8 @@ pub(super) fn parse(table: &toml::Table, reduced: bool) -> Result<Option<SweepSl
             return Err(invalid(
                 "[slip] model",
                 format!(
-                    "is a {}; give \"none\", \"linear\" or \"pacejka\"",
-                    other.type_str()
+                    "is {}; give \"none\", \"linear\" or \"pacejka\"",
+                    a_kind(other)
                 ),
             ))
         }
@@ -320,4 +320,15 @@ impl SweepSlip {
     pub fn table(&self) -> &toml::Table {
         &self.table
     }
+}
+
+/// A TOML value's kind with its article, for messages: "an array", "a string".
+fn a_kind(v: &toml::Value) -> String {
+    let kind = v.type_str();
+    let article = if kind.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        "an"
+    } else {
+        "a"
+    };
+    format!("{article} {kind}")
 }
