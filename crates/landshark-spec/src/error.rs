@@ -42,7 +42,21 @@ impl SpecError {
             }
             None => (None, None),
         };
-        let reason = e.message().trim().to_string();
+        let mut reason = e.message().trim().to_string();
+        if reason.contains("expected a sequence") {
+            // A single value where a list is due (`amplitude = 0.5`).
+            let key = line
+                .and_then(|l| text.lines().nth(l - 1))
+                .and_then(|t| t.split_once('='))
+                .map(|(k, _)| k.trim())
+                .filter(|k| !k.is_empty());
+            reason.push_str(&match key {
+                Some(k) => {
+                    format!("; `{k}` takes a list: put its values in brackets, e.g. {k} = [0.5]")
+                }
+                None => "; this key takes a list: put its values in brackets, e.g. [0.5]".into(),
+            });
+        }
         let message = match (line, column) {
             (Some(l), Some(c)) => format!("line {l}, column {c}: {reason}"),
             _ => reason,

@@ -794,6 +794,10 @@ dir = "results/fig2"
             ),
             (FIG2.replace("rtol = 1e-8", "rtol = 1e-300"), "rtol = 1e-300 is outside"),
             (FIG2.replace("omega = [2.0]", "omega = [1e-300]"), "with omega = 1e-300 a cell"),
+            (
+                FIG2.replace("omega = [2.0]", "omega = 2.0"),
+                "`omega` takes a list: put its values in brackets",
+            ),
         ];
         for (text, needle) in cases {
             let e = SweepSpec::parse(&text).unwrap_err().to_string();
@@ -903,8 +907,14 @@ dir = "results/fig2"
             ),
             ("model = \"linear\"\na = { values = [] }", "[slip] a"),
             ("model = \"linear\"\na = { range = [1, 2] }", "[slip] a"),
-            ("model = \"linear\"\na = [0.1, 0.2]", "`[slip] a`: is an array; give"),
-            ("model = \"linear\"\na = \"big\"", "`[slip] a`: is a string; give"),
+            (
+                "model = \"linear\"\na = [0.1, 0.2]",
+                "`[slip] a`: is an array; give",
+            ),
+            (
+                "model = \"linear\"\na = \"big\"",
+                "`[slip] a`: is a string; give",
+            ),
             (
                 "model = \"linear\"\na1 = 0.1\na2 = { values = [0.2, -1] }",
                 "[slip] a2",
