@@ -66,6 +66,8 @@ pub const MAX_SAMPLES_PER_CELL: f64 = 2_000_000.0;
 pub const RATIO_LIMIT: f64 = 1e6;
 /// Largest |phase| (rad): give phases modulo 2 pi.
 pub const MAX_PHASE: f64 = 1000.0;
+/// Most characters of a sweep's name.
+pub const MAX_NAME_CHARS: usize = 200;
 /// Most points on one axis of a `logspace` or `linspace`.
 pub const MAX_AXIS_POINTS: f64 = 10_000_000.0;
 
@@ -455,6 +457,23 @@ impl SweepSpec {
         if name.is_empty() {
             return Err(invalid("name", "give the sweep a name"));
         }
+        // The name goes into file footers and figure titles (SVG, where a
+        // control character is not even well-formed XML).
+        let chars = name.chars().count();
+        if chars > MAX_NAME_CHARS {
+            return Err(invalid(
+                "name",
+                format!("is {chars} characters long; give at most {MAX_NAME_CHARS}"),
+            ));
+        }
+        if let Some(c) = name.chars().find(|c| c.is_control()) {
+            return Err(invalid(
+                "name",
+                format!(
+                    "holds the control character {c:?}; it titles the figures, so give printable text"
+                ),
+            ));
+        }
         let model: ModelKind = raw.model.parse().map_err(|m: String| invalid("model", m))?;
         let rtol = check_rtol(raw.rtol.unwrap_or(DEFAULT_RTOL))
             .map_err(|e| invalid("rtol", e.to_string()))?;
@@ -797,6 +816,14 @@ dir = "results/fig2"
             (
                 FIG2.replace("omega = [2.0]", "omega = 2.0"),
                 "`omega` takes a list: put its values in brackets",
+            ),
+            (
+                FIG2.replace("name = \"fig2\"", &format!("name = \"{}\"", "x".repeat(201))),
+                "is 201 characters long; give at most 200",
+            ),
+            (
+                FIG2.replace("name = \"fig2\"", "name = \"a\\u0007b\""),
+                "control character",
             ),
         ];
         for (text, needle) in cases {
