@@ -240,6 +240,20 @@ impl Layout {
     }
 }
 
+/// The sweep's name as a Slurm job name: letters, digits, `.`, `_` and `-`
+/// as they are, anything else (a space would end the `#SBATCH` option) `_`.
+fn job_name(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
 fn sbatch_lines(options: &[String]) -> String {
     options.iter().map(|o| format!("#SBATCH {o}\n")).collect()
 }
@@ -247,7 +261,7 @@ fn sbatch_lines(options: &[String]) -> String {
 /// `DIR/slurm/array.sbatch`: task I of N computes shard I/N.
 pub fn array_script(spec: &SweepSpec, tasks: usize, layout: &Layout, opts: &JobOptions) -> String {
     let mut o = vec![
-        format!("--job-name=landshark-{}", spec.name),
+        format!("--job-name=landshark-{}", job_name(&spec.name)),
         format!("--array=0-{}", tasks - 1),
         format!("--output={}/array-%A_%a.out", layout.logs().display()),
         // A requeued (preempted) task appends to its log instead of losing it.
@@ -280,7 +294,7 @@ pub fn array_script(spec: &SweepSpec, tasks: usize, layout: &Layout, opts: &JobO
 /// (the dependency is given at submission, when the array's id is known).
 pub fn merge_script(spec: &SweepSpec, layout: &Layout, opts: &JobOptions) -> String {
     let mut o = vec![
-        format!("--job-name=landshark-{}-merge", spec.name),
+        format!("--job-name=landshark-{}-merge", job_name(&spec.name)),
         format!("--output={}/merge-%j.out", layout.logs().display()),
         // Removed by Slurm when a task fails or is cancelled, instead of
         // waiting forever: `landshark slurm --resubmit-missing` submits a new one.
@@ -859,5 +873,35 @@ mod tests {
         );
         assert!(m.contains("--kill-on-invalid-dep=yes"));
         assert!(!m.contains("--array"));
+    }
+
+    /// A name with spaces or shell characters cannot end the `#SBATCH`
+    /// option or reach a command line: the job name keeps only safe
+    /// characters (and the spec refuses control characters, newlines too).
+    #[test]
+    fn a_job_name_is_one_safe_word() {
+        assert_eq!(job_name("fig2"), "fig2");
+        assert_eq!(job_name("my sweep; rm -rf ~"), "my_sweep__rm_-rf__");
+        assert_eq!(job_name("Λ-map v1.2"), "_-map_v1.2");
+        let spec = SweepSpec::parse(
+            "name = \"a b$(x)\"\n[grid]\nmass_ratio = { values = [1.0] }\nlength_ratio = { values = [2.0] }\n[gait]\namplitude = [0.5]\nomega = [2.0]\ncycles = 1\n",
+        )
+        .unwrap();
+        let layout = Layout {
+            binary: "/b".into(),
+            dir: "/d".into(),
+        };
+        let opts = JobOptions {
+            partition: None,
+            time: None,
+            cpus_per_task: 1,
+            mem: None,
+            account: None,
+            extra: vec![],
+        };
+        assert!(array_script(&spec, 2, &layout, &opts)
+            .contains("#SBATCH --job-name=landshark-a_b__x_\n"));
+        assert!(merge_script(&spec, &layout, &opts)
+            .contains("#SBATCH --job-name=landshark-a_b__x_-merge\n"));
     }
 }
