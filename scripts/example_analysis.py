@@ -33,6 +33,12 @@ COLORS = {
 
 def main(directory: str) -> int:
     d = Path(directory)
+    missing = [f for f in ("cells.parquet", "map.parquet") if not (d / f).is_file()]
+    if missing:
+        print(f"{d} holds no {' or '.join(missing)}: give the --out DIR of a finished "
+              f"`landshark sweep` (e.g. `landshark sweep sweeps/ci-coarse.toml --out {d}`)",
+              file=sys.stderr)
+        return 2
     cells = pl.read_parquet(d / "cells.parquet")
     grid = pl.read_parquet(d / "map.parquet")
 
