@@ -464,6 +464,10 @@ fn case11_force_replaces_only_regular_files() {
         (link.to_str().unwrap(), "symbolic link"),
         (fifo.to_str().unwrap(), "FIFO"),
         ("/dev/null", "character device"),
+        (
+            tmp.path().to_str().unwrap(),
+            "is a directory; give the file to write",
+        ),
     ] {
         let o = landshark(&[
             "simulate", &spec, "--out", out, "--force", "--format", "csv",

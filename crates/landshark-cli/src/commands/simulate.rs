@@ -65,6 +65,13 @@ pub fn format_from_extension(out: &std::path::Path) -> Option<Format> {
 }
 
 fn format_of(args: &Args) -> anyhow::Result<Format> {
+    if args.out.is_dir() {
+        return Err(input(format!(
+            "--out {} is a directory; give the file to write, e.g. {}",
+            args.out.display(),
+            args.out.join("trajectory.parquet").display()
+        )));
+    }
     if let Some(f) = &args.format {
         return f.parse().map_err(input);
     }
