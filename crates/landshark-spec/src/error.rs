@@ -43,19 +43,8 @@ impl SpecError {
             None => (None, None),
         };
         let mut reason = e.message().trim().to_string();
-        if reason.contains("expected a sequence") {
-            // A single value where a list is due (`amplitude = 0.5`).
-            let key = line
-                .and_then(|l| text.lines().nth(l - 1))
-                .and_then(|t| t.split_once('='))
-                .map(|(k, _)| k.trim())
-                .filter(|k| !k.is_empty());
-            reason.push_str(&match key {
-                Some(k) => {
-                    format!("; `{k}` takes a list: put its values in brackets, e.g. {k} = [0.5]")
-                }
-                None => "; this key takes a list: put its values in brackets, e.g. [0.5]".into(),
-            });
+        if let Some(hint) = list_hint(&reason, line.and_then(|l| text.lines().nth(l - 1))) {
+            reason.push_str(&hint);
         }
         let message = match (line, column) {
             (Some(l), Some(c)) => format!("line {l}, column {c}: {reason}"),
@@ -66,5 +55,79 @@ impl SpecError {
             line,
             column,
         }
+    }
+}
+
+/// What to do when one value, or one table, stands where a list is due
+/// (`amplitude = 0.5`; a sweep spec's `[gait]` given to `simulate`, which
+/// takes `[[gait]]` segments). `line` is the spec's line the error points at.
+fn list_hint(reason: &str, line: Option<&str>) -> Option<String> {
+    if !reason.contains("expected a sequence") {
+        return None;
+    }
+    let line = line.unwrap_or("").trim();
+    if reason.contains("invalid type: map") {
+        if let Some(rest) = line.strip_prefix("[[") {
+            // `[[gait]]` segments where one table of lists is due.
+            let name = rest.split("]]").next()?.trim();
+            return Some(format!(
+                "; [[{name}]] is a list of tables where one [{name}] table of lists is due: \
+                 is this a simulate spec (its gait segments as [[{name}]], and [sim])? It goes to \
+                 `landshark simulate`"
+            ));
+        }
+        let name = line.strip_prefix('[')?.split(']').next()?.trim();
+        return Some(format!(
+            "; [{name}] is one table where a list of them is due: a simulate spec writes each \
+             of its segments as [[{name}]] (a sweep spec, with one [gait] and a [grid], goes to \
+             `landshark sweep`)"
+        ));
+    }
+    let key = line.split_once('=').map(|(k, _)| k.trim()).filter(|k| {
+        !k.is_empty()
+            && k.chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    })?;
+    Some(format!(
+        "; `{key}` takes a list: put its values in brackets, e.g. {key} = [0.5]"
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The three ways a list goes missing, each with its own advice; other
+    /// errors get none.
+    #[test]
+    fn a_missing_list_gets_the_advice_that_fits() {
+        let scalar = list_hint(
+            "invalid type: floating point `0.5`, expected a sequence",
+            Some("amplitude = 0.5   # rad"),
+        )
+        .unwrap();
+        assert!(scalar.contains("e.g. amplitude = [0.5]"), "{scalar}");
+        let table = list_hint("invalid type: map, expected a sequence", Some("[gait]")).unwrap();
+        assert!(
+            table.contains("[[gait]]") && table.contains("landshark sweep"),
+            "{table}"
+        );
+        let segments = list_hint(
+            "invalid type: map, expected a sequence",
+            Some("[[gait]]              # phi(t) = offset + amplitude sin(omega t + phase)"),
+        )
+        .unwrap();
+        assert!(
+            segments.contains("landshark simulate") && !segments.contains("[[[gait]]"),
+            "{segments}"
+        );
+        assert_eq!(list_hint("missing field `name`", Some("x = 1")), None);
+        assert_eq!(
+            list_hint(
+                "invalid type: string \"a\", expected a sequence",
+                Some("[a b] = 1")
+            ),
+            None
+        );
     }
 }
