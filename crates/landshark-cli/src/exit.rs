@@ -78,6 +78,7 @@ fn classify(c: &(dyn std::error::Error + 'static)) -> Option<(u8, &'static str)>
             ),
             SweepError::Label { .. } | SweepError::NoSpec { .. } => (CORRUPT, ""),
             SweepError::Split { .. } => (INPUT, ""),
+            SweepError::OutDir { .. } => (INPUT, "; give --out a directory you can write"),
             SweepError::NoSweep { .. } => (
                 INPUT,
                 "; give the --out DIR of a `landshark sweep` or `landshark slurm` run",

@@ -18,11 +18,9 @@ use std::time::Instant;
 
 use landshark_dynamics::Partition;
 use landshark_sweep::cell::simulate_cells;
+use landshark_sweep::engine::CELLS_PER_TASK;
 use landshark_sweep::grid::CellParams;
 use rayon::prelude::*;
-
-/// Cells per task, as the engine's (`CELLS_PER_TASK`, 16 times the lanes).
-const BATCH: usize = 16 * landshark_dynamics::lanes::LANES;
 
 /// More threads than this is a typo, not a machine.
 const MAX_THREADS: usize = 1024;
@@ -46,7 +44,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let start = Instant::now();
     let done: usize = pool.install(|| {
         cells
-            .par_chunks(BATCH)
+            .par_chunks(CELLS_PER_TASK)
             .map(|batch| {
                 let refs: Vec<(&Partition, CellParams)> =
                     batch.iter().map(|(p, c)| (p, *c)).collect();

@@ -53,7 +53,7 @@ pub const CHUNKS_PER_ROW_GROUP: usize = 16;
 /// full (it takes a task's cells most work first, a lane taking the next as
 /// its own ends; a task holds a few points' gait families), few enough
 /// that a chunk still makes tens of tasks for the threads to share.
-pub(crate) const CELLS_PER_TASK: usize = 16 * LANES;
+pub const CELLS_PER_TASK: usize = 16 * LANES;
 
 /// Plot files that belong to a finished sweep (written by the caller).
 pub const PLOT_FILES: [&str; 2] = ["map.png", "map.svg"];
@@ -314,7 +314,10 @@ pub(crate) fn open_dir(
     shard: Option<Shard>,
     force: bool,
 ) -> Result<(Vec<DirLock>, Vec<PathBuf>), SweepError> {
-    fs::create_dir_all(dir).map_err(|e| SweepError::io(dir, e))?;
+    fs::create_dir_all(dir).map_err(|source| SweepError::OutDir {
+        dir: dir.to_path_buf(),
+        source,
+    })?;
     let locks = lock(dir, shard)?;
     let cleaned = clean_temporaries(dir)?;
     let spec_file = dir.join(SPEC_FILE);

@@ -104,6 +104,17 @@ pub enum SweepError {
         /// Cells of the sweep.
         cells: usize,
     },
+    /// The output directory cannot be made (a file on its path, no
+    /// permission): the caller's choice of directory is at fault, not the
+    /// run.
+    #[error("cannot create the output directory {}: {source}", dir.display())]
+    OutDir {
+        /// The directory.
+        dir: PathBuf,
+        /// What the system said.
+        #[source]
+        source: std::io::Error,
+    },
     /// The directory holds no sweep (no spec file).
     #[error("{} holds no sweep ({} is missing)", dir.display(), spec_file.display())]
     NoSweep {

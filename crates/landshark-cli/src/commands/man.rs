@@ -6,8 +6,6 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 
-use crate::exit::input;
-
 /// Print the manual page landshark(1) to stdout, or write every page.
 ///
 /// Without --dir, prints landshark(1) (read it with `landshark man | man -l -`).
@@ -52,12 +50,7 @@ pub fn run(args: Args, cmd: clap::Command) -> anyhow::Result<()> {
             .and_then(|()| out.flush())
             .context("cannot write the manual page to stdout");
     };
-    if dir.exists() && !dir.is_dir() {
-        return Err(input(format!(
-            "--dir {}: it is a file; give a directory",
-            dir.display()
-        )));
-    }
+    super::refuse_file_as_dir("--dir ", &dir, "give a directory")?;
     std::fs::create_dir_all(&dir)
         .with_context(|| format!("cannot create directory {}", dir.display()))?;
     for (file, text) in &pages {

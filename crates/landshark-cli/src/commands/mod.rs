@@ -18,6 +18,19 @@ use anyhow::Context;
 
 use crate::exit::input;
 
+/// Refuses `dir` when something other than a directory is there, naming
+/// it (after `flag`, e.g. `"--out "`) and saying what to give instead; a
+/// missing `dir` is fine, the command creates it.
+pub fn refuse_file_as_dir(flag: &str, dir: &Path, fix: &str) -> anyhow::Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(input(format!(
+            "{flag}{}: it is a file, not a directory; {fix}",
+            dir.display()
+        )));
+    }
+    Ok(())
+}
+
 /// Largest spec file read: specs are a few kilobytes; the bound keeps a
 /// path such as /dev/zero from being read until memory runs out.
 pub const MAX_SPEC_BYTES: u64 = 4 << 20;

@@ -52,12 +52,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )));
     }
     // Before the simulations, not after them: a DIR that cannot be one.
-    if args.out.exists() && !args.out.is_dir() {
-        return Err(input(format!(
-            "--out {}: it is a file, not a directory; give a directory (it is created if missing)",
-            args.out.display()
-        )));
-    }
+    super::refuse_file_as_dir(
+        "--out ",
+        &args.out,
+        "give a directory (it is created if missing)",
+    )?;
     let mut repro =
         landshark_paper::reproduce(args.rtol, args.output_dt).context("simulation failed")?;
     repro.add_fig6(

@@ -89,13 +89,11 @@ fn queued_tasks(plan: Option<&RecordedPlan>) -> BTreeMap<usize, String> {
 
 /// The status of DIR, with the plan recorded there (if any) deciding the split.
 pub fn read(dir: &Path) -> anyhow::Result<(DirStatus, Option<RecordedPlan>)> {
-    if dir.exists() && !dir.is_dir() {
-        return Err(crate::exit::input(format!(
-            "{} is a file, not a directory; give the --out DIR of a `landshark sweep` or \
-             `landshark slurm` run",
-            dir.display()
-        )));
-    }
+    super::refuse_file_as_dir(
+        "",
+        dir,
+        "give the --out DIR of a `landshark sweep` or `landshark slurm` run",
+    )?;
     let plan = RecordedPlan::read(dir)?;
     let status = dir_status(dir, plan.as_ref().map(|p| p.tasks))?;
     Ok((status, plan))

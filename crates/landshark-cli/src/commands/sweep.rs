@@ -440,12 +440,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "the output directory is empty (\"\"); give --out DIR or a non-empty [output] dir",
         ));
     }
-    if dir.exists() && !dir.is_dir() {
-        return Err(input(format!(
-            "{} exists and is not a directory; give --out a directory",
-            dir.display()
-        )));
-    }
+    super::refuse_file_as_dir("--out ", &dir, "give --out a directory")?;
     let shard = match args.shard.as_deref() {
         Some("auto") => {
             let recorded = super::slurm::RecordedPlan::read(&dir)?.map(|p| p.tasks);
@@ -468,15 +463,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .build_global()
             .context("cannot start the worker threads")?;
     }
-    // Once the arguments are checked (a refused command leaves nothing
-    // behind): a DIR that cannot be made, under a file or without
-    // permission, is the input's fault, not a failed I/O of the run.
-    std::fs::create_dir_all(&dir).map_err(|e| {
-        input(format!(
-            "cannot create the output directory {}: {e}; give --out a directory you can write",
-            dir.display()
-        ))
-    })?;
     on_interrupt(format!(
         "interrupted: finished chunks are saved in {}; run the same command with --resume to finish",
         dir.join(landshark_sweep::engine::CHUNKS_DIR).display()
