@@ -113,8 +113,8 @@ for r in $(seq 1 "$rounds"); do
   # Odd rounds 1 thread first, even rounds 2 threads first; the pinned
   # run sits next to the 2-thread one either way.
   if [ $((r % 2)) = 1 ]; then order="1 2 c1"; else order="c1 2 1"; fi
-  for t in ${order% c1}; do
-    [ "$t" = c1 ] && continue
+  for t in $order; do
+    [ "$t" = c1 ] && continue # the bare cells have no pinned run
     "$scaling" sweeps/fig2.toml "$t" | awk '{print $4}' >>"$out/pure$t"
   done
   awk -v a="$(tail -n 1 "$out/pure1")" -v b="$(tail -n 1 "$out/pure2")" \
