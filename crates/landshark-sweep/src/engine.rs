@@ -218,6 +218,28 @@ fn remove_chunk(dir: &Path, k: usize) -> Result<(), SweepError> {
     Ok(())
 }
 
+/// Removes the chunks `range` once the outputs they made are in place: the
+/// first alone (the stage [`stage::CHUNKS_REMOVING`] follows it), the rest
+/// on the pool. Unlinking a file frees its pages, and that work overlaps on
+/// two cores (fig2's 74 chunks: 11 ms on one). Failures are reported for
+/// the lowest chunk, as when they were removed one by one.
+fn remove_chunks(
+    dir: &Path,
+    range: std::ops::Range<usize>,
+    progress: &dyn Progress,
+) -> Result<(), SweepError> {
+    let Some(first) = range.clone().next() else {
+        return Ok(());
+    };
+    remove_chunk(dir, first)?;
+    progress.stage(stage::CHUNKS_REMOVING);
+    let removed: Vec<Result<(), SweepError>> = (first + 1..range.end)
+        .into_par_iter()
+        .map(|k| remove_chunk(dir, k))
+        .collect();
+    removed.into_iter().collect()
+}
+
 /// A marker's name: `*.sha256`, or `*.b3` for a chunk's.
 fn is_marker(name: &str) -> bool {
     name.ends_with(".sha256") || name.ends_with(".b3")
@@ -576,12 +598,7 @@ pub fn run(
     )?;
     write_marker(&marker, &digests, whole.then_some(spec), Durability::Synced)?;
     progress.stage(stage::MARKER_WRITTEN);
-    for (i, k) in range.clone().enumerate() {
-        remove_chunk(dir, k)?;
-        if i == 0 {
-            progress.stage(stage::CHUNKS_REMOVING);
-        }
-    }
+    remove_chunks(dir, range.clone(), progress)?;
     if whole {
         let _ = fs::remove_dir(dir.join(CHUNKS_DIR));
     }
