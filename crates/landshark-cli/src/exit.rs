@@ -24,6 +24,9 @@ pub mod status {
     pub const NOT_COMPLETE: u8 = 5;
     /// Interrupted by SIGINT, SIGTERM or SIGHUP (its temporaries removed).
     pub const INTERRUPTED: u8 = 130;
+    /// The reader of stdout or stderr went away (`| head`): 128 + SIGPIPE,
+    /// the status a classic Unix tool dies with there.
+    pub const CLOSED_PIPE: u8 = 141;
     /// Stopped by the test-only hook `LANDSHARK_TEST_STOP_AT`.
     pub const TEST_STOP: u8 = 86;
 }
@@ -120,6 +123,13 @@ fn classify(c: &(dyn std::error::Error + 'static)) -> Option<(u8, &'static str)>
 }
 
 pub fn report(e: &anyhow::Error) -> ExitCode {
+    let closed = |c: &(dyn std::error::Error + 'static)| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    };
+    if e.chain().any(closed) {
+        return closed_pipe();
+    }
     let mut msg = format!("error: {e}");
     for cause in e.chain().skip(1) {
         let c = cause.to_string();
@@ -142,6 +152,46 @@ pub fn on_interrupt(note: String) {
         }
         std::process::exit(i32::from(status::INTERRUPTED));
     });
+}
+
+/// What the standard library's `print!` family panics with when a write to
+/// stdout or stderr fails: for a reader that has gone away (`landshark plan
+/// ... | head -1`), that is `Broken pipe`.
+fn closed_pipe_message(payload: &(dyn std::any::Any + Send)) -> Option<&str> {
+    let text = payload
+        .downcast_ref::<String>()
+        .map(String::as_str)
+        .or_else(|| payload.downcast_ref::<&str>().copied())?;
+    let printing = text.starts_with("failed printing to stdout")
+        || text.starts_with("failed printing to stderr");
+    (printing && text.contains("Broken pipe")).then_some(text)
+}
+
+/// True for the panic of a print to a closed pipe.
+pub fn is_closed_pipe(payload: &(dyn std::any::Any + Send)) -> bool {
+    closed_pipe_message(payload).is_some()
+}
+
+/// Keeps the panic hook quiet for a print to a closed pipe (`main` turns
+/// that panic into [`closed_pipe`]); any other panic is reported as usual.
+pub fn quiet_on_closed_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !is_closed_pipe(info.payload()) {
+            default(info);
+        }
+    }));
+}
+
+/// The exit of a run whose reader closed the pipe (`| head -1`): nothing
+/// is printed, the pipe being gone, and the status is 128 + SIGPIPE, as for
+/// `cat` or `grep`, so that a script with `set -o pipefail` knows the
+/// output was cut short. Files are written before the lines that report
+/// them, so those already reported are complete; this process's
+/// temporaries are removed.
+pub fn closed_pipe() -> ExitCode {
+    landshark_store::atomic::remove_live_temporaries();
+    ExitCode::from(status::CLOSED_PIPE)
 }
 
 /// The environment variable of the test-only stop hook.

@@ -46,7 +46,8 @@ Exit status:
   3    a saved file (results, shard, chunk) failed verification; it is named
   4    another landshark run holds the output directory
   5    `landshark status`: the sweep is not complete yet (shards missing or running)
-  130  interrupted (SIGINT, SIGTERM, SIGHUP); its temporary files are removed"
+  130  interrupted (SIGINT, SIGTERM, SIGHUP); its temporary files are removed
+  141  the reader of the output went away (`| head`); nothing more is printed"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -70,6 +71,16 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    exit::quiet_on_closed_pipe();
+    let run = std::panic::AssertUnwindSafe(|| dispatch(cli));
+    match std::panic::catch_unwind(run) {
+        Ok(code) => code,
+        Err(payload) if exit::is_closed_pipe(payload.as_ref()) => exit::closed_pipe(),
+        Err(payload) => std::panic::resume_unwind(payload),
+    }
+}
+
+fn dispatch(cli: Cli) -> ExitCode {
     let result = match cli.command {
         Command::Simulate(a) => commands::simulate::run(a),
         Command::Regions(a) => commands::regions::run(a),

@@ -162,3 +162,56 @@ fn regions_explains_once_why_there_is_no_mti_angle() {
         "{text}"
     );
 }
+
+/// Runs `landshark args` with stdout a pipe whose reader is already gone,
+/// as in `landshark ... | head -1` once head has exited.
+fn to_closed_pipe(args: &[&str]) -> std::process::Output {
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    Command::new(env!("CARGO_BIN_EXE_landshark"))
+        .args(args)
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .env_remove("SLURM_ARRAY_TASK_COUNT")
+        .stdout(writer)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn a_closed_pipe_ends_the_run_quietly_with_the_status_of_sigpipe() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(
+        dir.path(),
+        "s.toml",
+        "name = \"t\"\n[grid]\nmass_ratio = { values = [0.5, 2.0] }\n\
+         length_ratio = { values = [0.5] }\n[gait]\namplitude = [0.3]\nomega = [2.0]\ncycles = 1\n",
+    );
+    let out = dir.path().join("out");
+    let cases: [Vec<&str>; 4] = [
+        // The standard library's print! panics here unless handled.
+        vec!["regions", "--mass-ratio", "2.1", "--length-ratio", "0.5"],
+        vec!["plan", &spec, "--calibrate", "0"],
+        // A write_all that returns the error.
+        vec!["man"],
+        // The sweep's summary comes after its files.
+        vec![
+            "sweep",
+            &spec,
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            "1",
+        ],
+    ];
+    for args in &cases {
+        let o = to_closed_pipe(args);
+        assert_eq!(o.status.code(), Some(141), "{args:?}: {}", stderr(&o));
+        assert!(o.stderr.is_empty(), "{args:?}: {}", stderr(&o));
+    }
+    // The sweep finished before its summary met the closed pipe.
+    let o = landshark(&["status", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in ["cells.parquet", "map.parquet", "map.png", "map.svg"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+}
