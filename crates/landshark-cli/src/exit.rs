@@ -80,7 +80,7 @@ fn classify(c: &(dyn std::error::Error + 'static)) -> Option<(u8, &'static str)>
                 "; run `landshark sweep SPEC --out DIR --shard I/N` for each",
             ),
             SweepError::Label { .. } | SweepError::NoSpec { .. } => (CORRUPT, ""),
-            SweepError::Split { .. } => (INPUT, ""),
+            SweepError::Split { .. } | SweepError::OtherSplit { .. } => (INPUT, ""),
             SweepError::OutDir { .. } => (INPUT, "; give --out a directory you can write"),
             SweepError::NoSweep { .. } => (
                 INPUT,

@@ -364,6 +364,21 @@ pub(crate) fn open_dir(
             }
         }
     }
+    if let Some(asked) = shard {
+        // Checked under the shard's lock: shards of another split would make
+        // the directory unmergeable, and this run's hour of work wasted.
+        let found: std::collections::BTreeSet<usize> = crate::status::shard_counts(dir)
+            .into_iter()
+            .filter(|&n| n != asked.count)
+            .collect();
+        if !found.is_empty() {
+            return Err(SweepError::OtherSplit {
+                dir: dir.to_path_buf(),
+                found,
+                asked,
+            });
+        }
+    }
     Ok((locks, cleaned))
 }
 

@@ -89,11 +89,14 @@ pub enum SweepError {
     /// A split into `count` shards would leave some empty: at most one
     /// shard per cell.
     #[error(
-        "{count} shards for this sweep would leave some empty: {}; give at most {cells} (one shard per cell)",
+        "{}",
         if *count == 0 {
-            "give at least 1".to_string()
+            format!("0 shards: give at least 1 (and at most {cells}, one shard per cell)")
         } else {
-            format!("it has only {cells} cells ({points} grid points x {} gaits)", cells / points.max(&1))
+            format!(
+                "{count} shards for this sweep would leave some empty: it has only {cells} cells ({points} grid points x {} gaits); give at most {cells} (one shard per cell)",
+                cells / points.max(&1)
+            )
         }
     )]
     Split {
@@ -103,6 +106,25 @@ pub enum SweepError {
         points: usize,
         /// Cells of the sweep.
         cells: usize,
+    },
+    /// A shard of one split asked for in a directory that holds finished
+    /// shards of another: `merge` joins the shards of one split only.
+    #[error(
+        "{} holds finished shards of a split into {}; --shard {asked} would add one of a split into {}, which `merge` cannot join with them; run --shard I/{n} (I = 0..{}) instead, or give another --out (or remove {} to start the split again)",
+        dir.join("shards").display(),
+        found.iter().map(usize::to_string).collect::<Vec<_>>().join(" and "),
+        asked.count,
+        found.iter().next().copied().unwrap_or(1).saturating_sub(1),
+        dir.join("shards").display(),
+        n = found.iter().next().copied().unwrap_or(1)
+    )]
+    OtherSplit {
+        /// The output directory.
+        dir: PathBuf,
+        /// The shard counts of the finished shards there.
+        found: std::collections::BTreeSet<usize>,
+        /// The shard asked for.
+        asked: crate::Shard,
     },
     /// The output directory cannot be made (a file on its path, no
     /// permission): the caller's choice of directory is at fault, not the
@@ -192,6 +214,7 @@ impl SweepError {
                 | SweepError::NoSpec { .. }
                 | SweepError::Merge(_)
                 | SweepError::Split { .. }
+                | SweepError::OtherSplit { .. }
                 | SweepError::NoSweep { .. }
                 | SweepError::Store(
                     landshark_store::StoreError::Exists { .. }

@@ -12,8 +12,8 @@ use landshark_store::{for_each_row_group, ColumnKind, Field, Values};
 
 use crate::grid::{Grid, Shard};
 use crate::layout::{
-    chunk_state, results_state, shard_paths, shard_state, State, CELLS_FILE, COMPLETE_FILE,
-    MAP_FILE, SHARDS_DIR, SPEC_FILE,
+    chunk_state, parse_shard_name, results_state, shard_paths, shard_state, State, CELLS_FILE,
+    COMPLETE_FILE, MAP_FILE, SHARDS_DIR, SPEC_FILE,
 };
 use crate::spec::SweepSpec;
 use crate::SweepError;
@@ -112,14 +112,8 @@ pub fn shard_counts(dir: &Path) -> std::collections::BTreeSet<usize> {
     let mut counts = std::collections::BTreeSet::new();
     if let Ok(entries) = std::fs::read_dir(dir.join(SHARDS_DIR)) {
         for e in entries.flatten() {
-            let name = e.file_name().to_string_lossy().into_owned();
-            if let Some(n) = name
-                .strip_prefix("shard-")
-                .and_then(|r| r.split_once("-of-"))
-                .and_then(|(_, r)| r.split_once('.'))
-                .and_then(|(n, _)| n.parse().ok())
-            {
-                counts.insert(n);
+            if let Some(s) = parse_shard_name(&e.file_name().to_string_lossy()) {
+                counts.insert(s.count);
             }
         }
     }

@@ -331,3 +331,49 @@ fn a_stopped_shard_of_a_cell_split_resumes_from_its_saved_chunk() {
     merge(dir.path()).unwrap();
     assert!(bytes(dir.path()) == bytes(whole.path()));
 }
+
+#[test]
+fn a_shard_of_another_split_is_refused_where_one_split_has_finished_shards() {
+    let spec = small_spec(4, 1);
+    let whole = tempfile::tempdir().unwrap();
+    run(&spec, &opts(whole.path(), Shard::WHOLE), &NoProgress).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    run(
+        &spec,
+        &opts(dir.path(), Shard { index: 0, count: 2 }),
+        &NoProgress,
+    )
+    .unwrap();
+    let e = run(
+        &spec,
+        &opts(dir.path(), Shard { index: 1, count: 3 }),
+        &NoProgress,
+    )
+    .unwrap_err();
+    assert!(e.is_input_error(), "{e}");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("a split into 2") && msg.contains("--shard I/2"),
+        "{msg}"
+    );
+    // Nothing of the refused split was written (bar the lock file every
+    // shard run leaves), and the first split finishes.
+    let names: Vec<String> = fs::read_dir(dir.path().join("shards"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        names
+            .iter()
+            .all(|n| n.starts_with('.') || !n.contains("-of-0003")),
+        "{names:?}"
+    );
+    run(
+        &spec,
+        &opts(dir.path(), Shard { index: 1, count: 2 }),
+        &NoProgress,
+    )
+    .unwrap();
+    merge(dir.path()).unwrap();
+    assert!(bytes(dir.path()) == bytes(whole.path()));
+}
