@@ -4,6 +4,7 @@
 //! The library crates return typed errors that say what is in the way; the
 //! options that get past it (`--force`, `--resume`, `--out`) are named here.
 
+use std::borrow::Cow;
 use std::process::ExitCode;
 
 use landshark_store::StoreError;
@@ -59,8 +60,37 @@ impl std::fmt::Display for AllFailed {
 
 impl std::error::Error for AllFailed {}
 
+/// How to compute again a saved file that failed verification: the command
+/// that replaces it, which depends on what the file is.
+fn recompute_advice(path: &std::path::Path) -> Cow<'static, str> {
+    use landshark_sweep::layout::{role, Role};
+    let advice = match role(path) {
+        Role::Shard { dir, shard } => format!(
+            "; nothing was written from it. Compute the shard again: `landshark sweep {d}/sweep.toml --out {d} --shard {shard} --force`",
+            d = dir.display()
+        ),
+        Role::Chunk { dir } => format!(
+            "; nothing was written from it. `--resume` computes such a chunk again (`landshark sweep {d}/sweep.toml --out {d} --resume`)",
+            d = dir.display()
+        ),
+        Role::Results { dir } => format!(
+            "; nothing was written from it. Compute the sweep again: `landshark sweep {d}/sweep.toml --out {d} --force`",
+            d = dir.display()
+        ),
+    };
+    Cow::Owned(advice)
+}
+
 /// The status and the advice for one error of the chain.
-fn classify(c: &(dyn std::error::Error + 'static)) -> Option<(u8, &'static str)> {
+fn classify(c: &(dyn std::error::Error + 'static)) -> Option<(u8, Cow<'static, str>)> {
+    if let Some(SweepError::Corrupt { path, .. }) = c.downcast_ref::<SweepError>() {
+        return Some((status::CORRUPT, recompute_advice(path)));
+    }
+    classify_fixed(c).map(|(code, advice)| (code, Cow::Borrowed(advice)))
+}
+
+/// [`classify`] where the advice does not depend on the error's fields.
+fn classify_fixed(c: &(dyn std::error::Error + 'static)) -> Option<(u8, &'static str)> {
     use status::*;
     if c.is::<InputError>() || c.is::<landshark_spec::SpecError>() {
         return Some((INPUT, ""));
@@ -98,15 +128,11 @@ fn classify(c: &(dyn std::error::Error + 'static)) -> Option<(u8, &'static str)>
                 INPUT,
                 "; pass --resume to finish it from its saved chunks, or --force to start over",
             ),
-            SweepError::Corrupt { .. } => (
-                CORRUPT,
-                "; nothing was written from it. Compute it again: run that shard again (for a shard), or pass --force",
-            ),
-            SweepError::Locked { .. } => (
-                LOCKED,
-                "; wait until it finishes, or use another --out DIR",
-            ),
-            SweepError::Store(s) => return classify(s),
+            SweepError::Corrupt { .. } => (CORRUPT, ""),
+            SweepError::Locked { .. } => {
+                (LOCKED, "; wait until it finishes, or use another --out DIR")
+            }
+            SweepError::Store(s) => return classify_fixed(s),
             SweepError::Io { .. } => (FAILED, ""),
         });
     }
@@ -137,7 +163,10 @@ pub fn report(e: &anyhow::Error) -> ExitCode {
             msg.push_str(&format!(": {c}"));
         }
     }
-    let (code, advice) = e.chain().find_map(classify).unwrap_or((status::FAILED, ""));
+    let (code, advice) = e
+        .chain()
+        .find_map(classify)
+        .unwrap_or((status::FAILED, Cow::Borrowed("")));
     eprintln!("{msg}{advice}");
     ExitCode::from(code)
 }

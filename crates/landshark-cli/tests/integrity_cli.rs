@@ -96,6 +96,19 @@ fn shards(dir: &Path, spec: &str, n: usize) {
     }
 }
 
+/// The last command an error or `status` advises, `landshark ...` between
+/// backticks, run as a user would paste it (the test paths hold no spaces).
+fn run_advice(text: &str) -> Output {
+    let start = text
+        .rfind("`landshark ")
+        .expect("a command between backticks")
+        + 1;
+    let len = text[start..].find('`').expect("its closing backtick");
+    let words: Vec<&str> = text[start..start + len].split_whitespace().collect();
+    assert_eq!(words[0], "landshark", "{text}");
+    landshark(&words[1..])
+}
+
 /// Case 1: a copied shard is refused by name, and nothing is merged.
 #[test]
 fn case1_a_copied_shard_is_refused_by_name() {
@@ -133,6 +146,19 @@ fn case2_flipped_bits_are_caught_by_name() {
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(stderr(&o).contains(bad.to_str().unwrap()), "{}", stderr(&o));
     assert!(!dir.join("cells.parquet").exists());
+    // `status` names it too, and both advise the command that mends it.
+    let st = landshark(&["status", dir.to_str().unwrap()]);
+    assert_eq!(st.status.code(), Some(3), "{}", stdout(&st));
+    assert!(
+        stdout(&st).contains("--shard 2/3 --force"),
+        "{}",
+        stdout(&st)
+    );
+    let fix = run_advice(&stderr(&o));
+    assert!(fix.status.success(), "{}", stderr(&fix));
+    let o = landshark(&["merge", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    same_results(&whole, &dir);
     // A chunk of an interrupted run: recomputed, and said so.
     let cut = tmp.path().join("cut");
     let o = landshark_env(
@@ -157,7 +183,9 @@ fn case2_flipped_bits_are_caught_by_name() {
     let o = sweep(&spec, &cut, &["--resume"]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(stderr(&o).contains(map.to_str().unwrap()), "{}", stderr(&o));
-    let o = sweep(&spec, &cut, &["--force"]);
+    let st = landshark(&["status", cut.to_str().unwrap()]);
+    assert_eq!(st.status.code(), Some(3), "{}", stdout(&st));
+    let o = run_advice(&stderr(&o));
     assert!(o.status.success(), "{}", stderr(&o));
     same_results(&whole, &cut);
 }
@@ -219,6 +247,13 @@ fn case4_resume_finishes_from_every_stage_of_the_assembly() {
         // are written only by a run that finished.
         for f in ["map.png", "map.svg"] {
             assert!(!cut.join(f).exists(), "{at}: {f} of an unfinished run");
+        }
+        // `status`: an unfinished run (5) before the marker, not a damaged
+        // one (3), with the command that finishes it.
+        let st = landshark(&["status", cut.to_str().unwrap()]);
+        if !marked {
+            assert_eq!(st.status.code(), Some(5), "{at}: {}", stdout(&st));
+            assert!(stdout(&st).contains("--resume`"), "{at}: {}", stdout(&st));
         }
         // Without --resume: advice before the marker, a summary after.
         let o = sweep(&spec, &cut, &[]);

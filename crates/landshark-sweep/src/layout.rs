@@ -393,3 +393,47 @@ pub fn parse_shard_name(name: &str) -> Option<Shard> {
     };
     (s.count > 0 && s.index < s.count).then_some(s)
 }
+
+/// What a file of an output directory is to the sweep, from its path: the
+/// fix for a file that fails verification depends on it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Role {
+    /// A shard's file or marker, in `dir/shards/`.
+    Shard {
+        /// The sweep's output directory.
+        dir: PathBuf,
+        /// The shard.
+        shard: Shard,
+    },
+    /// A chunk's file or marker, in `dir/chunks/`.
+    Chunk {
+        /// The sweep's output directory.
+        dir: PathBuf,
+    },
+    /// Anything else: the results, their marker, the spec file.
+    Results {
+        /// The sweep's output directory.
+        dir: PathBuf,
+    },
+}
+
+/// The [`Role`] of `path` in its output directory.
+pub fn role(path: &Path) -> Role {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let parent = path.parent().unwrap_or(Path::new("."));
+    let above = || parent.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let in_dir = |d: &str| parent.file_name().is_some_and(|n| n == d);
+    match parse_shard_name(&name) {
+        Some(shard) if in_dir(SHARDS_DIR) => Role::Shard {
+            dir: above(),
+            shard,
+        },
+        _ if in_dir(CHUNKS_DIR) => Role::Chunk { dir: above() },
+        _ => Role::Results {
+            dir: parent.to_path_buf(),
+        },
+    }
+}

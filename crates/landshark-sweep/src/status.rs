@@ -52,7 +52,11 @@ pub enum FinalState {
         /// Cells of the sweep that failed.
         failed_cells: usize,
     },
-    /// Present but not the results of this spec (the reason says why).
+    /// Present without their completion marker: an assembly that was
+    /// interrupted (`--resume` finishes it).
+    Unfinished(String),
+    /// Present but not the results of this spec, or damaged (the reason
+    /// says why; `--force` computes them again).
     Mismatch(String),
 }
 
@@ -202,7 +206,7 @@ pub fn read_final(dir: &Path, spec: &SweepSpec, grid: &Grid) -> FinalState {
     match results_state(dir, spec, grid) {
         Ok(State::Complete { failed_cells }) => FinalState::Matches { failed_cells },
         Ok(State::Missing) if !cells.exists() && !map.exists() => FinalState::Absent,
-        Ok(State::Missing) => FinalState::Mismatch(format!(
+        Ok(State::Missing) => FinalState::Unfinished(format!(
             "{} or {} is there without its completion marker {} (an unfinished assembly)",
             cells.display(),
             map.display(),

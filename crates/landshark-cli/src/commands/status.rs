@@ -27,7 +27,9 @@ pub const NOT_COMPLETE: u8 = crate::exit::status::NOT_COMPLETE;
 /// is asked about the recorded jobs.
 ///
 /// Exit status: 0 when the sweep is complete (final files match the spec),
-/// 5 when it is not complete yet, 3 when a saved file is damaged, 2 when DIR
+/// 5 when it is not complete yet (also when an interrupted run left final
+/// files without their marker: `--resume` finishes it), 3 when a saved file
+/// is damaged (the command that computes it again is printed), 2 when DIR
 /// holds no sweep.
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
@@ -130,7 +132,12 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         let finals = match &st.finals {
             FinalState::Absent => json!({"present": false, "matches_spec": false}),
             FinalState::Matches { .. } => json!({"present": true, "matches_spec": true}),
-            FinalState::Mismatch(r) => json!({"present": true, "matches_spec": false, "reason": r}),
+            FinalState::Unfinished(r) => {
+                json!({"present": true, "matches_spec": false, "unfinished": true, "reason": r})
+            }
+            FinalState::Mismatch(r) => {
+                json!({"present": true, "matches_spec": false, "unfinished": false, "reason": r})
+            }
         };
         let v = json!({
             "dir": dir,
@@ -213,7 +220,7 @@ fn print_text(
         },
     )) = st.shards.first()
     {
-        println!("  in progress: {saved_chunks} of {chunks} chunks saved; finish with `landshark sweep SPEC --out {dir} --resume`");
+        println!("  in progress: {saved_chunks} of {chunks} chunks saved; finish with `landshark sweep {dir}/sweep.toml --out {dir} --resume`");
     }
     if st.failed_cells > 0 {
         println!("  failed cells: {} so far; first:", st.failed_cells);
@@ -228,15 +235,27 @@ fn print_text(
         FinalState::Matches { .. } => {
             println!("  final files: {dir}/cells.parquet and map.parquet, match the spec");
         }
+        FinalState::Unfinished(r) => println!("  final files: unfinished: {r}"),
         FinalState::Mismatch(r) => {
-            println!("  final files: present but do NOT match the spec: {r}");
+            println!("  final files: present but cannot be trusted: {r}");
         }
     }
     if st.complete() {
         println!("complete");
         return;
     }
-    if st.count > 1 && st.incomplete().is_empty() {
+    let again = |flag: &str| format!("landshark sweep {dir}/sweep.toml --out {dir} {flag}");
+    if st.count == 1 {
+        // One run makes everything: say which way to run it.
+        let running = matches!(st.shards.first(), Some((_, ShardState::InProgress { .. })));
+        match &st.finals {
+            FinalState::Mismatch(_) => println!("compute it again: `{}`", again("--force")),
+            FinalState::Unfinished(_) => println!("finish it: `{}`", again("--resume")),
+            // The progress line above says how to finish it.
+            _ if running => {}
+            _ => println!("run it: `{}`", again("").trim_end()),
+        }
+    } else if st.count > 1 && st.incomplete().is_empty() {
         println!(
             "all {} shards are done: run `landshark merge {dir}`",
             st.count
@@ -256,8 +275,25 @@ fn print_text(
                 array_list(missing),
                 p.tasks
             );
-        } else if st.count > 1 {
-            println!("  run `landshark sweep {dir}/sweep.toml --out {dir} --shard I/{} --resume` for each", st.count);
+        } else {
+            let invalid: Vec<usize> = st
+                .shards
+                .iter()
+                .filter(|(s, x)| matches!(x, ShardState::Invalid(_)) && missing.contains(&s.index))
+                .map(|(s, _)| s.index)
+                .collect();
+            if invalid.len() < missing.len() {
+                println!(
+                    "  run `{}` for each I that is not invalid",
+                    again(&format!("--shard I/{} --resume", st.count))
+                );
+            }
+            for i in invalid {
+                println!(
+                    "  shard {i} is invalid: compute it again with `{}`",
+                    again(&format!("--shard {i}/{} --force", st.count))
+                );
+            }
         }
     }
     println!("not complete");
