@@ -171,16 +171,32 @@ pub fn report(e: &anyhow::Error) -> ExitCode {
     ExitCode::from(code)
 }
 
+/// What an interruption prints: what is saved and how to go on, which
+/// changes as a run goes on ([`set_interrupt_note`]).
+static INTERRUPT_NOTE: std::sync::Mutex<String> = std::sync::Mutex::new(String::new());
+
 /// Removes this process's temporaries and exits on SIGINT, SIGTERM or
 /// SIGHUP; `note` is printed first.
 pub fn on_interrupt(note: String) {
-    let _ = ctrlc::set_handler(move || {
-        landshark_store::atomic::remove_live_temporaries();
-        if !note.is_empty() {
-            eprintln!("\n{note}");
-        }
-        std::process::exit(i32::from(status::INTERRUPTED));
-    });
+    set_interrupt_note(note);
+    let _ = ctrlc::set_handler(|| interrupted());
+}
+
+/// What a signal does: the temporaries removed, the note, status 130.
+fn interrupted() -> ! {
+    landshark_store::atomic::remove_live_temporaries();
+    let note = INTERRUPT_NOTE.lock().map(|n| n.clone()).unwrap_or_default();
+    if !note.is_empty() {
+        eprintln!("\n{note}");
+    }
+    std::process::exit(i32::from(status::INTERRUPTED));
+}
+
+/// Replaces what an interruption prints from now on.
+pub fn set_interrupt_note(note: String) {
+    if let Ok(mut n) = INTERRUPT_NOTE.lock() {
+        *n = note;
+    }
 }
 
 /// What the standard library's `print!` family panics with when a write to
@@ -227,10 +243,17 @@ pub fn closed_pipe() -> ExitCode {
 pub const TEST_STOP_VAR: &str = "LANDSHARK_TEST_STOP_AT";
 
 /// Test-only: exits at once, as a kill -9 would (no cleanup), when
-/// `LANDSHARK_TEST_STOP_AT` names `stage`. Lets tests interrupt a run at a
-/// chosen instant of its final assembly, deterministically.
+/// `LANDSHARK_TEST_STOP_AT` names `stage`, or as a SIGTERM would when it
+/// names `interrupt:STAGE`. Lets tests interrupt a run at a chosen instant
+/// of its final assembly, deterministically.
 pub fn test_stop(stage: &str) {
-    if std::env::var_os(TEST_STOP_VAR).is_some_and(|v| v == stage) {
+    let Some(v) = std::env::var_os(TEST_STOP_VAR) else {
+        return;
+    };
+    if v == stage {
         std::process::exit(i32::from(status::TEST_STOP));
+    }
+    if v.to_str().and_then(|v| v.strip_prefix("interrupt:")) == Some(stage) {
+        interrupted();
     }
 }

@@ -12,7 +12,7 @@ use landshark_sweep::{Outcome, Progress, RunOptions, Shard, SweepSpec};
 
 use super::progress::{Bar, Timings, FINISHED, PLOTTED, SET_UP};
 use super::read_spec;
-use crate::exit::{input, on_interrupt, test_stop, AllFailed};
+use crate::exit::{input, on_interrupt, set_interrupt_note, test_stop, AllFailed};
 
 /// Sweep a grid of (M2/M1, L2/L1, gait) and map the sign of rho_dot.
 ///
@@ -266,6 +266,8 @@ impl EarlyDrawing {
 /// marks, and the map drawn early (whole runs only: a shard draws nothing).
 struct RunProgress<'a> {
     bar: &'a Bar,
+    /// The run's completion marker (the results', or the shard's).
+    marker: PathBuf,
     timings: Option<&'a Timings>,
     early: Option<&'a EarlyDrawing>,
 }
@@ -294,6 +296,20 @@ impl Progress for RunProgress<'_> {
         self.mark(name);
         if let Some(e) = self.early {
             e.at_stage(name);
+        }
+        if name == stage::MARKER_WRITTEN {
+            // Only the removal of the chunks and the drawing are left.
+            set_interrupt_note(if self.early.is_some() {
+                format!(
+                    "interrupted after the results were complete ({} written); run the same command again to draw map.png and map.svg",
+                    self.marker.display()
+                )
+            } else {
+                format!(
+                    "interrupted after the shard was complete ({} written); nothing is lost",
+                    self.marker.display()
+                )
+            });
         }
         // Last: the bar's test hook may end the process here.
         self.bar.stage(name);
@@ -479,6 +495,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let early = EarlyDrawing::new(dir.join(landshark_sweep::engine::MAP_FILE));
     let progress = RunProgress {
         bar: &bar,
+        marker: if shard.is_whole() {
+            dir.join(landshark_sweep::engine::COMPLETE_FILE)
+        } else {
+            landshark_sweep::layout::shard_marker(&dir, shard)
+        },
         timings: timings.as_ref(),
         early: shard.is_whole().then_some(&early),
     };
