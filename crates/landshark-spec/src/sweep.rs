@@ -321,15 +321,41 @@ fn parse_axis(field: &str, raw: &RawAxis) -> Result<Axis, SpecError> {
                 format!("{kind}: lo = {} must be < hi = {}", Num(lo), Num(hi)),
             ));
         }
+        if n == 1.0 && lo != hi {
+            return Err(invalid(
+                field,
+                format!(
+                    "{kind}: n = 1 gives lo = {} alone, and hi = {} would be ignored; give {{ values = [{}] }}, or n >= 2",
+                    Num(lo),
+                    Num(hi),
+                    Num(lo)
+                ),
+            ));
+        }
         Ok((lo, hi, n as usize))
+    };
+    // Points so close that neighbours round to one double would be one
+    // robot in several rows of the map.
+    let distinct = |kind: &str, axis: Axis| -> Result<Axis, SpecError> {
+        match axis.values().windows(2).find(|w| w[0] >= w[1]) {
+            None => Ok(axis),
+            Some(w) => Err(invalid(
+                field,
+                format!(
+                    "{kind}: {} points from lo to hi are closer than double precision can tell apart (two are both {}); give fewer points or a wider range",
+                    axis.len(),
+                    Num(w[1])
+                ),
+            )),
+        }
     };
     if let Some(v) = &raw.logspace {
         let (lo, hi, n) = range("logspace", v)?;
-        return Ok(Axis::Logspace { lo, hi, n });
+        return distinct("logspace", Axis::Logspace { lo, hi, n });
     }
     if let Some(v) = &raw.linspace {
         let (lo, hi, n) = range("linspace", v)?;
-        return Ok(Axis::Linspace { lo, hi, n });
+        return distinct("linspace", Axis::Linspace { lo, hi, n });
     }
     let v = raw.values.clone().unwrap_or_default();
     if v.is_empty() {
@@ -740,6 +766,20 @@ dir = "results/fig2"
                     "length_ratio = { linspace = [0.1, 10.0, 6.5] }",
                 ),
                 "length_ratio",
+            ),
+            (
+                FIG2.replace(
+                    "length_ratio = { logspace = [0.1, 10.0, 65] }",
+                    "length_ratio = { logspace = [1.0, 1.0000000000000002, 5] }",
+                ),
+                "double precision",
+            ),
+            (
+                FIG2.replace(
+                    "length_ratio = { logspace = [0.1, 10.0, 65] }",
+                    "length_ratio = { linspace = [1.0, 2.0, 1] }",
+                ),
+                "n = 1 gives lo = 1 alone",
             ),
             (
                 FIG2.replace(
