@@ -164,6 +164,9 @@ impl JobOptions {
                     "--sbatch-arg {a:?}: give one sbatch option per --sbatch-arg, starting with - (e.g. --sbatch-arg=--qos=short)"
                 ));
             }
+            if let Some(why) = managed_option(a) {
+                return Err(format!("--sbatch-arg {a:?}: {why}"));
+            }
         }
         Ok(())
     }
@@ -714,6 +717,34 @@ pub fn print_submitted(layout: &Layout, array_id: &str, merge_id: Option<&str>, 
     );
 }
 
+/// Why `arg`, an sbatch option, cannot be passed with `--sbatch-arg`:
+/// landshark sets it itself (the array from --tasks, the merge job's
+/// dependency on it, the logs it reads, the job names), or has a flag of
+/// its own for it, which plan.json then records. `None` for any other.
+fn managed_option(arg: &str) -> Option<String> {
+    // "--name=v", "--name v", "-x v", "-xv", "-x=v"
+    let name = if let Some(long) = arg.strip_prefix("--") {
+        let end = long.find(['=', ' ']).unwrap_or(long.len());
+        format!("--{}", &long[..end])
+    } else {
+        arg.chars().take(2).collect()
+    };
+    let why = match name.as_str() {
+        "--array" | "-a" => "landshark makes the job array from --tasks (and --resubmit-missing picks its tasks)",
+        "--dependency" | "-d" => "landshark makes the merge job depend on the array",
+        "--output" | "-o" | "--error" | "-e" => "landshark writes each task's log to DIR/slurm/logs, where `status` looks",
+        "--job-name" | "-J" => "landshark names the jobs after the sweep",
+        "--wrap" => "landshark submits its own scripts",
+        "--cpus-per-task" | "-c" => "use landshark's --cpus-per-task (each task runs that many threads, and plan.json records it)",
+        "--partition" | "-p" => "use landshark's --partition",
+        "--time" | "-t" => "use landshark's --time",
+        "--mem" => "use landshark's --mem",
+        "--account" | "-A" => "use landshark's --account",
+        _ => return None,
+    };
+    Some(why.to_string())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -829,6 +860,30 @@ mod tests {
         assert!(bad(&|o| o.mem = Some("lots".into())).contains("--mem"));
         assert!(bad(&|o| o.partition = Some("a b".into())).contains("--partition"));
         assert!(bad(&|o| o.extra = vec!["qos=low".into()]).contains("--sbatch-arg"));
+        for (arg, says) in [
+            ("--array=0-5", "--tasks"),
+            ("-a 0-5", "--tasks"),
+            ("--cpus-per-task=8", "landshark's --cpus-per-task"),
+            ("-c8", "landshark's --cpus-per-task"),
+            ("--output=/x", "DIR/slurm/logs"),
+            ("-e /x", "DIR/slurm/logs"),
+            ("--dependency=afterok:1", "merge job"),
+            ("--job-name=x", "names the jobs"),
+            ("-A acct", "landshark's --account"),
+            ("--time 10", "landshark's --time"),
+        ] {
+            let e = bad(&|o| o.extra = vec![arg.into()]);
+            assert!(e.contains(says) && e.contains(arg), "{arg}: {e}");
+        }
+        // Options landshark leaves alone pass.
+        for arg in [
+            "--qos=short",
+            "--constraint=avx2",
+            "-q short",
+            "--mail-type=END",
+        ] {
+            assert_eq!(managed_option(arg), None, "{arg}");
+        }
         assert!(bad(&|o| o.cpus_per_task = 0).contains("at least 1"));
         assert!(bad(&|o| o.cpus_per_task = 100_000).contains("at most 1024"));
     }
