@@ -209,6 +209,41 @@ fn case3_output_rows_are_bounded() {
             assert!(!out.exists());
         }
     }
+    // The rows that flags add are bounded before any simulation, naming the
+    // flag: `stop --rest` extends the output, `reproduce --output-dt` sets
+    // the step of runs 20 pi s long.
+    let spec = write(tmp.path(), "s.toml", &SIM.replace("OUTPUT_DT", "0.01"));
+    let out = tmp.path().join("o.parquet");
+    let o = landshark(&[
+        "stop",
+        &spec,
+        "--rest",
+        "999000",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("give --rest at most 99993.99 s"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists());
+    let rp = tmp.path().join("rp");
+    let o = landshark(&[
+        "reproduce",
+        "--out",
+        rp.to_str().unwrap(),
+        "--output-dt",
+        "1e-9",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("give --output-dt at least 6.28"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!rp.exists());
 }
 
 /// Case 4: interrupted (as by kill -9) at every stage of the final

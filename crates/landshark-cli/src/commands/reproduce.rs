@@ -51,6 +51,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             landshark_dynamics::Num(args.output_dt)
         )));
     }
+    // Every run of the paper lasts END: its rows are bounded like any
+    // output's, and said before the simulations rather than after them.
+    let end = landshark_paper::table1::END;
+    if let Err(landshark_dynamics::SimError::TooManyRows {
+        rows, max, min_dt, ..
+    }) = landshark_dynamics::simulate::OutputGrid::new(args.output_dt, end)
+    {
+        let n = landshark_dynamics::Num;
+        return Err(input(format!(
+            "--output-dt {}: the paper's runs last 20 pi s, which would be {rows:.0} rows each, more than {max}; give --output-dt at least {}",
+            n(args.output_dt),
+            n(min_dt)
+        )));
+    }
     // Before the simulations, not after them: a DIR that cannot be one.
     super::refuse_file_as_dir(
         "--out ",

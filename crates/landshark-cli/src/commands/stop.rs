@@ -64,6 +64,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             landshark_dynamics::simulate::MAX_T_END
         )));
     }
+    // The output runs on over the rest: bounded like any output, and said
+    // before the simulation rather than after it.
+    let end = sim.t_end + args.rest;
+    if let Err(landshark_dynamics::SimError::TooManyRows { rows, max, .. }) =
+        landshark_dynamics::simulate::OutputGrid::new(sim.output_dt, end)
+    {
+        let n = landshark_dynamics::Num;
+        return Err(crate::exit::input(format!(
+            "--rest {}: the output runs up to t_end + rest = {} s, at output_dt = {} s up to {rows:.0} rows, more than {max}; give --rest at most {} s, or a larger output_dt in the spec",
+            n(args.rest),
+            n(end),
+            n(sim.output_dt),
+            n(((max - 1) as f64 * sim.output_dt - sim.t_end).max(0.0))
+        )));
+    }
     let plan = plan_stop(&sim, args.rest).context("simulation failed")?;
     let (x0, y0) = (sim.initial.x, sim.initial.y);
     let mut metadata = base_metadata("stop", &text);
