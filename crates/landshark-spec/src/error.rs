@@ -42,12 +42,20 @@ impl SpecError {
             }
             None => (None, None),
         };
-        let mut reason = e.message().trim().to_string();
-        if let Some(hint) = list_hint(&reason, line.and_then(|l| text.lines().nth(l - 1))) {
+        let mut reason = plain_types(e.message().trim());
+        let at_line = line.and_then(|l| text.lines().nth(l - 1));
+        // The key the error points into, when serde's message does not name
+        // it (`cycles = [1]` is "invalid type: sequence, expected a number").
+        let key = at_line.and_then(|t| key_before(t, column.unwrap_or(usize::MAX)));
+        if let Some(hint) = list_hint(&reason, key) {
             reason.push_str(&hint);
         }
-        let message = match (line, column) {
-            (Some(l), Some(c)) => format!("line {l}, column {c}: {reason}"),
+        let named = |k: &str| reason.contains(&format!("`{k}`"));
+        let message = match (line, column, key) {
+            (Some(l), Some(c), Some(k)) if !k.starts_with('[') && !named(k) => {
+                format!("line {l}, column {c}, `{k}`: {reason}")
+            }
+            (Some(l), Some(c), _) => format!("line {l}, column {c}: {reason}"),
             _ => reason,
         };
         SpecError::Toml {
@@ -58,9 +66,56 @@ impl SpecError {
     }
 }
 
+/// serde's names of Rust types, in the words of a spec: "expected u32" is
+/// "expected a whole number >= 0".
+fn plain_types(reason: &str) -> String {
+    let mut r = reason.to_string();
+    for (rust, plain) in [
+        ("expected u32", "expected a whole number >= 0"),
+        ("expected u64", "expected a whole number >= 0"),
+        ("expected usize", "expected a whole number >= 0"),
+        ("expected i64", "expected a whole number"),
+        ("expected f64", "expected a number"),
+    ] {
+        r = r.replace(rust, plain);
+    }
+    r
+}
+
+/// The last `key =` of `line` before `column` (from 1): the key whose
+/// value the error points into, or the line's table header.
+fn key_before(line: &str, column: usize) -> Option<&str> {
+    let upto = line
+        .char_indices()
+        .nth(column.saturating_sub(1))
+        .map_or(line, |(i, _)| &line[..i]);
+    let upto = upto.split('#').next().unwrap_or(upto);
+    if let Some(pos) = upto.rfind('=') {
+        let head = upto[..pos].trim_end();
+        let start = head
+            .rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '-'))
+            .map_or(0, |i| i + 1);
+        let key = &head[start..];
+        return (!key.is_empty()).then_some(key);
+    }
+    let t = line.trim();
+    if t.starts_with('[') {
+        return Some(t);
+    }
+    // The error points at a key itself (`duplicate key`).
+    let key = line[upto.len()..].split('=').next()?.trim();
+    let ident = |k: &str| {
+        !k.is_empty()
+            && k.chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    };
+    (line.contains('=') && ident(key)).then_some(key)
+}
+
 /// What to do when one value, or one table, stands where a list is due
 /// (`amplitude = 0.5`; a sweep spec's `[gait]` given to `simulate`, which
-/// takes `[[gait]]` segments). `line` is the spec's line the error points at.
+/// takes `[[gait]]` segments). `line` is the key the error points into
+/// ([`key_before`]), or the line's table header.
 fn list_hint(reason: &str, line: Option<&str>) -> Option<String> {
     if !reason.contains("expected a sequence") {
         return None;
@@ -83,7 +138,7 @@ fn list_hint(reason: &str, line: Option<&str>) -> Option<String> {
              `landshark sweep`)"
         ));
     }
-    let key = line.split_once('=').map(|(k, _)| k.trim()).filter(|k| {
+    let key = Some(line).filter(|k| {
         !k.is_empty()
             && k.chars()
                 .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
@@ -103,7 +158,7 @@ mod tests {
     fn a_missing_list_gets_the_advice_that_fits() {
         let scalar = list_hint(
             "invalid type: floating point `0.5`, expected a sequence",
-            Some("amplitude = 0.5   # rad"),
+            key_before("amplitude = 0.5   # rad", 13),
         )
         .unwrap();
         assert!(scalar.contains("e.g. amplitude = [0.5]"), "{scalar}");
@@ -121,7 +176,7 @@ mod tests {
             segments.contains("landshark simulate") && !segments.contains("[[[gait]]"),
             "{segments}"
         );
-        assert_eq!(list_hint("missing field `name`", Some("x = 1")), None);
+        assert_eq!(list_hint("missing field `name`", Some("x")), None);
         assert_eq!(
             list_hint(
                 "invalid type: string \"a\", expected a sequence",

@@ -91,7 +91,9 @@ struct RawSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct RawGrid {
+    #[serde(deserialize_with = "axis_table")]
     mass_ratio: RawAxis,
+    #[serde(deserialize_with = "axis_table")]
     length_ratio: RawAxis,
 }
 
@@ -104,6 +106,26 @@ struct RawAxis {
     linspace: Option<Vec<f64>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     values: Option<Vec<f64>>,
+}
+
+/// An axis of `[grid]`, read as a table only. serde's derive would also
+/// take a list as the struct's fields in order, and then `mass_ratio =
+/// [1.0, 2.0]` reads as "a float where `logspace` is due"; and its message
+/// for a number names the Rust type.
+fn axis_table<'de, D: serde::Deserializer<'de>>(d: D) -> Result<RawAxis, D::Error> {
+    struct Table;
+    impl<'de> serde::de::Visitor<'de> for Table {
+        type Value = RawAxis;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str(
+                "an axis table: { logspace = [lo, hi, n] }, { linspace = [lo, hi, n] } or { values = [v1, v2, ...] }",
+            )
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<RawAxis, A::Error> {
+            RawAxis::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+        }
+    }
+    d.deserialize_map(Table)
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
@@ -780,6 +802,29 @@ dir = "results/fig2"
                     "length_ratio = { linspace = [1.0, 2.0, 1] }",
                 ),
                 "n = 1 gives lo = 1 alone",
+            ),
+            // Type errors name the key and say what is due in a spec's words.
+            (
+                FIG2.replace(
+                    "length_ratio = { logspace = [0.1, 10.0, 65] }",
+                    "length_ratio = [0.1, 10.0]",
+                ),
+                "`length_ratio`: invalid type: sequence, expected an axis table",
+            ),
+            (
+                FIG2.replace(
+                    "length_ratio = { logspace = [0.1, 10.0, 65] }",
+                    "length_ratio = { values = 2.0 }",
+                ),
+                "`values` takes a list",
+            ),
+            (
+                FIG2.replace("cycles = 3", "cycles = [3]"),
+                "`cycles`: invalid type: sequence, expected a number",
+            ),
+            (
+                FIG2.replace("cycles = 3", "cycles = 3\ncycles = 4"),
+                "`cycles`: duplicate key",
             ),
             (
                 FIG2.replace(
