@@ -343,17 +343,6 @@ fn parse_axis(field: &str, raw: &RawAxis) -> Result<Axis, SpecError> {
                 format!("{kind}: lo = {} must be < hi = {}", Num(lo), Num(hi)),
             ));
         }
-        if n == 1.0 && lo != hi {
-            return Err(invalid(
-                field,
-                format!(
-                    "{kind}: n = 1 gives lo = {} alone, and hi = {} would be ignored; give {{ values = [{}] }}, or n >= 2",
-                    Num(lo),
-                    Num(hi),
-                    Num(lo)
-                ),
-            ));
-        }
         Ok((lo, hi, n as usize))
     };
     // Points so close that neighbours round to one double would be one
@@ -795,13 +784,6 @@ dir = "results/fig2"
                     "length_ratio = { logspace = [1.0, 1.0000000000000002, 5] }",
                 ),
                 "double precision",
-            ),
-            (
-                FIG2.replace(
-                    "length_ratio = { logspace = [0.1, 10.0, 65] }",
-                    "length_ratio = { linspace = [1.0, 2.0, 1] }",
-                ),
-                "n = 1 gives lo = 1 alone",
             ),
             // Type errors name the key and say what is due in a spec's words.
             (
