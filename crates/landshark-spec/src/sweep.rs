@@ -294,7 +294,19 @@ fn invalid(field: &str, message: impl Into<String>) -> SpecError {
     SpecError::invalid(field, message)
 }
 
-fn parse_axis(field: &str, raw: &RawAxis) -> Result<Axis, SpecError> {
+/// What the values of an axis are, for the checks and the words of
+/// [`parse_axis`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Domain {
+    /// `[grid]`: ratios, finite and > 0.
+    Ratio,
+    /// A `[slip]` key: finite numbers, whose sign the key's own check
+    /// judges (the curvature factor `E` may be of either sign); a logspace
+    /// needs lo, hi > 0 all the same.
+    Number,
+}
+
+fn parse_axis(field: &str, raw: &RawAxis, domain: Domain) -> Result<Axis, SpecError> {
     let given = [
         raw.logspace.is_some(),
         raw.linspace.is_some(),
@@ -310,6 +322,10 @@ fn parse_axis(field: &str, raw: &RawAxis) -> Result<Axis, SpecError> {
         ));
     }
     let positive = |v: f64| v.is_finite() && v > 0.0;
+    let allowed = |v: f64| match domain {
+        Domain::Ratio => positive(v),
+        Domain::Number => v.is_finite(),
+    };
     let range = |kind: &str, v: &[f64]| -> Result<(f64, f64, usize), SpecError> {
         if v.len() != 3 {
             return Err(invalid(
@@ -318,14 +334,24 @@ fn parse_axis(field: &str, raw: &RawAxis) -> Result<Axis, SpecError> {
             ));
         }
         let (lo, hi, n) = (v[0], v[1], v[2]);
-        if !(positive(lo) && positive(hi)) {
+        let ok = |v: f64| {
+            if kind == "logspace" {
+                positive(v)
+            } else {
+                allowed(v)
+            }
+        };
+        if !(ok(lo) && ok(hi)) {
+            let need = match (domain, kind) {
+                (Domain::Ratio, _) => "are ratios and must be finite and > 0",
+                (Domain::Number, "logspace") => {
+                    "must be finite and > 0 on a log scale (linspace or values take numbers of any sign)"
+                }
+                (Domain::Number, _) => "must be finite",
+            };
             return Err(invalid(
                 field,
-                format!(
-                    "{kind}: lo and hi are ratios and must be finite and > 0 (got {}, {})",
-                    Num(lo),
-                    Num(hi)
-                ),
+                format!("{kind}: lo and hi {need} (got {}, {})", Num(lo), Num(hi)),
             ));
         }
         if n.fract() != 0.0 || !(1.0..=MAX_AXIS_POINTS).contains(&n) {
@@ -369,14 +395,22 @@ fn parse_axis(field: &str, raw: &RawAxis) -> Result<Axis, SpecError> {
         return distinct("linspace", Axis::Linspace { lo, hi, n });
     }
     let v = raw.values.clone().unwrap_or_default();
+    let noun = match domain {
+        Domain::Ratio => "ratio",
+        Domain::Number => "number",
+    };
     if v.is_empty() {
-        return Err(invalid(field, "values is empty; list at least one ratio"));
-    }
-    if let Some(bad) = v.iter().find(|x| !positive(**x)) {
         return Err(invalid(
             field,
-            format!("value {} is not a finite ratio > 0", Num(*bad)),
+            format!("values is empty; list at least one {noun}"),
         ));
+    }
+    if let Some(bad) = v.iter().find(|x| !allowed(**x)) {
+        let need = match domain {
+            Domain::Ratio => "a finite ratio > 0",
+            Domain::Number => "a finite number",
+        };
+        return Err(invalid(field, format!("value {} is not {need}", Num(*bad))));
     }
     if v.windows(2).any(|w| w[0] >= w[1]) {
         return Err(invalid(field, "values must be strictly increasing"));
@@ -538,8 +572,9 @@ impl SweepSpec {
                 format!("{max_steps} is too few; the default is {DEFAULT_MAX_STEPS}"),
             ));
         }
-        let mass_ratio = parse_axis("[grid] mass_ratio", &raw.grid.mass_ratio)?;
-        let length_ratio = parse_axis("[grid] length_ratio", &raw.grid.length_ratio)?;
+        let mass_ratio = parse_axis("[grid] mass_ratio", &raw.grid.mass_ratio, Domain::Ratio)?;
+        let length_ratio =
+            parse_axis("[grid] length_ratio", &raw.grid.length_ratio, Domain::Ratio)?;
         check_robots(&mass_ratio, &length_ratio)?;
         let g = &raw.gait;
         check_list("[gait] amplitude", &g.amplitude, true)?;
@@ -928,6 +963,26 @@ dir = "results/fig2"
         // The cell limit counts the slip settings.
         let e = slip("model = \"linear\"\na = { logspace = [1e-4, 1e-1, 9000] }").unwrap_err();
         assert!(e.to_string().contains("slip settings"), "{e}");
+        // An axis takes what its key takes: the curvature factor E numbers
+        // of either sign, as the number alone does; a compliance > 0 only,
+        // with the key's own reason.
+        let pacejka = "model = \"pacejka\"\nB = 10.0\nC = 1.9\nD = 1.0\n";
+        for e in [
+            "-1.0",
+            "{ values = [-1.0, 0.5] }",
+            "{ linspace = [-1.0, 0.5, 3] }",
+        ] {
+            let s = slip(&format!("{pacejka}E = {e}")).unwrap();
+            let first = &s.slip.as_ref().unwrap().settings[0].law;
+            assert!(
+                matches!(first, SlipLaw::Pacejka { tyre, .. } if tyre.e == -1.0),
+                "E = {e}: {first:?}"
+            );
+        }
+        let e = slip(&format!("{pacejka}E = {{ logspace = [-1.0, 0.5, 3] }}")).unwrap_err();
+        assert!(e.to_string().contains("log scale"), "{e}");
+        let e = slip("model = \"linear\"\na = { values = [-1.0, 0.5] }").unwrap_err();
+        assert!(e.to_string().contains("skid compliance"), "{e}");
 
         let s =
             slip("model = \"pacejka\"\nsurface = [\"ice\", \"snow\", \"dry\"]\ng = 9.81").unwrap();

@@ -20,7 +20,7 @@
 
 use landshark_dynamics::{Num, SlipLaw, Surface};
 
-use super::{invalid, parse_axis, RawAxis};
+use super::{invalid, parse_axis, Domain, RawAxis};
 use crate::slip::SlipSpec;
 use crate::SpecError;
 
@@ -95,7 +95,7 @@ fn numbers(key: &str, v: &toml::Value) -> Result<(Vec<f64>, toml::Value), SpecEr
                 ),
             )
         })?;
-        let axis = parse_axis(&f, &raw)?;
+        let axis = parse_axis(&f, &raw, Domain::Number)?;
         let canonical = toml::Value::try_from(axis.to_raw())
             .map_err(|e| invalid(&f, format!("cannot be written back: {e}")))?;
         return Ok((check_numbers(key, axis.values())?, canonical));
