@@ -65,6 +65,30 @@ pub enum GaitError {
         /// The frequency given.
         value: f64,
     },
+    /// A frequency beyond [`crate::gait::MAX_OMEGA`].
+    #[error(
+        "gait segment {segment}: `omega` = {} rad/s is beyond the limit of {} rad/s (the model has no time scale: a slower gait gives the same path over a longer time)",
+        Num(*.value),
+        Num(crate::gait::MAX_OMEGA)
+    )]
+    OmegaTooLarge {
+        /// The segment, counted from 1.
+        segment: usize,
+        /// The frequency given.
+        value: f64,
+    },
+    /// A phase beyond [`crate::gait::MAX_PHASE`].
+    #[error(
+        "gait segment {segment}: `phase` = {} rad is beyond +-{}; give the phase modulo 2 pi",
+        Num(*.value),
+        Num(crate::gait::MAX_PHASE)
+    )]
+    PhaseTooLarge {
+        /// The segment, counted from 1.
+        segment: usize,
+        /// The phase given.
+        value: f64,
+    },
     /// The links would fold (`|offset| + |amplitude| >= pi/2`).
     #[error(
         "gait segment {segment}: |offset| + |amplitude| = {} rad reaches pi/2 or more; \

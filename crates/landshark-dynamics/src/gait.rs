@@ -18,6 +18,16 @@ use crate::error::GaitError;
 /// ~1e-13 rad where they are meant to; anything larger is a user error.
 pub const CONTINUITY_TOLERANCE: f64 = 1e-9;
 
+/// Fastest joint oscillation (rad/s), some 160 kHz: far beyond any
+/// actuator. The model has no time scale of its own, so a faster gait only
+/// runs the same path in less time; the bound keeps its accelerations,
+/// amplitude omega^2, far from overflow (cells failed from about 1e150).
+pub const MAX_OMEGA: f64 = 1e6;
+
+/// Largest |phase| (rad): `omega t + phase` keeps the digits of `t` only
+/// when the phase is of the order of a turn; give phases modulo 2 pi.
+pub const MAX_PHASE: f64 = 1000.0;
+
 /// Joint angle and its first two derivatives at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointState {
@@ -144,6 +154,18 @@ impl Waveform {
                     return Err(GaitError::NonPositiveOmega {
                         segment,
                         value: omega,
+                    });
+                }
+                if omega > MAX_OMEGA {
+                    return Err(GaitError::OmegaTooLarge {
+                        segment,
+                        value: omega,
+                    });
+                }
+                if phase.abs() > MAX_PHASE {
+                    return Err(GaitError::PhaseTooLarge {
+                        segment,
+                        value: phase,
                     });
                 }
             }
@@ -417,6 +439,30 @@ mod tests {
         .unwrap_err();
         assert!(matches!(e, GaitError::Folds { segment: 1, .. }));
         assert!(Gait::single(Waveform::sine(1.57, 1.0)).is_ok());
+    }
+
+    #[test]
+    fn frequencies_and_phases_are_bounded_at_their_limits() {
+        let wave = |omega: f64, phase: f64| Waveform::Sinusoid {
+            offset: 0.0,
+            amplitude: 0.3,
+            omega,
+            phase,
+        };
+        assert!(Gait::single(wave(MAX_OMEGA, MAX_PHASE)).is_ok());
+        assert!(Gait::single(wave(1.0, -MAX_PHASE)).is_ok());
+        let e = Gait::single(wave(MAX_OMEGA * 1.000001, 0.0)).unwrap_err();
+        assert!(
+            matches!(e, GaitError::OmegaTooLarge { segment: 1, .. }),
+            "{e}"
+        );
+        assert!(e.to_string().contains("1000000 rad/s"), "{e}");
+        let e = Gait::single(wave(1.0, 1e300)).unwrap_err();
+        assert!(
+            matches!(e, GaitError::PhaseTooLarge { segment: 1, .. }),
+            "{e}"
+        );
+        assert!(e.to_string().contains("1e300"), "{e}");
     }
 
     #[test]

@@ -180,7 +180,10 @@ fn gait_error(e: GaitError) -> SpecError {
             )
         }
         GaitError::NotFinite { segment, field, .. } => format!("[[gait]] #{segment} {field}"),
-        GaitError::NonPositiveOmega { segment, .. } => format!("[[gait]] #{segment} omega"),
+        GaitError::NonPositiveOmega { segment, .. } | GaitError::OmegaTooLarge { segment, .. } => {
+            format!("[[gait]] #{segment} omega")
+        }
+        GaitError::PhaseTooLarge { segment, .. } => format!("[[gait]] #{segment} phase"),
         GaitError::Folds { segment, .. } => format!("[[gait]] #{segment} amplitude"),
         GaitError::UntilNotIncreasing { segment, .. }
         | GaitError::MissingUntil { segment }

@@ -64,8 +64,8 @@ pub const MAX_SAMPLES_PER_CELL: f64 = 2_000_000.0;
 /// Ratios M2/M1 and L2/L1 are kept within [1/RATIO_LIMIT, RATIO_LIMIT]:
 /// beyond, the derived inertias lose their digits.
 pub const RATIO_LIMIT: f64 = 1e6;
-/// Largest |phase| (rad): give phases modulo 2 pi.
-pub const MAX_PHASE: f64 = 1000.0;
+/// Largest |phase| (rad): give phases modulo 2 pi (the gait's own bound).
+pub const MAX_PHASE: f64 = landshark_dynamics::gait::MAX_PHASE;
 /// Most characters of a sweep's name.
 pub const MAX_NAME_CHARS: usize = 200;
 /// Most points on one axis of a `logspace` or `linspace`.
@@ -581,6 +581,20 @@ impl SweepSpec {
         check_list("[gait] omega", &g.omega, true)?;
         check_list("[gait] phase", &g.phase, false)?;
         check_list("[gait] offset", &g.offset, false)?;
+        if let Some(w) = g
+            .omega
+            .iter()
+            .find(|w| **w > landshark_dynamics::gait::MAX_OMEGA)
+        {
+            return Err(invalid(
+                "[gait] omega",
+                format!(
+                    "{} rad/s is beyond the limit of {} rad/s (the model has no time scale: a slower gait gives the same path over a longer time)",
+                    Num(*w),
+                    Num(landshark_dynamics::gait::MAX_OMEGA)
+                ),
+            ));
+        }
         if let Some(p) = g.phase.iter().find(|p| p.abs() > MAX_PHASE) {
             return Err(invalid(
                 "[gait] phase",
@@ -873,6 +887,10 @@ dir = "results/fig2"
             (FIG2.replace("cycles = 3", "t_end = 1e308"), "at most 1000000 s"),
             (FIG2.replace("cycles = 3", "t_end = 1e5"), "periods"),
             (FIG2.replace("omega = [2.0]", "omega = [1e-300]"), "faster gait"),
+            (
+                FIG2.replace("omega = [2.0]", "omega = [1e300]"),
+                "limit of 1000000 rad/s",
+            ),
             (
                 FIG2.replace("cycles = 3", "cycles = 9000")
                     .replace("rtol = 1e-8", "rtol = 1e-8\nsamples_per_cycle = 1000"),
