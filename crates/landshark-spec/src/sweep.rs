@@ -58,6 +58,9 @@ pub const DEFAULT_MAX_STEPS: u64 = 1_000_000;
 pub const MAX_CELLS: u64 = 100_000_000;
 /// Most gait periods simulated per cell.
 pub const MAX_CYCLES: f64 = 10_000.0;
+/// Fewest periods of its gait a cell runs (of the slowest gait, with
+/// `t_end`): one period reaches every phi of a sinusoid.
+pub const MIN_CYCLES: f64 = 1.0;
 /// Most rho_dot samples per cell (cycles x samples_per_cycle), which bounds
 /// the memory of a cell in flight (16 MB).
 pub const MAX_SAMPLES_PER_CELL: f64 = 2_000_000.0;
@@ -483,6 +486,28 @@ fn check_work(d: Duration, omega: &[f64], samples_per_cycle: u32) -> Result<(), 
             format!("with omega = {} a cell runs {t_end:.3e} s, beyond the limit of {MAX_T_END} s; use fewer cycles or a faster gait", Num(lo)),
         ));
     }
+    // A cell's empirical region is set beside the analytic region of the
+    // whole |phi| range of its gait, which a sinusoid reaches only over a
+    // full period: a shorter cell would be judged on what it never saw.
+    let least = match d {
+        Duration::Cycles(c) => c,
+        Duration::Seconds(t) => t * lo / tau,
+    };
+    if least < MIN_CYCLES {
+        return Err(invalid(
+            field,
+            format!(
+                "with omega = {} a cell runs {} periods of its gait, less than one: it would not reach the whole |phi| range its region is judged on; give at least {MIN_CYCLES} period{}",
+                Num(lo),
+                Num(least),
+                if let Duration::Seconds(_) = d {
+                    format!(" (t_end >= {} s)", Num(MIN_CYCLES * tau / lo))
+                } else {
+                    String::new()
+                }
+            ),
+        ));
+    }
     if cycles > MAX_CYCLES {
         return Err(invalid(
             field,
@@ -891,6 +916,8 @@ dir = "results/fig2"
                 FIG2.replace("omega = [2.0]", "omega = [1e300]"),
                 "limit of 1000000 rad/s",
             ),
+            (FIG2.replace("cycles = 3", "cycles = 1e-300"), "less than one"),
+            (FIG2.replace("cycles = 3", "t_end = 3.0"), "t_end >= 3.14159"),
             (
                 FIG2.replace("cycles = 3", "cycles = 9000")
                     .replace("rtol = 1e-8", "rtol = 1e-8\nsamples_per_cycle = 1000"),
