@@ -36,7 +36,7 @@ use std::str::FromStr;
 
 use crate::angles::{sin_cos, PhiTrig};
 use crate::constraints::Constraints;
-use crate::error::SlipError;
+use crate::error::{Num, SlipError};
 use crate::gait::JointState;
 use crate::integrate::{Dynamics, Scales};
 use crate::lagrangian::{Inertia, ShapeInertia};
@@ -122,7 +122,9 @@ impl MagicFormula {
                         "with B = {}, C = {}, E = {} the Magic Formula changes sign at slip angle \
                          {s:.4} rad, so the tyre would push along the slip and create energy; \
                          use a smaller C or E (the presets have C <= 2.3, E <= 1)",
-                        self.b, self.c, self.e
+                        Num(self.b),
+                        Num(self.c),
+                        Num(self.e)
                     ),
                 ));
             }

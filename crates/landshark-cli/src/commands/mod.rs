@@ -74,3 +74,37 @@ pub fn ensure_parent(path: &Path) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+/// A number for a reader: with a precision (`{:.6}`), fixed-point for
+/// everyday sizes (0, or 1e-4 <= |x| < 1e7) and scientific beyond, so that
+/// `x = 1e308` does not print 309 digits; without one, as
+/// [`landshark_dynamics::Num`].
+pub struct Short(pub f64);
+
+impl std::fmt::Display for Short {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0;
+        let everyday = x == 0.0 || (1e-4..1e7).contains(&x.abs()) || !x.is_finite();
+        match f.precision() {
+            Some(p) if everyday => write!(f, "{x:.p$}"),
+            Some(p) => write!(f, "{x:.p$e}"),
+            None => write!(f, "{}", landshark_dynamics::Num(x)),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Short;
+
+    #[test]
+    fn short_numbers_keep_everyday_sizes_fixed_and_the_rest_scientific() {
+        assert_eq!(format!("{:.6}", Short(1.5)), "1.500000");
+        assert_eq!(format!("{:.6}", Short(-0.25)), "-0.250000");
+        assert_eq!(format!("{:.6}", Short(0.0)), "0.000000");
+        assert_eq!(format!("{:.6}", Short(1e308)), "1.000000e308");
+        assert_eq!(format!("{:.3}", Short(-2.5e-9)), "-2.500e-9");
+        assert_eq!(format!("{}", Short(1e-300)), "1e-300");
+        assert_eq!(format!("{}", Short(6.0)), "6");
+    }
+}

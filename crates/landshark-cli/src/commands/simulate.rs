@@ -7,7 +7,7 @@ use landshark_dynamics::Simulation;
 use landshark_store::trajectory::trajectory_for;
 use landshark_store::{Format, StoreError, TrajectoryWriter};
 
-use super::{base_metadata, ensure_parent, read_spec};
+use super::{base_metadata, ensure_parent, read_spec, Short};
 use crate::exit::input;
 
 /// Simulate one robot along a prescribed gait and write the time series.
@@ -142,15 +142,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.out.display(),
         sim.model,
         summary.stats.accepted,
-        last.t,
-        last.x,
-        last.y,
-        last.rho
+        Short(last.t),
+        Short(last.x),
+        Short(last.y),
+        Short(last.rho)
     );
     if let Some(slip) = last.slip {
         println!(
             "slip: {:.6} J dissipated of {:.6} J done by the joint; kinetic energy {:.6} J",
-            slip.dissipated_energy, slip.joint_work, last.kinetic_energy
+            Short(slip.dissipated_energy),
+            Short(slip.joint_work),
+            Short(last.kinetic_energy)
         );
     }
     Ok(())

@@ -8,7 +8,7 @@ use landshark_dynamics::{Partition, Waveform};
 use landshark_store::Format;
 
 use super::simulate::{format_from_extension, write_trajectory};
-use super::{base_metadata, read_spec};
+use super::{base_metadata, read_spec, Short};
 
 /// Run a simulate spec and stop the robot the way the paper's section 3.4
 /// describes.
@@ -126,12 +126,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     "rho returns to zero at t_stop = {:.9} s, at x = {:.6} m, y = {:.6} m, theta = {:.6} rad ({:.6} m from its start). \
                      With slip this is not rest: just after halting the joint {:.6e} J of kinetic energy remain, and the centre of mass \
                      moves on by {:.6} m until t = {}",
-                    event.t, s.x, s.y, s.theta, distance, ke, d, halted.t_end
+                    Short(event.t),
+                    Short(s.x),
+                    Short(s.y),
+                    Short(s.theta),
+                    Short(distance),
+                    ke,
+                    Short(d),
+                    Short(halted.t_end)
                 );
             } else {
                 println!(
                     "rho returns to zero at t_stop = {:.9} s; halting the joint there leaves the robot at rest with its centre of mass at x = {:.6} m, y = {:.6} m, theta = {:.6} rad ({:.6} m from its start in a straight line)",
-                    event.t, s.x, s.y, s.theta, distance
+                    Short(event.t),
+                    Short(s.x),
+                    Short(s.y),
+                    Short(s.theta),
+                    Short(distance)
                 );
             }
             if !args.json {
@@ -139,7 +150,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     println!(
                         "wrote the halted trajectory to {} (until t = {})",
                         out.display(),
-                        halted.t_end
+                        Short(halted.t_end)
                     );
                 }
             }
@@ -166,7 +177,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             } else {
                 println!(
                     "rho never returns to zero before t_end = {} s (rho = {:.6} there; the centre of mass is {:.6} m from its start in a straight line).",
-                    sim.t_end, last.rho, distance
+                    Short(sim.t_end),
+                    Short(last.rho),
+                    Short(distance)
                 );
                 match a_star {
                     Some(a) => println!(
