@@ -80,6 +80,17 @@ const REGIONS: [(Option<Region>, &str, RGBColor); 6] = [
     (None, "undetermined (failed)", RGBColor(255, 255, 255)),
 ];
 
+/// A point whose measured region differs from Lemmas 1-3's. An
+/// undetermined point (no cell succeeded) measured nothing to differ: it is
+/// told by its colour, not marked as a disagreement.
+fn disagrees(p: &MapPoint) -> bool {
+    !p.agree && p.region.is_some()
+}
+
+/// Width of a column of the key's marks (px): the longest label,
+/// "measured region disagrees with Lemmas 1-3 (N points)", fits.
+const MARK_COLUMN: i32 = 500;
+
 fn region_color(region: Option<Region>) -> RGBColor {
     REGIONS
         .iter()
@@ -450,7 +461,7 @@ impl RegionMap {
             .draw_series(
                 self.points
                     .iter()
-                    .filter(|p| !p.agree)
+                    .filter(|p| disagrees(p))
                     .map(|p| Cross::new((p.mass_ratio, p.length_ratio), 4, BLACK.stroke_width(2))),
             )
             .map_err(de)?;
@@ -503,7 +514,7 @@ impl RegionMap {
             .filter(|(label, _, _)| self.points.iter().any(|p| p.region == *label))
             .map(|(_, text, color)| (text.to_string(), Swatch::Fill(*color)))
             .collect();
-        let bad = self.points.iter().filter(|p| !p.agree).count();
+        let bad = self.points.iter().filter(|p| disagrees(p)).count();
         // Only what the maps show.
         let ax = self.axes();
         let (_, _, y0, y1) = ax.bounds();
@@ -544,10 +555,14 @@ impl RegionMap {
             regions = rest;
             x += 300;
         }
-        for (i, (text, swatch)) in marks.iter().enumerate() {
-            draw_swatch(area, (x + 40, row(i)), *swatch)?;
-            area.draw(&Text::new(text.clone(), (x + 80, row(i)), font.clone()))
-                .map_err(de)?;
+        // The marks in columns of three too: the key is three rows high.
+        for (c, column) in marks.chunks(3).enumerate() {
+            let x = x + 40 + MARK_COLUMN * c as i32;
+            for (i, (text, swatch)) in column.iter().enumerate() {
+                draw_swatch(area, (x, row(i)), *swatch)?;
+                area.draw(&Text::new(text.clone(), (x + 40, row(i)), font.clone()))
+                    .map_err(de)?;
+            }
         }
         Ok(())
     }
@@ -771,6 +786,12 @@ mod tests {
                     agree: i != 2,
                     mean_net_distance: Some((m - l).abs()),
                 });
+                if (i, j) == (2, 0) {
+                    // Undetermined: no cell succeeded.
+                    let p = points.last_mut().unwrap();
+                    p.region = None;
+                    p.mean_net_distance = None;
+                }
             }
         }
         let map = RegionMap {
@@ -803,6 +824,24 @@ mod tests {
         );
         assert!(says("M2 L2 = M1 L1") && says("L2/L1 = 1"));
         assert!(says("disagrees") && says("Table 1"));
+        // The undetermined point is not counted (nor crossed) as one that
+        // disagrees, and it has its swatch.
+        assert!(says("(4 points)") && says("undetermined"), "{texts:?}");
+        // Every label lies inside the picture (four marks once overflowed
+        // the key's three rows).
+        let height = map.size().1 as f64;
+        for part in text.split("<text").skip(1) {
+            let y: f64 = part
+                .split("y=\"")
+                .nth(1)
+                .and_then(|r| r.split('"').next())
+                .and_then(|v| v.parse().ok())
+                .expect("a text's y");
+            assert!(
+                y + 8.0 <= height,
+                "a label at y = {y} of {height}: {part:.80}"
+            );
+        }
         for tick in ["0.1", "0.2", "0.5", "1", "2", "5", "10"] {
             assert!(texts.iter().any(|t| t == tick), "no {tick} tick: {texts:?}");
         }
