@@ -39,6 +39,22 @@ pub enum ParamError {
         /// Its value.
         value: f64,
     },
+    /// A parameter, or a ratio of two, beyond [`crate::params::SCALE_LIMIT`]
+    /// either way.
+    #[error(
+        "`{field}` = {} is outside [1e-6, 1e6] ({what}): the model multiplies masses, lengths and inertias together, and beyond that their products lose their digits or overflow; {fix}",
+        Num(*.value)
+    )]
+    OutOfScale {
+        /// The parameter, or the ratio (`j1 / (m1 l1^2)`).
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it is.
+        what: &'static str,
+        /// What to do.
+        fix: &'static str,
+    },
 }
 
 /// A gait schedule is malformed.

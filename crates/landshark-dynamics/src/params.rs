@@ -39,6 +39,11 @@ pub struct RatioOptions {
     pub j2: Option<f64>,
 }
 
+/// Every mass (kg), length (m), the ratios M2/M1 and L2/L1, and each
+/// inertia against the paper's `M_i L_i^2`, lie in
+/// `[1 / SCALE_LIMIT, SCALE_LIMIT]`: a sweep's grid is bounded the same way.
+pub const SCALE_LIMIT: f64 = 1e6;
+
 impl Robot {
     /// Builds a robot from absolute values, with the paper's inertias
     /// `J_i = M_i L_i^2` unless given.
@@ -58,6 +63,50 @@ impl Robot {
         let j2 = j2.unwrap_or(m2 * l2 * l2);
         check_positive("j1", j1)?;
         check_positive("j2", j2)?;
+        // The motion does not depend on the units, so every size can be
+        // brought near 1; the ratios are the robot's shape.
+        let units = "choose units that bring it near 1: the motion does not depend on them";
+        let shape = "the links' proportions";
+        // The shape first: a ratio given as such is named as such.
+        for (field, value, what, fix) in [
+            (
+                "M2/M1",
+                m2 / m1,
+                shape,
+                "the model loses the lighter link's digits",
+            ),
+            (
+                "L2/L1",
+                l2 / l1,
+                shape,
+                "the model loses the shorter link's digits",
+            ),
+            ("m1", m1, "kg", units),
+            ("m2", m2, "kg", units),
+            ("l1", l1, "m", units),
+            ("l2", l2, "m", units),
+            (
+                "j1 / (m1 l1^2)",
+                j1 / (m1 * l1 * l1),
+                "link 1's inertia against the paper's M1 L1^2",
+                "leave j1 out for the paper's inertia",
+            ),
+            (
+                "j2 / (m2 l2^2)",
+                j2 / (m2 * l2 * l2),
+                "link 2's inertia against the paper's M2 L2^2",
+                "leave j2 out for the paper's inertia",
+            ),
+        ] {
+            if !(1.0 / SCALE_LIMIT..=SCALE_LIMIT).contains(&value) {
+                return Err(ParamError::OutOfScale {
+                    field,
+                    value,
+                    what,
+                    fix,
+                });
+            }
+        }
         Ok(Self {
             m1,
             m2,
@@ -163,6 +212,29 @@ fn check_positive(field: &'static str, value: f64) -> Result<(), ParamError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sizes_and_shapes_beyond_a_millionfold_are_refused_by_name() {
+        // The sweep's grid corners are robots.
+        assert!(Robot::paper(SCALE_LIMIT, 1.0 / SCALE_LIMIT).is_ok());
+        let field = |r: Result<Robot, ParamError>| match r.unwrap_err() {
+            ParamError::OutOfScale { field, .. } => field,
+            other => panic!("{other}"),
+        };
+        assert_eq!(field(Robot::paper(1e300, 1.0)), "M2/M1");
+        assert_eq!(field(Robot::paper(1.0, 1e-7)), "L2/L1");
+        assert_eq!(
+            field(Robot::new(1e-200, 2e-200, 1.0, 1.0, None, None)),
+            "m1"
+        );
+        assert_eq!(field(Robot::new(1.0, 1.0, 1e7, 1e7, None, None)), "l1");
+        assert_eq!(
+            field(Robot::new(1.0, 2.1, 1.0, 0.5, None, Some(1e30))),
+            "j2 / (m2 l2^2)"
+        );
+        let e = Robot::paper(1e300, 1.0).unwrap_err().to_string();
+        assert!(e.contains("1e300") && e.contains("[1e-6, 1e6]"), "{e}");
+    }
 
     #[test]
     fn ratios_build_unit_link_one() {

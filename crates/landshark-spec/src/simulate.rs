@@ -167,6 +167,14 @@ fn one_of(
 fn param_error(e: ParamError) -> SpecError {
     let field = match &e {
         ParamError::NotFinite { field, .. } | ParamError::NotPositive { field, .. } => *field,
+        // A ratio is the key of its larger side's value, or the ratio key.
+        ParamError::OutOfScale { field, .. } => match *field {
+            "M2/M1" => "mass_ratio",
+            "L2/L1" => "length_ratio",
+            f if f.starts_with("j1") => "j1",
+            f if f.starts_with("j2") => "j2",
+            f => f,
+        },
     };
     SpecError::invalid(format!("[robot] {field}"), e.to_string())
 }
