@@ -152,6 +152,40 @@ fn existing_output_is_left_untouched_without_force() {
 }
 
 #[test]
+fn the_output_is_never_the_spec_and_its_name_tells_its_format() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(dir.path(), "s.toml", SPEC);
+    // Even with --force, and through another path to the same file.
+    let other = format!("{}/./s.toml", dir.path().display());
+    for cmd in ["simulate", "stop"] {
+        for out in [&spec, &other] {
+            let o = landshark(&[cmd, &spec, "--out", out, "--force"]);
+            assert_eq!(o.status.code(), Some(2), "{cmd} {out}: {}", stderr(&o));
+            assert!(stderr(&o).contains("is the spec itself"), "{}", stderr(&o));
+            assert_eq!(std::fs::read_to_string(&spec).unwrap(), SPEC);
+        }
+    }
+    // A name that says CSV does not get Parquet.
+    let csv = dir.path().join("o.csv");
+    let o = landshark(&[
+        "simulate",
+        &spec,
+        "--out",
+        csv.to_str().unwrap(),
+        "--format",
+        "parquet",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("named as CSV"), "{}", stderr(&o));
+    assert!(!csv.exists());
+    // Extensions in capitals name their format.
+    let up = dir.path().join("o.PARQUET");
+    let o = landshark(&["simulate", &spec, "--out", up.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(landshark_store::read_trajectory(&up).is_ok());
+}
+
+#[test]
 fn missing_spec_file_is_an_input_error() {
     let o = landshark(&[
         "simulate",

@@ -57,11 +57,32 @@ pub struct Args {
 
 /// The format named by the extension of `out` (`.csv`, `.parquet`, `.pq`).
 pub fn format_from_extension(out: &std::path::Path) -> Option<Format> {
-    match out.extension().and_then(|e| e.to_str()) {
-        Some("csv") => Some(Format::Csv),
-        Some("parquet" | "pq") => Some(Format::Parquet),
+    let ext = out
+        .extension()
+        .and_then(|e| e.to_str())?
+        .to_ascii_lowercase();
+    match ext.as_str() {
+        "csv" => Some(Format::Csv),
+        "parquet" | "pq" => Some(Format::Parquet),
         _ => None,
     }
+}
+
+/// Refuses an output that is the spec itself (with `--force` it would be
+/// replaced by the trajectory, and the spec lost).
+pub fn refuse_spec_as_output(spec: &std::path::Path, out: &std::path::Path) -> anyhow::Result<()> {
+    let same = match (std::fs::canonicalize(spec), std::fs::canonicalize(out)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    if same {
+        return Err(input(format!(
+            "--out {} is the spec itself; give another file, e.g. {}",
+            out.display(),
+            out.with_extension("parquet").display()
+        )));
+    }
+    Ok(())
 }
 
 fn format_of(args: &Args) -> anyhow::Result<Format> {
@@ -73,7 +94,24 @@ fn format_of(args: &Args) -> anyhow::Result<Format> {
         )));
     }
     if let Some(f) = &args.format {
-        return f.parse().map_err(input);
+        let format: Format = f.parse().map_err(input)?;
+        // A file named .csv holding Parquet (or the reverse) misleads
+        // every reader that goes by the name.
+        if let Some(named) = format_from_extension(&args.out) {
+            if named != format {
+                let name = |f: Format| match f {
+                    Format::Parquet => "Parquet",
+                    Format::Csv => "CSV",
+                };
+                return Err(input(format!(
+                    "--format {f} writes {}, but --out {} is named as {}; give the file the extension of its format, or leave --format out",
+                    name(format),
+                    args.out.display(),
+                    name(named)
+                )));
+            }
+        }
+        return Ok(format);
     }
     format_from_extension(&args.out).ok_or_else(|| {
         input(format!(
@@ -128,6 +166,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let text = read_spec(&args.spec)?;
     let sim = landshark_spec::parse_simulation(&text)
         .with_context(|| format!("invalid spec {}", args.spec.display()))?;
+    refuse_spec_as_output(&args.spec, &args.out)?;
     let format = format_of(&args)?;
     let mut metadata = base_metadata("simulate", &text);
     metadata.push(("landshark.model".into(), sim.model.to_string()));

@@ -7,7 +7,7 @@ use landshark_dynamics::stop::{plan_stop, StopPlan};
 use landshark_dynamics::{Partition, Waveform};
 use landshark_store::Format;
 
-use super::simulate::{format_from_extension, write_trajectory};
+use super::simulate::{format_from_extension, refuse_spec_as_output, write_trajectory};
 use super::{base_metadata, read_spec, Short};
 
 /// Run a simulate spec and stop the robot the way the paper's section 3.4
@@ -78,6 +78,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             n(sim.output_dt),
             n(((max - 1) as f64 * sim.output_dt - sim.t_end).max(0.0))
         )));
+    }
+    if let Some(out) = &args.out {
+        refuse_spec_as_output(&args.spec, out)?;
     }
     let plan = plan_stop(&sim, args.rest).context("simulation failed")?;
     let (x0, y0) = (sim.initial.x, sim.initial.y);
