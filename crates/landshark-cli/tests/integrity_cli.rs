@@ -717,3 +717,19 @@ fn case5_the_interruption_note_says_what_is_left_at_each_stage() {
         }
     }
 }
+
+/// `merge` where a run without shards made the results says so, instead
+/// of asking for shards of a split that never was.
+#[test]
+fn merge_of_an_unsharded_sweep_says_there_is_nothing_to_merge() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(tmp.path(), "s.toml", SWEEP);
+    let whole = reference(tmp.path(), &spec);
+    let o = landshark(&["merge", whole.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("nothing to merge") && stderr(&o).contains("landshark status"),
+        "{}",
+        stderr(&o)
+    );
+}

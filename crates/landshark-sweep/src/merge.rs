@@ -45,6 +45,15 @@ pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepE
     }
     let shards_dir = dir.join(SHARDS_DIR);
     if !shards_dir.is_dir() {
+        if dir.join(crate::layout::COMPLETE_FILE).exists() {
+            // A run without shards made these results itself.
+            return Err(SweepError::Merge(format!(
+                "{} holds the results of a sweep run without shards ({} is there) and no shards: there is nothing to merge; `landshark status {}` verifies them",
+                dir.display(),
+                crate::layout::COMPLETE_FILE,
+                dir.display()
+            )));
+        }
         return Err(SweepError::NoShards { dir: shards_dir });
     }
     // Exclusive: no shard may still be writing.
