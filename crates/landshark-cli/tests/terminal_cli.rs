@@ -148,6 +148,23 @@ fn regions_explains_once_why_there_is_no_mti_angle() {
         assert!(!text.contains(">= 1"), "{text}");
         assert!(text.contains(&format!("region: {region}")), "{text}");
     }
+    // One ulp from M1 = M2, L1 = L2: neutral to rounding, and no line says
+    // the sign is kept, or that the ratios are exactly equal.
+    let text = stdout(&landshark(&[
+        "regions",
+        "--mass-ratio",
+        "1.0000000000000002",
+        "--length-ratio",
+        "1",
+    ]));
+    assert!(
+        text.contains("region: neutral") && text.contains("to rounding"),
+        "{text}"
+    );
+    assert!(
+        !text.contains("keeps its sign") && !text.contains("identically (M1"),
+        "{text}"
+    );
     // |Lambda| >= 1: the MTI line gives the value that rules the angle out.
     let text = stdout(&landshark(&[
         "regions",

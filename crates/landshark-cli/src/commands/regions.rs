@@ -57,6 +57,10 @@ fn lambda_and_mti(p: &Partition) -> Vec<String> {
         )];
     };
     let mti = match p.mti_angle() {
+        // At or within rounding of M1 = M2, L1 = L2 there is no sign to keep.
+        None if p.region() == Region::Neutral => {
+            "MTI angle: none (rho_dot vanishes for every phi, to rounding)".to_string()
+        }
         Some(phi) => format!(
             "MTI angle phi* = {phi:.12} rad ({:.4} deg): rho_dot changes sign where cos 2phi crosses Lambda",
             phi.to_degrees()
@@ -110,7 +114,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for line in lambda_and_mti(&p) {
         println!("{line}");
     }
-    println!("region: {} ({})", region.label(), describe(region));
+    let exact = args.mass_ratio == 1.0 && args.length_ratio == 1.0;
+    let why = if region == Region::Neutral && !exact {
+        // The partition calls a sign below 1e-13 of its scale zero, so
+        // that points on a boundary are classified as on it.
+        "rho_dot = 0 to rounding: within 1e-13 of M1 = M2, L1 = L2, where it vanishes identically"
+    } else {
+        describe(region)
+    };
+    println!("region: {} ({why})", region.label());
     match a_star {
         Some(a) => println!(
             "critical amplitude a* = {a:.12} rad: phi = a sin(wt) with a < a* {} rho over a cycle, a > a* {} it",
