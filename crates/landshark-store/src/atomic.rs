@@ -384,9 +384,22 @@ impl AtomicFile {
             use std::os::unix::fs::PermissionsExt;
             builder.permissions(fs::Permissions::from_mode(0o666));
         }
-        let tmp = builder
-            .tempfile_in(&dir)
-            .map_err(|e| StoreError::io(&dir, e))?;
+        let tmp = builder.tempfile_in(&dir).map_err(|e| {
+            // Named after the file asked for: the temporary's random name
+            // means nothing to the reader.
+            let text = e.to_string();
+            let why = text.split(" at path ").next().unwrap_or(&text);
+            StoreError::io(
+                dest,
+                io::Error::new(
+                    e.kind(),
+                    format!(
+                        "cannot create a file in {} to write it: {why}",
+                        dir.display()
+                    ),
+                ),
+            )
+        })?;
         // Held until the file is persisted or dropped: tells a later run
         // that this temporary is still being written.
         tmp.as_file()
