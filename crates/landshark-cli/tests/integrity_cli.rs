@@ -522,7 +522,7 @@ fn case11_force_replaces_only_regular_files() {
     let spec = write(tmp.path(), "s.toml", &SIM.replace("OUTPUT_DT", "0.1"));
     let target = tmp.path().join("precious.txt");
     fs::write(&target, "keep").unwrap();
-    let link = tmp.path().join("link.parquet");
+    let link = tmp.path().join("link.csv");
     std::os::unix::fs::symlink(&target, &link).unwrap();
     let fifo = tmp.path().join("fifo.csv");
     assert!(Command::new("mkfifo")
