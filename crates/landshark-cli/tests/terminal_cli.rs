@@ -185,13 +185,7 @@ fn regions_explains_once_why_there_is_no_mti_angle() {
 fn to_closed_pipe(args: &[&str]) -> std::process::Output {
     let (reader, writer) = std::io::pipe().unwrap();
     drop(reader);
-    Command::new(env!("CARGO_BIN_EXE_landshark"))
-        .args(args)
-        .env_remove("SLURM_ARRAY_TASK_ID")
-        .env_remove("SLURM_ARRAY_TASK_COUNT")
-        .stdout(writer)
-        .output()
-        .unwrap()
+    command(args).stdout(writer).output().unwrap()
 }
 
 #[test]

@@ -4,13 +4,20 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
-/// Runs `landshark` with `args` and extra environment variables, outside
-/// any Slurm job array (the array's variables would pick a shard).
-pub fn landshark_env(args: &[&str], env: &[(&str, &str)]) -> Output {
+/// The `landshark` command with `args`, outside any Slurm job array (the
+/// array's variables would pick a shard), to run as a test needs.
+pub fn command(args: &[&str]) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_landshark"));
     c.args(args)
         .env_remove("SLURM_ARRAY_TASK_ID")
         .env_remove("SLURM_ARRAY_TASK_COUNT");
+    c
+}
+
+/// Runs `landshark` with `args` and extra environment variables, outside
+/// any Slurm job array (the array's variables would pick a shard).
+pub fn landshark_env(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = command(args);
     for (k, v) in env {
         c.env(k, v);
     }
