@@ -284,8 +284,13 @@ fn print_text(
                 .collect();
             if invalid.len() < missing.len() {
                 println!(
-                    "  run `{}` for each I that is not invalid",
-                    again(&format!("--shard I/{} --resume", st.count))
+                    "  run `{}` for each{}",
+                    again(&format!("--shard I/{} --resume", st.count)),
+                    if invalid.is_empty() {
+                        ""
+                    } else {
+                        " of the others"
+                    }
                 );
             }
             for i in invalid {
