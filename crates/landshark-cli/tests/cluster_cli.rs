@@ -507,3 +507,39 @@ fn a_job_array_of_more_tasks_than_points_gives_the_single_machine_bytes() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("at most 9"), "{}", text(&o));
 }
+
+/// What `slurm` refuses is refused before anything is written into DIR, and
+/// shards of another split are seen whoever made them.
+#[test]
+fn slurm_refuses_before_writing_and_sees_shards_of_another_split() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(tmp.path(), "s.toml", SPEC);
+    // No sbatch: DIR is not even made.
+    let fresh = tmp.path().join("fresh");
+    let o = command(&[
+        "slurm",
+        &spec,
+        "--tasks",
+        "2",
+        "--out",
+        fresh.to_str().unwrap(),
+    ])
+    .env("PATH", "/nonexistent")
+    .output()
+    .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("sbatch is not on PATH"), "{}", text(&o));
+    assert!(!fresh.exists());
+    // Finished shards of a 2-way split made by `sweep --shard`, which
+    // writes no plan.json: a 3-task array would fail in every task.
+    let dir = tmp.path().join("split");
+    let d = dir.to_str().unwrap();
+    let o = landshark(&["sweep", &spec, "--out", d, "--shard", "0/2", "-q"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = landshark(&["slurm", &spec, "--tasks", "3", "--out", d, "--dry-run"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("2-task split"), "{}", text(&o));
+    assert!(!dir.join("slurm").exists());
+    let o = landshark(&["slurm", &spec, "--tasks", "2", "--out", d, "--dry-run"]);
+    assert!(o.status.success(), "{}", text(&o));
+}

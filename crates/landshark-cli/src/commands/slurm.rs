@@ -595,6 +595,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             dir.display()
         )));
     }
+    // Before anything is written into DIR: a refused submission leaves it
+    // as it was.
+    if !args.dry_run && !on_path("sbatch") {
+        return Err(input(SBATCH_MISSING));
+    }
+    let other: Vec<usize> = landshark_sweep::status::shard_counts(&dir)
+        .into_iter()
+        .filter(|&n| n != args.tasks)
+        .collect();
+    if let Some(n) = other.first() {
+        // Shards made by `sweep --shard` have no plan.json to tell.
+        return Err(input(format!(
+            "{} holds finished shards of a {n}-task split, which a {}-task array cannot join; keep --tasks {n}, or use another --out DIR",
+            dir.display(),
+            args.tasks
+        )));
+    }
     let binary = std::env::current_exe().context("cannot find the landshark binary's own path")?;
     let layout = Layout {
         binary,
@@ -667,6 +684,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Why nothing can be submitted here.
+const SBATCH_MISSING: &str =
+    "sbatch is not on PATH: run `landshark slurm` on a Slurm login node (or load its module), \
+     or pass --dry-run to write the scripts only";
+
 /// Submits the array (with `array_args`) and, with `merge`, a merge job
 /// after it (and after `also_after`, jobs of an earlier array still
 /// running). A single task writes the final files itself: no merge then.
@@ -677,10 +699,7 @@ pub fn submit(
     merge: bool,
 ) -> anyhow::Result<(String, Option<String>)> {
     if !on_path("sbatch") {
-        return Err(input(
-            "sbatch is not on PATH: run `landshark slurm` on a Slurm login node (or load its module), \
-             or pass --dry-run to write the scripts only",
-        ));
+        return Err(input(SBATCH_MISSING));
     }
     let array_id = sbatch(array_args)?;
     if !merge {
