@@ -43,7 +43,9 @@ Exit status:
        or every cell of a sweep failed
   2    the input is at fault: spec, arguments, or an output in the way
        (an existing file, another spec's outputs, an unfinished run)
-  3    a saved file (results, shard, chunk) failed verification; it is named
+  3    a saved file (results, shard) failed verification; it is named, with
+       the command that computes it again (a chunk that fails is computed
+       again by --resume, with a note)
   4    another landshark run holds the output directory
   5    `landshark status`: the sweep is not complete yet (shards missing or running)
   130  interrupted (SIGINT, SIGTERM, SIGHUP); its temporary files are removed

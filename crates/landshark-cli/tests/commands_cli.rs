@@ -99,6 +99,22 @@ fn reproduce_writes_its_outputs() {
     ] {
         assert!(dir.path().join(f).exists(), "{f}");
     }
+    // Every trajectory carries the spec that made it: `simulate` given the
+    // spec from a file's footer writes the same rows (Table 1 and Fig. 6,
+    // with its [slip] table).
+    for name in ["table1-row3", "fig6-row1-linear", "fig6-row3-pacejka"] {
+        let file = dir.path().join(format!("{name}.parquet"));
+        let md = landshark_store::read_metadata(&file).unwrap();
+        let spec = write(dir.path(), &format!("{name}.toml"), &md["landshark.spec"]);
+        let again = dir.path().join(format!("{name}-again.parquet"));
+        let o = landshark(&["simulate", &spec, "--out", again.to_str().unwrap()]);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        assert_eq!(
+            landshark_store::read_trajectory(&file).unwrap(),
+            landshark_store::read_trajectory(&again).unwrap(),
+            "{name}"
+        );
+    }
     let o = landshark(&["reproduce", "--rtol", "2"]);
     assert_eq!(o.status.code(), Some(2));
     // A file as DIR is refused before anything is simulated.

@@ -210,7 +210,7 @@ pub fn write(repro: &Reproduction, dir: &Path, output_dt: f64) -> Result<Vec<Pat
     fig4.render(&p, &s)?;
     written.extend([p, s]);
     if let Some(f) = &repro.fig6 {
-        written.extend(write_fig6(f, dir)?);
+        written.extend(write_fig6(f, dir, repro.rtol, output_dt)?);
     }
     let claims = serde_json::to_string_pretty(&repro.claims).expect("claims serialise");
     let p = dir.join("claims.json");
@@ -228,7 +228,35 @@ pub fn write(repro: &Reproduction, dir: &Path, output_dt: f64) -> Result<Vec<Pat
 
 /// Fig. 6: x(t) of the four robots under the ideal, linear (matched and
 /// fitted) and Pacejka models; and each slip run's time series.
-fn write_fig6(f: &crate::fig6::Fig6, dir: &Path) -> Result<Vec<PathBuf>, PaperError> {
+/// The simulate spec of one Fig. 6 run: the row's, at the slip runs'
+/// tolerance, with its `[slip]` table.
+fn slip_spec(r: &crate::fig6::RobotRuns, name: &str, rtol: f64, dt: f64) -> String {
+    use landshark_dynamics::slip::{DEFAULT_V_EPS_LINEAR, DEFAULT_V_EPS_PACEJKA};
+    let srtol = rtol.max(crate::fig6::SLIP_RTOL);
+    let mut s = row_spec(&r.row, srtol, dt);
+    let _ = if name == "linear" {
+        write!(
+            s,
+            "\n# a matched to the tyres' cornering stiffness (section 4.2)\n[slip]\nmodel = \"linear\"\na1 = {:?}\na2 = {:?}\nv_eps = {:?}\n",
+            r.a_matched[0], r.a_matched[1], DEFAULT_V_EPS_LINEAR
+        )
+    } else {
+        write!(
+            s,
+            "\n[slip]\nmodel = \"pacejka\"\nsurface = \"{}\"\nv_eps = {:?}\n",
+            crate::fig6::SURFACE.as_str(),
+            DEFAULT_V_EPS_PACEJKA
+        )
+    };
+    s
+}
+
+fn write_fig6(
+    f: &crate::fig6::Fig6,
+    dir: &Path,
+    rtol: f64,
+    output_dt: f64,
+) -> Result<Vec<PathBuf>, PaperError> {
     let mut written = Vec::new();
     let colors = [(0, 0, 0), (21, 101, 192), (144, 164, 174), (198, 40, 40)];
     let panels = f
@@ -287,6 +315,10 @@ fn write_fig6(f: &crate::fig6::Fig6, dir: &Path) -> Result<Vec<PathBuf>, PaperEr
                     env!("CARGO_PKG_VERSION").to_string(),
                 ),
                 ("landshark.model".to_string(), model.to_string()),
+                (
+                    "landshark.spec".to_string(),
+                    slip_spec(r, name, rtol, output_dt),
+                ),
             ];
             let mut w = TrajectoryWriter::create_for(
                 &landshark_store::trajectory::SLIP_TRAJECTORY,

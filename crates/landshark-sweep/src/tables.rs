@@ -113,10 +113,10 @@ macro_rules! with_slip_columns {
     ($get:ident => $table:ident!($notes:expr, $row:expr; $($extra:tt)*)) => {
         $table!($notes, $row;
         column("slip", "", "slip setting number, from 0: the settings are the cartesian product of the [slip] keys' values in the key order a, a1, a2, surface, B, C, D, E, g, v_eps (first key outermost)", Extract::I64(|x| $get(x).map_or(0, |s| s.index as i64))),
-        column("slip_model", "", "the slip law: `linear` (the paper's skid angle delta = a lambda, eqs. 26-29) or `pacejka` (Magic-Formula tyres after Sidek & Sarkar)", Extract::Str(|x| $get(x).map_or("none", |s| s.law.name()))),
-        column("surface", "", "pacejka: the surface preset that gave B, C, D, E (dry, wet, snow, ice), or `custom` when they were given; empty for linear", Extract::Str(|x| surface($get(x)))),
-        column("a1", "rad/N", "linear: skid compliance of wheel pair 1 (link 1); null for pacejka", Extract::OptF64(|x| linear_a($get(x), 0))),
-        column("a2", "rad/N", "linear: skid compliance of wheel pair 2 (link 2); null for pacejka", Extract::OptF64(|x| linear_a($get(x), 1))),
+        column("slip_model", "", "the slip law: `linear` (the paper's skid angle delta = a lambda, eqs. 26-29), `linear-directional` (the same times sign(u), whichever way the wheel rolls) or `pacejka` (Magic-Formula tyres after Sidek & Sarkar)", Extract::Str(|x| $get(x).map_or("none", |s| s.law.name()))),
+        column("surface", "", "pacejka: the surface preset that gave B, C, D, E (dry, wet, snow, ice), or `custom` when they were given; empty for the linear laws", Extract::Str(|x| surface($get(x)))),
+        column("a1", "rad/N", "linear, linear-directional: skid compliance of wheel pair 1 (link 1); null for pacejka", Extract::OptF64(|x| linear_a($get(x), 0))),
+        column("a2", "rad/N", "linear, linear-directional: skid compliance of wheel pair 2 (link 2); null for pacejka", Extract::OptF64(|x| linear_a($get(x), 1))),
         column("B", "", "pacejka: Magic-Formula stiffness factor; null for linear", Extract::OptF64(|x| tyre($get(x)).map(|t| t.b))),
         column("C", "", "pacejka: Magic-Formula shape factor; null for linear", Extract::OptF64(|x| tyre($get(x)).map(|t| t.c))),
         column("D", "", "pacejka: Magic-Formula peak factor (peak lateral force / normal load); null for linear", Extract::OptF64(|x| tyre($get(x)).map(|t| t.d))),

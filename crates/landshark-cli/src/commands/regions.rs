@@ -16,10 +16,10 @@ use crate::exit::input;
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
-    /// M2 / M1 (> 0).
+    /// M2 / M1, in [1e-6, 1e6].
     #[arg(long, allow_negative_numbers = true)]
     mass_ratio: f64,
-    /// L2 / L1 (> 0).
+    /// L2 / L1, in [1e-6, 1e6].
     #[arg(long, allow_negative_numbers = true)]
     length_ratio: f64,
     /// Print one JSON object instead of text.

@@ -223,7 +223,8 @@ fn print_text(
         println!("  in progress: {saved_chunks} of {chunks} chunks saved; finish with `landshark sweep {dir}/sweep.toml --out {dir} --resume`");
     }
     if st.failed_cells > 0 {
-        println!("  failed cells: {} so far; first:", st.failed_cells);
+        let so_far = if st.complete() { "" } else { " so far" };
+        println!("  failed cells: {}{so_far}; first:", st.failed_cells);
         for f in &st.first_failures {
             println!("    cell {}: {}", f.cell, f.reason);
         }
