@@ -9,10 +9,19 @@ use thiserror::Error;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Num(pub f64);
 
+impl Num {
+    /// Whether the number is of an everyday size (0, or 1e-4 <= |x| < 1e7,
+    /// or not finite), which is shown as written rather than scientific.
+    pub fn is_everyday(self) -> bool {
+        let x = self.0;
+        !x.is_finite() || x == 0.0 || (1e-4..1e7).contains(&x.abs())
+    }
+}
+
 impl std::fmt::Display for Num {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let x = self.0;
-        if !x.is_finite() || x == 0.0 || (1e-4..1e7).contains(&x.abs()) {
+        if self.is_everyday() {
             write!(f, "{x}")
         } else {
             write!(f, "{x:e}")
@@ -83,9 +92,10 @@ pub enum GaitError {
     },
     /// A frequency beyond [`crate::gait::MAX_OMEGA`].
     #[error(
-        "gait segment {segment}: `omega` = {} rad/s is beyond the limit of {} rad/s (the model has no time scale: a slower gait gives the same path over a longer time)",
+        "gait segment {segment}: `omega` = {} rad/s is beyond the limit of {} rad/s ({})",
         Num(*.value),
-        Num(crate::gait::MAX_OMEGA)
+        Num(crate::gait::MAX_OMEGA),
+        crate::gait::MAX_OMEGA_WHY
     )]
     OmegaTooLarge {
         /// The segment, counted from 1.

@@ -24,6 +24,10 @@ pub const CONTINUITY_TOLERANCE: f64 = 1e-9;
 /// amplitude omega^2, far from overflow (cells failed from about 1e150).
 pub const MAX_OMEGA: f64 = 1e6;
 
+/// What a refusal of an omega beyond [`MAX_OMEGA`] says to do.
+pub const MAX_OMEGA_WHY: &str =
+    "the model has no time scale: a slower gait gives the same path over a longer time";
+
 /// Largest |phase| (rad): `omega t + phase` keeps the digits of `t` only
 /// when the phase is of the order of a turn; give phases modulo 2 pi.
 pub const MAX_PHASE: f64 = 1000.0;

@@ -104,12 +104,14 @@ fn key_before(line: &str, column: usize) -> Option<&str> {
     }
     // The error points at a key itself (`duplicate key`).
     let key = line[upto.len()..].split('=').next()?.trim();
-    let ident = |k: &str| {
-        !k.is_empty()
-            && k.chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-    };
-    (line.contains('=') && ident(key)).then_some(key)
+    (line.contains('=') && is_bare_key(key)).then_some(key)
+}
+
+/// A TOML bare key: letters, digits, `_` and `-`.
+fn is_bare_key(k: &str) -> bool {
+    !k.is_empty()
+        && k.chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
 }
 
 /// What to do when one value, or one table, stands where a list is due
@@ -138,11 +140,7 @@ fn list_hint(reason: &str, line: Option<&str>) -> Option<String> {
              `landshark sweep`)"
         ));
     }
-    let key = Some(line).filter(|k| {
-        !k.is_empty()
-            && k.chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-    })?;
+    let key = Some(line).filter(|k| is_bare_key(k))?;
     Some(format!(
         "; `{key}` takes a list: put its values in brackets, e.g. {key} = [0.5]"
     ))

@@ -65,8 +65,8 @@ pub const MIN_CYCLES: f64 = 1.0;
 /// the memory of a cell in flight (16 MB).
 pub const MAX_SAMPLES_PER_CELL: f64 = 2_000_000.0;
 /// Ratios M2/M1 and L2/L1 are kept within [1/RATIO_LIMIT, RATIO_LIMIT]:
-/// beyond, the derived inertias lose their digits.
-pub const RATIO_LIMIT: f64 = 1e6;
+/// beyond, the derived inertias lose their digits (the robot's own bound).
+pub const RATIO_LIMIT: f64 = landshark_dynamics::params::SCALE_LIMIT;
 /// Largest |phase| (rad): give phases modulo 2 pi (the gait's own bound).
 pub const MAX_PHASE: f64 = landshark_dynamics::gait::MAX_PHASE;
 /// Most characters of a sweep's name.
@@ -614,9 +614,10 @@ impl SweepSpec {
             return Err(invalid(
                 "[gait] omega",
                 format!(
-                    "{} rad/s is beyond the limit of {} rad/s (the model has no time scale: a slower gait gives the same path over a longer time)",
+                    "{} rad/s is beyond the limit of {} rad/s ({})",
                     Num(*w),
-                    Num(landshark_dynamics::gait::MAX_OMEGA)
+                    Num(landshark_dynamics::gait::MAX_OMEGA),
+                    landshark_dynamics::gait::MAX_OMEGA_WHY
                 ),
             ));
         }

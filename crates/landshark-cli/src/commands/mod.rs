@@ -83,12 +83,11 @@ pub struct Short(pub f64);
 
 impl std::fmt::Display for Short {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let x = self.0;
-        let everyday = x == 0.0 || (1e-4..1e7).contains(&x.abs()) || !x.is_finite();
+        let (x, num) = (self.0, landshark_dynamics::Num(self.0));
         match f.precision() {
-            Some(p) if everyday => write!(f, "{x:.p$}"),
+            Some(p) if num.is_everyday() => write!(f, "{x:.p$}"),
             Some(p) => write!(f, "{x:.p$e}"),
-            None => write!(f, "{}", landshark_dynamics::Num(x)),
+            None => write!(f, "{num}"),
         }
     }
 }
