@@ -63,19 +63,20 @@ impl std::error::Error for AllFailed {}
 /// How to compute again a saved file that failed verification: the command
 /// that replaces it, which depends on what the file is.
 fn recompute_advice(path: &std::path::Path) -> Cow<'static, str> {
+    use crate::commands::sweep_again;
     use landshark_sweep::layout::{role, Role};
     let advice = match role(path) {
         Role::Shard { dir, shard } => format!(
-            "; nothing was written from it. Compute the shard again: `landshark sweep {d}/sweep.toml --out {d} --shard {shard} --force`",
-            d = dir.display()
+            "; nothing was written from it. Compute the shard again: `{}`",
+            sweep_again(&dir, &format!("--shard {shard} --force"))
         ),
         Role::Chunk { dir } => format!(
-            "; nothing was written from it. `--resume` computes such a chunk again (`landshark sweep {d}/sweep.toml --out {d} --resume`)",
-            d = dir.display()
+            "; nothing was written from it. `--resume` computes such a chunk again (`{}`)",
+            sweep_again(&dir, "--resume")
         ),
         Role::Results { dir } => format!(
-            "; nothing was written from it. Compute the sweep again: `landshark sweep {d}/sweep.toml --out {d} --force`",
-            d = dir.display()
+            "; nothing was written from it. Compute the sweep again: `{}`",
+            sweep_again(&dir, "--force")
         ),
     };
     Cow::Owned(advice)

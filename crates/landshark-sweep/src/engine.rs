@@ -367,10 +367,7 @@ pub(crate) fn open_dir(
     if let Some(asked) = shard {
         // Checked under the shard's lock: shards of another split would make
         // the directory unmergeable, and this run's hour of work wasted.
-        let found: std::collections::BTreeSet<usize> = crate::status::shard_counts(dir)
-            .into_iter()
-            .filter(|&n| n != asked.count)
-            .collect();
+        let found = crate::status::other_splits(dir, asked.count);
         if !found.is_empty() {
             return Err(SweepError::OtherSplit {
                 dir: dir.to_path_buf(),

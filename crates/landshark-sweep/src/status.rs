@@ -111,6 +111,14 @@ impl DirStatus {
     }
 }
 
+/// The shard counts other than `count` of the shard files in `dir/shards`:
+/// a split into `count` cannot be merged with them.
+pub fn other_splits(dir: &Path, count: usize) -> std::collections::BTreeSet<usize> {
+    let mut counts = shard_counts(dir);
+    counts.remove(&count);
+    counts
+}
+
 /// The shard counts of the shard files in `dir/shards`.
 pub fn shard_counts(dir: &Path) -> std::collections::BTreeSet<usize> {
     let mut counts = std::collections::BTreeSet::new();

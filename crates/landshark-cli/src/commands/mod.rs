@@ -75,6 +75,15 @@ pub fn ensure_parent(path: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The command that runs the sweep of `dir` again with `flags` (its spec is
+/// `dir/sweep.toml`), as errors and `status` advise it.
+pub fn sweep_again(dir: &std::path::Path, flags: &str) -> String {
+    let d = dir.display();
+    format!("landshark sweep {d}/sweep.toml --out {d} {flags}")
+        .trim_end()
+        .to_string()
+}
+
 /// A number for a reader: with a precision (`{:.6}`), fixed-point for
 /// everyday sizes (0, or 1e-4 <= |x| < 1e7) and scientific beyond, so that
 /// `x = 1e308` does not print 309 digits; without one, as

@@ -598,13 +598,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // Before anything is written into DIR: a refused submission leaves it
     // as it was.
     if !args.dry_run && !on_path("sbatch") {
-        return Err(input(SBATCH_MISSING));
+        return Err(input(
+            "sbatch is not on PATH: run `landshark slurm` on a Slurm login node (or load its module), \
+             or pass --dry-run to write the scripts only",
+        ));
     }
-    let other: Vec<usize> = landshark_sweep::status::shard_counts(&dir)
-        .into_iter()
-        .filter(|&n| n != args.tasks)
-        .collect();
-    if let Some(n) = other.first() {
+    if let Some(n) = landshark_sweep::status::other_splits(&dir, args.tasks).first() {
         // Shards made by `sweep --shard` have no plan.json to tell.
         return Err(input(format!(
             "{} holds finished shards of a {n}-task split, which a {}-task array cannot join; keep --tasks {n}, or use another --out DIR",
@@ -684,11 +683,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Why nothing can be submitted here.
-const SBATCH_MISSING: &str =
-    "sbatch is not on PATH: run `landshark slurm` on a Slurm login node (or load its module), \
-     or pass --dry-run to write the scripts only";
-
 /// Submits the array (with `array_args`) and, with `merge`, a merge job
 /// after it (and after `also_after`, jobs of an earlier array still
 /// running). A single task writes the final files itself: no merge then.
@@ -698,9 +692,7 @@ pub fn submit(
     also_after: &[String],
     merge: bool,
 ) -> anyhow::Result<(String, Option<String>)> {
-    if !on_path("sbatch") {
-        return Err(input(SBATCH_MISSING));
-    }
+    // `run` has checked that sbatch is on PATH, before writing anything.
     let array_id = sbatch(array_args)?;
     if !merge {
         return Ok((array_id, None));

@@ -220,7 +220,10 @@ fn print_text(
         },
     )) = st.shards.first()
     {
-        println!("  in progress: {saved_chunks} of {chunks} chunks saved; finish with `landshark sweep {dir}/sweep.toml --out {dir} --resume`");
+        println!(
+            "  in progress: {saved_chunks} of {chunks} chunks saved; finish with `{}`",
+            super::sweep_again(Path::new(dir), "--resume")
+        );
     }
     if st.failed_cells > 0 {
         let so_far = if st.complete() { "" } else { " so far" };
@@ -245,7 +248,7 @@ fn print_text(
         println!("complete");
         return;
     }
-    let again = |flag: &str| format!("landshark sweep {dir}/sweep.toml --out {dir} {flag}");
+    let again = |flags: &str| super::sweep_again(Path::new(dir), flags);
     if st.count == 1 {
         // One run makes everything: say which way to run it.
         let running = matches!(st.shards.first(), Some((_, ShardState::InProgress { .. })));
@@ -254,7 +257,7 @@ fn print_text(
             FinalState::Unfinished(_) => println!("finish it: `{}`", again("--resume")),
             // The progress line above says how to finish it.
             _ if running => {}
-            _ => println!("run it: `{}`", again("").trim_end()),
+            _ => println!("run it: `{}`", again("")),
         }
     } else if st.count > 1 && st.incomplete().is_empty() {
         println!(
