@@ -87,6 +87,9 @@ fn disagrees(p: &MapPoint) -> bool {
     !p.agree && p.region.is_some()
 }
 
+/// Width of a column of the key's regions (px).
+const REGION_COLUMN: i32 = 300;
+
 /// Width of a column of the key's marks (px): the longest label,
 /// "measured region disagrees with Lemmas 1-3 (N points)", fits.
 const MARK_COLUMN: i32 = 500;
@@ -509,7 +512,7 @@ impl RegionMap {
         ))
         .map_err(de)?;
         let font = font.pos(Pos::new(HPos::Left, VPos::Center));
-        let mut regions: Vec<(String, Swatch)> = REGIONS
+        let regions: Vec<(String, Swatch)> = REGIONS
             .iter()
             .filter(|(label, _, _)| self.points.iter().any(|p| p.region == *label))
             .map(|(_, text, color)| (text.to_string(), Swatch::Fill(*color)))
@@ -543,25 +546,18 @@ impl RegionMap {
                 Swatch::Dot,
             ));
         }
-        // Regions in columns of three, then the marks.
+        // The key is three rows high: regions in columns of three, then the
+        // marks in theirs.
         let mut x = 20;
-        while !regions.is_empty() {
-            let rest = regions.split_off(regions.len().min(3));
-            for (i, (text, swatch)) in regions.iter().enumerate() {
-                draw_swatch(area, (x, row(i)), *swatch)?;
-                area.draw(&Text::new(text.clone(), (x + 40, row(i)), font.clone()))
-                    .map_err(de)?;
-            }
-            regions = rest;
-            x += 300;
-        }
-        // The marks in columns of three too: the key is three rows high.
-        for (c, column) in marks.chunks(3).enumerate() {
-            let x = x + 40 + MARK_COLUMN * c as i32;
-            for (i, (text, swatch)) in column.iter().enumerate() {
-                draw_swatch(area, (x, row(i)), *swatch)?;
-                area.draw(&Text::new(text.clone(), (x + 40, row(i)), font.clone()))
-                    .map_err(de)?;
+        for (entries, width, gap) in [(&regions, REGION_COLUMN, 0), (&marks, MARK_COLUMN, 40)] {
+            x += gap;
+            for column in entries.chunks(3) {
+                for (i, (text, swatch)) in column.iter().enumerate() {
+                    draw_swatch(area, (x, row(i)), *swatch)?;
+                    area.draw(&Text::new(text.clone(), (x + 40, row(i)), font.clone()))
+                        .map_err(de)?;
+                }
+                x += width;
             }
         }
         Ok(())
