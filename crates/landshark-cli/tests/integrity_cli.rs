@@ -393,6 +393,72 @@ fn case6_a_locked_directory_is_refused_naming_the_other_run() {
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
+/// A run working in DIR now is seen by `status` from its lock (without
+/// taking it): it is named, and no second run is advised, which its lock
+/// would refuse. A shard run counts as running, not missing.
+#[cfg(target_os = "linux")]
+#[test]
+fn case6_status_names_the_run_working_now_instead_of_advising_another() {
+    use landshark_store::lock::{DirLock, LockMode, LOCK_FILE};
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(tmp.path(), "s.toml", SWEEP);
+    let dir = tmp.path().join("out");
+    let o = landshark_env(
+        &["sweep", &spec, "--out", dir.to_str().unwrap(), "-q"],
+        &[("LANDSHARK_TEST_STOP_AT", "chunks-saved")],
+    );
+    assert_eq!(o.status.code(), Some(86), "{}", stderr(&o));
+    let st = landshark(&["status", dir.to_str().unwrap()]);
+    assert!(stdout(&st).contains("--resume"), "{}", stdout(&st));
+    assert!(!stdout(&st).contains("running now"), "{}", stdout(&st));
+    // This test process stands for the run working in DIR.
+    let me = std::process::id();
+    let who = format!("pid {me} on node7: landshark sweep s.toml --resume");
+    let held = DirLock::acquire(&dir, LOCK_FILE, LockMode::Exclusive, &who).unwrap();
+    let st = landshark(&["status", dir.to_str().unwrap()]);
+    assert_eq!(st.status.code(), Some(5), "{}", stdout(&st));
+    let text = stdout(&st);
+    assert!(text.contains(&format!("running now: {who}")), "{text}");
+    assert!(text.contains("wait for it"), "{text}");
+    assert!(!text.contains("--resume`"), "no second run advised: {text}");
+    let st = landshark(&["status", dir.to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&st)).unwrap();
+    assert_eq!(v["running"][0]["shard"], serde_json::Value::Null);
+    assert_eq!(v["running"][0]["who"], who.as_str());
+    drop(held);
+    let st = landshark(&["status", dir.to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&st)).unwrap();
+    assert_eq!(v["running"], serde_json::json!([]));
+
+    // Shards: 0/2 done, 1/2 running (its run holds the directory shared
+    // and its own lock), so nothing is missing.
+    let sharded = tmp.path().join("sharded");
+    let o = sweep(&spec, &sharded, &["--shard", "0/2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let _dir_lock = DirLock::acquire(&sharded, LOCK_FILE, LockMode::Shared, "").unwrap();
+    let _shard_lock = DirLock::acquire(
+        &sharded.join("shards"),
+        ".shard-0001-of-0002.lock",
+        LockMode::Exclusive,
+        // A note that names another process is not this holder's.
+        "pid 0 on node3: landshark sweep s.toml --shard 1/2",
+    )
+    .unwrap();
+    let st = landshark(&["status", sharded.to_str().unwrap(), "--json"]);
+    assert_eq!(st.status.code(), Some(5), "{}", stdout(&st));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&st)).unwrap();
+    assert_eq!(v["by_state"]["running"], serde_json::json!([1]), "{v}");
+    assert_eq!(v["missing"], serde_json::json!([]), "{v}");
+    assert_eq!(v["running"][0]["shard"], "1/2", "{v}");
+    let st = landshark(&["status", sharded.to_str().unwrap()]);
+    let text = stdout(&st);
+    assert!(
+        text.contains(&format!("shard 1/2 running now: pid {me}\n")),
+        "{text}"
+    );
+    assert!(!text.contains("missing shards"), "{text}");
+}
+
 /// Cases 7, 8, 10 and 12: what cannot be computed is refused before any
 /// work, with the field and the limit.
 #[test]

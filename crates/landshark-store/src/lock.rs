@@ -82,6 +82,96 @@ impl DirLock {
     }
 }
 
+/// Who holds a lock, as [`held`] finds it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Holder {
+    /// Exclusive (a whole run, a merge, one shard) or shared (the shards of
+    /// a job array in one directory).
+    pub mode: LockMode,
+    /// The processes that hold it.
+    pub pids: Vec<u32>,
+    /// What an exclusive holder wrote about itself (pid, host, command);
+    /// empty for a shared lock, whose file names only its last exclusive
+    /// holder.
+    pub note: String,
+}
+
+/// Most bytes of the kernel's lock table that [`held`] reads: one line is
+/// about 50 bytes, so this is some 80 000 locks on the machine.
+const MAX_LOCK_TABLE_BYTES: u64 = 4 << 20;
+
+/// Whether a process holds the lock `name` in `dir`, found without taking
+/// it: a `status` that took the lock, however briefly, could make a run
+/// starting at that instant refuse to start. Read from the kernel's lock
+/// table (`/proc/locks`, Linux); `None` when nobody holds it, and also
+/// where that table is not to be had (other systems, or a file system
+/// whose locks it lists under other device numbers): the answer only
+/// improves what `status` says, it never decides what a run may do.
+pub fn held(dir: &Path, name: &str) -> Option<Holder> {
+    let path = dir.join(name);
+    let meta = fs::symlink_metadata(&path).ok()?;
+    if !meta.file_type().is_file() {
+        return None;
+    }
+    let (mode, pids) = lock_table_entries(&meta)?;
+    if pids.is_empty() {
+        return None;
+    }
+    let note = if mode == LockMode::Exclusive {
+        let mut text = String::new();
+        let _ = File::open(&path).and_then(|f| f.take(4096).read_to_string(&mut text));
+        text.trim().to_string()
+    } else {
+        String::new()
+    };
+    Some(Holder { mode, pids, note })
+}
+
+#[cfg(target_os = "linux")]
+fn lock_table_entries(meta: &fs::Metadata) -> Option<(LockMode, Vec<u32>)> {
+    use std::os::unix::fs::MetadataExt;
+    let mut table = String::new();
+    File::open("/proc/locks")
+        .ok()?
+        .take(MAX_LOCK_TABLE_BYTES)
+        .read_to_string(&mut table)
+        .ok()?;
+    // The kernel prints a lock's file as MAJOR:MINOR:INODE, the device
+    // numbers in hex (glibc's split of the device number).
+    let dev = meta.dev();
+    let major = ((dev >> 8) & 0xfff) | ((dev >> 32) & !0xfff);
+    let minor = (dev & 0xff) | ((dev >> 12) & !0xff);
+    let file = format!("{major:02x}:{minor:02x}:{}", meta.ino());
+    Some(parse_lock_table(&table, &file))
+}
+
+#[cfg(not(target_os = "linux"))]
+fn lock_table_entries(_meta: &fs::Metadata) -> Option<(LockMode, Vec<u32>)> {
+    None
+}
+
+/// The `flock` holders of `file` (`MAJOR:MINOR:INODE`) in a `/proc/locks`
+/// text: lines like `1: FLOCK  ADVISORY  WRITE 1834 fe:00:5325694 0 EOF`;
+/// those with `->` are processes waiting for a lock, not holding one.
+fn parse_lock_table(table: &str, file: &str) -> (LockMode, Vec<u32>) {
+    let mut mode = LockMode::Shared;
+    let mut pids = Vec::new();
+    for line in table.lines() {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        if f.len() < 6 || f[1] == "->" || f[1] != "FLOCK" || f[5] != file {
+            continue;
+        }
+        let Ok(pid) = f[4].parse::<u32>() else {
+            continue;
+        };
+        if f[3] == "WRITE" {
+            mode = LockMode::Exclusive;
+        }
+        pids.push(pid);
+    }
+    (mode, pids)
+}
+
 /// A description of this process for lock files: pid, host and command.
 pub fn this_run() -> String {
     let host = fs::read_to_string("/proc/sys/kernel/hostname")
@@ -121,5 +211,48 @@ mod tests {
         assert!(DirLock::acquire(dir.path(), LOCK_FILE, LockMode::Exclusive, "x").is_err());
         drop((s1, s2));
         DirLock::acquire(dir.path(), LOCK_FILE, LockMode::Exclusive, "x").unwrap();
+    }
+
+    #[test]
+    fn the_lock_table_is_read_for_holders_not_waiters() {
+        let table = "1: FLOCK  ADVISORY  WRITE 1834 fe:00:5325694 0 EOF\n\
+                     1: -> FLOCK  ADVISORY  WRITE 1900 fe:00:5325694 0 EOF\n\
+                     2: POSIX  ADVISORY  WRITE 77 fe:00:5325694 0 EOF\n\
+                     3: FLOCK  ADVISORY  READ 12 fe:00:42 0 EOF\n\
+                     4: FLOCK  ADVISORY  READ 13 fe:00:42 0 EOF\n";
+        assert_eq!(
+            parse_lock_table(table, "fe:00:5325694"),
+            (LockMode::Exclusive, vec![1834])
+        );
+        assert_eq!(
+            parse_lock_table(table, "fe:00:42"),
+            (LockMode::Shared, vec![12, 13])
+        );
+        assert_eq!(parse_lock_table(table, "fe:01:42").1, Vec::<u32>::new());
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_held_lock_is_seen_without_taking_it() {
+        let dir = tempfile::tempdir().unwrap();
+        assert_eq!(held(dir.path(), LOCK_FILE), None, "no lock file");
+        let a = DirLock::acquire(dir.path(), LOCK_FILE, LockMode::Exclusive, "run A").unwrap();
+        let h = held(dir.path(), LOCK_FILE).expect("held");
+        assert_eq!(h.mode, LockMode::Exclusive);
+        assert_eq!(h.pids, vec![std::process::id()]);
+        assert_eq!(h.note, "run A");
+        // Looking did not take it: it is still held, and still refuses.
+        assert!(DirLock::acquire(dir.path(), LOCK_FILE, LockMode::Shared, "b").is_err());
+        drop(a);
+        assert_eq!(held(dir.path(), LOCK_FILE), None, "released");
+        let s1 = DirLock::acquire(dir.path(), LOCK_FILE, LockMode::Shared, "s1").unwrap();
+        let s2 = DirLock::acquire(dir.path(), LOCK_FILE, LockMode::Shared, "s2").unwrap();
+        let h = held(dir.path(), LOCK_FILE).expect("held");
+        assert_eq!(
+            (h.mode, h.pids.len(), h.note.as_str()),
+            (LockMode::Shared, 2, "")
+        );
+        drop((s1, s2));
+        assert_eq!(held(dir.path(), LOCK_FILE), None);
     }
 }

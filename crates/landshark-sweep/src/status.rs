@@ -84,6 +84,73 @@ pub struct DirStatus {
     pub failed_cells: usize,
     /// The first [`FIRST_FAILURES`] of them, in cell order.
     pub first_failures: Vec<Failure>,
+    /// Runs working in the directory now, as their locks show.
+    pub running: Vec<Running>,
+}
+
+/// A run that holds a lock of the directory now.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Running {
+    /// The shard it computes; `None` for a whole run or a merge.
+    pub shard: Option<Shard>,
+    /// What it wrote about itself (pid, host, command), or its pid.
+    pub who: String,
+}
+
+/// The runs holding `dir`'s locks: a whole run or a merge holds the
+/// directory's own lock alone, each shard run a shared hold of it and its
+/// shard's lock ([`crate::engine`]). Found without taking any lock
+/// ([`landshark_store::lock::held`]), so looking never refuses a run.
+pub fn running(dir: &Path) -> Vec<Running> {
+    use landshark_store::lock::{held, LockMode, LOCK_FILE};
+    // The note is the last exclusive holder's: trusted only when it names
+    // a process that holds the lock now (a run that is still there).
+    let who = |h: landshark_store::lock::Holder| {
+        let pid = h.pids.first().copied().unwrap_or_default();
+        let current = h.pids.iter().any(|p| {
+            let tag = format!("pid {p}");
+            h.note == tag
+                || h.note.starts_with(&format!("{tag} "))
+                || h.note.starts_with(&format!("{tag}:"))
+        });
+        if current {
+            h.note
+        } else {
+            format!("pid {pid}")
+        }
+    };
+    match held(dir, LOCK_FILE) {
+        None => Vec::new(),
+        Some(h) if h.mode == LockMode::Exclusive => vec![Running {
+            shard: None,
+            who: who(h),
+        }],
+        Some(_) => {
+            let shards = dir.join(SHARDS_DIR);
+            let mut runs: Vec<Running> = std::fs::read_dir(&shards)
+                .into_iter()
+                .flatten()
+                .flatten()
+                .filter_map(|e| {
+                    let name = e.file_name().to_string_lossy().into_owned();
+                    let shard = parse_shard_lock_name(&name)?;
+                    let h = held(&shards, &name)?;
+                    Some(Running {
+                        shard: Some(shard),
+                        who: who(h),
+                    })
+                })
+                .collect();
+            runs.sort_by_key(|r| r.shard.map(|s| (s.count, s.index)));
+            runs
+        }
+    }
+}
+
+/// The shard of a shard run's lock file, `.shard-IIII-of-NNNN.lock`.
+fn parse_shard_lock_name(name: &str) -> Option<Shard> {
+    let stem = name.strip_prefix('.')?.strip_suffix(".lock")?;
+    parse_shard_name(&format!("{stem}.sha256"))
 }
 
 impl DirStatus {
@@ -204,6 +271,7 @@ pub fn dir_status(dir: &Path, count: Option<usize>) -> Result<DirStatus, SweepEr
         finals,
         failed_cells,
         first_failures,
+        running: running(dir),
     })
 }
 

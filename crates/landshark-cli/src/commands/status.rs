@@ -20,11 +20,13 @@ pub const NOT_COMPLETE: u8 = crate::exit::status::NOT_COMPLETE;
 /// Show what is done and what is missing in a sweep's output directory.
 ///
 /// Lists the shards that are complete, running (or pending) in Slurm,
-/// in progress (chunks saved; running or interrupted) and missing; the
-/// failed cells with the first reasons; and whether DIR/cells.parquet and
-/// DIR/map.parquet exist and match DIR/sweep.toml. For a `landshark slurm`
-/// run the missing shards are also given as an --array= list, and squeue
-/// is asked about the recorded jobs.
+/// running on this machine (a run holds their lock: it is named, and no
+/// second run is advised), in progress (chunks saved, no run working on
+/// them: interrupted) and missing; the failed cells with the first
+/// reasons; and whether DIR/cells.parquet and DIR/map.parquet exist and
+/// match DIR/sweep.toml. For a `landshark slurm` run the missing shards
+/// are also given as an --array= list, and squeue is asked about the
+/// recorded jobs.
 ///
 /// Exit status: 0 when the sweep is complete (final files match the spec),
 /// 5 when it is not complete yet (also when an interrupted run left final
@@ -101,9 +103,10 @@ pub fn read(dir: &Path) -> anyhow::Result<(DirStatus, Option<RecordedPlan>)> {
     Ok((status, plan))
 }
 
-fn state_name(s: &ShardState, queued: Option<&String>) -> String {
+fn state_name(s: &ShardState, queued: Option<&String>, running: bool) -> String {
     match (s, queued) {
         (ShardState::Complete { .. }, _) => "complete".into(),
+        _ if running => "running".into(),
         (_, Some(q)) => q.to_lowercase(),
         (ShardState::InProgress { .. }, None) => "in_progress".into(),
         (ShardState::Missing, None) => "missing".into(),
@@ -114,10 +117,15 @@ fn state_name(s: &ShardState, queued: Option<&String>) -> String {
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let (st, plan) = read(&args.dir)?;
     let queued = queued_tasks(plan.as_ref());
+    let running = running_shards(&st);
     let mut groups: BTreeMap<String, Vec<usize>> = BTreeMap::new();
     for (shard, state) in &st.shards {
         groups
-            .entry(state_name(state, queued.get(&shard.index)))
+            .entry(state_name(
+                state,
+                queued.get(&shard.index),
+                running.contains(&shard.index),
+            ))
             .or_default()
             .push(shard.index);
     }
@@ -125,7 +133,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let missing: Vec<usize> = st
         .incomplete()
         .into_iter()
-        .filter(|i| !queued.contains_key(i))
+        .filter(|i| !queued.contains_key(i) && !running.contains(i))
         .collect();
     let dir = args.dir.display().to_string();
     if args.json {
@@ -153,6 +161,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 ShardState::Invalid(r) => Some(json!({"shard": s.index, "reason": r})),
                 _ => None,
             }).collect::<Vec<_>>(),
+            "running": st.running.iter().map(|r| json!({
+                "shard": r.shard.map(|s| s.to_string()),
+                "who": r.who,
+            })).collect::<Vec<_>>(),
             "failed_cells": st.failed_cells,
             "first_failures": st.first_failures.iter().map(|f| json!({"cell": f.cell, "reason": f.reason})).collect::<Vec<_>>(),
             "final_files": finals,
@@ -175,6 +187,23 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     })
 }
 
+/// The shards of this split that a run is computing now.
+fn running_shards(st: &DirStatus) -> Vec<usize> {
+    st.running
+        .iter()
+        .filter_map(|r| r.shard.filter(|s| s.count == st.count).map(|s| s.index))
+        .collect()
+}
+
+/// True when a run holds the whole directory: a sweep without `--shard`,
+/// or a merge.
+fn whole_run(st: &DirStatus) -> Option<&str> {
+    st.running
+        .iter()
+        .find(|r| r.shard.is_none())
+        .map(|r| r.who.as_str())
+}
+
 fn print_text(
     st: &DirStatus,
     plan: Option<&RecordedPlan>,
@@ -193,6 +222,12 @@ fn print_text(
             format!("{} shards", st.count)
         }
     );
+    for r in &st.running {
+        match r.shard {
+            None => println!("  running now: {}", r.who),
+            Some(s) => println!("  shard {s} running now: {}", r.who),
+        }
+    }
     if st.count > 1 {
         for (name, ids) in groups {
             println!("  {name}: {} ({})", ids.len(), array_list(ids));
@@ -220,10 +255,14 @@ fn print_text(
         },
     )) = st.shards.first()
     {
-        println!(
-            "  in progress: {saved_chunks} of {chunks} chunks saved; finish with `{}`",
-            super::sweep_again(Path::new(dir), "--resume")
-        );
+        if whole_run(st).is_some() {
+            println!("  in progress: {saved_chunks} of {chunks} chunks saved");
+        } else {
+            println!(
+                "  in progress: {saved_chunks} of {chunks} chunks saved; finish with `{}`",
+                super::sweep_again(Path::new(dir), "--resume")
+            );
+        }
     }
     if st.failed_cells > 0 {
         let so_far = if st.complete() { "" } else { " so far" };
@@ -249,7 +288,17 @@ fn print_text(
         return;
     }
     let again = |flags: &str| super::sweep_again(Path::new(dir), flags);
-    if st.count == 1 {
+    if whole_run(st).is_some() {
+        // Whatever it finds, the run working now mends or finishes it; a
+        // second run would be refused while it holds the directory.
+        println!(
+            "a run is working in {dir} now: wait for it (`landshark status {dir}` again shows how far it is)"
+        );
+    } else if st.count == 1 && !st.running.is_empty() {
+        println!(
+            "shard runs are working in {dir} now: wait for them, then `landshark status {dir}` again"
+        );
+    } else if st.count == 1 {
         // One run makes everything: say which way to run it.
         let running = matches!(st.shards.first(), Some((_, ShardState::InProgress { .. })));
         match &st.finals {
