@@ -29,6 +29,10 @@ pub const SLIP_RTOL: f64 = 1e-9;
 pub struct ModelRun {
     /// The legend label.
     pub label: String,
+    /// The model it ran, with its slip law.
+    pub model: ModelKind,
+    /// The relative tolerance it ran at.
+    pub rtol: f64,
     /// Samples on the output grid.
     pub samples: Vec<Sample>,
     /// The exact state at every segment boundary (0, [10 pi,] 20 pi).
@@ -105,6 +109,8 @@ fn run(
     }
     Ok(ModelRun {
         label,
+        model,
+        rtol,
         samples,
         boundaries,
     })
@@ -448,6 +454,8 @@ mod tests {
             .collect();
         ModelRun {
             label: "synthetic".into(),
+            model: ModelKind::Full,
+            rtol: 1e-10,
             samples: boundaries.clone(),
             boundaries,
         }

@@ -210,7 +210,7 @@ pub fn write(repro: &Reproduction, dir: &Path, output_dt: f64) -> Result<Vec<Pat
     fig4.render(&p, &s)?;
     written.extend([p, s]);
     if let Some(f) = &repro.fig6 {
-        written.extend(write_fig6(f, dir, repro.rtol, output_dt)?);
+        written.extend(write_fig6(f, dir, output_dt)?);
     }
     let claims = serde_json::to_string_pretty(&repro.claims).expect("claims serialise");
     let p = dir.join("claims.json");
@@ -228,25 +228,29 @@ pub fn write(repro: &Reproduction, dir: &Path, output_dt: f64) -> Result<Vec<Pat
 
 /// Fig. 6: x(t) of the four robots under the ideal, linear (matched and
 /// fitted) and Pacejka models; and each slip run's time series.
-/// The simulate spec of one Fig. 6 run: the row's, at the slip runs'
-/// tolerance, with its `[slip]` table.
-fn slip_spec(r: &crate::fig6::RobotRuns, name: &str, rtol: f64, dt: f64) -> String {
-    use landshark_dynamics::slip::{DEFAULT_V_EPS_LINEAR, DEFAULT_V_EPS_PACEJKA};
-    let srtol = rtol.max(crate::fig6::SLIP_RTOL);
-    let mut s = row_spec(&r.row, srtol, dt);
-    let _ = if name == "linear" {
-        write!(
+/// The simulate spec of one Fig. 6 run: the row's, at the tolerance the
+/// run had, with the `[slip]` table of the law it ran (every coefficient
+/// written out, to the last bit, so that the footer reruns it as it was).
+fn slip_spec(row: &crate::table1::Row, run: &crate::fig6::ModelRun, dt: f64) -> String {
+    use landshark_dynamics::{ModelKind, SlipLaw};
+    let mut s = row_spec(row, run.rtol, dt);
+    let ModelKind::Slip(law) = run.model else {
+        return s;
+    };
+    let _ = write!(s, "\n# Fig. 6: {}", run.label);
+    let _ = match law {
+        SlipLaw::Linear { a, v_eps } | SlipLaw::LinearDirectional { a, v_eps } => write!(
             s,
-            "\n# a matched to the tyres' cornering stiffness (section 4.2)\n[slip]\nmodel = \"linear\"\na1 = {:?}\na2 = {:?}\nv_eps = {:?}\n",
-            r.a_matched[0], r.a_matched[1], DEFAULT_V_EPS_LINEAR
-        )
-    } else {
-        write!(
+            "\n[slip]\nmodel = \"{}\"\na1 = {:?}\na2 = {:?}\nv_eps = {v_eps:?}\n",
+            law.name(),
+            a[0],
+            a[1]
+        ),
+        SlipLaw::Pacejka { tyre, g, v_eps } => write!(
             s,
-            "\n[slip]\nmodel = \"pacejka\"\nsurface = \"{}\"\nv_eps = {:?}\n",
-            crate::fig6::SURFACE.as_str(),
-            DEFAULT_V_EPS_PACEJKA
-        )
+            "\n[slip]\nmodel = \"pacejka\"\nB = {:?}\nC = {:?}\nD = {:?}\nE = {:?}\ng = {g:?}\nv_eps = {v_eps:?}\n",
+            tyre.b, tyre.c, tyre.d, tyre.e
+        ),
     };
     s
 }
@@ -254,7 +258,6 @@ fn slip_spec(r: &crate::fig6::RobotRuns, name: &str, rtol: f64, dt: f64) -> Stri
 fn write_fig6(
     f: &crate::fig6::Fig6,
     dir: &Path,
-    rtol: f64,
     output_dt: f64,
 ) -> Result<Vec<PathBuf>, PaperError> {
     let mut written = Vec::new();
@@ -303,10 +306,11 @@ fn write_fig6(
     fig.render(&p, &s)?;
     written.extend([p, s]);
     for r in &f.robots {
-        for (name, m, model) in [
-            ("linear", &r.linear, "linear"),
-            ("pacejka", &r.pacejka, "pacejka"),
-        ] {
+        for m in [&r.linear, &r.pacejka] {
+            let name = match m.model {
+                landshark_dynamics::ModelKind::Slip(law) => law.name(),
+                _ => "ideal",
+            };
             let p = dir.join(format!("fig6-row{}-{name}.parquet", r.row.number));
             let md = vec![
                 ("landshark.command".to_string(), "reproduce".to_string()),
@@ -314,10 +318,10 @@ fn write_fig6(
                     "landshark.version".to_string(),
                     env!("CARGO_PKG_VERSION").to_string(),
                 ),
-                ("landshark.model".to_string(), model.to_string()),
+                ("landshark.model".to_string(), name.to_string()),
                 (
                     "landshark.spec".to_string(),
-                    slip_spec(r, name, rtol, output_dt),
+                    slip_spec(&r.row, m, output_dt),
                 ),
             ];
             let mut w = TrajectoryWriter::create_for(
