@@ -4,8 +4,8 @@
 //! step count against the friction stiffness; the limit a -> 0.
 //!
 //! `cargo run --release -p landshark-dynamics --example slip_measurements [what]`
-//! with `what` one of `table1`, `veps`, `stiffness`, `limit`, `directional`
-//! (default: all).
+//! with `what` one of `table1`, `veps`, `stiffness`, `limit`, `directional`,
+//! `directional-veps` (default: all).
 
 use std::f64::consts::PI;
 use std::time::Instant;
@@ -225,8 +225,94 @@ fn directional() {
     }
 }
 
+/// The direction-aware law's convergence in `v_eps`, by method: the four
+/// Table 1 robots (`a` matched to ice, as in Fig. 6) and a robot whose
+/// wheel reverses at a few `v_eps` early in the run (found by an
+/// independent check), each integrated by DOP853 and by BDF at rtol 1e-10:
+/// x at the end, accepted steps, seconds.
+fn directional_veps() {
+    println!("# direction-aware law: x_end against v_eps, DOP853 and BDF at rtol 1e-10");
+    let tyre = Surface::Ice.coefficients();
+    let mut cases: Vec<(String, Robot, Gait, [f64; 2], f64)> = robots()
+        .into_iter()
+        .map(|(name, robot, gait)| {
+            let SlipLaw::Linear { a, .. } =
+                SlipLaw::linear_matched_to(&robot, &tyre, DEFAULT_G, DEFAULT_V_EPS_LINEAR)
+            else {
+                unreachable!("a linear law")
+            };
+            (
+                format!("{name}, a matched to ice"),
+                robot,
+                gait,
+                a,
+                20.0 * PI,
+            )
+        })
+        .collect();
+    let early = Robot::new(1.2, 1.2 * 2.1, 0.9, 0.9 * 0.6, None, None).expect("robot");
+    let gait = Gait::single(Waveform::Sinusoid {
+        offset: 0.0,
+        amplitude: 0.5,
+        omega: 2.0,
+        phase: 0.4,
+    })
+    .expect("gait");
+    cases.push((
+        "early reversal (m1 1.2, l1 0.9, 2.1, 0.6; 0.5 sin(2t + 0.4); a 0.3, 0.15)".into(),
+        early,
+        gait,
+        [0.3, 0.15],
+        8.0,
+    ));
+    for (name, robot, gait, a, t_end) in cases {
+        println!("{name}, t_end = {t_end:.4}");
+        for v_eps in [1e-3, 1e-4, 1e-5, 1e-6, 1e-7] {
+            let model = ModelKind::Slip(SlipLaw::LinearDirectional { a, v_eps });
+            let mut line = format!("  v_eps {v_eps:>7.0e}");
+            for method in [Method::Dop853, Method::Bdf] {
+                let (x, n, secs) = run_to(robot, &gait, model, 1e-10, method, t_end);
+                line += &format!("  {method:?}: x = {x:>12.8} ({n:>8} steps, {secs:>6.2} s)");
+            }
+            println!("{line}");
+        }
+    }
+}
+
+/// x at `t_end`, accepted steps and seconds of one run from rest.
+fn run_to(
+    robot: Robot,
+    gait: &Gait,
+    model: ModelKind,
+    rtol: f64,
+    method: Method,
+    t_end: f64,
+) -> (f64, usize, f64) {
+    let sim = Simulation {
+        robot,
+        gait: gait.clone(),
+        t_end,
+        model,
+        output_dt: t_end,
+        rtol,
+        initial: Initial::default(),
+        method,
+    };
+    let t = Instant::now();
+    match sim.run(|_| {}) {
+        Ok(sum) => (sum.last.x, sum.stats.accepted, t.elapsed().as_secs_f64()),
+        Err(e) => {
+            println!("    failed: {e}");
+            (f64::NAN, 0, t.elapsed().as_secs_f64())
+        }
+    }
+}
+
 fn main() {
     let what = std::env::args().nth(1).unwrap_or_else(|| "all".into());
+    if what == "directional-veps" || what == "all" {
+        directional_veps();
+    }
     if what == "table1" || what == "all" {
         table1();
     }

@@ -146,7 +146,7 @@ pub struct Simulation {
     /// The state at `t = 0`.
     pub initial: Initial,
     /// The integration method ([`Method::Auto`]: DOP853 for the ideal
-    /// models, BDF under slip).
+    /// models and the direction-aware law, BDF under the other slip laws).
     pub method: Method,
 }
 

@@ -57,6 +57,19 @@ pub const SLIP_DIM: usize = 8;
 /// (1.6 % from 1e-3 to 1e-5).
 pub const DEFAULT_V_EPS_LINEAR: f64 = 1e-4;
 
+/// Default regularisation speed `v_eps` (m/s) of the direction-aware
+/// linear law, a hundred times finer than the paper's law's: its force
+/// switches direction where a wheel's rolling speed `u` crosses zero, and
+/// inside `|u| < v_eps` the smoothing weakens it, so a wheel that reverses
+/// at a few `v_eps` (near rest, as every run starts) skids freely for a
+/// moment. On a robot whose wheel reverses at 3.6e-4 m/s early on, the
+/// final x moves by 13 % from 1e-4 to 1e-7 and by 0.3 % from 1e-6 to 1e-7;
+/// on the Table 1 robots (a matched to ice) by at most 0.23 % and 0.005 %
+/// (`cargo run --release -p landshark-dynamics --example slip_measurements
+/// directional-veps`, `docs/design.md`). DOP853 pays for the narrow band
+/// in steps: 1-15x those of 1e-4 on those robots.
+pub const DEFAULT_V_EPS_LINEAR_DIRECTIONAL: f64 = 1e-6;
+
 /// Default regularisation speed `v_eps` (m/s) of the Pacejka slip angle:
 /// the final x moves by at most 3.2e-5 (relative) from 1e-3 to 1e-5 on the
 /// Table 1 robots on ice (same measurement).
@@ -272,7 +285,7 @@ impl SlipLaw {
                 "v_eps",
                 v_eps,
                 format!(
-                    "the regularisation speed must be a finite number > 0 (m/s); the defaults are {DEFAULT_V_EPS_LINEAR} (linear) and {DEFAULT_V_EPS_PACEJKA} (pacejka)"
+                    "the regularisation speed must be a finite number > 0 (m/s); the defaults are {DEFAULT_V_EPS_LINEAR:e} (linear), {DEFAULT_V_EPS_LINEAR_DIRECTIONAL:e} (linear-directional) and {DEFAULT_V_EPS_PACEJKA:e} (pacejka)"
                 ),
             ));
         }

@@ -29,12 +29,13 @@ use crate::integrate::{
     SegmentMethod, Stats, Step, Tolerance,
 };
 use crate::simulate::ModelKind;
+use crate::slip::SlipLaw;
 
 /// The integration method of a simulation or a sweep cell.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Method {
-    /// DOP853 for the ideal models, BDF for the slip models
-    /// ([`Method::for_model`]).
+    /// DOP853 for the ideal models and the direction-aware slip law, BDF
+    /// for the other slip laws ([`Method::for_model`]).
     #[default]
     Auto,
     /// The explicit Dormand-Prince 8(5,3) method ([`crate::dop853`]).
@@ -57,11 +58,18 @@ impl Method {
     }
 
     /// The method that runs `model`: [`Method::Auto`] is DOP853 for the
-    /// ideal models (their output stays bit-identical) and BDF for the slip
-    /// models (faster on every Table 1 robot and preset, see
-    /// `docs/BENCHMARKS.md`); the others are themselves.
+    /// ideal models (their output stays bit-identical) and BDF for the
+    /// paper's linear law and the Pacejka tyres (faster on every Table 1
+    /// robot and preset, see `docs/BENCHMARKS.md`), but DOP853 for the
+    /// direction-aware law: its force switches direction across a band of
+    /// width `v_eps` around zero rolling speed, and BDF's implicit steps
+    /// across that band can settle on another solution (measured in
+    /// `docs/design.md`: a final x off by 4-37 %, or of the wrong sign,
+    /// where DOP853 at any rtol, and an independent Radau integration,
+    /// agree). The others are themselves.
     pub fn for_model(self, model: &ModelKind) -> Method {
         match (self, model) {
+            (Method::Auto, ModelKind::Slip(SlipLaw::LinearDirectional { .. })) => Method::Dop853,
             (Method::Auto, ModelKind::Slip(_)) => Method::Bdf,
             (Method::Auto, _) => Method::Dop853,
             (m, _) => m,
@@ -100,7 +108,7 @@ impl FromStr for Method {
             .find(|m| m.as_str() == s)
             .ok_or_else(|| {
                 format!(
-                    "unknown method \"{s}\"; use \"auto\" (DOP853 for the ideal models, BDF under slip), \
+                    "unknown method \"{s}\"; use \"auto\" (DOP853 for the ideal models and linear-directional, BDF under the other slip laws), \
                      \"dop853\" (explicit, for non-stiff runs) or \"bdf\" (implicit, for stiff slip)"
                 )
             })

@@ -478,3 +478,74 @@ fn directional_law_tends_to_the_ideal_model_where_the_paper_law_does_not() {
         assert!((xp - xi).abs() > 0.2 * xi.abs(), "{xp} vs {xi}");
     }
 }
+
+/// A robot whose wheel pair 1 reverses at about 3.6e-4 m/s early in the run
+/// (found by an independent check): the direction-aware law's smoothing
+/// band decides how it moves, so it shows whether a `v_eps` is converged.
+fn early_reversal() -> (Robot, Gait) {
+    let robot = Robot::new(1.2, 1.2 * 2.1, 0.9, 0.9 * 0.6, None, None).unwrap();
+    let gait = Gait::single(landshark_dynamics::Waveform::Sinusoid {
+        offset: 0.0,
+        amplitude: 0.5,
+        omega: 2.0,
+        phase: 0.4,
+    })
+    .unwrap();
+    (robot, gait)
+}
+
+fn directional(v_eps: f64) -> ModelKind {
+    ModelKind::Slip(SlipLaw::LinearDirectional {
+        a: [0.3, 0.15],
+        v_eps,
+    })
+}
+
+/// The direction-aware law's default `v_eps` is converged where the
+/// paper's law's (1e-4) is not: on a wheel that reverses near rest, x at
+/// t = 8 moves by 13 % from 1e-4 to 1e-5 x the default, by under 1 % from
+/// the default to a tenth of it, and the refinements shrink.
+#[test]
+fn directional_law_is_converged_in_v_eps_at_its_default() {
+    use landshark_dynamics::slip::DEFAULT_V_EPS_LINEAR_DIRECTIONAL as V;
+    let (robot, gait) = early_reversal();
+    let x = |v: f64| final_x(robot, &gait, directional(v), 8.0);
+    let (coarse, default, fine) = (x(1e-4), x(V), x(V / 10.0));
+    assert!(
+        (default - fine).abs() < 0.01 * fine.abs(),
+        "{default} against {fine}"
+    );
+    assert!(
+        (coarse - fine).abs() > 0.05 * fine.abs(),
+        "the case no longer tells v_eps apart: {coarse} against {fine}"
+    );
+    assert!((x(V * 10.0) - fine).abs() > 3.0 * (default - fine).abs());
+}
+
+/// `method = "auto"` integrates the direction-aware law with DOP853, whose
+/// result moves by 0.03 % when the tolerance is a hundred times tighter;
+/// the default BDF of the other slip laws can settle on another solution
+/// across its switching band (here x = 0.1788 against 0.1000 at rtol 1e-10;
+/// docs/design.md).
+#[test]
+fn auto_integrates_the_directional_law_with_dop853_and_agrees_with_tight_rtol() {
+    use landshark_dynamics::slip::DEFAULT_V_EPS_LINEAR_DIRECTIONAL as V;
+    use landshark_dynamics::Method;
+    let law = directional(V);
+    assert_eq!(Method::Auto.for_model(&law), Method::Dop853);
+    for other in [linear(0.1), pacejka(Surface::Ice.coefficients())] {
+        assert_eq!(Method::Auto.for_model(&other), Method::Bdf);
+    }
+    let (robot, gait) = early_reversal();
+    let run = |rtol: f64, method: Method| {
+        let mut s = sim(robot, gait.clone(), law, 1.5, 1.5, rtol);
+        s.method = method;
+        s.samples().unwrap().last().unwrap().x
+    };
+    let reference = run(1e-12, Method::Dop853);
+    let auto = run(1e-10, Method::Auto);
+    assert!(
+        (auto - reference).abs() < 1e-3 * reference.abs(),
+        "{auto} against {reference}"
+    );
+}

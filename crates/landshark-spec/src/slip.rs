@@ -5,6 +5,7 @@
 //! model = "linear"      # "none" | "linear" | "linear-directional" | "pacejka"
 //! a = 0.05              # rad/N, both wheel pairs; or a1 = ..., a2 = ...
 //! v_eps = 1e-4          # m/s, optional: regularisation at zero wheel speed
+//!                       # (default 1e-4; 1e-6 for linear-directional)
 //! ```
 //! ```toml
 //! [slip]
@@ -16,7 +17,9 @@
 
 use serde::Deserialize;
 
-use landshark_dynamics::slip::{DEFAULT_G, DEFAULT_V_EPS_LINEAR, DEFAULT_V_EPS_PACEJKA};
+use landshark_dynamics::slip::{
+    DEFAULT_G, DEFAULT_V_EPS_LINEAR, DEFAULT_V_EPS_LINEAR_DIRECTIONAL, DEFAULT_V_EPS_PACEJKA,
+};
 use landshark_dynamics::{MagicFormula, SlipLaw, Surface};
 
 use crate::SpecError;
@@ -124,11 +127,16 @@ impl SlipSpec {
                         ));
                     }
                 };
-                let v_eps = self.v_eps.unwrap_or(DEFAULT_V_EPS_LINEAR);
                 if name == "linear" {
-                    SlipLaw::Linear { a, v_eps }
+                    SlipLaw::Linear {
+                        a,
+                        v_eps: self.v_eps.unwrap_or(DEFAULT_V_EPS_LINEAR),
+                    }
                 } else {
-                    SlipLaw::LinearDirectional { a, v_eps }
+                    SlipLaw::LinearDirectional {
+                        a,
+                        v_eps: self.v_eps.unwrap_or(DEFAULT_V_EPS_LINEAR_DIRECTIONAL),
+                    }
                 }
             }
             "pacejka" => {

@@ -95,9 +95,11 @@ fn every_key_is_documented_with_the_code_defaults() {
         );
     }
     assert!(doc.contains("| `a1`, `a2` |") && doc.contains("| `B`, `C`, `D` |"));
-    use landshark_dynamics::slip::{DEFAULT_G, DEFAULT_V_EPS_LINEAR, DEFAULT_V_EPS_PACEJKA};
+    use landshark_dynamics::slip::{
+        DEFAULT_G, DEFAULT_V_EPS_LINEAR, DEFAULT_V_EPS_LINEAR_DIRECTIONAL, DEFAULT_V_EPS_PACEJKA,
+    };
     assert!(doc.contains(&format!(
-        "| `v_eps` | {DEFAULT_V_EPS_LINEAR:e} (linear, linear-directional), {DEFAULT_V_EPS_PACEJKA:e} (pacejka) |"
+        "| `v_eps` | {DEFAULT_V_EPS_LINEAR:e} (linear), {DEFAULT_V_EPS_LINEAR_DIRECTIONAL:e} (linear-directional), {DEFAULT_V_EPS_PACEJKA:e} (pacejka) |"
     )));
     assert!(doc.contains(&format!("| `g` | {DEFAULT_G} |")));
     assert!(doc.contains(&format!(
