@@ -125,6 +125,30 @@ fn man_page_on_stdout_and_one_page_per_command() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("give a directory"));
 }
 
+/// On the boundary line M2 L2 = M1 L1, where Lambda rounds to just below 1,
+/// regions gives no MTI angle (the region keeps one sign), says why, and
+/// `--json` agrees.
+#[test]
+fn regions_gives_no_mti_angle_on_a_boundary_line_whatever_the_rounding() {
+    let point = [
+        "regions",
+        "--mass-ratio",
+        "0.42169650342858223",
+        "--length-ratio",
+        "2.371373705661655",
+    ];
+    let text = stdout(&landshark(&point));
+    assert!(text.contains("region: increasing"), "{text}");
+    assert!(!text.contains("changes sign"), "{text}");
+    assert!(text.contains("is 1 to rounding"), "{text}");
+    let o = landshark(&[&point[..], &["--json"]].concat());
+    // Read as text: serde_json's default float parsing is not correctly
+    // rounded, and would read this Lambda as 1.
+    let json = stdout(&o);
+    assert!(json.contains("\"lambda\":0.9999999999999999"), "{json}");
+    assert!(json.contains("\"mti_angle\":null"), "{json}");
+}
+
 /// At M1 = M2 Lambda is undefined; regions says so once, with the reason
 /// there is no MTI angle, and the reason matches the region.
 #[test]

@@ -260,14 +260,17 @@ impl Partition {
     }
 
     /// The MTI angle `phi* in (0, pi/2)` with `cos 2phi* = Lambda`, where
-    /// `rho_dot` changes sign; `None` unless `-1 < Lambda < 1`.
+    /// `rho_dot` changes sign; `None` unless the point is gait-dependent
+    /// (Lemma 3; then `-1 < Lambda < 1`). The region decides, not `Lambda`
+    /// alone: on the boundary lines `|Lambda| = 1` (`M2 L2 = M1 L1`, `L2 =
+    /// L1`) the computed `Lambda` rounds to either side of 1, and a point
+    /// that the region calls increasing or decreasing must not get an angle
+    /// where `rho_dot` would change sign.
     pub fn mti_angle(&self) -> Option<f64> {
         let l = self.lambda()?;
-        if l > -1.0 && l < 1.0 {
-            Some(0.5 * l.acos())
-        } else {
-            None
-        }
+        self.region()
+            .is_gait_dependent()
+            .then(|| 0.5 * l.clamp(-1.0, 1.0).acos())
     }
 
     /// Whether the Momentum Transition Inequality `cos 2phi < Lambda`
@@ -496,6 +499,31 @@ mod tests {
                 assert!(!region.is_gait_dependent());
             }
         }
+    }
+
+    /// On the boundary line M2 L2 = M1 L1 of a log grid (as sweeps make
+    /// it: `mu_i = 10^(-1 + 2 i / 128)`, `ell = 1 / mu` to rounding) the
+    /// computed Lambda falls on either side of 1; the MTI angle follows the
+    /// region, never Lambda's rounding.
+    #[test]
+    fn no_mti_angle_on_the_boundary_lines_whichever_way_lambda_rounds() {
+        let (mut below, mut above) = (0, 0);
+        for i in 0..=128 {
+            let mu = 10f64.powf(-1.0 + 2.0 * f64::from(i) / 128.0);
+            let ell = 10f64.powf(1.0 - 2.0 * f64::from(i) / 128.0);
+            let p = part(mu, ell);
+            let Some(l) = p.lambda() else { continue };
+            below += usize::from(l.abs() < 1.0);
+            above += usize::from(l.abs() > 1.0);
+            assert!(!p.region().is_gait_dependent(), "mu {mu} ell {ell}");
+            assert_eq!(p.mti_angle(), None, "mu {mu} ell {ell}: Lambda {l}");
+        }
+        // The line is a test of rounding only if Lambda rounds both ways.
+        assert!(below > 10 && above > 10, "{below} below, {above} above 1");
+        // The probe's point: Lambda = 0.9999999999999999, region increasing.
+        let p = part(0.42169650342858223, 2.371373705661655);
+        assert!(p.lambda().unwrap() < 1.0);
+        assert_eq!((p.region(), p.mti_angle()), (Region::Increasing, None));
     }
 
     #[test]

@@ -350,7 +350,7 @@ macro_rules! map_table {
         column(
             "mti_angle",
             "rad",
-            "the MTI angle phi* in (0, pi/2) with cos 2phi* = Lambda, where rho_dot changes sign; null unless -1 < Lambda < 1",
+            "the MTI angle phi* in (0, pi/2) with cos 2phi* = Lambda, where rho_dot changes sign; null unless the point is gait-dependent (`region_analytic` gait_dependent_plus or gait_dependent_minus, where -1 < Lambda < 1; on the boundary lines, where Lambda is 1 to rounding, null)",
             Extract::OptF64(|r| r.mti_angle),
         ),
         column(

@@ -65,6 +65,10 @@ fn lambda_and_mti(p: &Partition) -> Vec<String> {
             "MTI angle phi* = {phi:.12} rad ({:.4} deg): rho_dot changes sign where cos 2phi crosses Lambda",
             phi.to_degrees()
         ),
+        None if l.abs() < 1.0 => format!(
+            "MTI angle: none (|Lambda| = {} is 1 to rounding: the point lies on a region boundary, where rho_dot keeps its sign and touches zero only at phi = 0 or |phi| = pi/2)",
+            l.abs()
+        ),
         None => format!(
             "MTI angle: none (|Lambda| = {:.6} >= 1, so cos 2phi never crosses Lambda and rho_dot keeps its sign)",
             l.abs()
