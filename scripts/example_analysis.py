@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Load a landshark sweep with polars and DuckDB, summarise it, and plot it.
+"""Load a landshark sweep with polars, DuckDB and pyarrow, summarise it, and plot it.
 
     python scripts/example_analysis.py results/ci-coarse
 
@@ -20,6 +20,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import polars as pl  # noqa: E402
+import pyarrow.parquet as pq  # noqa: E402
 
 COLORS = {
     "increasing": "#66bb6a",
@@ -49,6 +50,13 @@ def main(directory: str) -> int:
     ).fetchall()
     meta = dict(meta)
     print(f"sweep spec sha256 {meta['landshark.spec_sha256'][:12]}..., model {meta['landshark.model']}")
+    # pyarrow (and pandas through it) see the same keys in the table's
+    # schema, which a rewrite of the table keeps.
+    schema_meta = pq.read_table(d / "map.parquet").schema.metadata or {}
+    if schema_meta.get(b"landshark.spec", b"").decode() != meta["landshark.spec"]:
+        print("map.parquet's Arrow schema does not carry its footer's landshark.spec",
+              file=sys.stderr)
+        return 1
 
     print(f"\n{grid.height} grid points, {cells.height} cells, "
           f"{cells.filter(pl.col('status') != 'ok').height} failed")

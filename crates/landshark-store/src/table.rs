@@ -236,6 +236,21 @@ fn schema(fields: &[Field]) -> SchemaRef {
     ))
 }
 
+/// `schema` with the footer keys as its own metadata, the schema a Parquet
+/// file embeds: pyarrow (and pandas through it) show a table's metadata
+/// from there, and keep it when they write the table again; the Parquet
+/// key-value metadata alone is seen only by readers of the raw footer.
+fn with_metadata(schema: &SchemaRef, metadata: &[(String, String)]) -> SchemaRef {
+    Arc::new(
+        Schema::clone(schema).with_metadata(
+            metadata
+                .iter()
+                .map(|(k, v)| (k.clone(), v.clone()))
+                .collect::<std::collections::HashMap<_, _>>(),
+        ),
+    )
+}
+
 /// One column of a table read back.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Column {
@@ -436,9 +451,10 @@ impl TableWriter {
             DigestKind::Sha256,
             |file, schema| {
                 let props = writer_properties(fields, metadata);
-                let writer = ArrowWriter::try_new(file, schema.clone(), Some(props))
-                    .and_then(ParquetSink::new)
-                    .map_err(|e| StoreError::write(path, e))?;
+                let writer =
+                    ArrowWriter::try_new(file, with_metadata(schema, metadata), Some(props))
+                        .and_then(ParquetSink::new)
+                        .map_err(|e| StoreError::write(path, e))?;
                 Ok(Sink::Parquet(writer))
             },
         )
@@ -1207,7 +1223,7 @@ mod tests {
         let mut plain = Vec::new();
         let mut w = ArrowWriter::try_new(
             &mut plain,
-            schema(&FIELDS),
+            with_metadata(&schema(&FIELDS), &md),
             Some(writer_properties(&FIELDS, &md)),
         )
         .unwrap();
