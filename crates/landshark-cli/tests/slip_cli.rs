@@ -61,6 +61,43 @@ fn simulate_with_pacejka_writes_the_slip_columns() {
     );
 }
 
+/// A slip run's Parquet footer names the law it ran as a `[slip]` table,
+/// defaults resolved: appended to the spec without its own `[slip]`, it
+/// reruns to the same rows.
+#[test]
+fn a_slip_runs_footer_names_its_law_as_a_table_that_reruns_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(
+        dir.path(),
+        "s.toml",
+        &format!(
+            "{SPEC}
+[slip]
+model = \"linear-directional\"\na = 0.2\n"
+        ),
+    );
+    let out = dir.path().join("o.parquet");
+    let o = landshark(&["simulate", &spec, "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = landshark_store::read_metadata(&out).unwrap();
+    let table = &md["landshark.slip"];
+    assert!(
+        table.starts_with("[slip]\nmodel = \"linear-directional\"\n"),
+        "{table}"
+    );
+    // The default v_eps of this law, written out.
+    let v_eps = landshark_dynamics::slip::DEFAULT_V_EPS_LINEAR_DIRECTIONAL;
+    assert!(table.contains(&format!("v_eps = {v_eps:?}\n")), "{table}");
+    let again_spec = write(dir.path(), "again.toml", &format!("{SPEC}\n{table}"));
+    let again = dir.path().join("again.parquet");
+    let o = landshark(&["simulate", &again_spec, "--out", again.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        landshark_store::read_trajectory(&out).unwrap(),
+        landshark_store::read_trajectory(&again).unwrap()
+    );
+}
+
 #[test]
 fn bad_slip_input_names_the_field_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();

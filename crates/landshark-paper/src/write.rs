@@ -232,26 +232,15 @@ pub fn write(repro: &Reproduction, dir: &Path, output_dt: f64) -> Result<Vec<Pat
 /// run had, with the `[slip]` table of the law it ran (every coefficient
 /// written out, to the last bit, so that the footer reruns it as it was).
 fn slip_spec(row: &crate::table1::Row, run: &crate::fig6::ModelRun, dt: f64) -> String {
-    use landshark_dynamics::{ModelKind, SlipLaw};
     let mut s = row_spec(row, run.rtol, dt);
-    let ModelKind::Slip(law) = run.model else {
-        return s;
-    };
-    let _ = write!(s, "\n# Fig. 6: {}", run.label);
-    let _ = match law {
-        SlipLaw::Linear { a, v_eps } | SlipLaw::LinearDirectional { a, v_eps } => write!(
+    if let landshark_dynamics::ModelKind::Slip(law) = run.model {
+        let _ = write!(
             s,
-            "\n[slip]\nmodel = \"{}\"\na1 = {:?}\na2 = {:?}\nv_eps = {v_eps:?}\n",
-            law.name(),
-            a[0],
-            a[1]
-        ),
-        SlipLaw::Pacejka { tyre, g, v_eps } => write!(
-            s,
-            "\n[slip]\nmodel = \"pacejka\"\nB = {:?}\nC = {:?}\nD = {:?}\nE = {:?}\ng = {g:?}\nv_eps = {v_eps:?}\n",
-            tyre.b, tyre.c, tyre.d, tyre.e
-        ),
-    };
+            "\n# Fig. 6: {}\n{}",
+            run.label,
+            landshark_spec::slip::slip_table(&law)
+        );
+    }
     s
 }
 

@@ -193,3 +193,56 @@ impl SlipSpec {
         Ok(Some(law))
     }
 }
+
+/// The `[slip]` table of `law`, every coefficient written out (defaults
+/// resolved, each number to the last bit), so that the table read back
+/// gives `law` again: the footer of a slip run names what it ran.
+pub fn slip_table(law: &SlipLaw) -> String {
+    match law {
+        SlipLaw::Linear { a, v_eps } | SlipLaw::LinearDirectional { a, v_eps } => format!(
+            "[slip]\nmodel = \"{}\"\na1 = {:?}\na2 = {:?}\nv_eps = {v_eps:?}\n",
+            law.name(),
+            a[0],
+            a[1]
+        ),
+        SlipLaw::Pacejka { tyre, g, v_eps } => format!(
+            "[slip]\nmodel = \"pacejka\"\nB = {:?}\nC = {:?}\nD = {:?}\nE = {:?}\ng = {g:?}\nv_eps = {v_eps:?}\n",
+            tyre.b, tyre.c, tyre.d, tyre.e
+        ),
+    }
+}
+
+#[cfg(test)]
+mod table_tests {
+    use super::*;
+
+    #[derive(Deserialize)]
+    struct Doc {
+        slip: SlipSpec,
+    }
+
+    /// The table reads back as the law it was written from, bit for bit.
+    #[test]
+    fn a_slip_table_reads_back_as_its_law() {
+        let tyre = Surface::Snow.coefficients();
+        for law in [
+            SlipLaw::Linear {
+                a: [0.1 / 3.0, 1e-7],
+                v_eps: DEFAULT_V_EPS_LINEAR,
+            },
+            SlipLaw::LinearDirectional {
+                a: [0.3, 0.15],
+                v_eps: DEFAULT_V_EPS_LINEAR_DIRECTIONAL,
+            },
+            SlipLaw::Pacejka {
+                tyre: MagicFormula { e: 0.97, ..tyre },
+                g: DEFAULT_G * 1.1,
+                v_eps: std::f64::consts::PI * 1e-4,
+            },
+        ] {
+            let text = slip_table(&law);
+            let doc: Doc = crate::from_toml(&text).unwrap();
+            assert_eq!(doc.slip.to_law().unwrap(), Some(law), "{text}");
+        }
+    }
+}

@@ -171,7 +171,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut metadata = base_metadata("simulate", &text);
     metadata.push(("landshark.model".into(), sim.model.to_string()));
     if let Some(law) = sim.model.slip() {
-        metadata.push(("landshark.slip".into(), format!("{law:?}")));
+        // The law as it ran, defaults resolved, as a `[slip]` table.
+        metadata.push((
+            "landshark.slip".into(),
+            landshark_spec::slip::slip_table(&law),
+        ));
     }
     let summary = write_trajectory(&sim, &args.out, format, &metadata, args.force)?;
     let last = summary.last;
