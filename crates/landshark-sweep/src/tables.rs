@@ -386,7 +386,7 @@ macro_rules! map_table {
         column(
             "mean_net_dx",
             "m",
-            "mean of net_dx over the point's successful cells; null when none succeeded",
+            "mean of net_dx over the point's successful cells (their sum in cell order, divided by their count: DuckDB's avg gives the same bits, polars' mean may differ in the last one); null when none succeeded",
             Extract::OptF64(|r| r.mean_net_dx),
         ),
         column(
@@ -624,6 +624,36 @@ The `region_*` columns hold one of these labels \
 /// [`landshark_store::trajectory::SLIP_TRAJECTORY`]. A test checks
 /// that the committed file equals this; regenerate it with
 /// `LANDSHARK_BLESS=1 cargo test --release -p landshark-sweep --test schema_doc`.
+/// Every key of the outputs' footers (a test checks it against the files).
+const FOOTER_KEYS: &str = "\
+## Footer keys
+
+Every Parquet file that landshark writes carries these keys in its Parquet key-value \
+metadata and, the same, in the metadata of the Arrow schema it embeds: DuckDB reads them with \
+`parquet_kv_metadata(path)`, pyarrow and pandas with `pyarrow.parquet.read_table(path).schema.metadata` \
+(or `read_metadata(path).metadata`), and a table that pyarrow writes again keeps them. Values \
+are text; numbers in them read back as the same f64. CSV files have no footer.
+
+| key | in | holds |
+|---|---|---|
+| `landshark.command` | every file | the command that wrote it: `sweep` (also after `merge`), `simulate`, `stop` or `reproduce` |
+| `landshark.version` | every file | landshark's version |
+| `landshark.spec` | every file | the spec it was made from, as TOML: a sweep's in canonical form (every default written out); `simulate`'s and `stop`'s as given; `reproduce`'s a simulate spec that reruns the file |
+| `landshark.description` | every file | this page's description of the file's columns, as Markdown |
+| `landshark.model` | every file | the model: `full` or `reduced`; for a sweep with `[slip]`, e.g. `full with slip (pacejka, 4 settings)`; for a `simulate` or `reproduce` slip run, the law (`linear`, `linear-directional`, `pacejka`) |
+| `landshark.slip` | `simulate` and `stop` runs with `[slip]` | the law as it ran, as a `[slip]` table with every default resolved (appended to the spec without its `[slip]` table, it reruns the file) |
+| `landshark.t_stop` | `stop` | the instant the joint was halted (s) |
+| `landshark.spec_sha256` | sweep files | SHA-256 of `landshark.spec`: what `--resume`, `merge` and `status` match files by |
+| `landshark.table` | sweep files | `cells` or `map` |
+| `landshark.grid` | sweep files | the grid in words: its axes' lengths, the cells and the chunks |
+| `landshark.failed_cells` | `cells.parquet`, shards' cells files | the number of cells that failed (`status` is not `ok`) |
+| `landshark.shard` | shard files (`DIR/shards/`) | the shard, `I/N` |
+| `landshark.chunks` | shard files | the chunks of the grid the shard holds, `first..end` |
+
+Byte-for-byte comparisons of results across versions fail on `landshark.version` alone; \
+compare the tables (for a map, e.g. `region_empirical` by `point`) instead.
+";
+
 pub fn schema_markdown() -> String {
     let mut out = String::from(
         "<!-- Generated from the table definitions (landshark_sweep::tables::{CELLS, MAP}, \
@@ -637,7 +667,13 @@ are SI; sweeps use the paper's robot with M1 = 1 kg and L1 = 1 m, so their masse
 and momenta are in units of M1 and L1. A nullable column is null where the quantity does \
 not exist (a failed cell, Lambda at M1 = M2). Every Parquet file carries the same \
 descriptions in its footer (`landshark.description`, and the Arrow field metadata `unit` \
-and `description`) and the spec it was made from (`landshark.spec`).\n\n",
+and `description`) and the spec it was made from (`landshark.spec`); all footer keys are \
+listed under [Footer keys](#footer-keys).\n\n\
+**pandas and nullable integers.** pandas' default reader turns an int64 column that holds a \
+null into float64 (`rho_dot_sign_low` of a sweep with the neutral point, `steps` once a cell \
+fails), so its dtype depends on the data; `pd.read_parquet(path, dtype_backend=\"pyarrow\")` \
+(or `\"numpy_nullable\"`) keeps the types listed here. polars, pyarrow and DuckDB keep them \
+anyway.\n\n",
     );
     for section in [
         CELLS.markdown(),
@@ -646,6 +682,7 @@ and `description`) and the spec it was made from (`landshark.spec`).\n\n",
         region_labels_markdown(),
         landshark_store::trajectory::TRAJECTORY.markdown(),
         landshark_store::trajectory::SLIP_TRAJECTORY.markdown(),
+        FOOTER_KEYS.to_string(),
     ] {
         out.push_str(&section);
         out.push('\n');

@@ -171,3 +171,58 @@ fn columns_hold_what_their_names_say() {
         assert!(description.contains(&format!("\n{name} (")), "{name}");
     }
 }
+
+/// Every footer key of a sweep's files (unsharded and sharded) is listed
+/// under "Footer keys", and the list names no key that none of them has
+/// but the ones other commands write.
+#[test]
+fn every_footer_key_of_a_sweep_is_documented() {
+    let doc = schema_markdown();
+    let section = &doc[doc.find("## Footer keys").expect("a Footer keys section")..];
+    let documented: std::collections::BTreeSet<String> = section
+        .lines()
+        .filter_map(|l| l.strip_prefix("| `"))
+        .filter_map(|l| l.split('`').next())
+        .map(str::to_string)
+        .collect();
+    let spec = SweepSpec::parse(SPEC).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let mut seen = std::collections::BTreeSet::new();
+    for (dir, shard) in [
+        (tmp.path().join("whole"), Shard::WHOLE),
+        (tmp.path().join("sharded"), Shard { index: 0, count: 2 }),
+    ] {
+        let opts = RunOptions {
+            dir: dir.clone(),
+            shard,
+            resume: false,
+            force: false,
+        };
+        run(&spec, &opts, &NoProgress).unwrap();
+        let files: Vec<PathBuf> = if shard.count == 1 {
+            vec![dir.join(CELLS_FILE), dir.join(MAP_FILE)]
+        } else {
+            std::fs::read_dir(dir.join("shards"))
+                .unwrap()
+                .flatten()
+                .map(|e| e.path())
+                .filter(|p| p.extension().is_some_and(|x| x == "parquet"))
+                .collect()
+        };
+        assert!(!files.is_empty());
+        for f in files {
+            seen.extend(landshark_store::read_metadata(&f).unwrap().into_keys());
+        }
+    }
+    // ARROW:schema is the Arrow schema itself, not a landshark key.
+    seen.remove("ARROW:schema");
+    let missing: Vec<&String> = seen.difference(&documented).collect();
+    assert!(missing.is_empty(), "undocumented footer keys: {missing:?}");
+    let others = ["landshark.slip", "landshark.t_stop"];
+    for key in documented.difference(&seen) {
+        assert!(
+            others.contains(&key.as_str()),
+            "{key} documented, not written"
+        );
+    }
+}
