@@ -23,6 +23,8 @@ pub mod status {
     pub const LOCKED: u8 = 4;
     /// `landshark status`: the sweep is not complete yet (nothing damaged).
     pub const NOT_COMPLETE: u8 = 5;
+    /// `landshark compare`: the maps differ.
+    pub const DIFFER: u8 = 6;
     /// Interrupted by SIGINT, SIGTERM or SIGHUP (its temporaries removed).
     pub const INTERRUPTED: u8 = 130;
     /// The reader of stdout or stderr went away (`| head`): 128 + SIGPIPE,
@@ -101,7 +103,10 @@ fn classify_fixed(c: &(dyn std::error::Error + 'static)) -> Option<(u8, &'static
     }
     if let Some(e) = c.downcast_ref::<SweepError>() {
         return Some(match e {
-            SweepError::Spec(_) | SweepError::Merge(_) | SweepError::Point { .. } => (INPUT, ""),
+            SweepError::Spec(_)
+            | SweepError::Merge(_)
+            | SweepError::Point { .. }
+            | SweepError::Compare { .. } => (INPUT, ""),
             SweepError::NoShards { .. } => (
                 INPUT,
                 "; run `landshark sweep SPEC --out DIR --shard I/N` for I = 0..N-1 first",

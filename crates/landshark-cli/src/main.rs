@@ -32,6 +32,7 @@ mod exit;
   landshark plan sweeps/fig2.toml --shards 8             # cells, cost estimate, shard shares
   landshark slurm sweeps/fig2.toml --tasks 8 --out DIR   # job array + merge job on Slurm
   landshark status DIR                                   # complete / running / missing shards
+  landshark compare DIR golden/map.parquet               # regression of the map (exit 6: differs)
   landshark reproduce                                    # Table 1, Figs. 3, 4, 6 -> results/paper/
   landshark stop SPEC.toml --json                        # halt the joint where rho returns to zero
   landshark completions bash > ~/.local/share/bash-completion/completions/landshark
@@ -48,6 +49,7 @@ Exit status:
        again by --resume, with a note)
   4    another landshark run holds the output directory
   5    `landshark status`: the sweep is not complete yet (shards missing or running)
+  6    `landshark compare`: the maps differ
   130  interrupted (SIGINT, SIGTERM, SIGHUP); its temporary files are removed
   141  the reader of the output went away (`| head`); nothing more is printed"
 )]
@@ -65,6 +67,7 @@ enum Command {
     Plan(commands::plan::Args),
     Slurm(commands::slurm::Args),
     Status(commands::status::Args),
+    Compare(commands::compare::Args),
     Reproduce(commands::reproduce::Args),
     Stop(commands::stop::Args),
     Completions(commands::completions::Args),
@@ -91,6 +94,10 @@ fn dispatch(cli: Cli) -> ExitCode {
         Command::Plan(a) => commands::plan::run(a),
         Command::Slurm(a) => commands::slurm::run(a),
         Command::Status(a) => match commands::status::run(a) {
+            Ok(code) => return code,
+            Err(e) => Err(e),
+        },
+        Command::Compare(a) => match commands::compare::run(a) {
             Ok(code) => return code,
             Err(e) => Err(e),
         },

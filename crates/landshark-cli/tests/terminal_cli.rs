@@ -6,7 +6,7 @@ use common::*;
 
 use std::process::Command;
 
-const COMMANDS: [&str; 11] = [
+const COMMANDS: [&str; 12] = [
     "simulate",
     "regions",
     "sweep",
@@ -14,6 +14,7 @@ const COMMANDS: [&str; 11] = [
     "plan",
     "slurm",
     "status",
+    "compare",
     "reproduce",
     "stop",
     "completions",

@@ -521,7 +521,7 @@ mod tests {
         // The line is a test of rounding only if Lambda rounds both ways.
         assert!(below > 10 && above > 10, "{below} below, {above} above 1");
         // The probe's point: Lambda = 0.9999999999999999, region increasing.
-        let p = part(0.42169650342858223, 2.371373705661655);
+        let p = part(0.4216965034285822, 2.371373705661655);
         assert!(p.lambda().unwrap() < 1.0);
         assert_eq!((p.region(), p.mti_angle()), (Region::Increasing, None));
     }

@@ -30,7 +30,7 @@ pub use atomic::{AtomicFile, DigestKind, Durability};
 pub use error::StoreError;
 pub use schema::{ColumnDef, Extract, TableDef};
 pub use table::{
-    concat, concat_regrouped, for_each_row_group, read_footer, read_metadata, read_table, Column,
-    ColumnKind, Field, Table, TableWriter, Values, Written,
+    column_names, concat, concat_regrouped, for_each_row_group, read_footer, read_metadata,
+    read_table, Column, ColumnKind, Field, Table, TableWriter, Values, Written,
 };
 pub use trajectory::{read_trajectory, Format, TrajectoryWriter};

@@ -1095,6 +1095,16 @@ pub fn read_footer(path: &Path) -> Result<(BTreeMap<String, String>, usize), Sto
     Ok((key_values(fm), fm.num_rows().max(0) as usize))
 }
 
+/// The names of a table's columns, in order (its schema, without reading
+/// any data).
+pub fn column_names(path: &Path) -> Result<Vec<String>, StoreError> {
+    let names = |schema: &Schema| schema.fields().iter().map(|f| f.name().clone()).collect();
+    Ok(match OpenedTable::new(path)? {
+        OpenedTable::Parquet(opened) => names(opened.meta.schema()),
+        OpenedTable::Scratch(reader) => names(&reader.schema()),
+    })
+}
+
 /// Reads only the footer metadata.
 pub fn read_metadata(path: &Path) -> Result<BTreeMap<String, String>, StoreError> {
     Ok(read_footer(path)?.0)

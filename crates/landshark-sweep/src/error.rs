@@ -32,6 +32,14 @@ pub enum SweepError {
         #[source]
         source: landshark_dynamics::ParamError,
     },
+    /// A map cannot be compared (a missing column, a malformed stored map).
+    #[error("{}: {reason}", path.display())]
+    Compare {
+        /// The map.
+        path: PathBuf,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// A column of a sweep output holds a value no sweep writes.
     #[error("{path}: column `{column}` holds \"{value}\", which is not a region label; was it written by landshark sweep?")]
     Label {

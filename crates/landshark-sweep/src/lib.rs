@@ -15,6 +15,7 @@
 
 pub mod cell;
 pub mod classify;
+pub mod compare;
 pub mod engine;
 mod error;
 pub mod grid;

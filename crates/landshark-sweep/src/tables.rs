@@ -619,11 +619,6 @@ The `region_*` columns hold one of these labels \
     out
 }
 
-/// docs/SCHEMA.md: every column of every output, generated from [`CELLS`],
-/// [`MAP`], [`landshark_store::trajectory::TRAJECTORY`] and
-/// [`landshark_store::trajectory::SLIP_TRAJECTORY`]. A test checks
-/// that the committed file equals this; regenerate it with
-/// `LANDSHARK_BLESS=1 cargo test --release -p landshark-sweep --test schema_doc`.
 /// Every key of the outputs' footers (a test checks it against the files).
 const FOOTER_KEYS: &str = "\
 ## Footer keys
@@ -654,6 +649,11 @@ Byte-for-byte comparisons of results across versions fail on `landshark.version`
 compare the tables (for a map, e.g. `region_empirical` by `point`) instead.
 ";
 
+/// docs/SCHEMA.md: every column of every output, generated from [`CELLS`],
+/// [`MAP`], [`landshark_store::trajectory::TRAJECTORY`] and
+/// [`landshark_store::trajectory::SLIP_TRAJECTORY`]. A test checks
+/// that the committed file equals this; regenerate it with
+/// `LANDSHARK_BLESS=1 cargo test --release -p landshark-sweep --test schema_doc`.
 pub fn schema_markdown() -> String {
     let mut out = String::from(
         "<!-- Generated from the table definitions (landshark_sweep::tables::{CELLS, MAP}, \

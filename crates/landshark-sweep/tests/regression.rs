@@ -4,7 +4,8 @@
 //! 1. wherever two neighbouring grid points have different empirical
 //!    regions, an analytic boundary (L2/L1 = 1 or M2 L2 = M1 L1) passes
 //!    within one grid cell;
-//! 2. the map matches the committed golden map cell by cell
+//! 2. the map matches the committed golden map point by point, as
+//!    `landshark compare` compares maps
 //!    (results/golden/ci-coarse-map.csv; regenerate with
 //!    `LANDSHARK_BLESS=1 cargo test --release -p landshark-sweep --test regression`).
 
@@ -114,20 +115,18 @@ fn map_matches_the_golden_map() {
     if std::env::var_os("LANDSHARK_BLESS").is_some() {
         std::fs::write(&golden, &text).unwrap();
     }
-    let want =
-        std::fs::read_to_string(&golden).expect("golden map missing; run with LANDSHARK_BLESS=1");
-    let (want, got): (Vec<_>, Vec<_>) = (want.lines().collect(), text.lines().collect());
-    assert_eq!(want.len(), got.len(), "grid size changed");
-    let diffs: Vec<String> = want
-        .iter()
-        .zip(&got)
-        .filter(|(a, b)| a != b)
-        .map(|(a, b)| format!("golden {a} / now {b}"))
-        .collect();
     assert!(
-        diffs.is_empty(),
-        "{} cells differ:\n{}",
-        diffs.len(),
-        diffs.join("\n")
+        golden.is_file(),
+        "golden map missing; run with LANDSHARK_BLESS=1"
     );
+    // Compared as `landshark compare` compares it, point by point; the
+    // text written above must also be the committed file, byte for byte.
+    let tmp = tempfile::tempdir().unwrap();
+    let now = tmp.path().join("now.csv");
+    std::fs::write(&now, &text).unwrap();
+    let columns = ["region_empirical", "region_analytic_in_range"].map(String::from);
+    let c = landshark_sweep::compare::compare_maps(&now, &golden, &columns).unwrap();
+    assert_eq!(c.common, map.mass_ratio.len(), "{c:?}");
+    assert!(c.same(), "the map moved from the golden map: {c:#?}");
+    assert_eq!(std::fs::read_to_string(&golden).unwrap(), text);
 }

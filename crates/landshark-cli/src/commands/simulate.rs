@@ -174,7 +174,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         // The law as it ran, defaults resolved, as a `[slip]` table.
         metadata.push((
             "landshark.slip".into(),
-            landshark_spec::slip::slip_table(&law),
+            landshark_spec::slip::slip_table(law),
         ));
     }
     let summary = write_trajectory(&sim, &args.out, format, &metadata, args.force)?;
