@@ -646,7 +646,13 @@ are text; numbers in them read back as the same f64. CSV files have no footer.
 | `landshark.chunks` | shard files | the chunks of the grid the shard holds, `first..end` |
 
 Byte-for-byte comparisons of results across versions fail on `landshark.version` alone; \
-compare the tables (for a map, e.g. `region_empirical` by `point`) instead.
+compare the tables (`landshark compare` does it for maps) instead.
+
+**Statistics.** Every column chunk has min/max statistics. Those of the float64 columns are \
+written in the IEEE 754 total order of Parquet format 2.11 (by the `parquet` crate 60): \
+DuckDB prunes row groups with them; pyarrow 26 does not know that order yet and ignores them \
+(`statistics.has_min_max` is False), so a pyarrow filter on a float column reads every row \
+group. Integer and text columns' statistics are read by both.
 ";
 
 /// docs/SCHEMA.md: every column of every output, generated from [`CELLS`],
