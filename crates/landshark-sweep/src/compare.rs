@@ -75,7 +75,7 @@ pub struct Comparison {
     pub columns: Vec<String>,
     /// Points in both maps.
     pub common: usize,
-    /// Points of the new map only, and of the stored map only.
+    /// Points of the new map only.
     pub only_new: Vec<PointKey>,
     /// Points of the stored map only.
     pub only_golden: Vec<PointKey>,
