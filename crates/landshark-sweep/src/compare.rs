@@ -255,10 +255,25 @@ fn read_csv(path: &Path, columns: &[String]) -> Result<Read, SweepError> {
         ));
     }
     let text = std::fs::read_to_string(path).map_err(|e| SweepError::io(path, e))?;
+    // A spreadsheet's export may start with a byte-order mark and quote
+    // its fields; neither is part of a value.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
+    let field = |f: &str| -> String {
+        let f = f.trim();
+        f.strip_prefix('"')
+            .and_then(|f| f.strip_suffix('"'))
+            .unwrap_or(f)
+            .to_string()
+    };
     let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap_or_default()
+        .split(',')
+        .map(field)
+        .collect();
     let at = |c: &str| {
-        header.iter().position(|h| h.trim() == c).ok_or_else(|| {
+        header.iter().position(|h| h == c).ok_or_else(|| {
             bad(
                 path,
                 format!(
@@ -269,7 +284,7 @@ fn read_csv(path: &Path, columns: &[String]) -> Result<Read, SweepError> {
         })
     };
     let (im, il) = (at("mass_ratio")?, at("length_ratio")?);
-    let is = header.iter().position(|h| h.trim() == "slip");
+    let is = header.iter().position(|h| h == "slip");
     let ic = columns
         .iter()
         .map(|c| at(c))
@@ -277,10 +292,10 @@ fn read_csv(path: &Path, columns: &[String]) -> Result<Read, SweepError> {
     let mut keys = Vec::new();
     let mut labels = vec![Vec::new(); columns.len()];
     for (n, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
-        let f: Vec<&str> = line.split(',').map(str::trim).collect();
+        let f: Vec<String> = line.split(',').map(field).collect();
         let line_no = n + 2;
         let get = |i: usize| {
-            f.get(i).copied().ok_or_else(|| {
+            f.get(i).map(String::as_str).ok_or_else(|| {
                 bad(
                     path,
                     format!(
@@ -346,6 +361,13 @@ mod tests {
         let c = compare_maps(&same, &golden, &cols).unwrap();
         assert!(c.same(), "{c:?}");
         assert_eq!(c.common, 2);
+        // A spreadsheet's export: byte-order mark, quotes, CRLF.
+        let excel = csv(
+            d.path(),
+            "x.csv",
+            "\u{feff}\"mass_ratio\",\"length_ratio\",\"region_empirical\"\r\n0.1,0.2,\"increasing\"\r\n0.1,0.30000000000000004,decreasing\r\n",
+        );
+        assert!(compare_maps(&excel, &golden, &cols).unwrap().same());
         // 0.3 is not 0.30000000000000004: another point, not a label change.
         let moved = csv(
             d.path(),
