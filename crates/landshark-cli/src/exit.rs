@@ -106,7 +106,8 @@ fn classify_fixed(c: &(dyn std::error::Error + 'static)) -> Option<(u8, &'static
             SweepError::Spec(_)
             | SweepError::Merge(_)
             | SweepError::Point { .. }
-            | SweepError::Compare { .. } => (INPUT, ""),
+            | SweepError::Compare { .. }
+            | SweepError::SpecFile { .. } => (INPUT, ""),
             SweepError::NoShards { .. } => (
                 INPUT,
                 "; run `landshark sweep SPEC --out DIR --shard I/N` for I = 0..N-1 first",

@@ -425,6 +425,9 @@ fn case6_status_names_the_run_working_now_instead_of_advising_another() {
     let v: serde_json::Value = serde_json::from_str(&stdout(&st)).unwrap();
     assert_eq!(v["running"][0]["shard"], serde_json::Value::Null);
     assert_eq!(v["running"][0]["who"], who.as_str());
+    // The run produces everything: nothing is missing, its shard runs.
+    assert_eq!(v["missing"], serde_json::json!([]), "{v}");
+    assert_eq!(v["by_state"], serde_json::json!({"running": [0]}), "{v}");
     drop(held);
     let st = landshark(&["status", dir.to_str().unwrap(), "--json"]);
     let v: serde_json::Value = serde_json::from_str(&stdout(&st)).unwrap();
@@ -457,6 +460,43 @@ fn case6_status_names_the_run_working_now_instead_of_advising_another() {
         "{text}"
     );
     assert!(!text.contains("missing shards"), "{text}");
+
+    // A job array's first minutes: both shard runs working, neither done
+    // (no shard file yet says the split): their locks say it.
+    let early = tmp.path().join("early");
+    let o = landshark_env(
+        &[
+            "sweep",
+            &spec,
+            "--out",
+            early.to_str().unwrap(),
+            "-q",
+            "--shard",
+            "0/2",
+        ],
+        &[("LANDSHARK_TEST_STOP_AT", "chunks-saved")],
+    );
+    assert_eq!(o.status.code(), Some(86), "{}", stderr(&o));
+    let _early_dir = DirLock::acquire(&early, LOCK_FILE, LockMode::Shared, "").unwrap();
+    let _locks: Vec<DirLock> = (0..2)
+        .map(|i| {
+            DirLock::acquire(
+                &early.join("shards"),
+                &format!(".shard-{i:04}-of-0002.lock"),
+                LockMode::Exclusive,
+                &format!("pid {me} on node{i}: landshark sweep s.toml --shard {i}/2"),
+            )
+            .unwrap()
+        })
+        .collect();
+    let st = landshark(&["status", early.to_str().unwrap(), "--json"]);
+    assert_eq!(st.status.code(), Some(5), "{}", stdout(&st));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&st)).unwrap();
+    assert_eq!(v["shards"], 2, "{v}");
+    assert_eq!(v["by_state"], serde_json::json!({"running": [0, 1]}), "{v}");
+    assert_eq!(v["missing"], serde_json::json!([]), "{v}");
+    let text = stdout(&landshark(&["status", early.to_str().unwrap()]));
+    assert!(!text.contains("--resume"), "{text}");
 }
 
 /// Cases 7, 8, 10 and 12: what cannot be computed is refused before any

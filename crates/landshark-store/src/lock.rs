@@ -109,7 +109,8 @@ const MAX_LOCK_TABLE_BYTES: u64 = 4 << 20;
 /// improves what `status` says, it never decides what a run may do.
 pub fn held(dir: &Path, name: &str) -> Option<Holder> {
     let path = dir.join(name);
-    let meta = fs::symlink_metadata(&path).ok()?;
+    // Followed, as a run's `open` and `flock` follow a symlinked lock file.
+    let meta = fs::metadata(&path).ok()?;
     if !meta.file_type().is_file() {
         return None;
     }

@@ -32,6 +32,15 @@ pub enum SweepError {
         #[source]
         source: landshark_dynamics::ParamError,
     },
+    /// A sweep directory's spec file does not parse.
+    #[error("{}: {source}", path.display())]
+    SpecFile {
+        /// The spec file.
+        path: PathBuf,
+        /// Why it is not a valid spec.
+        #[source]
+        source: landshark_spec::SpecError,
+    },
     /// A map cannot be compared (a missing column, a malformed stored map).
     #[error("{}: {reason}", path.display())]
     Compare {

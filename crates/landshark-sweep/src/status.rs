@@ -207,13 +207,22 @@ pub fn dir_status(dir: &Path, count: Option<usize>) -> Result<DirStatus, SweepEr
         dir: dir.to_path_buf(),
         spec_file: spec_file.clone(),
     })?;
-    let spec = SweepSpec::parse(&text)?;
+    let spec = SweepSpec::parse(&text).map_err(|source| SweepError::SpecFile {
+        path: spec_file.clone(),
+        source,
+    })?;
+    let running = running(dir);
     let count = match count {
         Some(n) => n,
         None => {
             let counts = shard_counts(dir);
             match counts.len() {
-                0 => 1,
+                // No shard is finished yet: the runs working now say the
+                // split (a job array's first minutes).
+                0 => running
+                    .iter()
+                    .find_map(|r| r.shard.map(|s| s.count))
+                    .unwrap_or(1),
                 1 => *counts.iter().next().unwrap_or(&1),
                 _ => {
                     return Err(SweepError::Merge(format!(
@@ -271,7 +280,7 @@ pub fn dir_status(dir: &Path, count: Option<usize>) -> Result<DirStatus, SweepEr
         finals,
         failed_cells,
         first_failures,
-        running: running(dir),
+        running,
     })
 }
 

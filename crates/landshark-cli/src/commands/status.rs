@@ -124,16 +124,18 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             .entry(state_name(
                 state,
                 queued.get(&shard.index),
-                running.contains(&shard.index),
+                running.contains(&shard.index) || whole_run(&st).is_some(),
             ))
             .or_default()
             .push(shard.index);
     }
-    // Missing = nothing will produce it without a new submission.
+    // Missing = nothing will produce it without a new submission; a whole
+    // run (or a merge) working now produces everything.
     let missing: Vec<usize> = st
         .incomplete()
         .into_iter()
         .filter(|i| !queued.contains_key(i) && !running.contains(i))
+        .filter(|_| whole_run(&st).is_none())
         .collect();
     let dir = args.dir.display().to_string();
     if args.json {
@@ -178,9 +180,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             .shards
             .iter()
             .any(|(_, s)| matches!(s, ShardState::Invalid(_)));
+    // While a run works in DIR, what looks damaged may be a file it is
+    // replacing this instant (a --force run): not complete, not corrupt.
     Ok(if st.complete() {
         ExitCode::SUCCESS
-    } else if damaged {
+    } else if damaged && st.running.is_empty() {
         ExitCode::from(crate::exit::status::CORRUPT)
     } else {
         ExitCode::from(NOT_COMPLETE)
@@ -255,7 +259,7 @@ fn print_text(
         },
     )) = st.shards.first()
     {
-        if whole_run(st).is_some() {
+        if !st.running.is_empty() {
             println!("  in progress: {saved_chunks} of {chunks} chunks saved");
         } else {
             println!(
