@@ -51,6 +51,17 @@ fn the_coarse_sweep_matches_its_golden_map_and_a_changed_gait_does_not() {
     assert!(o.status.success(), "{}", stderr(&o));
     let o = compare(&[sharded.to_str().unwrap(), dir_s, "--columns", both]);
     assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+    // While a run works in a directory its map is not compared.
+    #[cfg(target_os = "linux")]
+    {
+        use landshark_store::lock::{DirLock, LockMode, LOCK_FILE};
+        let who = format!("pid {}: landshark merge", std::process::id());
+        let held = DirLock::acquire(&sharded, LOCK_FILE, LockMode::Exclusive, &who).unwrap();
+        let o = compare(&[sharded.to_str().unwrap(), dir_s]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("a run is working in"), "{}", stderr(&o));
+        drop(held);
+    }
 
     // Amplitudes that reach less of |phi|: the gait-dependent points near
     // the boundaries change their empirical region; listed, exit 6.
@@ -107,4 +118,40 @@ fn the_coarse_sweep_matches_its_golden_map_and_a_changed_gait_does_not() {
     let o = compare(&[other.to_str().unwrap(), golden, "--columns", "agree"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--columns agree"), "{}", stderr(&o));
+}
+
+/// Two slip sweeps that list their surfaces in the other order compare
+/// equal (settings are matched by their values, not their numbers); a
+/// slip map is not compared with an ideal one.
+#[test]
+fn slip_maps_match_setting_by_setting_whatever_their_order() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = |surfaces: &str| {
+        format!(
+            "name = \"slip-order\"\nmodel = \"full\"\n[grid]\nmass_ratio = {{ logspace = [0.3, 3.0, 3] }}\nlength_ratio = {{ logspace = [0.3, 3.0, 3] }}\n[gait]\namplitude = [0.6]\nomega = [2.0]\ncycles = 1\n[slip]\nmodel = \"pacejka\"\nsurface = {surfaces}\n"
+        )
+    };
+    let a = write(tmp.path(), "a.toml", &spec("[\"ice\", \"dry\"]"));
+    let b = write(tmp.path(), "b.toml", &spec("[\"dry\", \"ice\"]"));
+    let (da, db) = (tmp.path().join("a"), tmp.path().join("b"));
+    sweep(&a, &da, &[]);
+    sweep(&b, &db, &[]);
+    let o = compare(&[da.to_str().unwrap(), db.to_str().unwrap(), "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["common_points"], 18, "{v}");
+    let ideal = write(
+        tmp.path(),
+        "i.toml",
+        &spec("[\"ice\"]").replace("[slip]\nmodel = \"pacejka\"\nsurface = [\"ice\"]\n", ""),
+    );
+    let di = tmp.path().join("i");
+    sweep(&ideal, &di, &[]);
+    let o = compare(&[da.to_str().unwrap(), di.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("has no slip settings"),
+        "{}",
+        stderr(&o)
+    );
 }

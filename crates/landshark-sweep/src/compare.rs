@@ -24,18 +24,36 @@ pub const LABEL_COLUMNS: [&str; 3] = [
 /// points of four columns).
 pub const MAX_CSV_BYTES: u64 = 1 << 30;
 
+/// The columns of a slip map that name a point's slip setting by its
+/// values (what `[slip]` gave it), so that maps whose settings come in
+/// another order still match setting by setting.
+pub const SLIP_COLUMNS: [&str; 10] = [
+    "slip_model",
+    "surface",
+    "a1",
+    "a2",
+    "B",
+    "C",
+    "D",
+    "E",
+    "g",
+    "v_eps",
+];
+
 /// A grid point of a map: M2/M1 and L2/L1 (their bits, so that equal means
-/// the same double) and the slip setting (0 without `[slip]`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+/// the same double) and its slip setting, by its values (empty for a map
+/// without `[slip]`).
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct PointKey {
     mass_ratio: u64,
     length_ratio: u64,
-    /// The slip setting.
-    pub slip: i64,
+    /// The slip setting, e.g. `pacejka surface=ice B=4.0 ...`; empty
+    /// without slip.
+    pub slip: String,
 }
 
 impl PointKey {
-    fn new(mass_ratio: f64, length_ratio: f64, slip: i64) -> Self {
+    fn new(mass_ratio: f64, length_ratio: f64, slip: String) -> Self {
         // -0.0 and 0.0 never occur (ratios are > 0); NaN neither.
         Self {
             mass_ratio: mass_ratio.to_bits(),
@@ -90,24 +108,47 @@ impl Comparison {
     }
 }
 
+/// How a map names its points' slip settings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum SlipNames {
+    /// A map without `[slip]`.
+    None,
+    /// By the settings' values ([`SLIP_COLUMNS`]).
+    Values,
+    /// By their numbers only (a CSV with a `slip` column).
+    Numbers,
+}
+
+impl SlipNames {
+    fn describe(self) -> &'static str {
+        match self {
+            SlipNames::None => "has no slip settings (a sweep without [slip])",
+            SlipNames::Values => "names its slip settings by their values",
+            SlipNames::Numbers => "names its slip settings by number only (a `slip` column)",
+        }
+    }
+}
+
 /// A map's points and the labels asked for.
 struct Labels {
+    slip: SlipNames,
     points: BTreeMap<PointKey, Vec<String>>,
 }
 
 /// Compares the map `new` with the stored map `golden` on `columns` (each
-/// one of [`LABEL_COLUMNS`]). Either may be a `map.parquet` or a CSV with a
-/// header naming `mass_ratio`, `length_ratio`, optionally `slip`, and the
-/// columns (what `results/golden/` holds; numbers as Rust or Python print
-/// them, which read back as the same doubles).
+/// one of [`LABEL_COLUMNS`]; repeats count once). Either may be a
+/// `map.parquet` or a CSV (by its `.csv` extension) with a header naming
+/// `mass_ratio`, `length_ratio`, the columns compared and, for a sweep with
+/// `[slip]`, the [`SLIP_COLUMNS`] (or a `slip` number, matched only with
+/// numbers); numbers as Rust or Python print them, which read back as the
+/// same doubles. A map of a sweep with `[slip]` and one without are not
+/// compared.
 pub fn compare_maps(
     new: &Path,
     golden: &Path,
     columns: &[String],
 ) -> Result<Comparison, SweepError> {
-    if columns.is_empty() {
-        return Err(bad(new, "no column to compare: give at least one".into()));
-    }
+    let mut wanted: Vec<String> = Vec::new();
     for c in columns {
         if !LABEL_COLUMNS.contains(&c.as_str()) {
             return Err(bad(
@@ -118,30 +159,47 @@ pub fn compare_maps(
                 ),
             ));
         }
+        if !wanted.contains(c) {
+            wanted.push(c.clone());
+        }
     }
-    let (a, b) = (read_labels(new, columns)?, read_labels(golden, columns)?);
+    if wanted.is_empty() {
+        return Err(bad(new, "no column to compare: give at least one".into()));
+    }
+    let (a, b) = (read_labels(new, &wanted)?, read_labels(golden, &wanted)?);
+    if a.slip != b.slip {
+        return Err(bad(
+            new,
+            format!(
+                "cannot be matched with {}: it {}, the other {}",
+                golden.display(),
+                a.slip.describe(),
+                b.slip.describe()
+            ),
+        ));
+    }
     let mut out = Comparison {
-        columns: columns.to_vec(),
+        columns: wanted.clone(),
         common: 0,
         only_new: Vec::new(),
         only_golden: b
             .points
             .keys()
-            .filter(|k| !a.points.contains_key(k))
-            .copied()
+            .filter(|k| !a.points.contains_key(*k))
+            .cloned()
             .collect(),
         differences: Vec::new(),
     };
     for (key, labels) in &a.points {
         let Some(stored) = b.points.get(key) else {
-            out.only_new.push(*key);
+            out.only_new.push(key.clone());
             continue;
         };
         out.common += 1;
-        for ((column, new), golden) in columns.iter().zip(labels).zip(stored) {
+        for ((column, new), golden) in wanted.iter().zip(labels).zip(stored) {
             if new != golden {
                 out.differences.push(Difference {
-                    point: *key,
+                    point: key.clone(),
                     column: column.clone(),
                     golden: golden.clone(),
                     new: new.clone(),
@@ -164,34 +222,69 @@ fn is_csv(path: &Path) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
 }
 
+/// A slip setting's name from its values (`None`: a null or empty field).
+fn slip_name(model: &str, surface: &str, numbers: &[(&str, Option<f64>)]) -> String {
+    let mut name = model.to_string();
+    if !surface.is_empty() {
+        name += &format!(" surface={surface}");
+    }
+    for (k, v) in numbers {
+        if let Some(v) = v {
+            name += &format!(" {k}={v:?}");
+        }
+    }
+    name
+}
+
 fn read_labels(path: &Path, columns: &[String]) -> Result<Labels, SweepError> {
-    let (keys, labels) = if is_csv(path) {
+    let (slip, keys, labels) = if is_csv(path) {
         read_csv(path, columns)?
     } else {
         read_parquet(path, columns)?
     };
+    if keys.is_empty() {
+        return Err(bad(path, "holds no grid points: is it a map?".into()));
+    }
     let mut points = BTreeMap::new();
     for (i, key) in keys.into_iter().enumerate() {
         let row = labels.iter().map(|c| c[i].clone()).collect();
+        let shown = format!(
+            "M2/M1 = {}, L2/L1 = {}{}",
+            key.mass_ratio(),
+            key.length_ratio(),
+            if key.slip.is_empty() {
+                String::new()
+            } else {
+                format!(" (slip {})", key.slip)
+            }
+        );
         if points.insert(key, row).is_some() {
             return Err(bad(
                 path,
-                format!(
-                    "the point M2/M1 = {}, L2/L1 = {} (slip setting {}) is there twice: is it a map (one row per grid point)?",
-                    key.mass_ratio(),
-                    key.length_ratio(),
-                    key.slip
-                ),
+                format!("the point {shown} is there twice: is it a map (one row per grid point)?"),
             ));
         }
     }
-    Ok(Labels { points })
+    Ok(Labels { slip, points })
 }
 
-type Read = (Vec<PointKey>, Vec<Vec<String>>);
+type Read = (SlipNames, Vec<PointKey>, Vec<Vec<String>>);
 
 fn read_parquet(path: &Path, columns: &[String]) -> Result<Read, SweepError> {
-    let names = column_names(path)?;
+    // What cannot be read as a table is no map: refused as input, with the
+    // likely reason.
+    let unreadable = |e: landshark_store::StoreError| {
+        bad(
+            path,
+            format!(
+                "cannot be read as a map: {e}; give a map.parquet as landshark wrote it (a map \
+                 rewritten by pandas or polars may use types or a compression landshark does \
+                 not read: keep a byte copy or a CSV export instead), or a CSV with the .csv \
+                 extension"
+            ),
+        )
+    };
+    let names = column_names(path).map_err(unreadable)?;
     let has = |c: &str| names.iter().any(|n| n == c);
     for c in ["mass_ratio", "length_ratio"]
         .into_iter()
@@ -204,44 +297,80 @@ fn read_parquet(path: &Path, columns: &[String]) -> Result<Read, SweepError> {
             ));
         }
     }
-    let slip = has("slip");
+    let slip = if SLIP_COLUMNS.iter().all(|c| has(c)) {
+        SlipNames::Values
+    } else if has("slip") {
+        SlipNames::Numbers
+    } else {
+        SlipNames::None
+    };
     let mut fields = vec![
-        Field::new("mass_ratio", ColumnKind::F64),
-        Field::new("length_ratio", ColumnKind::F64),
+        Field::new("mass_ratio", ColumnKind::OptF64),
+        Field::new("length_ratio", ColumnKind::OptF64),
     ];
-    if slip {
+    if slip == SlipNames::Values {
+        for c in SLIP_COLUMNS {
+            let kind = if matches!(c, "slip_model" | "surface") {
+                ColumnKind::Str
+            } else {
+                ColumnKind::OptF64
+            };
+            fields.push(Field::new(c, kind));
+        }
+    } else if slip == SlipNames::Numbers {
         fields.push(Field::new("slip", ColumnKind::I64));
     }
-    let label_fields: Vec<&'static str> = LABEL_COLUMNS
-        .into_iter()
-        .filter(|l| columns.iter().any(|c| c == l))
-        .collect();
-    fields.extend(label_fields.iter().map(|&l| Field::new(l, ColumnKind::Str)));
-    let t = read_table(path, &fields)?;
-    let column = |name: &str| t.column(name);
-    let (Some(Values::F64(m)), Some(Values::F64(l))) =
-        (column("mass_ratio"), column("length_ratio"))
-    else {
-        return Err(bad(
-            path,
-            "mass_ratio and length_ratio must be float64".into(),
+    fields.extend(
+        LABEL_COLUMNS
+            .into_iter()
+            .filter(|l| columns.iter().any(|c| c == l))
+            .map(|l| Field::new(l, ColumnKind::Str)),
+    );
+    let t = read_table(path, &fields).map_err(unreadable)?;
+    let opt = |name: &str| match t.column(name) {
+        Some(Values::OptF64(v)) => Ok(v),
+        _ => Err(bad(path, format!("column `{name}` must be float64"))),
+    };
+    let text = |name: &str| match t.column(name) {
+        Some(Values::Str(v)) => Ok(v),
+        _ => Err(bad(path, format!("column `{name}` must hold text"))),
+    };
+    let ratio = |name: &str, i: usize, v: Option<f64>| {
+        v.filter(|x| x.is_finite() && *x > 0.0).ok_or_else(|| {
+            bad(
+                path,
+                format!("row {i}: `{name}` is null or not a ratio > 0"),
+            )
+        })
+    };
+    let (m, l) = (opt("mass_ratio")?, opt("length_ratio")?);
+    let mut keys = Vec::with_capacity(m.len());
+    for i in 0..m.len() {
+        let name = match slip {
+            SlipNames::None => String::new(),
+            SlipNames::Numbers => match t.column("slip") {
+                Some(Values::I64(s)) => format!("setting {}", s[i]),
+                _ => return Err(bad(path, "column `slip` must be int64".into())),
+            },
+            SlipNames::Values => {
+                let numbers = SLIP_COLUMNS[2..]
+                    .iter()
+                    .map(|&c| opt(c).map(|v| (c, v[i])))
+                    .collect::<Result<Vec<_>, _>>()?;
+                slip_name(&text("slip_model")?[i], &text("surface")?[i], &numbers)
+            }
+        };
+        keys.push(PointKey::new(
+            ratio("mass_ratio", i, m[i])?,
+            ratio("length_ratio", i, l[i])?,
+            name,
         ));
-    };
-    let s: Vec<i64> = match column("slip") {
-        Some(Values::I64(s)) => s.clone(),
-        _ => vec![0; m.len()],
-    };
-    let keys = (0..m.len())
-        .map(|i| PointKey::new(m[i], l[i], s[i]))
-        .collect();
+    }
     let labels = columns
         .iter()
-        .map(|c| match column(c) {
-            Some(Values::Str(v)) => Ok(v.clone()),
-            _ => Err(bad(path, format!("column `{c}` must hold text"))),
-        })
+        .map(|c| text(c).cloned())
         .collect::<Result<_, _>>()?;
-    Ok((keys, labels))
+    Ok((slip, keys, labels))
 }
 
 fn read_csv(path: &Path, columns: &[String]) -> Result<Read, SweepError> {
@@ -254,7 +383,9 @@ fn read_csv(path: &Path, columns: &[String]) -> Result<Read, SweepError> {
             format!("{size} bytes, more than the {MAX_CSV_BYTES} a stored map may have"),
         ));
     }
-    let text = std::fs::read_to_string(path).map_err(|e| SweepError::io(path, e))?;
+    let bytes = std::fs::read(path).map_err(|e| SweepError::io(path, e))?;
+    let text = String::from_utf8(bytes)
+        .map_err(|_| bad(path, "is not UTF-8 text: is it a map CSV?".into()))?;
     // A spreadsheet's export may start with a byte-order mark and quote
     // its fields; neither is part of a value.
     let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
@@ -272,19 +403,35 @@ fn read_csv(path: &Path, columns: &[String]) -> Result<Read, SweepError> {
         .split(',')
         .map(field)
         .collect();
+    let find = |c: &str| header.iter().position(|h| h == c);
     let at = |c: &str| {
-        header.iter().position(|h| h == c).ok_or_else(|| {
+        find(c).ok_or_else(|| {
             bad(
                 path,
                 format!(
-                    "no column `{c}` in its header ({}); a stored map's CSV names mass_ratio, length_ratio, optionally slip, and the columns compared",
-                    header.join(",")
+                    "no column `{c}` in its header ({}); a stored map's CSV names mass_ratio, length_ratio, the columns compared and, with slip, {}",
+                    header.join(","),
+                    SLIP_COLUMNS.join(", ")
                 ),
             )
         })
     };
     let (im, il) = (at("mass_ratio")?, at("length_ratio")?);
-    let is = header.iter().position(|h| h == "slip");
+    let slip = if SLIP_COLUMNS.iter().all(|c| find(c).is_some()) {
+        SlipNames::Values
+    } else if find("slip").is_some() {
+        SlipNames::Numbers
+    } else {
+        SlipNames::None
+    };
+    let slip_at: Vec<usize> = match slip {
+        SlipNames::Values => SLIP_COLUMNS
+            .iter()
+            .map(|c| at(c))
+            .collect::<Result<_, _>>()?,
+        SlipNames::Numbers => vec![at("slip")?],
+        SlipNames::None => Vec::new(),
+    };
     let ic = columns
         .iter()
         .map(|c| at(c))
@@ -306,31 +453,55 @@ fn read_csv(path: &Path, columns: &[String]) -> Result<Read, SweepError> {
                 )
             })
         };
-        let number = |i: usize| -> Result<f64, SweepError> {
+        let number = |i: usize| -> Result<Option<f64>, SweepError> {
             let v = get(i)?;
+            if v.is_empty() {
+                return Ok(None);
+            }
             v.parse::<f64>()
                 .ok()
-                .filter(|x| x.is_finite() && *x > 0.0)
-                .ok_or_else(|| bad(path, format!("line {line_no}: `{v}` is not a ratio > 0")))
+                .filter(|x| x.is_finite())
+                .map(Some)
+                .ok_or_else(|| bad(path, format!("line {line_no}: `{v}` is not a number")))
         };
-        let slip = match is {
-            Some(i) => {
-                let v = get(i)?;
-                v.parse::<i64>().map_err(|_| {
+        let ratio = |i: usize| {
+            number(i)?.filter(|x| *x > 0.0).ok_or_else(|| {
+                bad(
+                    path,
+                    format!(
+                        "line {line_no}: `{}` is not a ratio > 0",
+                        f.get(i).map_or("", String::as_str)
+                    ),
+                )
+            })
+        };
+        let name = match slip {
+            SlipNames::None => String::new(),
+            SlipNames::Numbers => {
+                let v = get(slip_at[0])?;
+                let k = v.parse::<i64>().map_err(|_| {
                     bad(
                         path,
                         format!("line {line_no}: slip `{v}` is not a setting number"),
                     )
-                })?
+                })?;
+                format!("setting {k}")
             }
-            None => 0,
+            SlipNames::Values => {
+                let numbers = SLIP_COLUMNS[2..]
+                    .iter()
+                    .zip(&slip_at[2..])
+                    .map(|(&c, &i)| number(i).map(|v| (c, v)))
+                    .collect::<Result<Vec<_>, _>>()?;
+                slip_name(get(slip_at[0])?, get(slip_at[1])?, &numbers)
+            }
         };
-        keys.push(PointKey::new(number(im)?, number(il)?, slip));
+        keys.push(PointKey::new(ratio(im)?, ratio(il)?, name));
         for (out, &i) in labels.iter_mut().zip(&ic) {
             out.push(get(i)?.to_string());
         }
     }
-    Ok((keys, labels))
+    Ok((slip, keys, labels))
 }
 
 #[cfg(test)]
@@ -403,7 +574,15 @@ mod tests {
             ),
             (
                 "mass_ratio,length_ratio,region_empirical\n1,x,neutral\n",
-                "line 2: `x` is not a ratio",
+                "line 2: `x` is not a number",
+            ),
+            (
+                "mass_ratio,length_ratio,region_empirical\n1,-2,neutral\n",
+                "line 2: `-2` is not a ratio > 0",
+            ),
+            (
+                "mass_ratio,length_ratio,region_empirical\n",
+                "holds no grid points",
             ),
             (
                 "mass_ratio,length_ratio,region_empirical\n1,1\n",
@@ -422,5 +601,37 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("`agree` cannot be compared"), "{e}");
+    }
+
+    /// Slip settings are matched by their values, not by their numbers:
+    /// the same sweep with its surfaces in another order agrees; a slip map
+    /// and an ideal one are not compared.
+    #[test]
+    fn slip_settings_match_by_their_values() {
+        let d = tempfile::tempdir().unwrap();
+        let cols = vec!["region_empirical".to_string()];
+        let head = "mass_ratio,length_ratio,slip,slip_model,surface,a1,a2,B,C,D,E,g,v_eps,region_empirical\n";
+        let ice = "pacejka,ice,,,4.0,2.0,0.1,1.0,9.81,0.001";
+        let dry = "pacejka,dry,,,10.0,1.9,1.0,0.97,9.81,0.001";
+        let a = csv(
+            d.path(),
+            "a.csv",
+            &format!("{head}2,0.5,0,{ice},decreasing\n2,0.5,1,{dry},increasing\n"),
+        );
+        let b = csv(
+            d.path(),
+            "b.csv",
+            &format!("{head}2,0.5,0,{dry},increasing\n2,0.5,1,{ice},decreasing\n"),
+        );
+        let c = compare_maps(&a, &b, &cols).unwrap();
+        assert!(c.same() && c.common == 2, "{c:?}");
+        let ideal = csv(
+            d.path(),
+            "i.csv",
+            "mass_ratio,length_ratio,region_empirical\n2,0.5,decreasing\n",
+        );
+        let e = compare_maps(&a, &ideal, &cols).unwrap_err().to_string();
+        assert!(e.contains("names its slip settings by their values"), "{e}");
+        assert!(e.contains("has no slip settings"), "{e}");
     }
 }

@@ -19,11 +19,15 @@ pub const DIFFER: u8 = crate::exit::status::DIFFER;
 ///
 /// NEW and GOLDEN are each a sweep's output directory (its map.parquet is verified against the
 /// directory's completion marker first) or a map file: a map.parquet (keep a copy of one as the
-/// stored map) or a CSV whose header names mass_ratio, length_ratio, optionally slip, and the
-/// columns compared (as results/golden/ci-coarse-map.csv; numbers as Rust or Python print them).
-/// Points are matched by their exact (M2/M1, L2/L1) and slip setting, so the maps of one spec
-/// compare equal whatever split, thread count or landshark version wrote them; the region labels
-/// are compared as text.
+/// stored map; one rewritten by pandas or polars may not be readable) or a CSV, by its .csv
+/// extension, whose header names mass_ratio, length_ratio and the columns compared (as
+/// results/golden/ci-coarse-map.csv; numbers as Rust or Python print them; quotes, a byte-order
+/// mark and CRLF are fine). Points are matched by their exact (M2/M1, L2/L1) and, for a sweep
+/// with [slip], their slip setting by its values (the map's columns slip_model, surface, a1, a2,
+/// B, C, D, E, g, v_eps, which a CSV then needs too), so the maps of one spec compare equal
+/// whatever split, thread count, setting order or landshark version wrote them; the region
+/// labels are compared as text. A map with slip settings is not compared with one without, and a
+/// directory a run is working in is refused.
 ///
 /// Exit status: 0 when the maps agree (the same points, the same labels), 6 when they differ
 /// (the first differences are listed), 2 when an input is missing, unfinished or not a map, 3
@@ -56,13 +60,23 @@ pub struct Args {
 /// verified `map.parquet`.
 fn map_of(path: &Path) -> anyhow::Result<PathBuf> {
     if !path.is_dir() {
-        if !path.is_file() {
-            return Err(input(format!(
-                "{}: no such map; give a sweep's output directory, a map.parquet or a map CSV",
-                path.display()
-            )));
-        }
-        return Ok(path.to_path_buf());
+        let what = match std::fs::metadata(path) {
+            Ok(m) if m.is_file() => return Ok(path.to_path_buf()),
+            Ok(_) => "is not a regular file",
+            Err(_) => "does not exist",
+        };
+        return Err(input(format!(
+            "{} {what}; give a sweep's output directory, a map.parquet or a map CSV",
+            path.display()
+        )));
+    }
+    // A run working in DIR may be replacing the very files compared.
+    if let Some(r) = landshark_sweep::status::running(path).first() {
+        return Err(input(format!(
+            "a run is working in {} now ({}); compare when it has finished",
+            path.display(),
+            r.who
+        )));
     }
     let text = super::read_spec(&path.join(SPEC_FILE)).map_err(|_| {
         input(format!(
@@ -84,17 +98,22 @@ fn map_of(path: &Path) -> anyhow::Result<PathBuf> {
         FinalState::Unfinished(r) => Err(input(format!(
             "{}: its results are unfinished ({r}); finish them with `{}`",
             path.display(),
-            super::sweep_again(path, "--resume")
+            // Shards are joined again by a merge, not computed again.
+            if landshark_sweep::status::shard_counts(path).is_empty() {
+                super::sweep_again(path, "--resume")
+            } else {
+                format!("landshark merge {}", path.display())
+            }
         ))),
         FinalState::Mismatch(reason) => Err(SweepError::Corrupt { path: map, reason }.into()),
     }
 }
 
 fn point(p: &PointKey) -> String {
-    let slip = if p.slip == 0 {
+    let slip = if p.slip.is_empty() {
         String::new()
     } else {
-        format!(", slip setting {}", p.slip)
+        format!(", slip {}", p.slip)
     };
     format!(
         "M2/M1 = {}, L2/L1 = {}{slip}",
@@ -104,7 +123,8 @@ fn point(p: &PointKey) -> String {
 }
 
 fn key_json(p: &PointKey) -> serde_json::Value {
-    json!({"mass_ratio": p.mass_ratio(), "length_ratio": p.length_ratio(), "slip": p.slip})
+    let slip = (!p.slip.is_empty()).then_some(p.slip.as_str());
+    json!({"mass_ratio": p.mass_ratio(), "length_ratio": p.length_ratio(), "slip": slip})
 }
 
 fn print_text(c: &Comparison, new: &Path, golden: &Path, show: usize) {
