@@ -102,7 +102,10 @@ fn map_of(path: &Path) -> anyhow::Result<PathBuf> {
             if landshark_sweep::status::shard_counts(path).is_empty() {
                 super::sweep_again(path, "--resume")
             } else {
-                format!("landshark merge {}", path.display())
+                format!(
+                    "landshark merge {}",
+                    super::slurm::shell_quote(&path.display().to_string())
+                )
             }
         ))),
         FinalState::Mismatch(reason) => Err(SweepError::Corrupt { path: map, reason }.into()),

@@ -79,10 +79,15 @@ pub fn ensure_parent(path: &Path) -> anyhow::Result<()> {
 /// The command that runs the sweep of `dir` again with `flags` (its spec is
 /// `dir/sweep.toml`), as errors and `status` advise it.
 pub fn sweep_again(dir: &std::path::Path, flags: &str) -> String {
-    let d = dir.display();
-    format!("landshark sweep {d}/sweep.toml --out {d} {flags}")
-        .trim_end()
-        .to_string()
+    // Quoted for the shell, so that the advice runs as printed.
+    let q = |p: &std::path::Path| slurm::shell_quote(&p.display().to_string());
+    format!(
+        "landshark sweep {} --out {} {flags}",
+        q(&dir.join("sweep.toml")),
+        q(dir)
+    )
+    .trim_end()
+    .to_string()
 }
 
 /// A number for a reader: with a precision (`{:.6}`), fixed-point for
@@ -104,7 +109,20 @@ impl std::fmt::Display for Short {
 
 #[cfg(test)]
 mod tests {
-    use super::Short;
+    #[test]
+    fn advised_commands_quote_paths_for_the_shell() {
+        let dir = std::path::Path::new("/tmp/un fin");
+        assert_eq!(
+            sweep_again(dir, "--resume"),
+            "landshark sweep '/tmp/un fin/sweep.toml' --out '/tmp/un fin' --resume"
+        );
+        assert_eq!(
+            sweep_again(std::path::Path::new("results/fig2"), ""),
+            "landshark sweep results/fig2/sweep.toml --out results/fig2"
+        );
+    }
+
+    use super::{sweep_again, Short};
 
     #[test]
     fn short_numbers_keep_everyday_sizes_fixed_and_the_rest_scientific() {
