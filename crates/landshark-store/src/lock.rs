@@ -43,6 +43,20 @@ impl DirLock {
     /// the lock the error says what it wrote.
     pub fn acquire(dir: &Path, name: &str, mode: LockMode, who: &str) -> Result<Self, StoreError> {
         let path = dir.join(name);
+        // Something else where the lock file goes (a directory, a FIFO) is
+        // in the way, not an I/O failure: named, and left alone.
+        if let Ok(m) = fs::metadata(&path) {
+            if !m.is_file() {
+                return Err(StoreError::NotRegular {
+                    path,
+                    kind: if m.is_dir() {
+                        "directory"
+                    } else {
+                        "special file"
+                    },
+                });
+            }
+        }
         let mut file = OpenOptions::new()
             .read(true)
             .write(true)
@@ -212,6 +226,24 @@ mod tests {
         assert!(DirLock::acquire(dir.path(), LOCK_FILE, LockMode::Exclusive, "x").is_err());
         drop((s1, s2));
         DirLock::acquire(dir.path(), LOCK_FILE, LockMode::Exclusive, "x").unwrap();
+    }
+
+    #[test]
+    fn a_directory_where_the_lock_file_goes_is_refused_by_name() {
+        let dir = tempfile::tempdir().unwrap();
+        fs::create_dir(dir.path().join(LOCK_FILE)).unwrap();
+        let e = DirLock::acquire(dir.path(), LOCK_FILE, LockMode::Exclusive, "a").unwrap_err();
+        assert!(
+            matches!(
+                &e,
+                StoreError::NotRegular {
+                    kind: "directory",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert!(e.to_string().contains(LOCK_FILE), "{e}");
     }
 
     #[test]
