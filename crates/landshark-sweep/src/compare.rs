@@ -120,6 +120,17 @@ enum SlipNames {
 }
 
 impl SlipNames {
+    /// How a map whose columns `has` names its settings.
+    fn of(has: impl Fn(&str) -> bool) -> Self {
+        if SLIP_COLUMNS.iter().all(|c| has(c)) {
+            SlipNames::Values
+        } else if has("slip") {
+            SlipNames::Numbers
+        } else {
+            SlipNames::None
+        }
+    }
+
     fn describe(self) -> &'static str {
         match self {
             SlipNames::None => "has no slip settings (a sweep without [slip])",
@@ -297,13 +308,7 @@ fn read_parquet(path: &Path, columns: &[String]) -> Result<Read, SweepError> {
             ));
         }
     }
-    let slip = if SLIP_COLUMNS.iter().all(|c| has(c)) {
-        SlipNames::Values
-    } else if has("slip") {
-        SlipNames::Numbers
-    } else {
-        SlipNames::None
-    };
+    let slip = SlipNames::of(has);
     let mut fields = vec![
         Field::new("mass_ratio", ColumnKind::OptF64),
         Field::new("length_ratio", ColumnKind::OptF64),
@@ -417,13 +422,7 @@ fn read_csv(path: &Path, columns: &[String]) -> Result<Read, SweepError> {
         })
     };
     let (im, il) = (at("mass_ratio")?, at("length_ratio")?);
-    let slip = if SLIP_COLUMNS.iter().all(|c| find(c).is_some()) {
-        SlipNames::Values
-    } else if find("slip").is_some() {
-        SlipNames::Numbers
-    } else {
-        SlipNames::None
-    };
+    let slip = SlipNames::of(|c| find(c).is_some());
     let slip_at: Vec<usize> = match slip {
         SlipNames::Values => SLIP_COLUMNS
             .iter()
