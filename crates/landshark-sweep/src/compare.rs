@@ -285,6 +285,10 @@ fn read_parquet(path: &Path, columns: &[String]) -> Result<Read, SweepError> {
     // What cannot be read as a table is no map: refused as input, with the
     // likely reason.
     let unreadable = |e: landshark_store::StoreError| {
+        // The store's message starts with the path, which `bad` gives.
+        let e = e.to_string();
+        let prefix = format!("{}: ", path.display());
+        let e = e.strip_prefix(&prefix).unwrap_or(&e);
         bad(
             path,
             format!(
@@ -371,10 +375,16 @@ fn read_parquet(path: &Path, columns: &[String]) -> Result<Read, SweepError> {
             name,
         ));
     }
-    let labels = columns
+    let labels: Vec<Vec<String>> = columns
         .iter()
         .map(|c| text(c).cloned())
         .collect::<Result<_, _>>()?;
+    // A map's labels are never empty; a null one reads as empty text.
+    for (c, values) in columns.iter().zip(&labels) {
+        if let Some(i) = values.iter().position(String::is_empty) {
+            return Err(bad(path, format!("row {i}: `{c}` is null or empty")));
+        }
+    }
     Ok((slip, keys, labels))
 }
 
@@ -401,6 +411,12 @@ fn read_csv(path: &Path, columns: &[String]) -> Result<Read, SweepError> {
             .unwrap_or(f)
             .to_string()
     };
+    if text.trim().is_empty() {
+        return Err(bad(
+            path,
+            "is empty: a map CSV starts with a header line".into(),
+        ));
+    }
     let mut lines = text.lines();
     let header: Vec<String> = lines
         .next()
@@ -583,6 +599,7 @@ mod tests {
                 "mass_ratio,length_ratio,region_empirical\n",
                 "holds no grid points",
             ),
+            ("", "is empty"),
             (
                 "mass_ratio,length_ratio,region_empirical\n1,1\n",
                 "line 2 has 2 fields",
