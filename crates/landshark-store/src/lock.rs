@@ -110,6 +110,23 @@ pub struct Holder {
     pub note: String,
 }
 
+impl Holder {
+    /// Who holds the lock: the note, when it names a process that holds the
+    /// lock now (it is the last exclusive holder's, which [`this_run`]
+    /// writes as `pid N ...`, and may be stale), else the first pid.
+    pub fn who(&self) -> String {
+        let named = self
+            .note
+            .strip_prefix("pid ")
+            .and_then(|rest| rest.split(|c: char| !c.is_ascii_digit()).next())
+            .and_then(|pid| pid.parse::<u32>().ok());
+        match named {
+            Some(pid) if self.pids.contains(&pid) => self.note.clone(),
+            _ => format!("pid {}", self.pids.first().copied().unwrap_or_default()),
+        }
+    }
+}
+
 /// Most bytes of the kernel's lock table that [`held`] reads: one line is
 /// about 50 bytes, so this is some 80 000 locks on the machine.
 const MAX_LOCK_TABLE_BYTES: u64 = 4 << 20;
@@ -244,6 +261,27 @@ mod tests {
             "{e}"
         );
         assert!(e.to_string().contains(LOCK_FILE), "{e}");
+    }
+
+    #[test]
+    fn a_holders_note_is_trusted_only_when_it_names_a_holder() {
+        let h = |note: &str, pids: &[u32]| Holder {
+            mode: LockMode::Exclusive,
+            pids: pids.to_vec(),
+            note: note.into(),
+        };
+        for note in [
+            "pid 12",
+            "pid 12 on node: landshark sweep",
+            "pid 12: landshark merge",
+        ] {
+            assert_eq!(h(note, &[12]).who(), note);
+        }
+        // A stale note (another process, or one whose pid merely starts
+        // the same) gives way to the holder's pid.
+        assert_eq!(h("pid 123 on node", &[12]).who(), "pid 12");
+        assert_eq!(h("pid 1 on node", &[12]).who(), "pid 12");
+        assert_eq!(h("someone", &[7]).who(), "pid 7");
     }
 
     #[test]

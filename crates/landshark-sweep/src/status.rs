@@ -103,27 +103,11 @@ pub struct Running {
 /// ([`landshark_store::lock::held`]), so looking never refuses a run.
 pub fn running(dir: &Path) -> Vec<Running> {
     use landshark_store::lock::{held, LockMode, LOCK_FILE};
-    // The note is the last exclusive holder's: trusted only when it names
-    // a process that holds the lock now (a run that is still there).
-    let who = |h: landshark_store::lock::Holder| {
-        let pid = h.pids.first().copied().unwrap_or_default();
-        let current = h.pids.iter().any(|p| {
-            let tag = format!("pid {p}");
-            h.note == tag
-                || h.note.starts_with(&format!("{tag} "))
-                || h.note.starts_with(&format!("{tag}:"))
-        });
-        if current {
-            h.note
-        } else {
-            format!("pid {pid}")
-        }
-    };
     match held(dir, LOCK_FILE) {
         None => Vec::new(),
         Some(h) if h.mode == LockMode::Exclusive => vec![Running {
             shard: None,
-            who: who(h),
+            who: h.who(),
         }],
         Some(_) => {
             let shards = dir.join(SHARDS_DIR);
@@ -137,7 +121,7 @@ pub fn running(dir: &Path) -> Vec<Running> {
                     let h = held(&shards, &name)?;
                     Some(Running {
                         shard: Some(shard),
-                        who: who(h),
+                        who: h.who(),
                     })
                 })
                 .collect();
