@@ -73,6 +73,22 @@ impl PointKey {
     }
 }
 
+impl std::fmt::Display for PointKey {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        use landshark_dynamics::Num;
+        write!(
+            f,
+            "M2/M1 = {}, L2/L1 = {}",
+            Num(self.mass_ratio()),
+            Num(self.length_ratio())
+        )?;
+        if !self.slip.is_empty() {
+            write!(f, ", slip {}", self.slip)?;
+        }
+        Ok(())
+    }
+}
+
 /// A point whose label differs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Difference {
@@ -259,21 +275,19 @@ fn read_labels(path: &Path, columns: &[String]) -> Result<Labels, SweepError> {
     let mut points = BTreeMap::new();
     for (i, key) in keys.into_iter().enumerate() {
         let row = labels.iter().map(|c| c[i].clone()).collect();
-        let shown = format!(
-            "M2/M1 = {}, L2/L1 = {}{}",
-            key.mass_ratio(),
-            key.length_ratio(),
-            if key.slip.is_empty() {
-                String::new()
-            } else {
-                format!(" (slip {})", key.slip)
+        match points.entry(key) {
+            std::collections::btree_map::Entry::Vacant(v) => {
+                v.insert(row);
             }
-        );
-        if points.insert(key, row).is_some() {
-            return Err(bad(
-                path,
-                format!("the point {shown} is there twice: is it a map (one row per grid point)?"),
-            ));
+            std::collections::btree_map::Entry::Occupied(o) => {
+                return Err(bad(
+                    path,
+                    format!(
+                        "the point {} is there twice: is it a map (one row per grid point)?",
+                        o.key()
+                    ),
+                ));
+            }
         }
     }
     Ok(Labels { slip, points })
@@ -353,20 +367,34 @@ fn read_parquet(path: &Path, columns: &[String]) -> Result<Read, SweepError> {
         })
     };
     let (m, l) = (opt("mass_ratio")?, opt("length_ratio")?);
+    // The slip columns, looked up once for all rows.
+    let numbers_of: Vec<(&str, &Vec<Option<f64>>)> = match slip {
+        SlipNames::Values => SLIP_COLUMNS[2..]
+            .iter()
+            .map(|&c| opt(c).map(|v| (c, v)))
+            .collect::<Result<_, _>>()?,
+        _ => Vec::new(),
+    };
+    let (models, surfaces) = match slip {
+        SlipNames::Values => (text("slip_model")?, text("surface")?),
+        _ => (&Vec::new(), &Vec::new()),
+    };
+    let settings = match (slip, t.column("slip")) {
+        (SlipNames::Numbers, Some(Values::I64(s))) => Some(s),
+        (SlipNames::Numbers, _) => {
+            return Err(bad(path, "column `slip` must be int64".into()));
+        }
+        _ => None,
+    };
     let mut keys = Vec::with_capacity(m.len());
     for i in 0..m.len() {
         let name = match slip {
             SlipNames::None => String::new(),
-            SlipNames::Numbers => match t.column("slip") {
-                Some(Values::I64(s)) => format!("setting {}", s[i]),
-                _ => return Err(bad(path, "column `slip` must be int64".into())),
-            },
+            SlipNames::Numbers => format!("setting {}", settings.map_or(0, |s| s[i])),
             SlipNames::Values => {
-                let numbers = SLIP_COLUMNS[2..]
-                    .iter()
-                    .map(|&c| opt(c).map(|v| (c, v[i])))
-                    .collect::<Result<Vec<_>, _>>()?;
-                slip_name(&text("slip_model")?[i], &text("surface")?[i], &numbers)
+                let numbers: Vec<(&str, Option<f64>)> =
+                    numbers_of.iter().map(|&(c, v)| (c, v[i])).collect();
+                slip_name(&models[i], &surfaces[i], &numbers)
             }
         };
         keys.push(PointKey::new(

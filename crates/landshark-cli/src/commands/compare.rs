@@ -112,19 +112,6 @@ fn map_of(path: &Path) -> anyhow::Result<PathBuf> {
     }
 }
 
-fn point(p: &PointKey) -> String {
-    let slip = if p.slip.is_empty() {
-        String::new()
-    } else {
-        format!(", slip {}", p.slip)
-    };
-    format!(
-        "M2/M1 = {}, L2/L1 = {}{slip}",
-        landshark_dynamics::Num(p.mass_ratio()),
-        landshark_dynamics::Num(p.length_ratio())
-    )
-}
-
 fn key_json(p: &PointKey) -> serde_json::Value {
     let slip = (!p.slip.is_empty()).then_some(p.slip.as_str());
     json!({"mass_ratio": p.mass_ratio(), "length_ratio": p.length_ratio(), "slip": slip})
@@ -141,13 +128,7 @@ fn print_text(c: &Comparison, new: &Path, golden: &Path, show: usize) {
     if !c.differences.is_empty() {
         println!("{} labels differ (golden -> new):", c.differences.len());
         for d in c.differences.iter().take(show) {
-            println!(
-                "  {}: {} {} -> {}",
-                point(&d.point),
-                d.column,
-                d.golden,
-                d.new
-            );
+            println!("  {}: {} {} -> {}", d.point, d.column, d.golden, d.new);
         }
         if c.differences.len() > show {
             println!(
@@ -161,11 +142,7 @@ fn print_text(c: &Comparison, new: &Path, golden: &Path, show: usize) {
         (&c.only_golden, "the stored map"),
     ] {
         if !list.is_empty() {
-            println!(
-                "{} points only in {whose}, e.g. {}",
-                list.len(),
-                point(&list[0])
-            );
+            println!("{} points only in {whose}, e.g. {}", list.len(), list[0]);
         }
     }
     println!(
