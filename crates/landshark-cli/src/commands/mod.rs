@@ -109,6 +109,8 @@ impl std::fmt::Display for Short {
 
 #[cfg(test)]
 mod tests {
+    use super::{sweep_again, Short};
+
     #[test]
     fn advised_commands_quote_paths_for_the_shell() {
         let dir = std::path::Path::new("/tmp/un fin");
@@ -121,8 +123,6 @@ mod tests {
             "landshark sweep results/fig2/sweep.toml --out results/fig2"
         );
     }
-
-    use super::{sweep_again, Short};
 
     #[test]
     fn short_numbers_keep_everyday_sizes_fixed_and_the_rest_scientific() {

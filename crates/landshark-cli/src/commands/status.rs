@@ -118,13 +118,14 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let (st, plan) = read(&args.dir)?;
     let queued = queued_tasks(plan.as_ref());
     let running = running_shards(&st);
+    let whole = whole_run(&st).is_some();
     let mut groups: BTreeMap<String, Vec<usize>> = BTreeMap::new();
     for (shard, state) in &st.shards {
         groups
             .entry(state_name(
                 state,
                 queued.get(&shard.index),
-                running.contains(&shard.index) || whole_run(&st).is_some(),
+                running.contains(&shard.index) || whole,
             ))
             .or_default()
             .push(shard.index);
@@ -135,7 +136,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         .incomplete()
         .into_iter()
         .filter(|i| !queued.contains_key(i) && !running.contains(i))
-        .filter(|_| whole_run(&st).is_none())
+        .filter(|_| !whole)
         .collect();
     let dir = args.dir.display().to_string();
     if args.json {
