@@ -107,7 +107,8 @@ fn classify_fixed(c: &(dyn std::error::Error + 'static)) -> Option<(u8, &'static
             | SweepError::Merge(_)
             | SweepError::Point { .. }
             | SweepError::Compare { .. }
-            | SweepError::SpecFile { .. } => (INPUT, ""),
+            | SweepError::SpecFile { .. }
+            | SweepError::BadSpecFile { .. } => (INPUT, ""),
             SweepError::NoShards { .. } => (
                 INPUT,
                 "; run `landshark sweep SPEC --out DIR --shard I/N` for I = 0..N-1 first",

@@ -18,6 +18,10 @@ pub use simulate::{parse_simulation, SimulateSpec};
 pub use slip::SlipSpec;
 pub use sweep::SweepSpec;
 
+/// Largest spec file landshark reads: specs are a few kilobytes; the bound
+/// keeps a path such as /dev/zero from being read until memory runs out.
+pub const MAX_SPEC_BYTES: u64 = 4 << 20;
+
 /// The model both spec formats use when `model` is not given.
 pub(crate) fn default_model() -> String {
     landshark_dynamics::ModelKind::Full.to_string()

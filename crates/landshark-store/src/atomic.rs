@@ -63,6 +63,17 @@ pub fn remove_live_temporaries_where(select: impl Fn(&Path) -> bool) -> usize {
         .count()
 }
 
+/// The bytes of `path` if it holds at most `max`, `None` if it holds more
+/// (read no further: a path such as /dev/zero would otherwise be read
+/// until memory runs out).
+pub fn read_at_most(path: &Path, max: u64) -> io::Result<Option<Vec<u8>>> {
+    let mut bytes = Vec::new();
+    File::open(path)?
+        .take(max.saturating_add(1))
+        .read_to_end(&mut bytes)?;
+    Ok((bytes.len() as u64 <= max).then_some(bytes))
+}
+
 /// Hex SHA-256 of a byte string.
 pub fn sha256_hex(bytes: &[u8]) -> String {
     hex(&Sha256::digest(bytes))

@@ -343,8 +343,12 @@ pub(crate) fn open_dir(
     let locks = lock(dir, shard)?;
     let cleaned = clean_temporaries(dir)?;
     let spec_file = dir.join(SPEC_FILE);
-    if let (Some(spec), true) = (spec, spec_file.exists()) {
-        let text = fs::read_to_string(&spec_file).map_err(|e| SweepError::io(&spec_file, e))?;
+    // An unparseable spec file counts as another spec's (`--force` replaces it).
+    let theirs = match spec {
+        Some(_) => crate::layout::dir_spec_text(dir)?,
+        None => None,
+    };
+    if let (Some(spec), Some(text)) = (spec, theirs) {
         let same = SweepSpec::parse(&text).is_ok_and(|s| s.hash() == spec.hash());
         if !same {
             if !force {
@@ -394,7 +398,7 @@ pub fn write_spec_file(dir: &Path, spec: &SweepSpec) -> Result<String, SweepErro
     let path = dir.join(SPEC_FILE);
     let text = spec_file_text(spec);
     // Unchanged: leave it (shards of one array would all rewrite it).
-    if fs::read(&path).is_ok_and(|b| b == text.as_bytes()) {
+    if crate::layout::dir_spec_text(dir).is_ok_and(|t| t.as_deref() == Some(text.as_str())) {
         return Ok(landshark_store::atomic::sha256_hex(text.as_bytes()));
     }
     Ok(write_bytes(&path, text.as_bytes(), true)?)

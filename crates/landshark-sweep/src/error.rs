@@ -41,6 +41,15 @@ pub enum SweepError {
         #[source]
         source: landshark_spec::SpecError,
     },
+    /// A sweep directory's spec file cannot be read as a spec (too large,
+    /// not text).
+    #[error("{}: {reason}; a sweep directory's {} is the spec its outputs come from", path.display(), crate::layout::SPEC_FILE)]
+    BadSpecFile {
+        /// The spec file.
+        path: PathBuf,
+        /// Why it cannot be read.
+        reason: String,
+    },
     /// A map cannot be compared (a missing column, a malformed stored map).
     #[error("{}: {reason}", path.display())]
     Compare {

@@ -56,6 +56,45 @@ pub const CHUNKS_KEY: &str = "landshark.chunks";
 /// Footer key: how many of the file's cells failed.
 pub const FAILED_KEY: &str = "landshark.failed_cells";
 
+/// The text of `dir`'s spec file ([`SPEC_FILE`]), `None` when there is
+/// none. Read only up to [`landshark_spec::MAX_SPEC_BYTES`]; a larger file,
+/// or one that is not UTF-8, is refused by name.
+pub fn dir_spec_text(dir: &Path) -> Result<Option<String>, SweepError> {
+    let path = dir.join(SPEC_FILE);
+    let max = landshark_spec::MAX_SPEC_BYTES;
+    let bad = |reason: String| SweepError::BadSpecFile {
+        path: path.clone(),
+        reason,
+    };
+    match landshark_store::atomic::read_at_most(&path, max) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) if e.kind() == std::io::ErrorKind::IsADirectory => {
+            Err(bad("it is a directory, not a spec file".into()))
+        }
+        Err(e) => Err(SweepError::io(&path, e)),
+        Ok(None) => Err(bad(format!(
+            "it is larger than {} MiB, the most a spec may be",
+            max >> 20
+        ))),
+        Ok(Some(bytes)) => String::from_utf8(bytes)
+            .map(Some)
+            .map_err(|_| bad("it is not UTF-8 text".into())),
+    }
+}
+
+/// The spec in `dir`'s spec file, `None` when there is none; one that does
+/// not parse is refused by the file's name.
+pub fn dir_spec(dir: &Path) -> Result<Option<SweepSpec>, SweepError> {
+    dir_spec_text(dir)?
+        .map(|text| {
+            SweepSpec::parse(&text).map_err(|source| SweepError::SpecFile {
+                path: dir.join(SPEC_FILE),
+                source,
+            })
+        })
+        .transpose()
+}
+
 /// The value of [`CHUNK_KEY`] in chunk `k`'s footers: its number and its
 /// grid points (and, for a split into cells, its cells), so that a chunk
 /// saved by a run of another split (where chunk `k` holds other points or

@@ -21,7 +21,6 @@ use crate::engine::{
 };
 use crate::grid::{Grid, Shard};
 use crate::layout::{parse_shard_name, shard_marker, shard_paths, shard_state, State, FAILED_KEY};
-use crate::spec::SweepSpec;
 use crate::tables::spec_in;
 use crate::SweepError;
 
@@ -92,9 +91,9 @@ pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepE
     }
     // The spec: DIR/sweep.toml when present, else the first shard's.
     let spec_file = dir.join(SPEC_FILE);
-    let spec = match fs::read_to_string(&spec_file) {
-        Ok(text) => SweepSpec::parse(&text)?,
-        Err(_) => {
+    let spec = match crate::layout::dir_spec(dir)? {
+        Some(spec) => spec,
+        None => {
             let first = found.values().next().cloned().unwrap_or_default();
             let meta = read_metadata(&first).map_err(SweepError::lift)?;
             spec_in(&first, &meta)?

@@ -186,14 +186,9 @@ pub fn shard_counts(dir: &Path) -> std::collections::BTreeSet<usize> {
 /// Reads the state of `dir`: the spec from `dir/sweep.toml`, split into
 /// `count` shards (`None`: as the shard files there say, or unsharded).
 pub fn dir_status(dir: &Path, count: Option<usize>) -> Result<DirStatus, SweepError> {
-    let spec_file = dir.join(SPEC_FILE);
-    let text = std::fs::read_to_string(&spec_file).map_err(|_| SweepError::NoSweep {
+    let spec = crate::layout::dir_spec(dir)?.ok_or_else(|| SweepError::NoSweep {
         dir: dir.to_path_buf(),
-        spec_file: spec_file.clone(),
-    })?;
-    let spec = SweepSpec::parse(&text).map_err(|source| SweepError::SpecFile {
-        path: spec_file.clone(),
-        source,
+        spec_file: dir.join(SPEC_FILE),
     })?;
     let running = running(dir);
     let count = match count {

@@ -93,3 +93,68 @@ fn status_follows_shards_failures_and_the_final_files() {
     assert_eq!(st.failed_cells, m.failed_cells);
     assert!(st.failed_cells <= grid.cells());
 }
+
+/// Every reader of `DIR/sweep.toml` (status, merge, a run into DIR) goes
+/// through one bounded reader: a file that is too large, not text, a
+/// directory or not a spec is refused naming the file, before any work.
+#[test]
+fn an_unreadable_spec_file_is_refused_by_name_by_every_reader() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = SweepSpec::parse(SPEC).unwrap();
+    assert!(landshark_sweep::layout::dir_spec(dir.path())
+        .unwrap()
+        .is_none());
+    for index in 0..2 {
+        run(
+            &spec,
+            &opts(dir.path(), Shard { index, count: 2 }),
+            &NoProgress,
+        )
+        .unwrap();
+    }
+    let path = dir.path().join("sweep.toml");
+    let max = usize::try_from(landshark_spec::MAX_SPEC_BYTES).unwrap();
+    let cases: [(&str, &dyn Fn()); 4] = [
+        ("larger than 4 MiB", &|| {
+            fs::write(&path, vec![b'#'; max + 1]).unwrap()
+        }),
+        ("not UTF-8", &|| fs::write(&path, b"\xff\xfe").unwrap()),
+        ("a directory", &|| fs::create_dir(&path).unwrap()),
+        ("expected struct", &|| {
+            fs::write(&path, "grid = 3\n").unwrap()
+        }),
+    ];
+    for (why, make) in cases {
+        let _ = fs::remove_file(&path);
+        let _ = fs::remove_dir(&path);
+        make();
+        let status = dir_status(dir.path(), None).unwrap_err().to_string();
+        let merged = merge(dir.path()).unwrap_err().to_string();
+        for e in [&status, &merged] {
+            assert!(
+                e.contains(&*path.to_string_lossy()) && e.contains(why),
+                "{why}: {e}"
+            );
+        }
+        // A run into DIR: an unparseable file is another spec's (`--force`
+        // replaces it); the others are refused by name.
+        let ran = run(&spec, &opts(dir.path(), Shard::WHOLE), &NoProgress)
+            .unwrap_err()
+            .to_string();
+        let expected = if why == "expected struct" {
+            "another sweep spec"
+        } else {
+            why
+        };
+        assert!(ran.contains(expected), "{why}: {ran}");
+    }
+    // A spec file of exactly the bound is read (and then parsed).
+    let _ = fs::remove_file(&path);
+    let mut text = SPEC.as_bytes().to_vec();
+    text.resize(max, b'\n');
+    fs::write(&path, text).unwrap();
+    let read = landshark_sweep::layout::dir_spec(dir.path())
+        .unwrap()
+        .unwrap();
+    assert_eq!(read.hash(), spec.hash());
+}

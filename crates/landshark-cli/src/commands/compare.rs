@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use landshark_sweep::compare::{compare_maps, Comparison, PointKey, LABEL_COLUMNS};
 use landshark_sweep::layout::{MAP_FILE, SPEC_FILE};
 use landshark_sweep::status::{read_final, FinalState};
-use landshark_sweep::{Grid, SweepError, SweepSpec};
+use landshark_sweep::{Grid, SweepError};
 use serde_json::json;
 
 use crate::exit::input;
@@ -78,14 +78,13 @@ fn map_of(path: &Path) -> anyhow::Result<PathBuf> {
             r.who
         )));
     }
-    let text = super::read_spec(&path.join(SPEC_FILE)).map_err(|_| {
+    let spec = landshark_sweep::layout::dir_spec(path)?.ok_or_else(|| {
         input(format!(
             "{} holds no sweep ({} is missing); give a sweep's output directory or a map file",
             path.display(),
             path.join(SPEC_FILE).display()
         ))
     })?;
-    let spec = SweepSpec::parse(&text)?;
     let grid = Grid::new(&spec);
     let map = path.join(MAP_FILE);
     match read_final(path, &spec, &grid) {

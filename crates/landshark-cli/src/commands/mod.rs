@@ -16,6 +16,7 @@ pub mod sweep;
 use std::path::Path;
 
 use anyhow::Context;
+use landshark_spec::MAX_SPEC_BYTES;
 
 use crate::exit::input;
 
@@ -32,27 +33,19 @@ pub fn refuse_file_as_dir(flag: &str, dir: &Path, fix: &str) -> anyhow::Result<(
     Ok(())
 }
 
-/// Largest spec file read: specs are a few kilobytes; the bound keeps a
-/// path such as /dev/zero from being read until memory runs out.
-pub const MAX_SPEC_BYTES: u64 = 4 << 20;
-
 /// Reads a spec file (at most [`MAX_SPEC_BYTES`]), naming it in the error.
 pub fn read_spec(path: &Path) -> anyhow::Result<String> {
-    use std::io::Read;
     let cannot =
         |e: &dyn std::fmt::Display| input(format!("cannot read spec {}: {e}", path.display()));
-    let file = std::fs::File::open(path).map_err(|e| cannot(&e))?;
-    let mut bytes = Vec::new();
-    file.take(MAX_SPEC_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| cannot(&e))?;
-    if bytes.len() as u64 > MAX_SPEC_BYTES {
+    let Some(bytes) =
+        landshark_store::atomic::read_at_most(path, MAX_SPEC_BYTES).map_err(|e| cannot(&e))?
+    else {
         return Err(input(format!(
             "spec {} is larger than {} MiB, the most a spec may be; give a TOML spec file",
             path.display(),
             MAX_SPEC_BYTES >> 20
         )));
-    }
+    };
     String::from_utf8(bytes).map_err(|_| cannot(&"it is not UTF-8 text"))
 }
 
