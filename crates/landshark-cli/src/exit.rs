@@ -76,6 +76,18 @@ fn recompute_advice(path: &std::path::Path) -> Cow<'static, str> {
             "; nothing was written from it. `--resume` computes such a chunk again (`{}`)",
             sweep_again(&dir, "--resume")
         ),
+        Role::Results { dir }
+            if path.file_name()
+                == Some(std::ffi::OsStr::new(landshark_sweep::layout::SPEC_FILE)) =>
+        {
+            format!(
+                "; nothing was written from it. It changed after the results were made: to keep \
+                 them, run the spec they were made from (`landshark sweep SPEC --out {}` writes it \
+                 again); to replace them with this file's: `{}`",
+                crate::commands::slurm::shell_quote(&dir.display().to_string()),
+                sweep_again(&dir, "--force")
+            )
+        }
         Role::Results { dir } => format!(
             "; nothing was written from it. Compute the sweep again: `{}`",
             sweep_again(&dir, "--force")

@@ -138,6 +138,9 @@ pub struct Outcome {
     pub recomputed_corrupt: Vec<PathBuf>,
     /// Temporaries of killed runs that this run removed.
     pub cleaned_temporaries: Vec<PathBuf>,
+    /// `DIR/sweep.toml` was not this spec (changed or damaged), yet the
+    /// outputs there were made from this spec: it was written again.
+    pub restored_spec_file: Option<PathBuf>,
     /// For a merge: how many shards were joined.
     pub merged_shards: Option<usize>,
 }
@@ -335,7 +338,7 @@ pub(crate) fn open_dir(
     spec: Option<&SweepSpec>,
     shard: Option<Shard>,
     force: bool,
-) -> Result<(Vec<DirLock>, Vec<PathBuf>), SweepError> {
+) -> Result<Opened, SweepError> {
     fs::create_dir_all(dir).map_err(|source| SweepError::OutDir {
         dir: dir.to_path_buf(),
         source,
@@ -348,9 +351,15 @@ pub(crate) fn open_dir(
         Some(_) => crate::layout::dir_spec_text(dir)?,
         None => None,
     };
+    let mut restored = None;
     if let (Some(spec), Some(text)) = (spec, theirs) {
         let same = SweepSpec::parse(&text).is_ok_and(|s| s.hash() == spec.hash());
-        if !same {
+        if text != spec_file_text(spec) && !force && made_from(dir, spec, shard)? {
+            // The spec file changed after the outputs were made from this
+            // spec (an edit, a damaged copy): put it back and keep them.
+            write_spec_file(dir, spec)?;
+            restored = Some(spec_file.clone());
+        } else if !same {
             if !force {
                 return Err(SweepError::OtherSpec {
                     dir: dir.to_path_buf(),
@@ -380,7 +389,50 @@ pub(crate) fn open_dir(
             });
         }
     }
-    Ok((locks, cleaned))
+    Ok(Opened {
+        locks,
+        cleaned,
+        restored,
+    })
+}
+
+/// What [`open_dir`] found and holds.
+pub(crate) struct Opened {
+    /// The locks, held until dropped.
+    pub locks: Vec<DirLock>,
+    /// Temporaries of killed runs, removed.
+    pub cleaned: Vec<PathBuf>,
+    /// The spec file, written again ([`Outcome::restored_spec_file`]).
+    pub restored: Option<PathBuf>,
+}
+
+/// True when the outputs in `dir` were made from `spec`, whatever
+/// `DIR/sweep.toml` says now: the results' marker records this spec's
+/// file, or the first saved shard file or chunk of this run carries this
+/// spec's hash in its footer. Footers only, no data is hashed: every file
+/// is verified before it is read anyway.
+fn made_from(dir: &Path, spec: &SweepSpec, shard: Option<Shard>) -> Result<bool, SweepError> {
+    let ours = landshark_store::atomic::sha256_hex(spec_file_text(spec).as_bytes());
+    let marker = dir.join(COMPLETE_FILE);
+    if let Ok(Some(entries)) = landshark_store::manifest::read_manifest(&marker) {
+        if let Some(e) = entries.iter().find(|e| e.name == SPEC_FILE) {
+            return Ok(e.digest == ours);
+        }
+    }
+    let footer_is_ours = |path: &Path| {
+        landshark_store::read_footer(path)
+            .is_ok_and(|(kv, _)| kv.get(HASH_KEY).is_some_and(|h| *h == spec.hash()))
+    };
+    let split = shard.unwrap_or(Shard::WHOLE);
+    let (shard_cells, _) = shard_paths(dir, split);
+    if shard.is_some() && shard_marker(dir, split).exists() {
+        return Ok(footer_is_ours(&shard_cells));
+    }
+    let grid = Grid::split(spec, split.count);
+    let first = grid
+        .shard_chunks(split.index)
+        .find(|&k| chunk_marker(dir, k).exists());
+    Ok(first.is_some_and(|k| footer_is_ours(&chunk_path(dir, "cells", k))))
 }
 
 /// The spec file's text: the canonical spec under a header.
@@ -426,7 +478,11 @@ pub fn run(
     } else {
         shard_marker(dir, opts.shard)
     };
-    let (_locks, cleaned) = open_dir(dir, Some(spec), shard, opts.force)?;
+    let Opened {
+        locks: _locks,
+        cleaned,
+        restored,
+    } = open_dir(dir, Some(spec), shard, opts.force)?;
     let range = grid.shard_chunks(opts.shard.index);
     let cells_in = |k: usize| grid.chunk_cells(k).len();
     let total: usize = range.clone().map(cells_in).sum();
@@ -441,6 +497,7 @@ pub fn run(
         already_complete: false,
         recomputed_corrupt: Vec::new(),
         cleaned_temporaries: cleaned,
+        restored_spec_file: restored,
         merged_shards: None,
     };
     // The outputs of this run, if they are already there. `--force`

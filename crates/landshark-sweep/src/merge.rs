@@ -56,7 +56,11 @@ pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepE
         return Err(SweepError::NoShards { dir: shards_dir });
     }
     // Exclusive: no shard may still be writing.
-    let (_locks, cleaned) = open_dir(dir, None, None, false)?;
+    let crate::engine::Opened {
+        locks: _locks,
+        cleaned,
+        ..
+    } = open_dir(dir, None, None, false)?;
     let mut found: BTreeMap<usize, PathBuf> = BTreeMap::new();
     let mut counts = BTreeSet::new();
     let entries = fs::read_dir(&shards_dir).map_err(|e| SweepError::io(&shards_dir, e))?;
@@ -168,6 +172,7 @@ pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepE
         already_complete: false,
         recomputed_corrupt: Vec::new(),
         cleaned_temporaries: cleaned,
+        restored_spec_file: None,
         merged_shards: Some(count),
     })
 }

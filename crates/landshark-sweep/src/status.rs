@@ -31,10 +31,13 @@ pub enum ShardState {
     },
     /// Some of its chunks are saved: running, or interrupted.
     InProgress {
-        /// Chunks saved.
+        /// Chunks saved (and verified).
         saved_chunks: usize,
         /// Chunks of the shard.
         chunks: usize,
+        /// Saved chunks that fail verification (`--resume` computes them
+        /// again): how many, and the first one's path and reason.
+        damaged: Option<(usize, String)>,
     },
     /// Nothing of it is saved.
     Missing,
@@ -58,6 +61,12 @@ pub enum FinalState {
     /// Present but not the results of this spec, or damaged (the reason
     /// says why; `--force` computes them again).
     Mismatch(String),
+    /// `DIR/sweep.toml` is not the spec file the results' marker records:
+    /// it changed after they were made (the reason says how). Running the
+    /// spec they were made from writes it again and keeps them
+    /// ([`crate::Outcome::restored_spec_file`]); computing them from the
+    /// changed file would replace them.
+    SpecChanged(String),
 }
 
 /// A failed cell and the reason it gave.
@@ -276,6 +285,9 @@ pub fn read_final(dir: &Path, spec: &SweepSpec, grid: &Grid) -> FinalState {
             map.display(),
             dir.join(COMPLETE_FILE).display()
         )),
+        Ok(State::Corrupt { path, reason }) if path == dir.join(SPEC_FILE) => {
+            FinalState::SpecChanged(format!("{}: {reason}", path.display()))
+        }
         Ok(State::Corrupt { path, reason }) => {
             FinalState::Mismatch(format!("{}: {reason}", path.display()))
         }
@@ -300,15 +312,30 @@ pub fn read_shard(dir: &Path, spec: &SweepSpec, grid: &Grid, shard: Shard) -> Sh
 fn chunk_progress(dir: &Path, spec: &SweepSpec, grid: &Grid, shard: Shard) -> ShardState {
     let range = grid.shard_chunks(shard.index);
     let chunks = range.len();
-    let saved_chunks = range
-        .filter(|&k| matches!(chunk_state(dir, spec, grid, k), Ok(State::Complete { .. })))
-        .count();
-    if saved_chunks == 0 {
+    let mut saved_chunks = 0;
+    let mut damaged: Option<(usize, String)> = None;
+    for k in range {
+        match chunk_state(dir, spec, grid, k) {
+            Ok(State::Complete { .. }) => saved_chunks += 1,
+            Ok(State::Missing) => {}
+            Ok(State::Corrupt { path, reason }) => {
+                let first = || format!("{}: {reason}", path.display());
+                let d = damaged.get_or_insert_with(|| (0, first()));
+                d.0 += 1;
+            }
+            Err(e) => {
+                let d = damaged.get_or_insert_with(|| (0, e.to_string()));
+                d.0 += 1;
+            }
+        }
+    }
+    if saved_chunks == 0 && damaged.is_none() {
         ShardState::Missing
     } else {
         ShardState::InProgress {
             saved_chunks,
             chunks,
+            damaged,
         }
     }
 }

@@ -622,3 +622,87 @@ fn results_without_their_marker_are_an_unfinished_run() {
         assert_eq!(bytes(full.path(), f), bytes(dir.path(), f), "{f}");
     }
 }
+
+/// `DIR/sweep.toml` changed after the outputs were made (an edit, a
+/// damaged copy): a run of the spec they were made from writes it again
+/// and keeps them, finished or not; a run of another spec is still refused,
+/// and status says the spec file changed rather than "compute it again".
+#[test]
+fn a_changed_spec_file_is_restored_by_the_spec_the_outputs_came_from() {
+    use landshark_sweep::status::{dir_status, FinalState, ShardState};
+    let (full, cut, s) = full_and_stopped_at(stage::CHUNKS_SAVED);
+    let edit = |dir: &Path| {
+        let p = dir.join("sweep.toml");
+        let text = fs::read_to_string(&p).unwrap();
+        fs::write(&p, text.replace("cycles = 1.5", "cycles = 2.5")).unwrap();
+        assert_ne!(fs::read_to_string(&p).unwrap(), text, "the edit took");
+    };
+    // Finished: status names the spec file, a run of the spec restores it.
+    edit(full.path());
+    let cells = bytes(full.path(), CELLS_FILE);
+    let st = dir_status(full.path(), None).unwrap();
+    assert!(
+        matches!(&st.finals, FinalState::SpecChanged(r) if r.contains("sweep.toml")),
+        "{:?}",
+        st.finals
+    );
+    let out = run(&s, &opts(full.path(), Shard::WHOLE), &NoProgress).unwrap();
+    assert!(out.already_complete, "{out:?}");
+    assert_eq!(out.restored_spec_file, Some(full.path().join("sweep.toml")));
+    assert_eq!(bytes(full.path(), CELLS_FILE), cells);
+    assert!(dir_status(full.path(), None).unwrap().complete());
+    // Another spec is refused, whatever the spec file says.
+    edit(full.path());
+    let other = SweepSpec::parse(&SPEC.replace("cycles = 1.5", "cycles = 3.5")).unwrap();
+    let e = run(&other, &opts(full.path(), Shard::WHOLE), &NoProgress).unwrap_err();
+    assert!(matches!(e, SweepError::OtherSpec { .. }), "{e}");
+    // Unfinished: status counts the saved chunks as another spec's, and
+    // says so; a run of their spec restores the file and reuses them.
+    edit(cut.path());
+    let st = dir_status(cut.path(), None).unwrap();
+    match &st.shards[0].1 {
+        ShardState::InProgress {
+            saved_chunks: 0,
+            damaged: Some((n, first)),
+            ..
+        } => assert!(*n > 0 && first.contains("another spec"), "{first}"),
+        other => panic!("{other:?}"),
+    }
+    let mut o = opts(cut.path(), Shard::WHOLE);
+    o.resume = true;
+    let out = run(&s, &o, &NoProgress).unwrap();
+    assert!(
+        out.restored_spec_file.is_some() && out.computed_chunks == 0,
+        "{out:?}"
+    );
+    assert_eq!(bytes(cut.path(), CELLS_FILE), cells);
+}
+
+/// A damaged saved chunk is reported by status (named, counted), not only
+/// left out of the count of saved chunks.
+#[test]
+fn status_names_a_damaged_saved_chunk() {
+    use landshark_sweep::status::{dir_status, ShardState};
+    let (_full, cut, _s) = full_and_stopped_at(stage::CHUNKS_SAVED);
+    let chunk = cut.path().join(CHUNKS_DIR).join("cells-000001.arrow");
+    let before = match dir_status(cut.path(), None).unwrap().shards[0].1.clone() {
+        ShardState::InProgress {
+            saved_chunks,
+            damaged: None,
+            ..
+        } => saved_chunks,
+        other => panic!("{other:?}"),
+    };
+    flip_a_bit(&chunk);
+    match &dir_status(cut.path(), None).unwrap().shards[0].1 {
+        ShardState::InProgress {
+            saved_chunks,
+            damaged: Some((1, first)),
+            ..
+        } => {
+            assert_eq!(*saved_chunks, before - 1);
+            assert!(first.contains("cells-000001.arrow"), "{first}");
+        }
+        other => panic!("{other:?}"),
+    }
+}

@@ -107,7 +107,17 @@ fn map_of(path: &Path) -> anyhow::Result<PathBuf> {
                 )
             }
         ))),
-        FinalState::Mismatch(reason) => Err(SweepError::Corrupt { path: map, reason }.into()),
+        FinalState::Mismatch(reason) => Err(SweepError::Corrupt {
+            path: path.to_path_buf(),
+            reason: format!("its results cannot be trusted: {reason}"),
+        }
+        .into()),
+        FinalState::SpecChanged(reason) => Err(input(format!(
+            "{}: its spec file changed after the results were made ({reason}); \
+             `landshark status {}` says how to restore it",
+            path.display(),
+            path.display()
+        ))),
     }
 }
 

@@ -31,8 +31,10 @@ pub const NOT_COMPLETE: u8 = crate::exit::status::NOT_COMPLETE;
 /// Exit status: 0 when the sweep is complete (final files match the spec),
 /// 5 when it is not complete yet (also when an interrupted run left final
 /// files without their marker: `--resume` finishes it), 3 when a saved file
-/// is damaged (the command that computes it again is printed), 2 when DIR
-/// holds no sweep.
+/// is damaged (the results, a shard, or a chunk, which `--resume` computes
+/// again; the command is printed) or DIR/sweep.toml changed after the
+/// results were made (how to restore it is printed), 2 when DIR holds no
+/// sweep or its sweep.toml cannot be read.
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
@@ -149,6 +151,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             FinalState::Mismatch(r) => {
                 json!({"present": true, "matches_spec": false, "unfinished": false, "reason": r})
             }
+            FinalState::SpecChanged(r) => json!({
+                "present": true, "matches_spec": false, "unfinished": false,
+                "spec_file_changed": true, "reason": r
+            }),
         };
         let v = json!({
             "dir": dir,
@@ -168,6 +174,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 "shard": r.shard.map(|s| s.to_string()),
                 "who": r.who,
             })).collect::<Vec<_>>(),
+            "damaged_chunks": damaged_chunks(&st),
+            "first_damaged_chunk": st.shards.iter().find_map(|(_, s)| match s {
+                ShardState::InProgress { damaged: Some((_, first)), .. } => Some(first),
+                _ => None,
+            }),
             "failed_cells": st.failed_cells,
             "first_failures": st.first_failures.iter().map(|f| json!({"cell": f.cell, "reason": f.reason})).collect::<Vec<_>>(),
             "final_files": finals,
@@ -176,7 +187,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     } else {
         print_text(&st, plan.as_ref(), &groups, &missing, &dir);
     }
-    let damaged = matches!(st.finals, FinalState::Mismatch(_))
+    let damaged = damaged_chunks(&st) > 0
+        || matches!(
+            st.finals,
+            FinalState::Mismatch(_) | FinalState::SpecChanged(_)
+        )
         || st
             .shards
             .iter()
@@ -190,6 +205,39 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     } else {
         ExitCode::from(NOT_COMPLETE)
     })
+}
+
+/// Saved chunks that fail verification: how many, the first, and what
+/// `--resume` does with them; chunks of another spec than DIR/sweep.toml
+/// say that it may have changed under them.
+fn print_damaged(damaged: Option<&(usize, String)>, dir: &str) {
+    let Some((n, first)) = damaged else {
+        return;
+    };
+    println!(
+        "  {n} saved chunk(s) cannot be trusted (first: {first}); `--resume` computes them again"
+    );
+    if first.contains("another spec") {
+        println!(
+            "  (if {dir}/sweep.toml changed since they were saved, run the spec they were made from instead: \
+             `landshark sweep SPEC --out {} --resume` writes it again and keeps them)",
+            super::slurm::shell_quote(dir)
+        );
+    }
+}
+
+/// Saved chunks that fail verification, over all shards.
+fn damaged_chunks(st: &DirStatus) -> usize {
+    st.shards
+        .iter()
+        .map(|(_, s)| match s {
+            ShardState::InProgress {
+                damaged: Some((n, _)),
+                ..
+            } => *n,
+            _ => 0,
+        })
+        .sum()
 }
 
 /// The shards of this split that a run is computing now.
@@ -243,11 +291,13 @@ fn print_text(
                 ShardState::InProgress {
                     saved_chunks,
                     chunks,
+                    damaged,
                 } => {
                     println!(
                         "  shard {}: {saved_chunks} of {chunks} chunks saved",
                         s.index
                     );
+                    print_damaged(damaged.as_ref(), dir);
                 }
                 _ => {}
             }
@@ -257,6 +307,7 @@ fn print_text(
         ShardState::InProgress {
             saved_chunks,
             chunks,
+            damaged,
         },
     )) = st.shards.first()
     {
@@ -268,6 +319,7 @@ fn print_text(
                 super::sweep_again(Path::new(dir), "--resume")
             );
         }
+        print_damaged(damaged.as_ref(), dir);
     }
     if st.failed_cells > 0 {
         let so_far = if st.complete() { "" } else { " so far" };
@@ -286,6 +338,9 @@ fn print_text(
         FinalState::Unfinished(r) => println!("  final files: unfinished: {r}"),
         FinalState::Mismatch(r) => {
             println!("  final files: present but cannot be trusted: {r}");
+        }
+        FinalState::SpecChanged(r) => {
+            println!("  final files: present, but the spec file changed after they were made: {r}");
         }
     }
     if st.complete() {
@@ -308,6 +363,14 @@ fn print_text(
         let running = matches!(st.shards.first(), Some((_, ShardState::InProgress { .. })));
         match &st.finals {
             FinalState::Mismatch(_) => println!("compute it again: `{}`", again("--force")),
+            FinalState::SpecChanged(_) => println!(
+                "to keep the results, run the spec they were made from: `landshark sweep SPEC --out {}` \
+                 writes {}/sweep.toml again when they verify against it (their footer key landshark.spec \
+                 holds that spec); `{}` would instead replace them with the changed file's",
+                super::slurm::shell_quote(dir),
+                dir,
+                again("--force")
+            ),
             FinalState::Unfinished(_) => println!("finish it: `{}`", again("--resume")),
             // The progress line above says how to finish it.
             _ if running => {}

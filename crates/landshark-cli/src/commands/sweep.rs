@@ -358,6 +358,12 @@ fn report(
             p.display()
         );
     }
+    if let Some(p) = &outcome.restored_spec_file {
+        eprintln!(
+            "note: {} was not this spec, yet the outputs there were made from it: it is this spec again",
+            p.display()
+        );
+    }
     for p in &outcome.recomputed_corrupt {
         eprintln!(
             "note: {} failed verification against its marker; its chunk was computed again",
