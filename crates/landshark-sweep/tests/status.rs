@@ -116,12 +116,12 @@ fn an_unreadable_spec_file_is_refused_by_name_by_every_reader() {
     let max = usize::try_from(landshark_spec::MAX_SPEC_BYTES).unwrap();
     let cases: [(&str, &dyn Fn()); 4] = [
         ("larger than 4 MiB", &|| {
-            fs::write(&path, vec![b'#'; max + 1]).unwrap()
+            fs::write(&path, vec![b'#'; max + 1]).unwrap();
         }),
         ("not UTF-8", &|| fs::write(&path, b"\xff\xfe").unwrap()),
         ("a directory", &|| fs::create_dir(&path).unwrap()),
         ("expected struct", &|| {
-            fs::write(&path, "grid = 3\n").unwrap()
+            fs::write(&path, "grid = 3\n").unwrap();
         }),
     ];
     for (why, make) in cases {
