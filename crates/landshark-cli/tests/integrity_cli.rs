@@ -366,6 +366,53 @@ fn case5_sigterm_and_stale_temporaries() {
     assert!(!stale.exists());
 }
 
+/// Case 5b: `reproduce` stopped by SIGTERM while it simulates exits 130,
+/// says so, and leaves its directory as it was (it writes nothing until
+/// every simulation is done).
+#[test]
+fn case5b_sigterm_stops_reproduce_and_leaves_its_directory_as_it_was() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("paper");
+    fs::create_dir_all(&dir).unwrap();
+    for name in ["report.md", "claims.json", "table1-row1.parquet"] {
+        fs::write(dir.join(name), "of an earlier run").unwrap();
+    }
+    let child = Command::new(env!("CARGO_BIN_EXE_landshark"))
+        .args([
+            "reproduce",
+            "--out",
+            dir.to_str().unwrap(),
+            "--rtol",
+            "1e-11",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Its simulations take seconds at this tolerance; the signal comes
+    // well before the first file could be written.
+    std::thread::sleep(Duration::from_millis(300));
+    let k = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("nothing was written"), "{err}");
+    let mut names: Vec<String> = fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["claims.json", "report.md", "table1-row1.parquet"]);
+    assert_eq!(
+        fs::read(dir.join("report.md")).unwrap(),
+        b"of an earlier run"
+    );
+}
+
 /// Case 6: a second run on a locked directory is refused, naming the first.
 #[test]
 fn case6_a_locked_directory_is_refused_naming_the_other_run() {

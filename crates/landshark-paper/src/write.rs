@@ -156,9 +156,22 @@ fn path_panel(
     }
 }
 
-/// The files written, in order.
+/// Names of the files that describe the whole set ([`write`] writes them
+/// last).
+pub const SUMMARY_FILES: [&str; 2] = ["claims.json", "report.md"];
+
+/// The files written, in order. The summaries ([`SUMMARY_FILES`]) of an
+/// earlier run are removed first and this run's written last, so that a
+/// write cut short leaves no report describing files of another run.
 pub fn write(repro: &Reproduction, dir: &Path, output_dt: f64) -> Result<Vec<PathBuf>, PaperError> {
     std::fs::create_dir_all(dir).map_err(|e| PaperError::Io(dir.to_path_buf(), e))?;
+    for name in SUMMARY_FILES {
+        let p = dir.join(name);
+        match std::fs::remove_file(&p) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(PaperError::Io(p, e)),
+            _ => {}
+        }
+    }
     let mut written = Vec::new();
     for run in &repro.runs {
         let p = dir.join(format!("table1-row{}.parquet", run.row.number));

@@ -259,3 +259,28 @@ fn fig6_verdicts_follow_from_the_simulation() {
     }
     assert!(!c.agrees);
 }
+
+/// A write cut short (here: a figure that cannot be written) leaves no
+/// report or claims of an earlier run beside this run's files: they are
+/// removed first and written last.
+#[test]
+fn a_write_cut_short_leaves_no_report_of_another_run() {
+    let r = reproduce(1e-7, 0.05).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    for name in landshark_paper::write::SUMMARY_FILES {
+        std::fs::write(dir.path().join(name), "of an earlier run").unwrap();
+    }
+    // The first figure is written after the time series.
+    std::fs::create_dir(dir.path().join("fig3.png")).unwrap();
+    assert!(write(&r, dir.path(), 0.05).is_err());
+    assert!(dir.path().join("table1-row1.parquet").exists());
+    for name in landshark_paper::write::SUMMARY_FILES {
+        assert!(!dir.path().join(name).exists(), "{name} was left");
+    }
+    // Written whole, the summaries are there again.
+    std::fs::remove_dir(dir.path().join("fig3.png")).unwrap();
+    write(&r, dir.path(), 0.05).unwrap();
+    for name in landshark_paper::write::SUMMARY_FILES {
+        assert!(dir.path().join(name).exists(), "{name}");
+    }
+}

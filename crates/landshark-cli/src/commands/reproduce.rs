@@ -21,6 +21,10 @@ use crate::exit::input;
 /// Verdicts are computed from the simulated numbers; where the model
 /// disagrees with the paper the report says what gait does what the paper
 /// meant (e.g. an amplitude past the critical amplitude).
+/// Nothing is written until every simulation is done, so an interruption
+/// (exit 130) before that leaves DIR as it was; report.md and claims.json
+/// are removed first and written last, so that they never describe the
+/// files of another run.
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
@@ -71,13 +75,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &args.out,
         "give a directory (it is created if missing)",
     )?;
+    let dir = args.out.display();
+    crate::exit::on_interrupt(format!(
+        "interrupted while simulating: nothing was written, {dir} is as it was"
+    ));
     let mut repro =
         landshark_paper::reproduce(args.rtol, args.output_dt).context("simulation failed")?;
     repro.add_fig6(
         landshark_paper::fig6::fig6(args.rtol, args.output_dt)
             .context("Fig. 6 simulation failed")?,
     );
+    crate::exit::set_interrupt_note(format!(
+        "interrupted while writing: {dir} holds some of this run's files and no report.md or claims.json; \
+         run the same command again"
+    ));
     let files = landshark_paper::write(&repro, &args.out, args.output_dt)?;
+    crate::exit::set_interrupt_note(String::new());
     for c in &repro.claims {
         println!(
             "{:<18} {}  {}",
