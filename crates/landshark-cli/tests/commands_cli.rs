@@ -27,6 +27,25 @@ rtol = 1e-10
     )
 }
 
+/// `stop --out` takes its format from the name, as `simulate` does, and
+/// refuses a name that says neither (before simulating, writing nothing).
+#[test]
+fn stop_refuses_an_output_name_of_no_known_format() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write(dir.path(), "s.toml", &row3(0.8, 0.01));
+    for name in ["stop.txt", "stop"] {
+        let out = dir.path().join(name);
+        let o = landshark(&["stop", &spec, "--out", out.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
+        assert!(stderr(&o).contains(".parquet or .csv"), "{}", stderr(&o));
+        assert!(!out.exists(), "{name}");
+    }
+    let out = dir.path().join("stop.csv");
+    let o = landshark(&["stop", &spec, "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::read_to_string(&out).unwrap().starts_with("t,"));
+}
+
 #[test]
 fn stop_halts_the_robot_where_rho_returns_to_zero() {
     let dir = tempfile::tempdir().unwrap();

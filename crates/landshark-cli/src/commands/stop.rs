@@ -79,15 +79,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             n(((max - 1) as f64 * sim.output_dt - sim.t_end).max(0.0))
         )));
     }
-    if let Some(out) = &args.out {
-        refuse_spec_as_output(&args.spec, out)?;
-    }
+    // The format from the name, as simulate takes it (which also has
+    // --format): before the simulation, not after it.
+    let format = match &args.out {
+        Some(out) => {
+            refuse_spec_as_output(&args.spec, out)?;
+            format_from_extension(out).ok_or_else(|| {
+                crate::exit::input(format!(
+                    "--out {}: cannot tell the format; name it .parquet or .csv",
+                    out.display()
+                ))
+            })?
+        }
+        None => Format::Parquet,
+    };
     let plan = plan_stop(&sim, args.rest).context("simulation failed")?;
     let (x0, y0) = (sim.initial.x, sim.initial.y);
     let mut metadata = base_metadata("stop", &text);
     metadata.push(("landshark.model".into(), sim.model.to_string()));
-    // Parquet unless the name says .csv.
-    let format = |p: &PathBuf| format_from_extension(p).unwrap_or(Format::Parquet);
     match plan {
         StopPlan::Stops { event, halted } => {
             let s = event.sample;
@@ -95,8 +104,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let mut end = None;
             if let Some(out) = &args.out {
                 metadata.push(("landshark.t_stop".into(), format!("{:?}", event.t)));
-                end =
-                    Some(write_trajectory(&halted, out, format(out), &metadata, args.force)?.last);
+                end = Some(write_trajectory(&halted, out, format, &metadata, args.force)?.last);
             }
             // Under slip rho = 0 is not rest: follow the halted robot.
             let drift = match sim.model.slip() {
@@ -167,7 +175,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 _ => None,
             };
             if let Some(out) = &args.out {
-                write_trajectory(&sim, out, format(out), &metadata, args.force)?;
+                write_trajectory(&sim, out, format, &metadata, args.force)?;
             }
             let distance = (last.x - x0).hypot(last.y - y0);
             if args.json {
