@@ -201,6 +201,10 @@ fn gait_error(e: GaitError) -> SpecError {
     SpecError::invalid(field, e.to_string())
 }
 
+/// Largest |rho| at `t = 0`: beyond it the velocities (and their squares in
+/// the energy) leave the range where the integrator's step control works.
+pub const MAX_INITIAL_RHO: f64 = 1e6;
+
 impl RobotSpec {
     /// The validated robot.
     pub fn to_robot(&self) -> Result<Robot, SpecError> {
@@ -247,6 +251,25 @@ impl SimulateSpec {
     /// The validated simulation.
     pub fn to_simulation(&self) -> Result<Simulation, SpecError> {
         let robot = self.robot.to_robot()?;
+        // A switch at or past the end: the segments after it would never
+        // run (and the gait's own checks would judge it at a time never
+        // reached).
+        let t_end = self.sim.t_end;
+        if let Some((k, until)) = self.gait.iter().enumerate().find_map(|(k, s)| {
+            s.until
+                .filter(|u| t_end.is_finite() && *u >= t_end)
+                .map(|u| (k, u))
+        }) {
+            return Err(SpecError::invalid(
+                format!("[[gait]] #{} until", k + 1),
+                format!(
+                    "{} is not before [sim] t_end = {}: the segments after it would never run; \
+                     switch earlier, raise t_end, or remove the later segments and this until",
+                    Num(until),
+                    Num(t_end)
+                ),
+            ));
+        }
         let gait = self.to_gait()?;
         let model: ModelKind = self
             .sim
@@ -270,7 +293,6 @@ impl SimulateSpec {
                 .parse()
                 .map_err(|e: String| SpecError::invalid("[sim] method", e))?,
         };
-        let t_end = self.sim.t_end;
         let output_dt = self.sim.output_dt.unwrap_or(DEFAULT_OUTPUT_DT.min(t_end));
         let rtol = self.sim.rtol.unwrap_or(DEFAULT_RTOL);
         let i = &self.initial;
@@ -281,6 +303,17 @@ impl SimulateSpec {
                     format!("{} is not a finite number", Num(v)),
                 ));
             }
+        }
+        if i.rho.abs() > MAX_INITIAL_RHO {
+            return Err(SpecError::invalid(
+                "[initial] rho",
+                format!(
+                    "{} is larger in size than {MAX_INITIAL_RHO:e} kg m/s, the most landshark takes: \
+                     the robot would move faster than the integrator can follow (the Table 1 robots \
+                     reach rho of order 1; at 1e6 the row 3 run already exceeds its step budget)",
+                    Num(i.rho)
+                ),
+            ));
         }
         let sim = Simulation {
             robot,
@@ -348,6 +381,30 @@ rtol = 1e-10
         assert!((s.robot.m2 - 2.1).abs() < 1e-15);
         assert_eq!(s.gait.segments().len(), 2);
         assert_eq!(s.rtol, 1e-10);
+    }
+
+    #[test]
+    fn a_switch_at_or_past_t_end_names_the_segment_and_t_end() {
+        for until in ["62.83185307179586", "100.0"] {
+            let e = err(&GOOD.replace("until = 31.41592653589793", &format!("until = {until}")));
+            assert!(
+                e.contains("[[gait]] #1 until") && e.contains("t_end"),
+                "{e}"
+            );
+        }
+        // Before it (at 15 pi both segments are at phi = 0): accepted.
+        let fifteen_pi = format!("until = {}", 15.0 * std::f64::consts::PI);
+        parse_simulation(&GOOD.replace("until = 31.41592653589793", &fifteen_pi)).unwrap();
+    }
+
+    #[test]
+    fn an_initial_momentum_past_the_bound_names_the_field_and_the_bound() {
+        for rho in ["1e300", "-1.1e6"] {
+            let e = err(&format!("{GOOD}\n[initial]\nrho = {rho}\n"));
+            assert!(e.contains("[initial] rho") && e.contains("1e6"), "{e}");
+        }
+        let ok = parse_simulation(&format!("{GOOD}\n[initial]\nrho = -1e6\n")).unwrap();
+        assert_eq!(ok.initial.rho, -1e6);
     }
 
     #[test]
