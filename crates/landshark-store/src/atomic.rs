@@ -288,8 +288,8 @@ pub enum Durability {
     /// necessarily a crash of the machine, after which it may be missing,
     /// empty or stale. Only for scratch files that are verified against a
     /// digest before they are read again (a sweep's chunks and their
-    /// markers), where such a loss costs a recomputation. The syncs would
-    /// make the thread saving a chunk wait on the disk, and a synced file also costs
+    /// markers), where such a loss costs a recomputation. The syncs cost
+    /// the writer thread waits on the disk, and a synced file also costs
     /// more to remove (docs/BENCHMARKS.md, seventh pass).
     Scratch,
 }

@@ -595,20 +595,35 @@ pub fn run(
     write_spec_file(dir, spec)?;
     let reused: usize = done.iter().map(|&k| cells_in(k)).sum();
     progress.start(total as u64, reused as u64);
-    // Each chunk is saved by the pool's task that computed it, as soon as
-    // it is done: `--threads N` is then N cores' work, writing included (a
-    // writer thread of its own made `--threads 1` use 1.05 cores, and on
-    // 2 threads made three threads share two cores).
+    // Chunks are computed on the rayon pool while a writer thread saves
+    // the finished ones, so that writing does not leave cores idle.
     let todo: Vec<usize> = range.clone().filter(|k| !done.contains(k)).collect();
-    // The footers every chunk shares (the spec's text, its hash and the
-    // column descriptions), formatted once per run rather than twice per
-    // chunk (0.19 M instructions a chunk).
-    let footers = ChunkFooters {
-        cells: final_metadata(spec, &grid, "cells"),
-        map: final_metadata(spec, &grid, "map"),
-    };
-    let computed = compute_chunks(spec, &grid, &todo, progress, &|chunk| {
-        save_chunk(spec, &footers, &grid, dir, chunk)
+    let computed = std::thread::scope(|scope| -> Result<usize, SweepError> {
+        // The channel holds one chunk: with `CHUNKS_IN_FLIGHT` computing and
+        // one being written, at most `CHUNKS_IN_FLIGHT + 2` are in memory.
+        let (tx, rx) = std::sync::mpsc::sync_channel::<ComputedChunk>(1);
+        let writer = scope.spawn(|| -> Result<(), SweepError> {
+            // The footers every chunk shares (the spec's text, its hash and
+            // the column descriptions), formatted once per run rather than
+            // twice per chunk (0.19 M instructions a chunk).
+            let footers = ChunkFooters {
+                cells: final_metadata(spec, &grid, "cells"),
+                map: final_metadata(spec, &grid, "map"),
+            };
+            for chunk in rx {
+                save_chunk(spec, &footers, &grid, dir, chunk)?;
+            }
+            Ok(())
+        });
+        let computing = compute_chunks(spec, &grid, &todo, progress, tx);
+        // The writer's error explains a computation that stopped because
+        // the writer was gone, so it wins.
+        let written = match writer.join() {
+            Ok(r) => r,
+            Err(p) => std::panic::resume_unwind(p),
+        };
+        written?;
+        computing
     })?;
     progress.finish();
     progress.stage(stage::CHUNKS_SAVED);
@@ -796,27 +811,26 @@ struct ComputedChunk {
     rows: Vec<MapRow>,
 }
 
-/// Chunks computed at once. While the last tasks of one chunk finish (or
-/// it is saved), the next chunk's fill the idle threads, so no core waits
-/// at a chunk's end. At most this many chunks are in memory.
+/// Chunks computed at once. While the last tasks of one chunk finish, the
+/// next chunk's fill the idle threads, so no core waits at a chunk's end.
 const CHUNKS_IN_FLIGHT: usize = 2;
 
 /// Computes the chunks `todo` on the pool, `CHUNKS_IN_FLIGHT` at a time,
-/// and hands each to `save` as it finishes, on the thread that finished it
-/// (in any order: a chunk's files depend only on the chunk). Returns how
-/// many were saved; stops early when a chunk fails to compute or to save,
-/// and then reports the failure of the lowest-numbered chunk, so that the
-/// error does not depend on timing.
+/// and hands each to `tx` as it finishes (in any order: a chunk's files
+/// depend only on the chunk). Returns how many were handed over; stops
+/// early when the receiver is gone (its owner reports why) or a chunk
+/// fails, and then reports the failure of the lowest-numbered chunk, so
+/// that the error does not depend on timing.
 fn compute_chunks(
     spec: &SweepSpec,
     grid: &Grid,
     todo: &[usize],
     progress: &dyn Progress,
-    save: &(dyn Fn(ComputedChunk) -> Result<(), SweepError> + Sync),
+    tx: std::sync::mpsc::SyncSender<ComputedChunk>,
 ) -> Result<usize, SweepError> {
     use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
     let next = AtomicUsize::new(0);
-    let saved = AtomicUsize::new(0);
+    let handed = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);
     let failure = std::sync::Mutex::new(None::<(usize, SweepError)>);
     // A few loops, each taking the next chunk until none is left. They
@@ -825,16 +839,18 @@ fn compute_chunks(
     // threads (`ThreadPool::install`).
     rayon::scope(|s| {
         for _ in 0..CHUNKS_IN_FLIGHT {
-            let (next, saved, stop, failure) = (&next, &saved, &stop, &failure);
+            let tx = tx.clone();
+            let (next, handed, stop, failure) = (&next, &handed, &stop, &failure);
             s.spawn(move |_| {
                 while !stop.load(Ordering::Relaxed) {
                     let Some(&k) = todo.get(next.fetch_add(1, Ordering::Relaxed)) else {
                         break;
                     };
-                    match compute_chunk(spec, grid, k, progress).and_then(save) {
-                        Ok(()) => {
-                            saved.fetch_add(1, Ordering::Relaxed);
+                    match compute_chunk(spec, grid, k, progress).map(|c| tx.send(c).is_ok()) {
+                        Ok(true) => {
+                            handed.fetch_add(1, Ordering::Relaxed);
                         }
+                        Ok(false) => stop.store(true, Ordering::Relaxed),
                         Err(e) => {
                             stop.store(true, Ordering::Relaxed);
                             let mut f = failure
@@ -854,7 +870,7 @@ fn compute_chunks(
         .unwrap_or_else(std::sync::PoisonError::into_inner)
     {
         Some((_, e)) => Err(e),
-        None => Ok(saved.into_inner()),
+        None => Ok(handed.into_inner()),
     }
 }
 

@@ -57,11 +57,10 @@ pub struct Args {
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
-    /// Threads that compute and save the cells (default: all cores). Results do not depend on it.
+    /// Worker threads for the cells (default: all cores). Results do not depend on it.
     ///
-    /// The chunk phase, nearly all of a run, uses exactly this many threads: `--threads 1`
-    /// keeps it on one core. The final assembly adds one thread that reads the chunks, and one
-    /// that draws map.png and map.svg.
+    /// One more thread saves the finished chunks beside them (about 3 % of a run's CPU time),
+    /// and the final assembly adds one that reads the chunks and one that draws the plots.
     #[arg(long)]
     threads: Option<usize>,
     /// Print on stderr, at the end, when each step of the run ended (the
