@@ -432,12 +432,30 @@ fn read_csv(path: &Path, columns: &[String]) -> Result<Read, SweepError> {
     // A spreadsheet's export may start with a byte-order mark and quote
     // its fields; neither is part of a value.
     let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
-    let field = |f: &str| -> String {
-        let f = f.trim();
-        f.strip_prefix('"')
-            .and_then(|f| f.strip_suffix('"'))
-            .unwrap_or(f)
-            .to_string()
+    // A whole field in quotes, or none: anything else (an unmatched or an
+    // inner quote) is not a map's value, and is refused by its line.
+    let fields = |line: &str, line_no: usize| -> Result<Vec<String>, SweepError> {
+        line.split(',')
+            .map(|f| {
+                let f = f.trim();
+                let inner = match f.strip_prefix('"') {
+                    Some(q) => q.strip_suffix('"'),
+                    None => Some(f),
+                };
+                inner
+                    .filter(|v| !v.contains('"'))
+                    .map(str::to_string)
+                    .ok_or_else(|| {
+                        bad(
+                            path,
+                            format!(
+                                "line {line_no}: the field {f} has an unmatched or inner quote; \
+                                 a map CSV's fields are plain or quoted whole"
+                            ),
+                        )
+                    })
+            })
+            .collect()
     };
     if text.trim().is_empty() {
         return Err(bad(
@@ -446,12 +464,7 @@ fn read_csv(path: &Path, columns: &[String]) -> Result<Read, SweepError> {
         ));
     }
     let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .unwrap_or_default()
-        .split(',')
-        .map(field)
-        .collect();
+    let header: Vec<String> = fields(lines.next().unwrap_or_default(), 1)?;
     let find = |c: &str| header.iter().position(|h| h == c);
     let at = |c: &str| {
         find(c).ok_or_else(|| {
@@ -482,8 +495,8 @@ fn read_csv(path: &Path, columns: &[String]) -> Result<Read, SweepError> {
     let mut keys = Vec::new();
     let mut labels = vec![Vec::new(); columns.len()];
     for (n, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
-        let f: Vec<String> = line.split(',').map(field).collect();
         let line_no = n + 2;
+        let f: Vec<String> = fields(line, line_no)?;
         let get = |i: usize| {
             f.get(i).map(String::as_str).ok_or_else(|| {
                 bad(
@@ -582,6 +595,19 @@ mod tests {
             "\u{feff}\"mass_ratio\",\"length_ratio\",\"region_empirical\"\r\n0.1,0.2,\"increasing\"\r\n0.1,0.30000000000000004,decreasing\r\n",
         );
         assert!(compare_maps(&excel, &golden, &cols).unwrap().same());
+        // An unmatched or inner quote is refused by its line, not read as
+        // a label that then differs.
+        for bad in ["\"increasing", "incr\"easing", "\"inc\"reasing\""] {
+            let broken = csv(
+                d.path(),
+                "b.csv",
+                &format!("mass_ratio,length_ratio,region_empirical\n0.1,0.2,{bad}\n"),
+            );
+            let e = compare_maps(&broken, &golden, &cols)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("line 2") && e.contains("quote"), "{e}");
+        }
         // 0.3 is not 0.30000000000000004: another point, not a label change.
         let moved = csv(
             d.path(),
