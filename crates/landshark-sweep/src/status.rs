@@ -152,8 +152,12 @@ impl DirStatus {
         matches!(self.finals, FinalState::Matches { .. })
     }
 
-    /// Shards that are neither complete nor in progress.
+    /// Shards that are neither complete nor in progress (none when the
+    /// results are complete: the shards are no longer needed).
     pub fn missing(&self) -> Vec<usize> {
+        if self.complete() {
+            return Vec::new();
+        }
         self.shards
             .iter()
             .filter(|(_, s)| matches!(s, ShardState::Missing | ShardState::Invalid(_)))
@@ -161,8 +165,12 @@ impl DirStatus {
             .collect()
     }
 
-    /// Shards not complete (missing, invalid or in progress).
+    /// Shards not complete (missing, invalid or in progress; none when the
+    /// results are complete).
     pub fn incomplete(&self) -> Vec<usize> {
+        if self.complete() {
+            return Vec::new();
+        }
         self.shards
             .iter()
             .filter(|(_, s)| !matches!(s, ShardState::Complete { .. }))

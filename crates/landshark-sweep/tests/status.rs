@@ -158,3 +158,31 @@ fn an_unreadable_spec_file_is_refused_by_name_by_every_reader() {
         .unwrap();
     assert_eq!(read.hash(), spec.hash());
 }
+
+/// Complete results make the shards beside them moot: a stray shard file
+/// (of a split the results were not made from) leaves nothing "missing".
+#[test]
+fn complete_results_leave_no_shard_missing() {
+    let (whole, split) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let spec = SweepSpec::parse(SPEC).unwrap();
+    run(&spec, &opts(whole.path(), Shard::WHOLE), &NoProgress).unwrap();
+    run(
+        &spec,
+        &opts(split.path(), Shard { index: 0, count: 3 }),
+        &NoProgress,
+    )
+    .unwrap();
+    let shards = whole.path().join(SHARDS_DIR);
+    fs::create_dir_all(&shards).unwrap();
+    for e in fs::read_dir(split.path().join(SHARDS_DIR)).unwrap() {
+        let e = e.unwrap();
+        fs::copy(e.path(), shards.join(e.file_name())).unwrap();
+    }
+    let st = dir_status(whole.path(), None).unwrap();
+    assert_eq!(st.count, 3, "the shard file says the split");
+    assert!(st.complete());
+    assert!(
+        st.missing().is_empty() && st.incomplete().is_empty(),
+        "{st:?}"
+    );
+}

@@ -281,7 +281,17 @@ fn print_text(
             Some(s) => println!("  shard {s} running now: {}", r.who),
         }
     }
-    if st.count > 1 {
+    if st.count > 1 && st.complete() {
+        let there = st
+            .shards
+            .iter()
+            .filter(|(_, s)| matches!(s, ShardState::Complete { .. }))
+            .count();
+        println!(
+            "  the results are complete; the shard files there ({there} of {}) are no longer needed",
+            st.count
+        );
+    } else if st.count > 1 {
         for (name, ids) in groups {
             println!("  {name}: {} ({})", ids.len(), array_list(ids));
         }
