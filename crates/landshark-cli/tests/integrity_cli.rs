@@ -317,6 +317,34 @@ fn case4_resume_finishes_from_every_stage_of_the_assembly() {
 
 /// Case 5: SIGTERM removes the temporaries of the run it stops, and a
 /// stale temporary of a killed run is removed by the next run there.
+/// Case 4b: complete results whose plots a kill left out: status says
+/// complete (exit 0), names the missing plot and the command that draws it,
+/// and that command does.
+#[test]
+fn case4b_status_names_a_missing_plot_and_how_to_draw_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(tmp.path(), "s.toml", SWEEP);
+    let dir = tmp.path().join("out");
+    let o = landshark(&["sweep", &spec, "--out", dir.to_str().unwrap(), "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    fs::remove_file(dir.join("map.svg")).unwrap();
+    let o = landshark(&["status", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    let line = text
+        .lines()
+        .find(|l| l.contains("plots: map.svg missing"))
+        .unwrap_or_else(|| panic!("{text}"));
+    let command = line.split('`').nth(1).unwrap();
+    let args: Vec<&str> = command.split(' ').skip(1).collect();
+    let o = landshark(&args);
+    assert!(o.status.success(), "{command}: {}", stderr(&o));
+    assert!(dir.join("map.svg").is_file());
+    let o = landshark(&["status", dir.to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["plots_missing"], serde_json::json!([]));
+}
+
 #[test]
 fn case5_sigterm_and_stale_temporaries() {
     let tmp = tempfile::tempdir().unwrap();

@@ -23,8 +23,9 @@ pub const NOT_COMPLETE: u8 = crate::exit::status::NOT_COMPLETE;
 /// running on this machine (a run holds their lock: it is named, and no
 /// second run is advised), in progress (chunks saved, no run working on
 /// them: interrupted) and missing; the failed cells with the first
-/// reasons; and whether DIR/cells.parquet and DIR/map.parquet exist and
-/// match DIR/sweep.toml. For a `landshark slurm` run the missing shards
+/// reasons; whether DIR/cells.parquet and DIR/map.parquet exist and
+/// match DIR/sweep.toml; and, once they do, whether map.png and map.svg
+/// are there (a run interrupted while drawing leaves them out). For a `landshark slurm` run the missing shards
 /// are also given as an --array= list, and squeue is asked about the
 /// recorded jobs.
 ///
@@ -182,6 +183,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             "failed_cells": st.failed_cells,
             "first_failures": st.first_failures.iter().map(|f| json!({"cell": f.cell, "reason": f.reason})).collect::<Vec<_>>(),
             "final_files": finals,
+            "plots_missing": if st.complete() { missing_plots(&args.dir) } else { Vec::new() },
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
@@ -224,6 +226,14 @@ fn print_damaged(damaged: Option<&(usize, String)>, dir: &str) {
             super::slurm::shell_quote(dir)
         );
     }
+}
+
+/// The plots of complete results that are not there.
+fn missing_plots(dir: &Path) -> Vec<&'static str> {
+    ["map.png", "map.svg"]
+        .into_iter()
+        .filter(|p| !dir.join(p).is_file())
+        .collect()
 }
 
 /// Saved chunks that fail verification, over all shards.
@@ -354,6 +364,17 @@ fn print_text(
         }
     }
     if st.complete() {
+        let missing = missing_plots(Path::new(dir));
+        if !missing.is_empty() {
+            // Drawn from map.parquet after the results are complete: a
+            // run interrupted then leaves them out, and a run again draws
+            // them (the results are verified, not computed again).
+            println!(
+                "  plots: {} missing; `{}` draws them again",
+                missing.join(" and "),
+                super::sweep_again(Path::new(dir), "")
+            );
+        }
         println!("complete");
         return;
     }
