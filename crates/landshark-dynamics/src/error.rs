@@ -211,10 +211,11 @@ pub enum SimError {
     /// The output grid would have more than
     /// [`crate::simulate::MAX_OUTPUT_ROWS`] rows.
     #[error(
-        "output_dt = {} s over t_end = {} s asks for {rows:.3e} output rows, more than the \
+        "output_dt = {} s over t_end = {} s asks for {} output rows, more than the \
          limit of {max}; give output_dt >= {min_dt:e} s (or a shorter t_end)",
         Num(*.dt),
-        Num(*.t_end)
+        Num(*.t_end),
+        row_count(*.rows)
     )]
     TooManyRows {
         /// The output interval given (s).
@@ -328,5 +329,15 @@ mod tests {
             reach: 1e200,
         };
         assert!(e.to_string().contains("= 1e200 rad reaches pi/2"), "{e}");
+    }
+}
+
+/// A count of rows in words: whole below 1e15 (10000001, not the
+/// 1.000e7 that reads as the limit itself), in powers of ten above.
+fn row_count(rows: f64) -> String {
+    if rows < 1e15 {
+        format!("{rows:.0}")
+    } else {
+        format!("{rows:.3e}")
     }
 }

@@ -598,6 +598,18 @@ mod output_grid_tests {
     use super::*;
 
     #[test]
+    fn a_count_just_past_the_limit_is_told_whole() {
+        let e = OutputGrid::new(6.0 / MAX_OUTPUT_ROWS as f64, 6.0).unwrap_err();
+        let text = e.to_string();
+        assert!(
+            text.contains(&format!("{} output rows", MAX_OUTPUT_ROWS + 1)),
+            "{text}"
+        );
+        let huge = OutputGrid::new(1e-300, 6.0).unwrap_err().to_string();
+        assert!(huge.contains("6.000e300 output rows"), "{huge}");
+    }
+
+    #[test]
     fn rows_are_bounded_and_never_wrap() {
         // Tiny steps used to saturate the u64 count and wrap to 0 rows.
         for dt in [1e-17, 1e-19, 1e-20, 1e-300, 5e-324] {
