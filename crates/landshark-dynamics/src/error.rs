@@ -280,6 +280,16 @@ impl SlipError {
     }
 }
 
+/// A count of rows in words: whole below 1e15 (10000001, not the
+/// 1.000e7 that reads as the limit itself), in powers of ten above.
+fn row_count(rows: f64) -> String {
+    if rows < 1e15 {
+        format!("{rows:.0}")
+    } else {
+        format!("{rows:.3e}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -329,15 +339,5 @@ mod tests {
             reach: 1e200,
         };
         assert!(e.to_string().contains("= 1e200 rad reaches pi/2"), "{e}");
-    }
-}
-
-/// A count of rows in words: whole below 1e15 (10000001, not the
-/// 1.000e7 that reads as the limit itself), in powers of ten above.
-fn row_count(rows: f64) -> String {
-    if rows < 1e15 {
-        format!("{rows:.0}")
-    } else {
-        format!("{rows:.3e}")
     }
 }
