@@ -161,8 +161,9 @@ fn path_panel(
 pub const SUMMARY_FILES: [&str; 2] = ["claims.json", "report.md"];
 
 /// The files written, in order. The summaries ([`SUMMARY_FILES`]) of an
-/// earlier run are removed first and this run's written last, so that a
-/// write cut short leaves no report describing files of another run.
+/// earlier run are removed first and this run's written last (report.md
+/// the very last), so that a write cut short leaves no report describing
+/// files of another run.
 pub fn write(repro: &Reproduction, dir: &Path, output_dt: f64) -> Result<Vec<PathBuf>, PaperError> {
     std::fs::create_dir_all(dir).map_err(|e| PaperError::Io(dir.to_path_buf(), e))?;
     for name in SUMMARY_FILES {

@@ -253,13 +253,20 @@ impl SimulateSpec {
         let robot = self.robot.to_robot()?;
         // A switch at or past the end: the segments after it would never
         // run (and the gait's own checks would judge it at a time never
-        // reached).
+        // reached). Only of a valid t_end (its own check says what is wrong
+        // with another), and not of the last segment (which has no until:
+        // the gait's own check says so).
         let t_end = self.sim.t_end;
-        if let Some((k, until)) = self.gait.iter().enumerate().find_map(|(k, s)| {
-            s.until
-                .filter(|u| t_end.is_finite() && *u >= t_end)
-                .map(|u| (k, u))
-        }) {
+        let valid_end = t_end.is_finite() && t_end > 0.0;
+        let before_last = self.gait.len().saturating_sub(1);
+        if let Some((k, until)) = self
+            .gait
+            .iter()
+            .take(before_last)
+            .enumerate()
+            .filter(|_| valid_end)
+            .find_map(|(k, s)| s.until.filter(|u| *u >= t_end).map(|u| (k, u)))
+        {
             return Err(SpecError::invalid(
                 format!("[[gait]] #{} until", k + 1),
                 format!(
@@ -392,6 +399,12 @@ rtol = 1e-10
                 "{e}"
             );
         }
+        // A bad t_end is told as such, and an until on the last segment
+        // as the gait's own error.
+        let e = err(&GOOD.replace("t_end = 62.83185307179586", "t_end = 0.0"));
+        assert!(e.contains("t_end") && !e.contains("#1 until"), "{e}");
+        let e = err(&GOOD.replace("omega = 2.0\n", "omega = 2.0\nuntil = 100.0\n"));
+        assert!(e.contains("#2 until") && !e.contains("never run"), "{e}");
         // Before it (at 15 pi both segments are at phi = 0): accepted.
         let fifteen_pi = format!("until = {}", 15.0 * std::f64::consts::PI);
         parse_simulation(&GOOD.replace("until = 31.41592653589793", &fifteen_pi)).unwrap();

@@ -395,6 +395,11 @@ impl AtomicFile {
             use std::os::unix::fs::PermissionsExt;
             builder.permissions(fs::Permissions::from_mode(0o666));
         }
+        // The set of live temporaries is held from before the file exists
+        // until it is in the set: a signal handler's
+        // `remove_live_temporaries` (on another thread) waits for it, so
+        // no temporary is ever on disk without being in the set.
+        let mut live_set = live();
         let tmp = builder.tempfile_in(&dir).map_err(|e| {
             // Named after the file asked for: the temporary's random name
             // means nothing to the reader.
@@ -417,7 +422,8 @@ impl AtomicFile {
             .try_lock()
             .map_err(|e| StoreError::io(tmp.path(), io::Error::other(e.to_string())))?;
         let path = tmp.path().to_path_buf();
-        live().insert(path.clone());
+        live_set.insert(path.clone());
+        drop(live_set);
         Ok(Self {
             dest: dest.to_path_buf(),
             tmp: path,

@@ -346,34 +346,52 @@ pub(crate) fn open_dir(
     let locks = lock(dir, shard)?;
     let cleaned = clean_temporaries(dir)?;
     let spec_file = dir.join(SPEC_FILE);
-    // An unparseable spec file counts as another spec's (`--force` replaces it).
-    let theirs = match spec {
-        Some(_) => crate::layout::dir_spec_text(dir)?,
-        None => None,
-    };
     let mut restored = None;
-    if let (Some(spec), Some(text)) = (spec, theirs) {
-        let same = SweepSpec::parse(&text).is_ok_and(|s| s.hash() == spec.hash());
-        if text != spec_file_text(spec) && !force && made_from(dir, spec, shard)? {
-            // The spec file changed after the outputs were made from this
-            // spec (an edit, a damaged copy): put it back and keep them.
+    if let Some(spec) = spec {
+        // A spec file that cannot be read (too large, not text, not a
+        // file) is, like one of another spec, replaced only by `--force`
+        // or by a restore; other errors stop here.
+        let theirs = match crate::layout::dir_spec_text(dir) {
+            Err(e @ SweepError::BadSpecFile { .. }) => Err(e),
+            Err(e) => return Err(e),
+            Ok(text) => Ok(text),
+        };
+        let ours = spec_file_text(spec);
+        let differs = !matches!(&theirs, Ok(Some(t)) if *t == ours);
+        // Only a whole run restores: it holds DIR alone, while a shard
+        // run shares it with the runs of the other shards.
+        if differs && !force && shard.is_none() && restorable(dir, spec)? {
+            // Changed (edited, damaged, removed) after outputs that all
+            // verify against this spec were made: put it back, keep them.
             write_spec_file(dir, spec)?;
             restored = Some(spec_file.clone());
-        } else if !same {
-            if !force {
-                return Err(SweepError::OtherSpec {
-                    dir: dir.to_path_buf(),
-                    spec_file,
-                });
-            }
-            if shard.is_some() {
-                // Other shards may be running beside this one: clear only
-                // the results and the spec, not their files.
-                for name in [COMPLETE_FILE, SPEC_FILE, CELLS_FILE, MAP_FILE] {
-                    remove_if_exists(&dir.join(name))?;
+        } else {
+            let other = match theirs {
+                Ok(None) => None,
+                Ok(Some(text))
+                    if SweepSpec::parse(&text).is_ok_and(|s| s.hash() == spec.hash()) =>
+                {
+                    None
                 }
-            } else {
-                clear_outputs(dir, SpecFile::Remove)?;
+                Ok(Some(_)) => Some(SweepError::OtherSpec {
+                    dir: dir.to_path_buf(),
+                    spec_file: spec_file.clone(),
+                }),
+                Err(e) => Some(e),
+            };
+            if let Some(e) = other {
+                if !force {
+                    return Err(e);
+                }
+                if shard.is_some() {
+                    // Other shards may be running beside this one: clear
+                    // only the results and the spec, not their files.
+                    for name in [COMPLETE_FILE, SPEC_FILE, CELLS_FILE, MAP_FILE] {
+                        remove_if_exists(&dir.join(name))?;
+                    }
+                } else {
+                    clear_outputs(dir, SpecFile::Remove)?;
+                }
             }
         }
     }
@@ -406,33 +424,56 @@ pub(crate) struct Opened {
     pub restored: Option<PathBuf>,
 }
 
-/// True when the outputs in `dir` were made from `spec`, whatever
-/// `DIR/sweep.toml` says now: the results' marker records this spec's
-/// file, or the first saved shard file or chunk of this run carries this
-/// spec's hash in its footer. Footers only, no data is hashed: every file
-/// is verified before it is read anyway.
-fn made_from(dir: &Path, spec: &SweepSpec, shard: Option<Shard>) -> Result<bool, SweepError> {
-    let ours = landshark_store::atomic::sha256_hex(spec_file_text(spec).as_bytes());
+/// True when `dir` holds saved outputs and every one verifies against
+/// `spec`, whatever `DIR/sweep.toml` says now (the caller holds `dir`
+/// alone): the results, when their marker is there (it records this
+/// spec's file, and the cells and map match their digests and carry this
+/// spec's hash); else, when no shard file is there, the saved chunks
+/// (every chunk with a marker, at least one). Everything is verified here,
+/// before the spec file is written again.
+fn restorable(dir: &Path, spec: &SweepSpec) -> Result<bool, SweepError> {
+    use landshark_store::atomic::{digest_file, DigestKind};
     let marker = dir.join(COMPLETE_FILE);
-    if let Ok(Some(entries)) = landshark_store::manifest::read_manifest(&marker) {
-        if let Some(e) = entries.iter().find(|e| e.name == SPEC_FILE) {
-            return Ok(e.digest == ours);
+    if let Some(entries) =
+        landshark_store::manifest::read_manifest(&marker).map_err(SweepError::lift)?
+    {
+        let ours = landshark_store::atomic::sha256_hex(spec_file_text(spec).as_bytes());
+        let mut names: Vec<&str> = entries.iter().map(|e| e.name.as_str()).collect();
+        names.sort_unstable();
+        if names != [CELLS_FILE, MAP_FILE, SPEC_FILE] {
+            return Ok(false);
         }
+        for e in &entries {
+            let path = dir.join(&e.name);
+            let good = if e.name == SPEC_FILE {
+                e.digest == ours
+            } else {
+                digest_file(&path, DigestKind::Sha256).is_ok_and(|d| d == e.digest)
+                    && landshark_store::read_footer(&path)
+                        .is_ok_and(|(kv, _)| kv.get(HASH_KEY).is_some_and(|h| *h == spec.hash()))
+            };
+            if !good {
+                return Ok(false);
+            }
+        }
+        return Ok(true);
     }
-    let footer_is_ours = |path: &Path| {
-        landshark_store::read_footer(path)
-            .is_ok_and(|(kv, _)| kv.get(HASH_KEY).is_some_and(|h| *h == spec.hash()))
-    };
-    let split = shard.unwrap_or(Shard::WHOLE);
-    let (shard_cells, _) = shard_paths(dir, split);
-    if shard.is_some() && shard_marker(dir, split).exists() {
-        return Ok(footer_is_ours(&shard_cells));
+    let shards = dir.join(SHARDS_DIR);
+    if fs::read_dir(&shards).is_ok_and(|mut d| d.next().is_some()) {
+        return Ok(false);
     }
-    let grid = Grid::split(spec, split.count);
-    let first = grid
-        .shard_chunks(split.index)
-        .find(|&k| chunk_marker(dir, k).exists());
-    Ok(first.is_some_and(|k| footer_is_ours(&chunk_path(dir, "cells", k))))
+    let grid = Grid::split(spec, 1);
+    let mut saved = 0;
+    for k in grid.shard_chunks(0) {
+        if !chunk_marker(dir, k).exists() && !legacy_chunk_marker(dir, k).exists() {
+            continue;
+        }
+        if !chunk_state(dir, spec, &grid, k)?.is_complete() {
+            return Ok(false);
+        }
+        saved += 1;
+    }
+    Ok(saved > 0)
 }
 
 /// The spec file's text: the canonical spec under a header.

@@ -66,11 +66,19 @@ pub fn dir_spec_text(dir: &Path) -> Result<Option<String>, SweepError> {
         path: path.clone(),
         reason,
     };
+    // Only a regular file (or a link to one): a FIFO would block the
+    // reader, a device has no end.
+    match std::fs::metadata(&path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(SweepError::io(&path, e)),
+        Ok(m) if m.is_dir() => return Err(bad("it is a directory, not a spec file".into())),
+        Ok(m) if !m.is_file() => {
+            return Err(bad("it is not a regular file (a FIFO, a device?)".into()))
+        }
+        Ok(_) => {}
+    }
     match landshark_store::atomic::read_at_most(&path, max) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(e) if e.kind() == std::io::ErrorKind::IsADirectory => {
-            Err(bad("it is a directory, not a spec file".into()))
-        }
         Err(e) => Err(SweepError::io(&path, e)),
         Ok(None) => Err(bad(format!(
             "it is larger than {} MiB, the most a spec may be",

@@ -678,6 +678,87 @@ fn a_changed_spec_file_is_restored_by_the_spec_the_outputs_came_from() {
     assert_eq!(bytes(cut.path(), CELLS_FILE), cells);
 }
 
+/// A restore writes the spec file only when every saved output verifies
+/// against the spec run, and only in a whole run (which holds DIR alone):
+/// a deleted spec file is restored; outputs of mixed specs, damaged
+/// results and a shard run are refused, the spec file left as it was.
+#[test]
+fn a_restore_needs_every_output_to_verify_and_a_whole_run() {
+    let s = spec();
+    let other = SweepSpec::parse(&SPEC.replace("cycles = 1.5", "cycles = 2.5")).unwrap();
+    let refused = |dir: &Path, shard: Shard, resume: bool| {
+        let before = fs::read(dir.join("sweep.toml")).ok();
+        let mut o = opts(dir, shard);
+        o.resume = resume;
+        let e = run(&s, &o, &NoProgress).unwrap_err();
+        assert!(
+            matches!(e, SweepError::OtherSpec { .. } | SweepError::Corrupt { .. }),
+            "{e}"
+        );
+        assert_eq!(
+            fs::read(dir.join("sweep.toml")).ok(),
+            before,
+            "{e}: the spec file was written"
+        );
+    };
+    // Deleted: the results' marker records it, the results verify.
+    let (full, cut, _) = full_and_stopped_at(stage::CHUNKS_SAVED);
+    let cells = bytes(full.path(), CELLS_FILE);
+    fs::remove_file(full.path().join("sweep.toml")).unwrap();
+    let out = run(&s, &opts(full.path(), Shard::WHOLE), &NoProgress).unwrap();
+    assert!(
+        out.already_complete && out.restored_spec_file.is_some(),
+        "{out:?}"
+    );
+    // Results of another spec under this one's marker: refused.
+    let theirs = tempfile::tempdir().unwrap();
+    run(&other, &opts(theirs.path(), Shard::WHOLE), &NoProgress).unwrap();
+    let mixed = tempfile::tempdir().unwrap();
+    for name in [CELLS_FILE, MAP_FILE, COMPLETE_FILE] {
+        fs::copy(full.path().join(name), mixed.path().join(name)).unwrap();
+    }
+    fs::copy(
+        theirs.path().join(CELLS_FILE),
+        mixed.path().join(CELLS_FILE),
+    )
+    .unwrap();
+    fs::copy(
+        theirs.path().join("sweep.toml"),
+        mixed.path().join("sweep.toml"),
+    )
+    .unwrap();
+    refused(mixed.path(), Shard::WHOLE, false);
+    // Chunks of two specs: one of another spec among this one's.
+    let their_cut = tempfile::tempdir().unwrap();
+    let stopped = std::panic::catch_unwind(|| {
+        run(
+            &other,
+            &opts(their_cut.path(), Shard::WHOLE),
+            &StopAt(stage::CHUNKS_SAVED),
+        )
+    });
+    assert!(stopped.is_err());
+    for name in ["cells-000001.arrow", "map-000001.arrow", "chunk-000001.b3"] {
+        fs::copy(
+            their_cut.path().join(CHUNKS_DIR).join(name),
+            cut.path().join(CHUNKS_DIR).join(name),
+        )
+        .unwrap();
+    }
+    fs::copy(
+        their_cut.path().join("sweep.toml"),
+        cut.path().join("sweep.toml"),
+    )
+    .unwrap();
+    refused(cut.path(), Shard::WHOLE, true);
+    // A shard run never restores, even beside results that verify.
+    let p = full.path().join("sweep.toml");
+    let text = fs::read_to_string(&p).unwrap();
+    fs::write(&p, text.replace("cycles = 1.5", "cycles = 2.5")).unwrap();
+    refused(full.path(), Shard { index: 0, count: 2 }, true);
+    assert_eq!(bytes(full.path(), CELLS_FILE), cells);
+}
+
 /// A damaged saved chunk is reported by status (named, counted), not only
 /// left out of the count of saved chunks.
 #[test]

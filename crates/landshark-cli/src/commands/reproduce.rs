@@ -23,8 +23,8 @@ use crate::exit::input;
 /// meant (e.g. an amplitude past the critical amplitude).
 /// Nothing is written until every simulation is done, so an interruption
 /// (exit 130) before that leaves DIR as it was; report.md and claims.json
-/// are removed first and written last, so that they never describe the
-/// files of another run.
+/// are removed first and written last (report.md the very last), so that
+/// they never describe the files of another run.
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
@@ -86,9 +86,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .context("Fig. 6 simulation failed")?,
     );
     crate::exit::set_interrupt_note(format!(
-        "interrupted while writing: {dir} holds some of this run's files and no report.md or claims.json; \
-         run the same command again"
+        "interrupted while writing: {dir} holds some of this run's files but not report.md, which is \
+         written last; run the same command again"
     ));
+    // Temporaries of killed runs there (their writers' locks are free).
+    if args.out.is_dir() {
+        for p in landshark_store::atomic::clean_stale_temporaries(&args.out)? {
+            eprintln!(
+                "note: removed {}, a temporary file left by an interrupted run",
+                p.display()
+            );
+        }
+    }
     let files = landshark_paper::write(&repro, &args.out, args.output_dt)?;
     crate::exit::set_interrupt_note(String::new());
     for c in &repro.claims {

@@ -538,8 +538,9 @@ fn prepare_dir(layout: &Layout) -> anyhow::Result<()> {
 /// The spec already in DIR must be this one: the shards there came from it.
 fn check_spec_in_dir(dir: &Path, spec: &SweepSpec) -> anyhow::Result<()> {
     let path = dir.join(SPEC_FILE);
-    // One that cannot be read is refused by `sweep` itself, by name.
-    let Ok(Some(text)) = landshark_sweep::layout::dir_spec_text(dir) else {
+    // One that cannot be read is refused here, by name: slurm writes the
+    // spec file before any task runs, so the tasks would never see it.
+    let Some(text) = landshark_sweep::layout::dir_spec_text(dir)? else {
         return Ok(());
     };
     let theirs = SweepSpec::parse(&text).map(|s| s.hash()).ok();

@@ -212,7 +212,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
 /// Saved chunks that fail verification: how many, the first, and what
 /// `--resume` does with them; chunks of another spec than DIR/sweep.toml
 /// say that it may have changed under them.
-fn print_damaged(damaged: Option<&(usize, String)>, dir: &str) {
+fn print_damaged(damaged: Option<&(usize, String)>, dir: &str, sharded: bool) {
     let Some((n, first)) = damaged else {
         return;
     };
@@ -220,12 +220,28 @@ fn print_damaged(damaged: Option<&(usize, String)>, dir: &str) {
         "  {n} saved chunk(s) cannot be trusted (first: {first}); `--resume` computes them again"
     );
     if first.contains("another spec") {
-        println!(
-            "  (if {dir}/sweep.toml changed since they were saved, run the spec they were made from instead: \
-             `landshark sweep SPEC --out {} --resume` writes it again and keeps them)",
-            super::slurm::shell_quote(dir)
-        );
+        if sharded {
+            print_spec_copy_hint(dir, "they were saved");
+        } else {
+            println!(
+                "  (if {dir}/sweep.toml changed since they were saved, run the spec they were made from instead: \
+                 `landshark sweep SPEC --out {} --resume` writes it again and keeps them when every saved \
+                 chunk verifies against it)",
+                super::slurm::shell_quote(dir)
+            );
+        }
     }
+}
+
+/// Shard runs and `merge` take the spec in DIR/sweep.toml (and a whole
+/// run does not restore it beside shards): outputs of another spec than
+/// it may mean it changed, and copying the right spec over it mends that.
+fn print_spec_copy_hint(dir: &str, when: &str) {
+    println!(
+        "  (if {dir}/sweep.toml changed since {when}, copy the spec they were made from over it instead: \
+         `cp SPEC {}`; shard runs and merge take their spec from it)",
+        super::slurm::shell_quote(&format!("{dir}/sweep.toml"))
+    );
 }
 
 /// The plots of complete results that are not there.
@@ -317,7 +333,7 @@ fn print_text(
                         "  shard {}: {saved_chunks} of {chunks} chunks saved",
                         s.index
                     );
-                    print_damaged(damaged.as_ref(), dir);
+                    print_damaged(damaged.as_ref(), dir, true);
                 }
                 _ => {}
             }
@@ -339,7 +355,7 @@ fn print_text(
                 super::sweep_again(Path::new(dir), "--resume")
             );
         }
-        print_damaged(damaged.as_ref(), dir);
+        print_damaged(damaged.as_ref(), dir, false);
     }
     if st.failed_cells > 0 {
         let so_far = if st.complete() { "" } else { " so far" };
@@ -444,6 +460,13 @@ fn print_text(
                         " of the others"
                     }
                 );
+            }
+            let foreign = st
+                .shards
+                .iter()
+                .any(|(_, s)| matches!(s, ShardState::Invalid(r) if r.contains("another spec")));
+            if foreign {
+                print_spec_copy_hint(dir, "the shards were made");
             }
             for i in invalid {
                 println!(
