@@ -77,7 +77,7 @@ impl DirLock {
                 return Err(StoreError::Locked {
                     path: dir.to_path_buf(),
                     holder: if holder.is_empty() {
-                        "another landshark run".into()
+                        "shard runs, which share a directory and leave no note of themselves".into()
                     } else {
                         holder.to_string()
                     },
