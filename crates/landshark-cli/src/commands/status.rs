@@ -31,7 +31,8 @@ pub const NOT_COMPLETE: u8 = crate::exit::status::NOT_COMPLETE;
 ///
 /// Exit status: 0 when the sweep is complete (final files match the spec),
 /// 5 when it is not complete yet (also when an interrupted run left final
-/// files without their marker: `--resume` finishes it), 3 when a saved file
+/// files without their marker: `--resume` finishes it; and while a run
+/// works in DIR, whatever it finds), 3 when a saved file
 /// is damaged (the results, a shard, or a chunk, which `--resume` computes
 /// again; the command is printed) or DIR/sweep.toml changed after the
 /// results were made (how to restore it is printed), 2 when DIR holds no
