@@ -359,7 +359,7 @@ fn report(
     }
     if let Some(p) = &outcome.restored_spec_file {
         eprintln!(
-            "note: {} was not this spec, yet the outputs there were made from it: it is this spec again",
+            "note: {} was missing or not this spec, yet every output there verifies against this spec: it is this spec again",
             p.display()
         );
     }
