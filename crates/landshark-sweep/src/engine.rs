@@ -138,8 +138,9 @@ pub struct Outcome {
     pub recomputed_corrupt: Vec<PathBuf>,
     /// Temporaries of killed runs that this run removed.
     pub cleaned_temporaries: Vec<PathBuf>,
-    /// `DIR/sweep.toml` was not this spec (changed or damaged), yet the
-    /// outputs there were made from this spec: it was written again.
+    /// `DIR/sweep.toml` was missing or not this spec (changed, damaged),
+    /// yet every saved output there verified against this spec: it was
+    /// written again (a whole run only; see `restorable`).
     pub restored_spec_file: Option<PathBuf>,
     /// For a merge: how many shards were joined.
     pub merged_shards: Option<usize>,
