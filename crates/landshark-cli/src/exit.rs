@@ -119,8 +119,13 @@ fn classify_fixed(c: &(dyn std::error::Error + 'static)) -> Option<(u8, &'static
             | SweepError::Merge(_)
             | SweepError::Point { .. }
             | SweepError::Compare { .. }
-            | SweepError::SpecFile { .. }
-            | SweepError::BadSpecFile { .. } => (INPUT, ""),
+            | SweepError::SpecFile { .. } => (INPUT, ""),
+            SweepError::BadSpecFile { .. } | SweepError::NoSpecFile { .. } => (
+                INPUT,
+                "; a whole run of the spec the outputs were made from (`landshark sweep SPEC --out DIR`, \
+                 with --resume for saved chunks) writes it again when they all verify against it; or use \
+                 another --out DIR, or pass --force to replace them",
+            ),
             SweepError::NoShards { .. } => (
                 INPUT,
                 "; run `landshark sweep SPEC --out DIR --shard I/N` for I = 0..N-1 first",

@@ -338,7 +338,7 @@ pub(crate) fn open_dir(
     dir: &Path,
     spec: Option<&SweepSpec>,
     shard: Option<Shard>,
-    force: bool,
+    (force, resume): (bool, bool),
 ) -> Result<Opened, SweepError> {
     fs::create_dir_all(dir).map_err(|source| SweepError::OutDir {
         dir: dir.to_path_buf(),
@@ -361,14 +361,35 @@ pub(crate) fn open_dir(
         let differs = !matches!(&theirs, Ok(Some(t)) if *t == ours);
         // Only a whole run restores: it holds DIR alone, while a shard
         // run shares it with the runs of the other shards.
-        if differs && !force && shard.is_none() && restorable(dir, spec)? {
+        let found = if differs && !force && shard.is_none() {
+            restorable(dir, spec)?
+        } else {
+            Restorable::No
+        };
+        if let (Restorable::Chunks(saved), false) = (found, resume) {
+            // Saved chunks are taken up only by --resume; without it the
+            // run refuses them, and leaves the spec file as it was.
+            return Err(SweepError::Interrupted {
+                saved,
+                total: Grid::split(spec, 1).chunks(),
+                shard: None,
+                chunks_dir: dir.join(CHUNKS_DIR),
+            });
+        }
+        if found != Restorable::No {
             // Changed (edited, damaged, removed) after outputs that all
             // verify against this spec were made: put it back, keep them.
             write_spec_file(dir, spec)?;
             restored = Some(spec_file.clone());
         } else {
             let other = match theirs {
-                Ok(None) => None,
+                // No spec file: a fresh directory, unless outputs are there
+                // that nothing says are this spec's.
+                Ok(None) => crate::layout::outputs_in(dir).map(|what| SweepError::NoSpecFile {
+                    dir: dir.to_path_buf(),
+                    what,
+                    checked: true,
+                }),
                 Ok(Some(text))
                     if SweepSpec::parse(&text).is_ok_and(|s| s.hash() == spec.hash()) =>
                 {
@@ -432,7 +453,7 @@ pub(crate) struct Opened {
 /// spec's hash); else, when no shard file is there, the saved chunks
 /// (every chunk with a marker, at least one). Everything is verified here,
 /// before the spec file is written again.
-fn restorable(dir: &Path, spec: &SweepSpec) -> Result<bool, SweepError> {
+fn restorable(dir: &Path, spec: &SweepSpec) -> Result<Restorable, SweepError> {
     use landshark_store::atomic::{digest_file, DigestKind};
     let marker = dir.join(COMPLETE_FILE);
     if let Some(entries) =
@@ -442,7 +463,7 @@ fn restorable(dir: &Path, spec: &SweepSpec) -> Result<bool, SweepError> {
         let mut names: Vec<&str> = entries.iter().map(|e| e.name.as_str()).collect();
         names.sort_unstable();
         if names != [CELLS_FILE, MAP_FILE, SPEC_FILE] {
-            return Ok(false);
+            return Ok(Restorable::No);
         }
         for e in &entries {
             let path = dir.join(&e.name);
@@ -454,14 +475,29 @@ fn restorable(dir: &Path, spec: &SweepSpec) -> Result<bool, SweepError> {
                         .is_ok_and(|(kv, _)| kv.get(HASH_KEY).is_some_and(|h| *h == spec.hash()))
             };
             if !good {
-                return Ok(false);
+                return Ok(Restorable::No);
             }
         }
-        return Ok(true);
+        // Shard files beside the results must be this spec's too (their
+        // footers say): "every output" is every output.
+        let shards = fs::read_dir(dir.join(SHARDS_DIR))
+            .into_iter()
+            .flatten()
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|x| x == "parquet"));
+        for p in shards {
+            let ours = landshark_store::read_footer(&p)
+                .is_ok_and(|(kv, _)| kv.get(HASH_KEY).is_some_and(|h| *h == spec.hash()));
+            if !ours {
+                return Ok(Restorable::No);
+            }
+        }
+        return Ok(Restorable::Results);
     }
     let shards = dir.join(SHARDS_DIR);
     if fs::read_dir(&shards).is_ok_and(|mut d| d.next().is_some()) {
-        return Ok(false);
+        return Ok(Restorable::No);
     }
     let grid = Grid::split(spec, 1);
     let mut saved = 0;
@@ -470,11 +506,27 @@ fn restorable(dir: &Path, spec: &SweepSpec) -> Result<bool, SweepError> {
             continue;
         }
         if !chunk_state(dir, spec, &grid, k)?.is_complete() {
-            return Ok(false);
+            return Ok(Restorable::No);
         }
         saved += 1;
     }
-    Ok(saved > 0)
+    Ok(if saved > 0 {
+        Restorable::Chunks(saved)
+    } else {
+        Restorable::No
+    })
+}
+
+/// What [`restorable`] found: outputs that all verify against the spec,
+/// and which.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Restorable {
+    /// None, or some that do not verify.
+    No,
+    /// The results (and any shard files beside them).
+    Results,
+    /// This many saved chunks, and nothing else.
+    Chunks(usize),
 }
 
 /// The spec file's text: the canonical spec under a header.
@@ -524,7 +576,7 @@ pub fn run(
         locks: _locks,
         cleaned,
         restored,
-    } = open_dir(dir, Some(spec), shard, opts.force)?;
+    } = open_dir(dir, Some(spec), shard, (opts.force, opts.resume))?;
     let range = grid.shard_chunks(opts.shard.index);
     let cells_in = |k: usize| grid.chunk_cells(k).len();
     let total: usize = range.clone().map(cells_in).sum();

@@ -50,6 +50,22 @@ pub enum SweepError {
         /// Why it cannot be read.
         reason: String,
     },
+    /// The directory holds outputs but no spec file to say which spec they
+    /// come from (and, for a run, they do not all verify against its spec).
+    #[error(
+        "{} holds {what} but no {} to say which spec they come from{}",
+        dir.display(),
+        crate::layout::SPEC_FILE,
+        if *checked { ", and they do not all verify against this spec" } else { "" }
+    )]
+    NoSpecFile {
+        /// The directory.
+        dir: PathBuf,
+        /// What it holds ("results", "shard files", "saved chunks").
+        what: &'static str,
+        /// True when a run checked them against its spec.
+        checked: bool,
+    },
     /// A map cannot be compared (a missing column, a malformed stored map).
     #[error("{}: {reason}", path.display())]
     Compare {
@@ -242,6 +258,7 @@ impl SweepError {
                 | SweepError::Split { .. }
                 | SweepError::OtherSplit { .. }
                 | SweepError::NoSweep { .. }
+                | SweepError::NoSpecFile { .. }
                 | SweepError::Store(
                     landshark_store::StoreError::Exists { .. }
                         | landshark_store::StoreError::NotRegular { .. }

@@ -69,7 +69,16 @@ pub fn dir_spec_text(dir: &Path) -> Result<Option<String>, SweepError> {
     // Only a regular file (or a link to one): a FIFO would block the
     // reader, a device has no end.
     match std::fs::metadata(&path) {
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        // No such file, or no such directory (a file on the path): the
+        // caller's checks of DIR itself say what is wrong with it.
+        Err(e)
+            if matches!(
+                e.kind(),
+                std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory
+            ) =>
+        {
+            return Ok(None)
+        }
         Err(e) => return Err(SweepError::io(&path, e)),
         Ok(m) if m.is_dir() => return Err(bad("it is a directory, not a spec file".into())),
         Ok(m) if !m.is_file() => {
@@ -88,6 +97,32 @@ pub fn dir_spec_text(dir: &Path) -> Result<Option<String>, SweepError> {
             .map(Some)
             .map_err(|_| bad("it is not UTF-8 text".into())),
     }
+}
+
+/// What of a sweep's outputs `dir` holds (the results or their marker, a
+/// shard file, a saved chunk), named for a message; `None` when nothing.
+/// A directory with outputs and no spec file cannot say which spec they
+/// come from, so a run there must not take them for its own unverified.
+pub fn outputs_in(dir: &Path) -> Option<&'static str> {
+    if [COMPLETE_FILE, CELLS_FILE, MAP_FILE]
+        .iter()
+        .any(|f| dir.join(f).exists())
+    {
+        return Some("results");
+    }
+    let any_in = |sub: &str, keep: &dyn Fn(&str) -> bool| {
+        std::fs::read_dir(dir.join(sub)).is_ok_and(|d| {
+            d.filter_map(Result::ok)
+                .any(|e| keep(&e.file_name().to_string_lossy()))
+        })
+    };
+    if any_in(SHARDS_DIR, &|n| n.starts_with("shard-")) {
+        return Some("shard files");
+    }
+    if any_in(CHUNKS_DIR, &|n| n.starts_with("chunk-")) {
+        return Some("saved chunks");
+    }
+    None
 }
 
 /// The spec in `dir`'s spec file, `None` when there is none; one that does

@@ -60,7 +60,7 @@ pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepE
         locks: _locks,
         cleaned,
         ..
-    } = open_dir(dir, None, None, false)?;
+    } = open_dir(dir, None, None, (false, false))?;
     let mut found: BTreeMap<usize, PathBuf> = BTreeMap::new();
     let mut counts = BTreeSet::new();
     let entries = fs::read_dir(&shards_dir).map_err(|e| SweepError::io(&shards_dir, e))?;

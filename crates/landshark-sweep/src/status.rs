@@ -203,10 +203,18 @@ pub fn shard_counts(dir: &Path) -> std::collections::BTreeSet<usize> {
 /// Reads the state of `dir`: the spec from `dir/sweep.toml`, split into
 /// `count` shards (`None`: as the shard files there say, or unsharded).
 pub fn dir_status(dir: &Path, count: Option<usize>) -> Result<DirStatus, SweepError> {
-    let spec = crate::layout::dir_spec(dir)?.ok_or_else(|| SweepError::NoSweep {
-        dir: dir.to_path_buf(),
-        spec_file: dir.join(SPEC_FILE),
-    })?;
+    let spec =
+        crate::layout::dir_spec(dir)?.ok_or_else(|| match crate::layout::outputs_in(dir) {
+            Some(what) => SweepError::NoSpecFile {
+                dir: dir.to_path_buf(),
+                what,
+                checked: false,
+            },
+            None => SweepError::NoSweep {
+                dir: dir.to_path_buf(),
+                spec_file: dir.join(SPEC_FILE),
+            },
+        })?;
     let running = running(dir);
     let count = match count {
         Some(n) => n,

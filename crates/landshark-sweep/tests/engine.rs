@@ -759,6 +759,73 @@ fn a_restore_needs_every_output_to_verify_and_a_whole_run() {
     assert_eq!(bytes(full.path(), CELLS_FILE), cells);
 }
 
+/// Outputs with no spec file beside them are nobody's until they verify:
+/// neither a whole run nor a shard run of another spec takes them, and
+/// saved chunks are taken up (and the spec file restored) only by
+/// `--resume`; shard files of another spec beside complete results stop a
+/// restore.
+#[test]
+fn outputs_without_a_spec_file_are_taken_only_when_they_verify() {
+    let s = spec();
+    let other = SweepSpec::parse(&SPEC.replace("cycles = 1.5", "cycles = 2.5")).unwrap();
+    // Another spec's complete results, their spec file gone.
+    let theirs = tempfile::tempdir().unwrap();
+    run(&other, &opts(theirs.path(), Shard::WHOLE), &NoProgress).unwrap();
+    let cells = bytes(theirs.path(), CELLS_FILE);
+    fs::remove_file(theirs.path().join("sweep.toml")).unwrap();
+    for shard in [Shard::WHOLE, Shard { index: 0, count: 2 }] {
+        let e = run(&s, &opts(theirs.path(), shard), &NoProgress).unwrap_err();
+        assert!(matches!(e, SweepError::NoSpecFile { .. }), "{shard}: {e}");
+        assert!(!theirs.path().join("sweep.toml").exists(), "{shard}");
+    }
+    assert_eq!(bytes(theirs.path(), CELLS_FILE), cells);
+    // This spec's saved chunks under another's spec file: refused without
+    // --resume (the spec file left as it was), restored with it.
+    let (full, cut, _) = full_and_stopped_at(stage::CHUNKS_SAVED);
+    let other_file = fs::read_to_string(full.path().join("sweep.toml"))
+        .unwrap()
+        .replace("cycles = 1.5", "cycles = 2.5");
+    fs::write(cut.path().join("sweep.toml"), &other_file).unwrap();
+    let e = run(&s, &opts(cut.path(), Shard::WHOLE), &NoProgress).unwrap_err();
+    assert!(matches!(e, SweepError::Interrupted { .. }), "{e}");
+    assert_eq!(
+        fs::read_to_string(cut.path().join("sweep.toml")).unwrap(),
+        other_file
+    );
+    let mut o = opts(cut.path(), Shard::WHOLE);
+    o.resume = true;
+    let out = run(&s, &o, &NoProgress).unwrap();
+    assert!(
+        out.restored_spec_file.is_some() && out.computed_chunks == 0,
+        "{out:?}"
+    );
+    assert_eq!(
+        bytes(cut.path(), CELLS_FILE),
+        bytes(full.path(), CELLS_FILE)
+    );
+    // Complete results beside a shard file of another spec: no restore.
+    let split = tempfile::tempdir().unwrap();
+    run(
+        &other,
+        &opts(split.path(), Shard { index: 0, count: 2 }),
+        &NoProgress,
+    )
+    .unwrap();
+    let shards = full.path().join(SHARDS_DIR);
+    fs::create_dir_all(&shards).unwrap();
+    for e in fs::read_dir(split.path().join(SHARDS_DIR)).unwrap() {
+        let e = e.unwrap();
+        fs::copy(e.path(), shards.join(e.file_name())).unwrap();
+    }
+    fs::write(full.path().join("sweep.toml"), &other_file).unwrap();
+    let e = run(&s, &opts(full.path(), Shard::WHOLE), &NoProgress).unwrap_err();
+    assert!(matches!(e, SweepError::OtherSpec { .. }), "{e}");
+    assert_eq!(
+        fs::read_to_string(full.path().join("sweep.toml")).unwrap(),
+        other_file
+    );
+}
+
 /// A damaged saved chunk is reported by status (named, counted), not only
 /// left out of the count of saved chunks.
 #[test]

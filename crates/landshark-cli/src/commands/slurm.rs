@@ -541,6 +541,16 @@ fn check_spec_in_dir(dir: &Path, spec: &SweepSpec) -> anyhow::Result<()> {
     // One that cannot be read is refused here, by name: slurm writes the
     // spec file before any task runs, so the tasks would never see it.
     let Some(text) = landshark_sweep::layout::dir_spec_text(dir)? else {
+        // Outputs without a spec file: nothing says they are this spec's,
+        // and the tasks (shard runs) would take them as they are.
+        if let Some(what) = landshark_sweep::layout::outputs_in(dir) {
+            return Err(landshark_sweep::SweepError::NoSpecFile {
+                dir: dir.to_path_buf(),
+                what,
+                checked: false,
+            }
+            .into());
+        }
         return Ok(());
     };
     let theirs = SweepSpec::parse(&text).map(|s| s.hash()).ok();
@@ -618,8 +628,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         binary,
         dir: dir.clone(),
     };
-    prepare_dir(&layout)?;
+    // Before anything is written into DIR.
     check_spec_in_dir(&dir, &spec)?;
+    prepare_dir(&layout)?;
     let recorded = RecordedPlan::read(&dir)?;
     if let Some(r) = &recorded {
         if r.tasks != args.tasks && super::status::has_shards(&dir) {
