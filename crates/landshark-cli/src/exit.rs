@@ -122,9 +122,10 @@ fn classify_fixed(c: &(dyn std::error::Error + 'static)) -> Option<(u8, &'static
             | SweepError::SpecFile { .. } => (INPUT, ""),
             SweepError::BadSpecFile { .. } | SweepError::NoSpecFile { .. } => (
                 INPUT,
-                "; a whole run of the spec the outputs were made from (`landshark sweep SPEC --out DIR`, \
-                 with --resume for saved chunks) writes it again when they all verify against it; or use \
-                 another --out DIR, or pass --force to replace them",
+                "; to keep the outputs, copy the spec they were made from to DIR/sweep.toml (shard runs \
+                 and merge read it), or run it whole (`landshark sweep SPEC --out DIR`, with --resume for \
+                 saved chunks), which writes it again when they all verify against it; else use another \
+                 --out DIR, or pass --force to replace them",
             ),
             SweepError::NoShards { .. } => (
                 INPUT,

@@ -388,7 +388,9 @@ pub(crate) fn open_dir(
                 Ok(None) => crate::layout::outputs_in(dir).map(|what| SweepError::NoSpecFile {
                     dir: dir.to_path_buf(),
                     what,
-                    checked: true,
+                    // A whole run checked them (`restorable`); a shard run
+                    // does not look.
+                    checked: shard.is_none(),
                 }),
                 Ok(Some(text))
                     if SweepSpec::parse(&text).is_ok_and(|s| s.hash() == spec.hash()) =>
