@@ -388,9 +388,9 @@ pub(crate) fn open_dir(
                 Ok(None) => crate::layout::outputs_in(dir).map(|what| SweepError::NoSpecFile {
                     dir: dir.to_path_buf(),
                     what,
-                    // A whole run checked them (`restorable`); a shard run
-                    // does not look.
-                    checked: shard.is_none(),
+                    // A whole run checked them (`restorable`), but not
+                    // shard files; a shard run does not look.
+                    checked: shard.is_none() && what != "shard files",
                 }),
                 Ok(Some(text))
                     if SweepSpec::parse(&text).is_ok_and(|s| s.hash() == spec.hash()) =>
@@ -419,6 +419,14 @@ pub(crate) fn open_dir(
             }
         }
     }
+    if let (Some(spec), Some(_), false) = (spec, shard, force) {
+        if results_of_another_spec(dir, spec) {
+            return Err(SweepError::OtherSpec {
+                dir: dir.to_path_buf(),
+                spec_file: dir.join(COMPLETE_FILE),
+            });
+        }
+    }
     if let Some(asked) = shard {
         // Checked under the shard's lock: shards of another split would make
         // the directory unmergeable, and this run's hour of work wasted.
@@ -435,6 +443,22 @@ pub(crate) fn open_dir(
         locks,
         cleaned,
         restored,
+    })
+}
+
+/// True when `dir`'s results marker is there and records another spec
+/// file than `spec`'s: the results there were made from another spec (or
+/// under a spec file since changed). A shard run, slurm or merge would
+/// replace them at the merge; only a whole run verifies them itself.
+pub fn results_of_another_spec(dir: &Path, spec: &SweepSpec) -> bool {
+    let ours = landshark_store::atomic::sha256_hex(spec_file_text(spec).as_bytes());
+    landshark_store::manifest::read_manifest(&dir.join(COMPLETE_FILE)).is_ok_and(|m| {
+        m.is_some_and(|entries| {
+            entries
+                .iter()
+                .find(|e| e.name == SPEC_FILE)
+                .is_some_and(|e| e.digest != ours)
+        })
     })
 }
 
@@ -497,8 +521,7 @@ fn restorable(dir: &Path, spec: &SweepSpec) -> Result<Restorable, SweepError> {
         }
         return Ok(Restorable::Results);
     }
-    let shards = dir.join(SHARDS_DIR);
-    if fs::read_dir(&shards).is_ok_and(|mut d| d.next().is_some()) {
+    if crate::layout::outputs_in(dir) == Some("shard files") {
         return Ok(Restorable::No);
     }
     let grid = Grid::split(spec, 1);

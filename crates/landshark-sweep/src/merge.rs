@@ -139,6 +139,18 @@ pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepE
     }
     let (cells_out, map_out) = (dir.join(CELLS_FILE), dir.join(MAP_FILE));
     let marker = dir.join(COMPLETE_FILE);
+    // Results of another spec than the shards' are not replaced by a merge.
+    if crate::engine::results_of_another_spec(dir, &spec) {
+        return Err(SweepError::Merge(format!(
+            "{} holds complete results of another spec than the shards' ({} records another {SPEC_FILE}); \
+             merging would replace them: merge in another directory (copy {} there), or remove {} and \
+             the results first",
+            dir.display(),
+            marker.display(),
+            dir.join(SHARDS_DIR).display(),
+            marker.display()
+        )));
+    }
     // The old marker goes before the files it vouches for are replaced.
     match fs::remove_file(&marker) {
         Err(e) if e.kind() != std::io::ErrorKind::NotFound => {

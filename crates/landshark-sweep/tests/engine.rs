@@ -826,6 +826,59 @@ fn outputs_without_a_spec_file_are_taken_only_when_they_verify() {
     );
 }
 
+/// Complete results whose marker records another spec file are replaced
+/// neither by a shard run of the spec file now there nor by a merge of
+/// another spec's shards; a refused shard run's lock file does not stop a
+/// later whole run's restore.
+#[test]
+fn shard_runs_and_merges_leave_another_specs_results_alone() {
+    let s = spec();
+    let other = SweepSpec::parse(&SPEC.replace("cycles = 1.5", "cycles = 2.5")).unwrap();
+    let (full, cut, _) = full_and_stopped_at(stage::CHUNKS_SAVED);
+    let cells = bytes(full.path(), CELLS_FILE);
+    let theirs = tempfile::tempdir().unwrap();
+    for index in 0..2 {
+        run(
+            &other,
+            &opts(theirs.path(), Shard { index, count: 2 }),
+            &NoProgress,
+        )
+        .unwrap();
+    }
+    // Their spec file over these results: a shard run of it is refused.
+    fs::copy(
+        theirs.path().join("sweep.toml"),
+        full.path().join("sweep.toml"),
+    )
+    .unwrap();
+    let mut o = opts(full.path(), Shard { index: 0, count: 2 });
+    o.resume = true;
+    let e = run(&other, &o, &NoProgress).unwrap_err();
+    assert!(matches!(e, SweepError::OtherSpec { .. }), "{e}");
+    // Their shards beside these results, no spec file: merge refuses.
+    fs::remove_file(full.path().join("sweep.toml")).unwrap();
+    let shards = full.path().join(SHARDS_DIR);
+    fs::create_dir_all(&shards).unwrap();
+    for e in fs::read_dir(theirs.path().join(SHARDS_DIR)).unwrap() {
+        let e = e.unwrap();
+        fs::copy(e.path(), shards.join(e.file_name())).unwrap();
+    }
+    let e = merge(full.path()).unwrap_err();
+    assert!(e.to_string().contains("another spec"), "{e}");
+    assert_eq!(bytes(full.path(), CELLS_FILE), cells);
+    // A refused shard run leaves its lock file in DIR/shards; the whole
+    // run of the chunks' spec still restores.
+    fs::remove_file(cut.path().join("sweep.toml")).unwrap();
+    let mut o = opts(cut.path(), Shard { index: 0, count: 2 });
+    o.resume = true;
+    assert!(run(&s, &o, &NoProgress).is_err());
+    let mut o = opts(cut.path(), Shard::WHOLE);
+    o.resume = true;
+    let out = run(&s, &o, &NoProgress).unwrap();
+    assert!(out.restored_spec_file.is_some(), "{out:?}");
+    assert_eq!(bytes(cut.path(), CELLS_FILE), cells);
+}
+
 /// A damaged saved chunk is reported by status (named, counted), not only
 /// left out of the count of saved chunks.
 #[test]

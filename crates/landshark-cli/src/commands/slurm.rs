@@ -554,7 +554,9 @@ fn check_spec_in_dir(dir: &Path, spec: &SweepSpec) -> anyhow::Result<()> {
         return Ok(());
     };
     let theirs = SweepSpec::parse(&text).map(|s| s.hash()).ok();
-    if theirs.as_deref() != Some(spec.hash().as_str()) {
+    if theirs.as_deref() != Some(spec.hash().as_str())
+        || landshark_sweep::engine::results_of_another_spec(dir, spec)
+    {
         return Err(input(format!(
             "{} holds another sweep spec ({}); the shards there belong to it. Use another --out DIR for this spec, \
              or remove {} to start over",
