@@ -811,12 +811,7 @@ fn outputs_without_a_spec_file_are_taken_only_when_they_verify() {
         &NoProgress,
     )
     .unwrap();
-    let shards = full.path().join(SHARDS_DIR);
-    fs::create_dir_all(&shards).unwrap();
-    for e in fs::read_dir(split.path().join(SHARDS_DIR)).unwrap() {
-        let e = e.unwrap();
-        fs::copy(e.path(), shards.join(e.file_name())).unwrap();
-    }
+    copy_shards(split.path(), full.path());
     fs::write(full.path().join("sweep.toml"), &other_file).unwrap();
     let e = run(&s, &opts(full.path(), Shard::WHOLE), &NoProgress).unwrap_err();
     assert!(matches!(e, SweepError::OtherSpec { .. }), "{e}");
@@ -857,12 +852,7 @@ fn shard_runs_and_merges_leave_another_specs_results_alone() {
     assert!(matches!(e, SweepError::OtherSpec { .. }), "{e}");
     // Their shards beside these results, no spec file: merge refuses.
     fs::remove_file(full.path().join("sweep.toml")).unwrap();
-    let shards = full.path().join(SHARDS_DIR);
-    fs::create_dir_all(&shards).unwrap();
-    for e in fs::read_dir(theirs.path().join(SHARDS_DIR)).unwrap() {
-        let e = e.unwrap();
-        fs::copy(e.path(), shards.join(e.file_name())).unwrap();
-    }
+    copy_shards(theirs.path(), full.path());
     let e = merge(full.path()).unwrap_err();
     assert!(e.to_string().contains("another spec"), "{e}");
     assert_eq!(bytes(full.path(), CELLS_FILE), cells);

@@ -172,12 +172,7 @@ fn complete_results_leave_no_shard_missing() {
         &NoProgress,
     )
     .unwrap();
-    let shards = whole.path().join(SHARDS_DIR);
-    fs::create_dir_all(&shards).unwrap();
-    for e in fs::read_dir(split.path().join(SHARDS_DIR)).unwrap() {
-        let e = e.unwrap();
-        fs::copy(e.path(), shards.join(e.file_name())).unwrap();
-    }
+    copy_shards(split.path(), whole.path());
     let st = dir_status(whole.path(), None).unwrap();
     assert_eq!(st.count, 3, "the shard file says the split");
     assert!(st.complete());

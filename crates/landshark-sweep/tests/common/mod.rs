@@ -29,3 +29,14 @@ pub fn with_threads<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
         .unwrap()
         .install(f)
 }
+
+/// Copies the shard files of `from`'s shards directory into `to`'s (made
+/// if missing): shards of one run beside the outputs of another.
+pub fn copy_shards(from: &Path, to: &Path) {
+    let (src, dst) = (from.join("shards"), to.join("shards"));
+    std::fs::create_dir_all(&dst).unwrap();
+    for e in std::fs::read_dir(src).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), dst.join(e.file_name())).unwrap();
+    }
+}
