@@ -115,6 +115,17 @@ pub enum Verified {
 /// Checks a manifest against the files it lists, which must be exactly
 /// `expected` (in any order) when given.
 pub fn verify_manifest(path: &Path, expected: Option<&[&str]>) -> Result<Verified, StoreError> {
+    verify_manifest_with(path, expected, &[])
+}
+
+/// [`verify_manifest`], with the digests of some listed files given
+/// (`(name, digest)`) instead of read from disk: what the marker vouches
+/// for, judged against a file about to be written.
+pub fn verify_manifest_with(
+    path: &Path,
+    expected: Option<&[&str]>,
+    given: &[(&str, &str)],
+) -> Result<Verified, StoreError> {
     let entries = match read_manifest(path) {
         Ok(None) => return Ok(Verified::Absent),
         Ok(Some(e)) => e,
@@ -137,16 +148,18 @@ pub fn verify_manifest(path: &Path, expected: Option<&[&str]>) -> Result<Verifie
     let kind = DigestKind::of_manifest(path);
     for e in &entries {
         let file = dir.join(&e.name);
-        let actual = match digest_file(&file, kind) {
-            Ok(d) => d,
-            Err(StoreError::Io { source, .. }) if source.kind() == io::ErrorKind::NotFound => {
-                return Ok(Verified::Corrupt {
-                    path: file,
-                    reason: format!("missing, though {} lists it", path.display()),
-                })
-            }
-            Err(e) => return Err(e),
-        };
+        let given = given.iter().find(|(n, _)| *n == e.name);
+        let actual =
+            match given.map_or_else(|| digest_file(&file, kind), |(_, d)| Ok(d.to_string())) {
+                Ok(d) => d,
+                Err(StoreError::Io { source, .. }) if source.kind() == io::ErrorKind::NotFound => {
+                    return Ok(Verified::Corrupt {
+                        path: file,
+                        reason: format!("missing, though {} lists it", path.display()),
+                    })
+                }
+                Err(e) => return Err(e),
+            };
         if actual != e.digest {
             return Ok(Verified::Corrupt {
                 path: file,
@@ -166,6 +179,41 @@ pub fn verify_manifest(path: &Path, expected: Option<&[&str]>) -> Result<Verifie
 mod tests {
     use super::*;
     use crate::atomic::write_bytes;
+
+    /// A given digest stands for its file: the file on disk is not read
+    /// (the set verifies with the right digest whatever the file holds,
+    /// and fails with a wrong one), and the other files are still read.
+    #[test]
+    fn a_given_digest_stands_for_its_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("a.bin"), dir.path().join("b.bin"));
+        let da = write_bytes(&a, b"aye", false).unwrap();
+        let db = write_bytes(&b, b"bee", false).unwrap();
+        let m = dir.path().join("set.sha256");
+        let entries = vec![
+            Entry {
+                name: "a.bin".into(),
+                digest: da.clone(),
+            },
+            Entry {
+                name: "b.bin".into(),
+                digest: db,
+            },
+        ];
+        write_manifest(&m, &entries).unwrap();
+        fs::write(&a, b"changed").unwrap();
+        assert!(matches!(
+            verify_manifest(&m, None).unwrap(),
+            Verified::Corrupt { .. }
+        ));
+        let given = verify_manifest_with(&m, None, &[("a.bin", da.as_str())]).unwrap();
+        assert_eq!(given, Verified::Intact(entries));
+        let wrong = verify_manifest_with(&m, None, &[("a.bin", "00")]).unwrap();
+        assert!(matches!(wrong, Verified::Corrupt { path, .. } if path == a));
+        fs::write(&b, b"also changed").unwrap();
+        let other = verify_manifest_with(&m, None, &[("a.bin", da.as_str())]).unwrap();
+        assert!(matches!(other, Verified::Corrupt { path, .. } if path == b));
+    }
 
     #[test]
     fn verifies_and_catches_one_flipped_bit_by_name() {

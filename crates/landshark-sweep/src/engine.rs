@@ -390,7 +390,7 @@ pub(crate) fn open_dir(
                     what,
                     // A whole run checked them (`restorable`), but not
                     // shard files; a shard run does not look.
-                    checked: shard.is_none() && what != "shard files",
+                    checked: shard.is_none() && crate::status::shard_counts(dir).is_empty(),
                 }),
                 Ok(Some(text))
                     if SweepSpec::parse(&text).is_ok_and(|s| s.hash() == spec.hash()) =>
@@ -451,7 +451,7 @@ pub(crate) fn open_dir(
 /// under a spec file since changed). A shard run, slurm or merge would
 /// replace them at the merge; only a whole run verifies them itself.
 pub fn results_of_another_spec(dir: &Path, spec: &SweepSpec) -> bool {
-    let ours = landshark_store::atomic::sha256_hex(spec_file_text(spec).as_bytes());
+    let ours = spec_file_digest(spec);
     landshark_store::manifest::read_manifest(&dir.join(COMPLETE_FILE)).is_ok_and(|m| {
         m.is_some_and(|entries| {
             entries
@@ -474,55 +474,44 @@ pub(crate) struct Opened {
 
 /// True when `dir` holds saved outputs and every one verifies against
 /// `spec`, whatever `DIR/sweep.toml` says now (the caller holds `dir`
-/// alone): the results, when their marker is there (it records this
-/// spec's file, and the cells and map match their digests and carry this
-/// spec's hash); else, when no shard file is there, the saved chunks
+/// alone): the results, when their marker is there (they verify as
+/// `results_state` verifies them, with this spec's file in place of the
+/// one on disk), and any shard files beside them by their footers; else,
+/// when no shard file is there, the saved chunks
 /// (every chunk with a marker, at least one). Everything is verified here,
 /// before the spec file is written again.
 fn restorable(dir: &Path, spec: &SweepSpec) -> Result<Restorable, SweepError> {
-    use landshark_store::atomic::{digest_file, DigestKind};
-    let marker = dir.join(COMPLETE_FILE);
-    if let Some(entries) =
-        landshark_store::manifest::read_manifest(&marker).map_err(SweepError::lift)?
-    {
-        let ours = landshark_store::atomic::sha256_hex(spec_file_text(spec).as_bytes());
-        let mut names: Vec<&str> = entries.iter().map(|e| e.name.as_str()).collect();
-        names.sort_unstable();
-        if names != [CELLS_FILE, MAP_FILE, SPEC_FILE] {
-            return Ok(Restorable::No);
-        }
-        for e in &entries {
-            let path = dir.join(&e.name);
-            let good = if e.name == SPEC_FILE {
-                e.digest == ours
-            } else {
-                digest_file(&path, DigestKind::Sha256).is_ok_and(|d| d == e.digest)
-                    && landshark_store::read_footer(&path)
-                        .is_ok_and(|(kv, _)| kv.get(HASH_KEY).is_some_and(|h| *h == spec.hash()))
-            };
-            if !good {
-                return Ok(Restorable::No);
+    let carries_spec = |p: &Path| {
+        landshark_store::read_footer(p)
+            .is_ok_and(|(kv, _)| kv.get(HASH_KEY).is_some_and(|h| *h == spec.hash()))
+    };
+    let has_shards = !crate::status::shard_counts(dir).is_empty();
+    let with_our_file = crate::layout::results_state_with_spec_file(
+        dir,
+        spec,
+        &Grid::new(spec),
+        &spec_file_digest(spec),
+    )?;
+    match with_our_file {
+        State::Corrupt { .. } => return Ok(Restorable::No),
+        State::Complete { .. } => {
+            // Shard files beside the results must be this spec's too
+            // (their footers say): "every output" is every output.
+            let shards = fs::read_dir(dir.join(SHARDS_DIR))
+                .into_iter()
+                .flatten()
+                .filter_map(Result::ok)
+                .map(|e| e.path())
+                .filter(|p| p.extension().is_some_and(|x| x == "parquet"));
+            for p in shards {
+                if !carries_spec(&p) {
+                    return Ok(Restorable::No);
+                }
             }
+            return Ok(Restorable::Results);
         }
-        // Shard files beside the results must be this spec's too (their
-        // footers say): "every output" is every output.
-        let shards = fs::read_dir(dir.join(SHARDS_DIR))
-            .into_iter()
-            .flatten()
-            .filter_map(Result::ok)
-            .map(|e| e.path())
-            .filter(|p| p.extension().is_some_and(|x| x == "parquet"));
-        for p in shards {
-            let ours = landshark_store::read_footer(&p)
-                .is_ok_and(|(kv, _)| kv.get(HASH_KEY).is_some_and(|h| *h == spec.hash()));
-            if !ours {
-                return Ok(Restorable::No);
-            }
-        }
-        return Ok(Restorable::Results);
-    }
-    if crate::layout::outputs_in(dir) == Some("shard files") {
-        return Ok(Restorable::No);
+        State::Missing if has_shards => return Ok(Restorable::No),
+        State::Missing => {}
     }
     let grid = Grid::split(spec, 1);
     let mut saved = 0;
@@ -561,6 +550,12 @@ fn spec_file_text(spec: &SweepSpec) -> String {
         spec.hash(),
         spec.canonical_toml()
     )
+}
+
+/// SHA-256 of [`spec_file_text`]: what a results marker records for the
+/// spec file.
+fn spec_file_digest(spec: &SweepSpec) -> String {
+    landshark_store::atomic::sha256_hex(spec_file_text(spec).as_bytes())
 }
 
 /// Writes `DIR/sweep.toml` (the canonical spec the outputs come from);
@@ -841,7 +836,7 @@ pub(crate) fn write_marker(
             0,
             Entry {
                 name: SPEC_FILE.into(),
-                digest: landshark_store::atomic::sha256_hex(spec_file_text(spec).as_bytes()),
+                digest: spec_file_digest(spec),
             },
         );
     }

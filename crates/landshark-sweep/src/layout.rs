@@ -25,7 +25,7 @@
 
 use std::path::{Path, PathBuf};
 
-use landshark_store::manifest::{verify_manifest, Verified};
+use landshark_store::manifest::{verify_manifest_with, Verified};
 use landshark_store::read_footer;
 
 use crate::grid::{Grid, Shard};
@@ -116,7 +116,7 @@ pub fn outputs_in(dir: &Path) -> Option<&'static str> {
                 .any(|e| keep(&e.file_name().to_string_lossy()))
         })
     };
-    if any_in(SHARDS_DIR, &|n| n.starts_with("shard-")) {
+    if any_in(SHARDS_DIR, &|n| parse_shard_name(n).is_some()) {
         return Some("shard files");
     }
     if any_in(CHUNKS_DIR, &|n| n.starts_with("chunk-")) {
@@ -246,11 +246,12 @@ fn verify_set(
     marker: &Path,
     files: &[(&Path, Expect<'_>)],
     others: &[&Path],
+    given: &[(&str, &str)],
 ) -> Result<State, SweepError> {
     let mut names: Vec<String> = files.iter().map(|(p, _)| file_name(p)).collect();
     names.extend(others.iter().map(|p| file_name(p)));
     let names: Vec<&str> = names.iter().map(String::as_str).collect();
-    match verify_manifest(marker, Some(&names))? {
+    match verify_manifest_with(marker, Some(&names), given)? {
         Verified::Absent => return Ok(State::Missing),
         Verified::Corrupt { path, reason } => return Ok(corrupt(&path, reason)),
         Verified::Intact(_) => {}
@@ -329,6 +330,7 @@ pub fn chunk_state(
             ),
         ],
         &[],
+        &[],
     )?;
     let legacy = legacy_chunk_marker(dir, k);
     if state == State::Missing && legacy.exists() {
@@ -378,11 +380,33 @@ pub fn shard_state(dir: &Path, spec: &SweepSpec, shard: Shard) -> Result<State, 
             ),
         ],
         &[],
+        &[],
     )
 }
 
 /// The state of the results `DIR/cells.parquet` and `DIR/map.parquet`.
 pub fn results_state(dir: &Path, spec: &SweepSpec, grid: &Grid) -> Result<State, SweepError> {
+    results_state_with(dir, spec, grid, &[])
+}
+
+/// [`results_state`], judging `DIR/sweep.toml` by the digest given
+/// (`spec_file`) instead of the file on disk: whether the results would
+/// verify with that spec file in place, before it is written.
+pub fn results_state_with_spec_file(
+    dir: &Path,
+    spec: &SweepSpec,
+    grid: &Grid,
+    spec_file: &str,
+) -> Result<State, SweepError> {
+    results_state_with(dir, spec, grid, &[(SPEC_FILE, spec_file)])
+}
+
+fn results_state_with(
+    dir: &Path,
+    spec: &SweepSpec,
+    grid: &Grid,
+    given: &[(&str, &str)],
+) -> Result<State, SweepError> {
     let hash = spec.hash();
     let (c, m) = (dir.join(CELLS_FILE), dir.join(MAP_FILE));
     verify_set(
@@ -406,6 +430,7 @@ pub fn results_state(dir: &Path, spec: &SweepSpec, grid: &Grid) -> Result<State,
             ),
         ],
         &[&dir.join(SPEC_FILE)],
+        given,
     )
 }
 
