@@ -247,7 +247,7 @@ fn print_spec_copy_hint(dir: &str, when: &str) {
 
 /// The plots of complete results that are not there.
 fn missing_plots(dir: &Path) -> Vec<&'static str> {
-    ["map.png", "map.svg"]
+    landshark_sweep::engine::PLOT_FILES
         .into_iter()
         .filter(|p| !dir.join(p).is_file())
         .collect()
