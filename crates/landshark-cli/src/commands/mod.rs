@@ -49,6 +49,16 @@ pub fn read_spec(path: &Path) -> anyhow::Result<String> {
     String::from_utf8(bytes).map_err(|_| cannot(&"it is not UTF-8 text"))
 }
 
+/// Tells on stderr which temporaries of interrupted runs were removed.
+pub fn note_removed_temporaries(paths: &[std::path::PathBuf]) {
+    for p in paths {
+        eprintln!(
+            "note: removed {}, a temporary file left by an interrupted run",
+            p.display()
+        );
+    }
+}
+
 /// Footer metadata shared by every file landshark writes.
 pub fn base_metadata(command: &str, spec: &str) -> Vec<(String, String)> {
     vec![

@@ -91,12 +91,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     ));
     // Temporaries of killed runs there (their writers' locks are free).
     if args.out.is_dir() {
-        for p in landshark_store::atomic::clean_stale_temporaries(&args.out)? {
-            eprintln!(
-                "note: removed {}, a temporary file left by an interrupted run",
-                p.display()
-            );
-        }
+        super::note_removed_temporaries(&landshark_store::atomic::clean_stale_temporaries(
+            &args.out,
+        )?);
     }
     let files = landshark_paper::write(&repro, &args.out, args.output_dt)?;
     crate::exit::set_interrupt_note(String::new());

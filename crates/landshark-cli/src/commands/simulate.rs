@@ -136,12 +136,7 @@ pub fn write_trajectory(
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => std::path::Path::new("."),
     };
-    for p in landshark_store::atomic::clean_stale_temporaries(dir)? {
-        eprintln!(
-            "note: removed {}, a temporary file left by an interrupted run",
-            p.display()
-        );
-    }
+    super::note_removed_temporaries(&landshark_store::atomic::clean_stale_temporaries(dir)?);
     let mut writer =
         TrajectoryWriter::create_for(trajectory_for(&sim.model), out, format, metadata, force)?;
     let mut failure: Option<StoreError> = None;

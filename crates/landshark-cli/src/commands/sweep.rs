@@ -351,12 +351,7 @@ fn report(
     drawing: Option<anyhow::Result<MapDrawing>>,
 ) -> anyhow::Result<()> {
     let secs = started.elapsed().as_secs_f64();
-    for p in &outcome.cleaned_temporaries {
-        eprintln!(
-            "note: removed {}, a temporary file left by an interrupted run",
-            p.display()
-        );
-    }
+    super::note_removed_temporaries(&outcome.cleaned_temporaries);
     if let Some(p) = &outcome.restored_spec_file {
         eprintln!(
             "note: {} was missing or not this spec, yet every output there verifies against this spec: it is this spec again",
