@@ -50,8 +50,11 @@ pub const LANES: usize = 4;
 
 const N: usize = FULL_DIM;
 
-/// One value per lane.
+/// One value per lane, on a 32-byte boundary: one AVX register, so no
+/// load or store of it straddles two cache lines (8-byte aligned, half of
+/// them did; 2 % of a cell: docs/BENCHMARKS.md, seventeenth pass).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(align(32))]
 struct V([f64; LANES]);
 
 impl V {
