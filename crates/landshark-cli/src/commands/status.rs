@@ -25,18 +25,19 @@ pub const NOT_COMPLETE: u8 = crate::exit::status::NOT_COMPLETE;
 /// them: interrupted) and missing; the failed cells with the first
 /// reasons; whether DIR/cells.parquet and DIR/map.parquet exist and
 /// match DIR/sweep.toml; and, once they do, whether map.png and map.svg
-/// are there (a run interrupted while drawing leaves them out). For a `landshark slurm` run the missing shards
-/// are also given as an --array= list, and squeue is asked about the
-/// recorded jobs.
+/// are there (a run interrupted while drawing leaves them out). For a
+/// `landshark slurm` run the missing shards are also given as an
+/// --array= list, and squeue is asked about the recorded jobs.
 ///
-/// Exit status: 0 when the sweep is complete (final files match the spec),
-/// 5 when it is not complete yet (also when an interrupted run left final
-/// files without their marker: `--resume` finishes it; and while a run
-/// works in DIR, whatever it finds), 3 when a saved file
-/// is damaged (the results, a shard, or a chunk, which `--resume` computes
+/// Exit status: 0 when the sweep is complete (final files match the
+/// spec), 5 when it is not complete yet (also when an interrupted run
+/// left final files without their marker: `--resume` finishes it; and
+/// while a run works in DIR, whatever it finds), 3 when a saved file is
+/// damaged (the results, a shard, or a chunk, which `--resume` computes
 /// again; the command is printed) or DIR/sweep.toml changed after the
 /// results were made (how to restore it is printed), 2 when DIR holds no
-/// sweep or its sweep.toml cannot be read.
+/// sweep or its sweep.toml cannot be read (then, as for every command,
+/// the error goes to stderr and nothing to stdout, even with --json).
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
