@@ -219,11 +219,23 @@ pub enum State {
     },
 }
 
+/// The reason of a [`State::Corrupt`] whose file is intact but was made
+/// from another spec (its footer's spec hash differs), where DIR/sweep.toml
+/// may have changed under it and the advice differs from that for damage.
+const OTHER_SPEC: &str = "it was made from another spec";
+
 impl State {
     /// True for [`State::Complete`].
     pub fn is_complete(&self) -> bool {
         matches!(self, State::Complete { .. })
     }
+}
+
+/// True for the reason of a [`State::Corrupt`] whose file was made from
+/// another spec. Told by the reason alone, never by the path (which may
+/// hold any text, "another spec" too).
+pub fn is_other_spec_reason(reason: &str) -> bool {
+    reason == OTHER_SPEC
 }
 
 fn corrupt(path: &Path, reason: impl Into<String>) -> State {
@@ -263,7 +275,7 @@ fn verify_set(
             Err(e) => return Ok(corrupt(path, e.to_string())),
         };
         if md.get(HASH_KEY).map(String::as_str) != Some(want.hash) {
-            return Ok(corrupt(path, "it was made from another spec"));
+            return Ok(corrupt(path, OTHER_SPEC));
         }
         for (key, value) in &want.keys {
             let got = md.get(*key).map_or("nothing", String::as_str);

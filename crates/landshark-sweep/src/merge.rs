@@ -118,7 +118,7 @@ pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepE
                 )))
             }
             State::Corrupt { path, reason } => {
-                let reason = if reason.contains("another spec") {
+                let reason = if crate::layout::is_other_spec_reason(&reason) {
                     format!(
                         "{reason}: shard {shard} came from another spec than {}",
                         if spec_file.exists() {

@@ -12,8 +12,8 @@ use landshark_store::{for_each_row_group, ColumnKind, Field, Values};
 
 use crate::grid::{Grid, Shard};
 use crate::layout::{
-    chunk_state, parse_shard_name, results_state, shard_paths, shard_state, State, CELLS_FILE,
-    COMPLETE_FILE, MAP_FILE, SHARDS_DIR, SPEC_FILE,
+    chunk_state, is_other_spec_reason, parse_shard_name, results_state, shard_paths, shard_state,
+    State, CELLS_FILE, COMPLETE_FILE, MAP_FILE, SHARDS_DIR, SPEC_FILE,
 };
 use crate::spec::SweepSpec;
 use crate::SweepError;
@@ -37,12 +37,41 @@ pub enum ShardState {
         chunks: usize,
         /// Saved chunks that fail verification (`--resume` computes them
         /// again): how many, and the first one's path and reason.
-        damaged: Option<(usize, String)>,
+        damaged: Option<(usize, Distrust)>,
     },
     /// Nothing of it is saved.
     Missing,
     /// Files are there but cannot be trusted (the reason says why).
-    Invalid(String),
+    Invalid(Distrust),
+}
+
+/// Why files cannot be trusted.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Distrust {
+    /// The file and what is wrong with it, for a reader.
+    pub reason: String,
+    /// The file is intact but was made from another spec than DIR's
+    /// sweep.toml ([`crate::layout::is_other_spec_reason`]): that file may have
+    /// changed since.
+    pub of_another_spec: bool,
+}
+
+impl Distrust {
+    /// The distrust of a [`State::Corrupt`] set of files.
+    fn of(path: &Path, reason: &str) -> Self {
+        Self {
+            reason: format!("{}: {reason}", path.display()),
+            of_another_spec: is_other_spec_reason(reason),
+        }
+    }
+
+    /// Files that could not be read to be judged.
+    fn unreadable(e: &SweepError) -> Self {
+        Self {
+            reason: e.to_string(),
+            of_another_spec: false,
+        }
+    }
 }
 
 /// The final `cells.parquet` / `map.parquet`.
@@ -317,10 +346,8 @@ pub fn read_shard(dir: &Path, spec: &SweepSpec, grid: &Grid, shard: Shard) -> Sh
     match shard_state(dir, spec, shard) {
         Ok(State::Complete { failed_cells }) => ShardState::Complete { failed_cells },
         Ok(State::Missing) => chunk_progress(dir, spec, grid, shard),
-        Ok(State::Corrupt { path, reason }) => {
-            ShardState::Invalid(format!("{}: {reason}", path.display()))
-        }
-        Err(e) => ShardState::Invalid(e.to_string()),
+        Ok(State::Corrupt { path, reason }) => ShardState::Invalid(Distrust::of(&path, &reason)),
+        Err(e) => ShardState::Invalid(Distrust::unreadable(&e)),
     }
 }
 
@@ -329,21 +356,18 @@ fn chunk_progress(dir: &Path, spec: &SweepSpec, grid: &Grid, shard: Shard) -> Sh
     let range = grid.shard_chunks(shard.index);
     let chunks = range.len();
     let mut saved_chunks = 0;
-    let mut damaged: Option<(usize, String)> = None;
+    let mut damaged: Option<(usize, Distrust)> = None;
     for k in range {
-        match chunk_state(dir, spec, grid, k) {
-            Ok(State::Complete { .. }) => saved_chunks += 1,
-            Ok(State::Missing) => {}
-            Ok(State::Corrupt { path, reason }) => {
-                let first = || format!("{}: {reason}", path.display());
-                let d = damaged.get_or_insert_with(|| (0, first()));
-                d.0 += 1;
+        let distrust = match chunk_state(dir, spec, grid, k) {
+            Ok(State::Complete { .. }) => {
+                saved_chunks += 1;
+                continue;
             }
-            Err(e) => {
-                let d = damaged.get_or_insert_with(|| (0, e.to_string()));
-                d.0 += 1;
-            }
-        }
+            Ok(State::Missing) => continue,
+            Ok(State::Corrupt { path, reason }) => Distrust::of(&path, &reason),
+            Err(e) => Distrust::unreadable(&e),
+        };
+        damaged.get_or_insert((0, distrust)).0 += 1;
     }
     if saved_chunks == 0 && damaged.is_none() {
         ShardState::Missing

@@ -665,7 +665,7 @@ fn a_changed_spec_file_is_restored_by_the_spec_the_outputs_came_from() {
             saved_chunks: 0,
             damaged: Some((n, first)),
             ..
-        } => assert!(*n > 0 && first.contains("another spec"), "{first}"),
+        } => assert!(*n > 0 && first.of_another_spec, "{first:?}"),
         other => panic!("{other:?}"),
     }
     let mut o = opts(cut.path(), Shard::WHOLE);
@@ -870,13 +870,20 @@ fn shard_runs_and_merges_leave_another_specs_results_alone() {
 }
 
 /// A damaged saved chunk is reported by status (named, counted), not only
-/// left out of the count of saved chunks.
+/// left out of the count of saved chunks; it is damage, not another spec's
+/// chunk, even in a directory whose name says "another spec".
 #[test]
 fn status_names_a_damaged_saved_chunk() {
     use landshark_sweep::status::{dir_status, ShardState};
-    let (_full, cut, _s) = full_and_stopped_at(stage::CHUNKS_SAVED);
-    let chunk = cut.path().join(CHUNKS_DIR).join("cells-000001.arrow");
-    let before = match dir_status(cut.path(), None).unwrap().shards[0].1.clone() {
+    let parent = tempfile::tempdir().unwrap();
+    let cut = parent.path().join("it was made from another spec");
+    let s = spec();
+    let stopped = std::panic::catch_unwind(|| {
+        run(&s, &opts(&cut, Shard::WHOLE), &StopAt(stage::CHUNKS_SAVED))
+    });
+    assert!(stopped.is_err());
+    let chunk = cut.join(CHUNKS_DIR).join("cells-000001.arrow");
+    let before = match dir_status(&cut, None).unwrap().shards[0].1.clone() {
         ShardState::InProgress {
             saved_chunks,
             damaged: None,
@@ -885,14 +892,15 @@ fn status_names_a_damaged_saved_chunk() {
         other => panic!("{other:?}"),
     };
     flip_a_bit(&chunk);
-    match &dir_status(cut.path(), None).unwrap().shards[0].1 {
+    match &dir_status(&cut, None).unwrap().shards[0].1 {
         ShardState::InProgress {
             saved_chunks,
             damaged: Some((1, first)),
             ..
         } => {
             assert_eq!(*saved_chunks, before - 1);
-            assert!(first.contains("cells-000001.arrow"), "{first}");
+            assert!(first.reason.contains("cells-000001.arrow"), "{first:?}");
+            assert!(!first.of_another_spec, "{first:?}");
         }
         other => panic!("{other:?}"),
     }

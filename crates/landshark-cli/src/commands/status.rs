@@ -4,7 +4,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
-use landshark_sweep::status::{dir_status, shard_counts, DirStatus, FinalState, ShardState};
+use landshark_sweep::status::{
+    dir_status, shard_counts, DirStatus, Distrust, FinalState, ShardState,
+};
 use landshark_sweep::{Grid, SweepSpec};
 use serde_json::json;
 
@@ -170,7 +172,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             "missing": missing,
             "missing_array": (!missing.is_empty()).then(|| array_list(&missing)),
             "invalid": st.shards.iter().filter_map(|(s, x)| match x {
-                ShardState::Invalid(r) => Some(json!({"shard": s.index, "reason": r})),
+                ShardState::Invalid(d) => Some(json!({"shard": s.index, "reason": d.reason})),
                 _ => None,
             }).collect::<Vec<_>>(),
             "running": st.running.iter().map(|r| json!({
@@ -179,7 +181,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             })).collect::<Vec<_>>(),
             "damaged_chunks": damaged_chunks(&st),
             "first_damaged_chunk": st.shards.iter().find_map(|(_, s)| match s {
-                ShardState::InProgress { damaged: Some((_, first)), .. } => Some(first),
+                ShardState::InProgress { damaged: Some((_, first)), .. } => Some(&first.reason),
                 _ => None,
             }),
             "failed_cells": st.failed_cells,
@@ -214,14 +216,15 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
 /// Saved chunks that fail verification: how many, the first, and what
 /// `--resume` does with them; chunks of another spec than DIR/sweep.toml
 /// say that it may have changed under them.
-fn print_damaged(damaged: Option<&(usize, String)>, dir: &str, sharded: bool) {
+fn print_damaged(damaged: Option<&(usize, Distrust)>, dir: &str, sharded: bool) {
     let Some((n, first)) = damaged else {
         return;
     };
     println!(
-        "  {n} saved chunk(s) cannot be trusted (first: {first}); `--resume` computes them again"
+        "  {n} saved chunk(s) cannot be trusted (first: {}); `--resume` computes them again",
+        first.reason
     );
-    if first.contains("another spec") {
+    if first.of_another_spec {
         if sharded {
             print_spec_copy_hint(dir, "they were saved");
         } else {
@@ -325,7 +328,9 @@ fn print_text(
         }
         for (s, x) in &st.shards {
             match x {
-                ShardState::Invalid(r) => println!("  shard {} cannot be trusted: {r}", s.index),
+                ShardState::Invalid(d) => {
+                    println!("  shard {} cannot be trusted: {}", s.index, d.reason);
+                }
                 ShardState::InProgress {
                     saved_chunks,
                     chunks,
@@ -466,7 +471,7 @@ fn print_text(
             let foreign = st
                 .shards
                 .iter()
-                .any(|(_, s)| matches!(s, ShardState::Invalid(r) if r.contains("another spec")));
+                .any(|(_, s)| matches!(s, ShardState::Invalid(d) if d.of_another_spec));
             if foreign {
                 print_spec_copy_hint(dir, "the shards were made");
             }
