@@ -83,27 +83,29 @@ fn hex(d: &[u8]) -> String {
     d.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// The hash a file's digest is taken with: 256 bits either way, 64 hex
-/// digits in a manifest.
+/// The hash a file's digest is taken with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum DigestKind {
     /// SHA-256: results, their markers, shards, plots and specs, which
     /// users check with `sha256sum -c`.
     #[default]
     Sha256,
-    /// BLAKE3: scratch files only landshark reads back (a sweep's chunks),
-    /// which are hashed when written and again when verified. It hashes
-    /// 2.2x faster than SHA-256 here (SHA-NI), and chunks are most of the
-    /// bytes a sweep writes (docs/BENCHMARKS.md, eleventh pass); `b3sum -c`
-    /// checks their markers.
-    Blake3,
+    /// XXH3-128: scratch files only landshark reads back (a sweep's
+    /// chunks), hashed when written and again when verified, against
+    /// accidental damage (a torn write, a flipped bit, a stale file), not
+    /// against someone who could rewrite the marker beside them as easily.
+    /// It hashes about 4x faster than BLAKE3 here, and chunks are most of
+    /// the bytes a sweep writes (docs/BENCHMARKS.md, eighteenth pass);
+    /// `xxhsum -c` checks their markers.
+    Xxh3,
 }
 
 impl DigestKind {
-    /// The digest a manifest lists: BLAKE3 for `*.b3`, else SHA-256.
+    /// The digest a manifest lists: XXH3-128 for `*.xxh128` (xxhsum's
+    /// name for such a file), else SHA-256.
     pub fn of_manifest(path: &Path) -> Self {
         match path.extension() {
-            Some(e) if e == "b3" => DigestKind::Blake3,
+            Some(e) if e == "xxh128" => DigestKind::Xxh3,
             _ => DigestKind::Sha256,
         }
     }
@@ -112,14 +114,22 @@ impl DigestKind {
     pub fn label(self) -> &'static str {
         match self {
             DigestKind::Sha256 => "SHA-256",
-            DigestKind::Blake3 => "BLAKE3",
+            DigestKind::Xxh3 => "XXH3-128",
+        }
+    }
+
+    /// Hex digits of its digest in a manifest.
+    pub fn hex_len(self) -> usize {
+        match self {
+            DigestKind::Sha256 => 64,
+            DigestKind::Xxh3 => 32,
         }
     }
 
     fn hasher(self) -> Hasher {
         match self {
             DigestKind::Sha256 => Hasher::Sha256(Box::default()),
-            DigestKind::Blake3 => Hasher::Blake3(Box::new(blake3::Hasher::new())),
+            DigestKind::Xxh3 => Hasher::Xxh3(Box::default()),
         }
     }
 }
@@ -128,23 +138,22 @@ impl DigestKind {
 /// than the writer it rides in).
 enum Hasher {
     Sha256(Box<Sha256>),
-    Blake3(Box<blake3::Hasher>),
+    Xxh3(Box<xxhash_rust::xxh3::Xxh3>),
 }
 
 impl Hasher {
     fn update(&mut self, bytes: &[u8]) {
         match self {
             Hasher::Sha256(h) => h.update(bytes),
-            Hasher::Blake3(h) => {
-                h.update(bytes);
-            }
+            Hasher::Xxh3(h) => h.update(bytes),
         }
     }
 
     fn finish_hex(self) -> String {
         match self {
             Hasher::Sha256(h) => hex(&h.finalize()),
-            Hasher::Blake3(h) => hex(h.finalize().as_bytes()),
+            // Big-endian, as xxhsum prints it (its canonical form).
+            Hasher::Xxh3(h) => hex(&h.digest128().to_be_bytes()),
         }
     }
 }
@@ -198,9 +207,11 @@ impl<W: Write> Write for HashingWriter<W> {
 
 /// The writer of an [`AtomicFile`]: buffered, then hashed as it goes into
 /// the temporary. The hasher sits under the buffer so that it sees 64 KiB
-/// at a time rather than an encoder's every small write: BLAKE3 hashes
-/// long inputs several 1 KiB chunks at once (AVX2), short ones one at a
-/// time (docs/BENCHMARKS.md, eleventh pass).
+/// at a time rather than an encoder's every small write: a hash's
+/// per-call cost then falls on 64 KiB, not on a few bytes (BLAKE3, used
+/// for scratch files until the eighteenth pass, hashed long inputs several
+/// 1 KiB chunks at once, short ones one at a time: docs/BENCHMARKS.md,
+/// eleventh pass).
 pub type AtomicWriter = BufWriter<HashingWriter<NamedTempFile>>;
 
 /// What kind of thing a path is, for refusals.
@@ -621,24 +632,37 @@ mod tests {
         );
     }
 
-    /// A file created for a BLAKE3 digest commits with it (the known test
-    /// vector).
+    /// A file created for an XXH3-128 digest commits with it. The expected
+    /// digests are the reference implementation's (Python's `xxhash` 4.1.0
+    /// on libxxhash 0.8.4, `xxh3_128_hexdigest`), for a short input and
+    /// for one longer than the writer's 64 KiB buffer, written in uneven
+    /// pieces, so that the streaming update is checked too.
     #[test]
-    fn a_blake3_digest_is_the_files_blake3() {
+    fn an_xxh3_digest_is_the_reference_implementations() {
         let dir = tempfile::tempdir().unwrap();
         let dest = dir.path().join("a.txt");
-        let mut f = AtomicFile::create_with_digest(&dest, false, DigestKind::Blake3).unwrap();
+        let mut f = AtomicFile::create_with_digest(&dest, false, DigestKind::Xxh3).unwrap();
         f.writer().unwrap().write_all(b"hello").unwrap();
         let d = f.commit().unwrap();
-        assert_eq!(
-            d,
-            "ea8f163db38682925e4491c5e58d4bb3506ef8c14eb78a86e908c5624a67200f"
-        );
-        assert_eq!(d, digest_file(&dest, DigestKind::Blake3).unwrap());
+        assert_eq!(d, "b5e9c1ad071b3e7fc779cfaa5e523818");
+        assert_eq!(d, digest_file(&dest, DigestKind::Xxh3).unwrap());
         assert_ne!(d, sha256_file(&dest).unwrap());
+        let long: Vec<u8> = (0..200_000u32).map(|i| ((i * 7) % 251) as u8).collect();
+        let dest = dir.path().join("b.bin");
+        let mut f = AtomicFile::create_with_digest(&dest, false, DigestKind::Xxh3).unwrap();
+        for piece in long.chunks(9_999) {
+            f.writer().unwrap().write_all(piece).unwrap();
+        }
+        let d = f.commit().unwrap();
+        assert_eq!(d, "73c62650ae930dd5e721d023f1ec7ef6");
+        assert_eq!(d, digest_file(&dest, DigestKind::Xxh3).unwrap());
+        assert_eq!(
+            DigestKind::of_manifest(Path::new("x/chunk-000001.xxh128")),
+            DigestKind::Xxh3
+        );
         assert_eq!(
             DigestKind::of_manifest(Path::new("x/chunk-000001.b3")),
-            DigestKind::Blake3
+            DigestKind::Sha256
         );
         assert_eq!(
             DigestKind::of_manifest(Path::new("complete.sha256")),

@@ -1,9 +1,9 @@
 //! Manifests: the digests of a set of files, written atomically after the
 //! files themselves, in the format of `sha256sum` (one line `HEX  NAME` per
 //! file, names relative to the manifest's directory), so that
-//! `sha256sum -c` checks them too. A manifest named `*.b3` lists BLAKE3
-//! digests instead ([`DigestKind::of_manifest`]; `b3sum -c` checks it):
-//! those of scratch files, which only landshark reads back.
+//! `sha256sum -c` checks them too. A manifest named `*.xxh128` lists
+//! XXH3-128 digests instead ([`DigestKind::of_manifest`]; `xxhsum -c`
+//! checks it): those of scratch files, which only landshark reads back.
 //!
 //! A manifest is both a completion marker and the record against which
 //! every later read is verified: the files it lists are trusted only when
@@ -69,15 +69,16 @@ pub fn read_manifest(path: &Path) -> Result<Option<Vec<Entry>>, StoreError> {
     }
     let text = fs::read_to_string(path).map_err(|_| bad("not UTF-8 text".into()))?;
     let mut entries = Vec::new();
+    let digits = DigestKind::of_manifest(path).hex_len();
     for (i, line) in text.lines().enumerate() {
         let (sha, name) = line
             .split_once("  ")
             .filter(|(s, n)| {
-                s.len() == 64 && s.bytes().all(|b| b.is_ascii_hexdigit()) && !n.is_empty()
+                s.len() == digits && s.bytes().all(|b| b.is_ascii_hexdigit()) && !n.is_empty()
             })
             .ok_or_else(|| {
                 bad(format!(
-                    "line {} is not `DIGEST  NAME` (64 hex digits, two spaces, a name)",
+                    "line {} is not `DIGEST  NAME` ({digits} hex digits, two spaces, a name)",
                     i + 1
                 ))
             })?;
@@ -261,34 +262,43 @@ mod tests {
         ));
     }
 
-    /// A `*.b3` manifest is checked with BLAKE3: the digests of scratch
-    /// files pass, SHA-256 digests of the same bytes do not, and a flipped
-    /// bit is named with the right hash.
+    /// A `*.xxh128` manifest is checked with XXH3-128: the digests of
+    /// scratch files pass (the reference implementation's, as in
+    /// `atomic`'s test), a SHA-256 digest is no line of it, another file's
+    /// digest is named with the right hash, and a SHA-256 manifest still
+    /// takes SHA-256.
     #[test]
-    fn a_b3_manifest_is_checked_with_blake3() {
+    fn an_xxh128_manifest_is_checked_with_xxh3() {
         let dir = tempfile::tempdir().unwrap();
         let a = dir.path().join("a.bin");
-        let mut f = crate::AtomicFile::create_with_digest(&a, false, DigestKind::Blake3).unwrap();
+        let mut f = crate::AtomicFile::create_with_digest(&a, false, DigestKind::Xxh3).unwrap();
         std::io::Write::write_all(f.writer().unwrap(), &[9u8; 5000]).unwrap();
-        let b3 = f.commit().unwrap();
-        assert_eq!(b3, blake3::hash(&[9u8; 5000]).to_hex().as_str());
+        let xx = f.commit().unwrap();
+        // Python: xxhash.xxh3_128_hexdigest(bytes([9]) * 5000).
+        assert_eq!(xx, "586578583af17deaa3c36e256302c9a7");
         let entry = |digest: &str| Entry {
             name: "a.bin".into(),
             digest: digest.into(),
         };
-        let m = dir.path().join("set.b3");
-        write_manifest(&m, &[entry(&b3)]).unwrap();
+        let m = dir.path().join("set.xxh128");
+        write_manifest(&m, &[entry(&xx)]).unwrap();
         assert_eq!(
             verify_manifest(&m, Some(&["a.bin"])).unwrap(),
-            Verified::Intact(vec![entry(&b3)])
+            Verified::Intact(vec![entry(&xx)])
         );
         let sha = crate::atomic::sha256_file(&a).unwrap();
         write_manifest(&m, &[entry(&sha)]).unwrap();
         assert!(matches!(
             verify_manifest(&m, None).unwrap(),
-            Verified::Corrupt { path, reason } if path == a && reason.contains("BLAKE3")
+            Verified::Corrupt { path, reason } if path == m && reason.contains("32 hex digits")
         ));
-        // The same SHA-256 digest passes in a `*.sha256` manifest.
+        // Python: xxhash.xxh3_128_hexdigest(b"hello").
+        write_manifest(&m, &[entry("b5e9c1ad071b3e7fc779cfaa5e523818")]).unwrap();
+        assert!(matches!(
+            verify_manifest(&m, None).unwrap(),
+            Verified::Corrupt { path, reason } if path == a && reason.contains("XXH3-128")
+        ));
+        // The SHA-256 digest passes in a `*.sha256` manifest.
         let m = dir.path().join("set.sha256");
         write_manifest(&m, &[entry(&sha)]).unwrap();
         assert!(matches!(

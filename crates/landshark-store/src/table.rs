@@ -462,27 +462,21 @@ impl TableWriter {
 
     /// Starts a scratch table at `path`: an Arrow IPC file with the same
     /// columns, metadata and row groups as [`TableWriter::create`] would
-    /// write, [`Durability::Scratch`] (unless set otherwise) and a BLAKE3
-    /// digest ([`DigestKind::Blake3`]), for files that only landshark reads
-    /// back and that are verified before they are (against a `*.b3`
-    /// manifest).
+    /// write, [`Durability::Scratch`] (unless set otherwise) and an
+    /// XXH3-128 digest ([`DigestKind::Xxh3`]), for files that only
+    /// landshark reads back and that are verified before they are (against
+    /// a `*.xxh128` manifest).
     pub fn create_scratch(
         path: &Path,
         fields: &[Field],
         metadata: &[(String, String)],
         overwrite: bool,
     ) -> Result<Self, StoreError> {
-        let writer = Self::start(
-            path,
-            fields,
-            overwrite,
-            DigestKind::Blake3,
-            |file, schema| {
-                let writer =
-                    FileWriter::try_new(file, schema).map_err(|e| StoreError::write(path, e))?;
-                Ok(Sink::Ipc(writer, metadata.to_vec()))
-            },
-        )?;
+        let writer = Self::start(path, fields, overwrite, DigestKind::Xxh3, |file, schema| {
+            let writer =
+                FileWriter::try_new(file, schema).map_err(|e| StoreError::write(path, e))?;
+            Ok(Sink::Ipc(writer, metadata.to_vec()))
+        })?;
         Ok(writer.with_durability(Durability::Scratch))
     }
 
@@ -578,7 +572,7 @@ impl TableWriter {
     }
 
     /// Writes the footer and moves the file into place; returns the digest
-    /// (hex) of the file: SHA-256, or BLAKE3 for a scratch table.
+    /// (hex) of the file: SHA-256, or XXH3-128 for a scratch table.
     pub fn finish(self) -> Result<String, StoreError> {
         let path = self.file.dest().to_path_buf();
         let inner = match self.writer {

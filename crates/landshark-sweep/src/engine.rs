@@ -33,7 +33,7 @@ use crate::cell::{simulate_cells, CellResult};
 use crate::classify::{classify_point, MapRow};
 use crate::grid::{CellParams, Grid, Shard};
 pub use crate::layout::{
-    chunk_marker, chunk_path, legacy_chunk_marker, legacy_chunk_path, shard_marker, shard_paths,
+    chunk_marker, chunk_path, legacy_chunk_markers, legacy_chunk_path, shard_marker, shard_paths,
     State, CELLS_FILE, CHUNKS_DIR, COMPLETE_FILE, MAP_FILE, SHARDS_DIR, SPEC_FILE,
 };
 use crate::layout::{
@@ -213,7 +213,9 @@ fn remove_if_exists(path: &Path) -> Result<(), SweepError> {
 /// half-removed chunk is never taken for a saved one).
 fn remove_chunk(dir: &Path, k: usize) -> Result<(), SweepError> {
     remove_if_exists(&chunk_marker(dir, k))?;
-    remove_if_exists(&legacy_chunk_marker(dir, k))?;
+    for legacy in legacy_chunk_markers(dir, k) {
+        remove_if_exists(&legacy)?;
+    }
     for table in ["cells", "map"] {
         remove_if_exists(&chunk_path(dir, table, k))?;
         // Left by a version that saved chunks as Parquet.
@@ -244,9 +246,12 @@ fn remove_chunks(
     removed.into_iter().collect()
 }
 
-/// A marker's name: `*.sha256`, or `*.b3` for a chunk's.
+/// A marker's name: `*.sha256`, or `*.xxh128` for a chunk's (`*.b3` for
+/// one of an older version's).
 fn is_marker(name: &str) -> bool {
-    name.ends_with(".sha256") || name.ends_with(".b3")
+    [".sha256", ".xxh128", ".b3"]
+        .iter()
+        .any(|ext| name.ends_with(ext))
 }
 
 /// What [`clear_outputs`] does with `DIR/sweep.toml`.
@@ -516,7 +521,9 @@ fn restorable(dir: &Path, spec: &SweepSpec) -> Result<Restorable, SweepError> {
     let grid = Grid::split(spec, 1);
     let mut saved = 0;
     for k in grid.shard_chunks(0) {
-        if !chunk_marker(dir, k).exists() && !legacy_chunk_marker(dir, k).exists() {
+        if !chunk_marker(dir, k).exists()
+            && !legacy_chunk_markers(dir, k).iter().any(|m| m.exists())
+        {
             continue;
         }
         if !chunk_state(dir, spec, &grid, k)?.is_complete() {

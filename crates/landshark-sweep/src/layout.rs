@@ -8,14 +8,14 @@
 //! DIR/complete.sha256                 completion marker: digests of the three above
 //! DIR/chunks/cells-NNNNNN.arrow       chunk NNNNNN of a running or interrupted sweep,
 //! DIR/chunks/map-NNNNNN.arrow           its map rows,
-//! DIR/chunks/chunk-NNNNNN.b3            and its marker (BLAKE3 digests of the two)
+//! DIR/chunks/chunk-NNNNNN.xxh128        and its marker (XXH3-128 digests of the two)
 //! DIR/shards/shard-IIII-of-NNNN.{cells,map}.parquet   slice I of N (`--shard I/N`),
 //! DIR/shards/shard-IIII-of-NNNN.sha256                and its marker
 //! DIR/.../.landshark-tmp-*            a file being written (or left by a killed run)
 //! ```
 //!
-//! Every marker is a `sha256sum` file (`b3sum` for a chunk's, which only
-//! landshark reads back) written atomically after the files it lists: a
+//! Every marker is a `sha256sum` file (an `xxhsum` one for a chunk's,
+//! which only landshark reads back) written atomically after the files it lists: a
 //! set (the results, a chunk, a shard) is complete exactly when its
 //! marker exists and every digest matches, so that an interruption at any
 //! instant leaves either a complete set or one that is recomputed. Every
@@ -167,15 +167,16 @@ pub fn legacy_chunk_path(dir: &Path, table: &str, k: usize) -> PathBuf {
     dir.join(CHUNKS_DIR).join(format!("{table}-{k:06}.parquet"))
 }
 
-/// A chunk's marker: BLAKE3 digests, as its scratch files are hashed.
+/// A chunk's marker: XXH3-128 digests, as its scratch files are hashed.
 pub fn chunk_marker(dir: &Path, k: usize) -> PathBuf {
-    dir.join(CHUNKS_DIR).join(format!("chunk-{k:06}.b3"))
+    dir.join(CHUNKS_DIR).join(format!("chunk-{k:06}.xxh128"))
 }
 
-/// Where versions before BLAKE3 chunk markers put chunk `k`'s (SHA-256)
-/// marker: not read, so its chunk is recomputed, and removed with it.
-pub fn legacy_chunk_marker(dir: &Path, k: usize) -> PathBuf {
-    dir.join(CHUNKS_DIR).join(format!("chunk-{k:06}.sha256"))
+/// Where older versions put chunk `k`'s marker: SHA-256 (`.sha256`), then
+/// BLAKE3 (`.b3`). Not read, so such a chunk is recomputed, and removed
+/// with it.
+pub fn legacy_chunk_markers(dir: &Path, k: usize) -> [PathBuf; 2] {
+    ["sha256", "b3"].map(|ext| dir.join(CHUNKS_DIR).join(format!("chunk-{k:06}.{ext}")))
 }
 
 /// Paths of a shard's outputs.
@@ -344,15 +345,20 @@ pub fn chunk_state(
         &[],
         &[],
     )?;
-    let legacy = legacy_chunk_marker(dir, k);
-    if state == State::Missing && legacy.exists() {
-        // Saved by an older version: not trusted, as a chunk that fails
-        // verification is not (so a run without --resume still refuses to
-        // discard it).
-        return Ok(corrupt(
-            &legacy,
-            "a SHA-256 marker of an older landshark, which chunks no longer have",
-        ));
+    if state == State::Missing {
+        if let Some(legacy) = legacy_chunk_markers(dir, k)
+            .into_iter()
+            .find(|m| m.exists())
+        {
+            // Saved by an older version: not trusted, as a chunk that fails
+            // verification is not (so a run without --resume still refuses
+            // to discard it).
+            return Ok(corrupt(
+                &legacy,
+                "a marker of an older landshark (SHA-256 or BLAKE3), which chunks no longer have; \
+                 `--resume` computes the chunk again",
+            ));
+        }
     }
     Ok(state)
 }

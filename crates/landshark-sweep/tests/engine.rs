@@ -445,12 +445,12 @@ fn what_a_machine_crash_can_leave_of_unsynced_chunks_is_recomputed() {
     // Chunk 0: its cells written empty (data never reached the disk).
     fs::write(file("cells-000000.arrow"), b"").unwrap();
     // Chunk 1: its marker empty.
-    fs::write(file("chunk-000001.b3"), b"").unwrap();
+    fs::write(file("chunk-000001.xxh128"), b"").unwrap();
     // Chunk 2: its map file gone, the marker kept.
     fs::remove_file(file("map-000002.arrow")).unwrap();
     // Chunk 3: its marker replaced by zeros of the same length.
-    let len = fs::metadata(file("chunk-000003.b3")).unwrap().len();
-    fs::write(file("chunk-000003.b3"), vec![0u8; len as usize]).unwrap();
+    let len = fs::metadata(file("chunk-000003.xxh128")).unwrap().len();
+    fs::write(file("chunk-000003.xxh128"), vec![0u8; len as usize]).unwrap();
     let mut o = opts(cut.path(), Shard::WHOLE);
     o.resume = true;
     let out = run(&s, &o, &NoProgress).unwrap();
@@ -461,19 +461,27 @@ fn what_a_machine_crash_can_leave_of_unsynced_chunks_is_recomputed() {
     }
 }
 
-/// Versions before BLAKE3 chunk markers wrote `chunk-NNNNNN.sha256` (with
-/// SHA-256 digests): such a chunk is not trusted, so a run without
-/// `--resume` refuses to discard it, `--resume` computes it again, and its
-/// marker goes with the chunks directory at the end.
+/// Older versions wrote `chunk-NNNNNN.sha256` (SHA-256 digests), then
+/// `chunk-NNNNNN.b3` (BLAKE3; 64 hex digits too): such a chunk is not
+/// trusted, so a run without `--resume` refuses to discard it, `--resume`
+/// computes it again, and its marker goes with the chunks directory at the
+/// end. (The old marker's digests are SHA-256 in both cases: it is never
+/// read, only seen.)
 #[test]
-fn a_chunk_with_an_older_versions_sha256_marker_is_recomputed_and_removed() {
+fn a_chunk_with_an_older_versions_marker_is_recomputed_and_removed() {
+    for ext in ["sha256", "b3"] {
+        an_older_marker_is_recomputed_and_removed(ext);
+    }
+}
+
+fn an_older_marker_is_recomputed_and_removed(ext: &str) {
     let (full, cut, s) = full_and_stopped_at(stage::CHUNKS_SAVED);
     let chunks = cut.path().join(CHUNKS_DIR);
-    let (b3, sha) = (
-        chunks.join("chunk-000002.b3"),
-        chunks.join("chunk-000002.sha256"),
+    let (current, sha) = (
+        chunks.join("chunk-000002.xxh128"),
+        chunks.join(format!("chunk-000002.{ext}")),
     );
-    let names: Vec<String> = fs::read_to_string(&b3)
+    let names: Vec<String> = fs::read_to_string(&current)
         .unwrap()
         .lines()
         .map(|l| l.split_once("  ").unwrap().1.to_string())
@@ -486,14 +494,14 @@ fn a_chunk_with_an_older_versions_sha256_marker_is_recomputed_and_removed() {
         })
         .collect();
     fs::write(&sha, text).unwrap();
-    fs::remove_file(&b3).unwrap();
+    fs::remove_file(&current).unwrap();
     let e = run(&s, &opts(cut.path(), Shard::WHOLE), &NoProgress).unwrap_err();
-    assert!(matches!(e, SweepError::Interrupted { .. }), "{e}");
+    assert!(matches!(e, SweepError::Interrupted { .. }), "{ext}: {e}");
     let mut o = opts(cut.path(), Shard::WHOLE);
     o.resume = true;
     let out = run(&s, &o, &NoProgress).unwrap();
-    assert_eq!(out.computed_chunks, 1, "{out:?}");
-    assert_eq!(out.recomputed_corrupt, [sha], "{out:?}");
+    assert_eq!(out.computed_chunks, 1, "{ext}: {out:?}");
+    assert_eq!(out.recomputed_corrupt, [sha], "{ext}: {out:?}");
     for f in [CELLS_FILE, MAP_FILE, COMPLETE_FILE] {
         assert_eq!(bytes(full.path(), f), bytes(cut.path(), f), "{f}");
     }
@@ -518,7 +526,7 @@ fn a_chunk_saved_as_parquet_by_an_older_version_is_recomputed_and_removed() {
         )
         .unwrap();
     }
-    let marker = chunks.join("chunk-000002.b3");
+    let marker = chunks.join("chunk-000002.xxh128");
     let text = fs::read_to_string(&marker)
         .unwrap()
         .replace(".arrow", ".parquet");
@@ -738,7 +746,11 @@ fn a_restore_needs_every_output_to_verify_and_a_whole_run() {
         )
     });
     assert!(stopped.is_err());
-    for name in ["cells-000001.arrow", "map-000001.arrow", "chunk-000001.b3"] {
+    for name in [
+        "cells-000001.arrow",
+        "map-000001.arrow",
+        "chunk-000001.xxh128",
+    ] {
         fs::copy(
             their_cut.path().join(CHUNKS_DIR).join(name),
             cut.path().join(CHUNKS_DIR).join(name),

@@ -311,7 +311,7 @@ fn an_interrupted_slip_sweep_resumes_to_the_same_bytes_and_another_slip_axis_is_
                 .unwrap()
                 .file_name()
                 .to_string_lossy()
-                .ends_with(".b3")
+                .ends_with(".xxh128")
         })
         .count();
     assert_eq!(markers, 3);

@@ -26,7 +26,7 @@ use crate::exit::{input, on_interrupt, set_interrupt_note, test_stop, AllFailed}
 /// paper's Fig. 2). See sweeps/fig2.toml for the spec format.
 ///
 /// Finished chunks are saved as they complete, each with a marker holding
-/// the BLAKE3 digests of its files: after Ctrl-C, a kill or a crash at any instant,
+/// the XXH3-128 digests of its files: after Ctrl-C, a kill or a crash at any instant,
 /// run the same command with --resume to finish without recomputing them
 /// (a saved chunk that fails verification is computed again). The results
 /// are complete when DIR/complete.sha256 exists (`sha256sum -c` checks it);
