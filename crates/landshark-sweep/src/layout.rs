@@ -355,8 +355,7 @@ pub fn chunk_state(
             // to discard it).
             return Ok(corrupt(
                 &legacy,
-                "a marker of an older landshark (SHA-256 or BLAKE3), which chunks no longer have; \
-                 `--resume` computes the chunk again",
+                "a marker of an older landshark (SHA-256 or BLAKE3), which chunks no longer have",
             ));
         }
     }
