@@ -37,7 +37,8 @@ pub use crate::layout::{
     State, CELLS_FILE, CHUNKS_DIR, COMPLETE_FILE, MAP_FILE, SHARDS_DIR, SPEC_FILE,
 };
 use crate::layout::{
-    chunk_state, results_state, shard_state, CHUNKS_KEY, CHUNK_KEY, FAILED_KEY, HASH_KEY, SHARD_KEY,
+    chunk_state, results_state, shard_state, CHUNKS_KEY, CHUNK_KEY, FAILED_KEY, HASH_KEY,
+    SHARD_KEY, TABLE_KEY,
 };
 use crate::spec::SweepSpec;
 use crate::tables::{cells_table, map_table};
@@ -170,7 +171,7 @@ pub fn final_metadata(spec: &SweepSpec, grid: &Grid, table: &str) -> Vec<(String
                 None => spec.model.to_string(),
             },
         ),
-        ("landshark.table".into(), table.into()),
+        (TABLE_KEY.into(), table.into()),
         (
             "landshark.grid".into(),
             format!(

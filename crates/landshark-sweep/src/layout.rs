@@ -47,6 +47,8 @@ pub const SHARDS_DIR: &str = "shards";
 
 /// Footer key: SHA-256 of the canonical spec.
 pub const HASH_KEY: &str = "landshark.spec_sha256";
+/// Footer key: the table a file holds (`cells` or `map`).
+pub const TABLE_KEY: &str = "landshark.table";
 /// Footer key of chunk files: the chunk index.
 pub const CHUNK_KEY: &str = "landshark.chunk";
 /// Footer key of shard files: `I/N`.
@@ -248,6 +250,9 @@ fn corrupt(path: &Path, reason: impl Into<String>) -> State {
 
 /// What a file's footer must say.
 struct Expect<'a> {
+    /// The table it holds: a map file with the cells table in it (or the
+    /// other way round) is caught here, not by the join that reads it.
+    table: &'static str,
     hash: &'a str,
     rows: usize,
     keys: Vec<(&'static str, String)>,
@@ -275,6 +280,16 @@ fn verify_set(
             Ok(f) => f,
             Err(e) => return Ok(corrupt(path, e.to_string())),
         };
+        let table = md.get(TABLE_KEY).map_or("nothing", String::as_str);
+        if table != want.table {
+            return Ok(corrupt(
+                path,
+                format!(
+                    "it holds the {table} table, where the {} table belongs",
+                    want.table
+                ),
+            ));
+        }
         if md.get(HASH_KEY).map(String::as_str) != Some(want.hash) {
             return Ok(corrupt(path, OTHER_SPEC));
         }
@@ -328,6 +343,7 @@ pub fn chunk_state(
             (
                 &c,
                 Expect {
+                    table: "cells",
                     hash: &hash,
                     rows: cells,
                     keys: keys(),
@@ -336,6 +352,7 @@ pub fn chunk_state(
             (
                 &m,
                 Expect {
+                    table: "map",
                     hash: &hash,
                     rows: points,
                     keys: keys(),
@@ -382,6 +399,7 @@ pub fn shard_state(dir: &Path, spec: &SweepSpec, shard: Shard) -> Result<State, 
             (
                 &c,
                 Expect {
+                    table: "cells",
                     hash: &hash,
                     rows: cells,
                     keys: keys(),
@@ -390,6 +408,7 @@ pub fn shard_state(dir: &Path, spec: &SweepSpec, shard: Shard) -> Result<State, 
             (
                 &m,
                 Expect {
+                    table: "map",
                     hash: &hash,
                     rows: points,
                     keys: keys(),
@@ -432,6 +451,7 @@ fn results_state_with(
             (
                 &c,
                 Expect {
+                    table: "cells",
                     hash: &hash,
                     rows: grid.cells(),
                     keys: vec![],
@@ -440,6 +460,7 @@ fn results_state_with(
             (
                 &m,
                 Expect {
+                    table: "map",
                     hash: &hash,
                     rows: grid.points(),
                     keys: vec![],

@@ -461,6 +461,45 @@ fn what_a_machine_crash_can_leave_of_unsynced_chunks_is_recomputed() {
     }
 }
 
+/// A chunk whose map file holds its cells table, with a marker rewritten
+/// to match (so the digests pass), is caught by its footer and recomputed
+/// on resume, not trusted and then refused by the join on every resume.
+#[test]
+fn a_chunk_file_holding_the_other_table_is_recomputed() {
+    use landshark_store::atomic::{digest_file, DigestKind};
+    let (full, cut, s) = full_and_stopped_at(stage::CHUNKS_SAVED);
+    let chunks = cut.path().join(CHUNKS_DIR);
+    let (cells, map) = (
+        chunks.join("cells-000001.arrow"),
+        chunks.join("map-000001.arrow"),
+    );
+    fs::copy(&cells, &map).unwrap();
+    let line = |p: &Path| {
+        let d = digest_file(p, DigestKind::Xxh3).unwrap();
+        format!("{d}  {}\n", p.file_name().unwrap().to_string_lossy())
+    };
+    fs::write(
+        chunks.join("chunk-000001.xxh128"),
+        line(&cells) + &line(&map),
+    )
+    .unwrap();
+    let grid = landshark_sweep::Grid::new(&s);
+    match landshark_sweep::layout::chunk_state(cut.path(), &s, &grid, 1).unwrap() {
+        landshark_sweep::State::Corrupt { path, reason } => {
+            assert_eq!(path, map);
+            assert!(reason.contains("cells table"), "{reason}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let mut o = opts(cut.path(), Shard::WHOLE);
+    o.resume = true;
+    let out = run(&s, &o, &NoProgress).unwrap();
+    assert_eq!(out.recomputed_corrupt, [map], "{out:?}");
+    for f in [CELLS_FILE, MAP_FILE, COMPLETE_FILE] {
+        assert_eq!(bytes(full.path(), f), bytes(cut.path(), f), "{f}");
+    }
+}
+
 /// Older versions wrote `chunk-NNNNNN.sha256` (SHA-256 digests), then
 /// `chunk-NNNNNN.b3` (BLAKE3; 64 hex digits too): such a chunk is not
 /// trusted, so a run without `--resume` refuses to discard it, `--resume`
