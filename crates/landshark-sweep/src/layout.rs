@@ -316,6 +316,20 @@ fn verify_set(
     })
 }
 
+/// What `p` is when it is there and not a regular file (not followed).
+fn not_regular(p: &Path) -> Option<&'static str> {
+    let t = std::fs::symlink_metadata(p).ok()?.file_type();
+    if t.is_file() {
+        None
+    } else if t.is_symlink() {
+        Some("symbolic link")
+    } else if t.is_dir() {
+        Some("directory")
+    } else {
+        Some("special file")
+    }
+}
+
 /// Cells and grid points of a range of chunks.
 fn sizes(grid: &Grid, range: std::ops::Range<usize>) -> (usize, usize) {
     range.fold((0, 0), |(c, p), k| {
@@ -337,8 +351,24 @@ pub fn chunk_state(
     let (cells, points) = sizes(grid, k..k + 1);
     let (c, m) = (chunk_path(dir, "cells", k), chunk_path(dir, "map", k));
     let keys = || vec![(CHUNK_KEY, chunk_key(grid, k))];
+    let marker = chunk_marker(dir, k);
+    // A chunk is removed once the results are made, and landshark removes
+    // only regular files: a link (followed, its digest would pass) or a
+    // directory in a chunk's place is refused here, before any work, not
+    // after the results are written.
+    for p in [&marker, &c, &m] {
+        if let Some(kind) = not_regular(p) {
+            return Ok(corrupt(
+                p,
+                format!(
+                    "a {kind}, not a file landshark writes; remove it (landshark leaves it alone), \
+                     and --resume computes the chunk again"
+                ),
+            ));
+        }
+    }
     let state = verify_set(
-        &chunk_marker(dir, k),
+        &marker,
         &[
             (
                 &c,

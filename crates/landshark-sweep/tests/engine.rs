@@ -500,6 +500,37 @@ fn a_chunk_file_holding_the_other_table_is_recomputed() {
     }
 }
 
+/// A chunk file or marker that is a symbolic link is not trusted (its
+/// target's digest would pass, and landshark removes only regular files):
+/// status says so, and a resume stops before any work, leaving the link
+/// alone and no results, instead of failing after writing them.
+#[test]
+fn a_symlinked_chunk_file_is_refused_before_any_work() {
+    let (_full, cut, s) = full_and_stopped_at(stage::CHUNKS_SAVED);
+    let chunks = cut.path().join(CHUNKS_DIR);
+    let marker = chunks.join("chunk-000001.xxh128");
+    fs::rename(&marker, chunks.join("m1")).unwrap();
+    std::os::unix::fs::symlink("m1", &marker).unwrap();
+    let grid = landshark_sweep::Grid::new(&s);
+    match landshark_sweep::layout::chunk_state(cut.path(), &s, &grid, 1).unwrap() {
+        landshark_sweep::State::Corrupt { path, reason } => {
+            assert_eq!(path, marker);
+            assert!(reason.contains("symbolic link"), "{reason}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let mut o = opts(cut.path(), Shard::WHOLE);
+    o.resume = true;
+    let e = run(&s, &o, &NoProgress).unwrap_err();
+    assert!(e.to_string().contains("chunk-000001.xxh128"), "{e}");
+    assert!(fs::symlink_metadata(&marker)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert!(!cut.path().join(CELLS_FILE).exists());
+    assert!(!cut.path().join(COMPLETE_FILE).exists());
+}
+
 /// Older versions wrote `chunk-NNNNNN.sha256` (SHA-256 digests), then
 /// `chunk-NNNNNN.b3` (BLAKE3; 64 hex digits too): such a chunk is not
 /// trusted, so a run without `--resume` refuses to discard it, `--resume`
