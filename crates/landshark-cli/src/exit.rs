@@ -133,7 +133,8 @@ fn classify_fixed(c: &(dyn std::error::Error + 'static)) -> Option<(u8, &'static
             ),
             SweepError::MissingShards { .. } => (
                 INPUT,
-                "; run `landshark sweep SPEC --out DIR --shard I/N` for each",
+                "; run `landshark sweep SPEC --out DIR --shard I/N --resume` for each (--resume finishes \
+                 a shard with saved chunks, and starts one with none)",
             ),
             SweepError::Label { .. } | SweepError::NoSpec { .. } => (CORRUPT, ""),
             SweepError::Split { .. } | SweepError::OtherSplit { .. } => (INPUT, ""),

@@ -37,8 +37,8 @@ pub use crate::layout::{
     State, CELLS_FILE, CHUNKS_DIR, COMPLETE_FILE, MAP_FILE, SHARDS_DIR, SPEC_FILE,
 };
 use crate::layout::{
-    chunk_state, results_state, shard_state, CHUNKS_KEY, CHUNK_KEY, FAILED_KEY, HASH_KEY,
-    SHARD_KEY, TABLE_KEY,
+    chunk_state, is_other_spec_reason, results_state, shard_state, CHUNKS_KEY, CHUNK_KEY,
+    FAILED_KEY, HASH_KEY, SHARD_KEY, TABLE_KEY,
 };
 use crate::spec::SweepSpec;
 use crate::tables::{cells_table, map_table};
@@ -278,27 +278,32 @@ fn clear_outputs(dir: &Path, spec: SpecFile) -> Result<(), SweepError> {
         remove_if_exists(&dir.join(name))?;
     }
     for sub in [CHUNKS_DIR, SHARDS_DIR] {
-        let d = dir.join(sub);
-        if d.is_dir() {
-            let mut names: Vec<PathBuf> = fs::read_dir(&d)
-                .map_err(|e| SweepError::io(&d, e))?
-                .flatten()
-                .map(|e| e.path())
-                .filter(|p| {
-                    let n = p.file_name().map(|n| n.to_string_lossy().into_owned());
-                    n.is_some_and(|n| {
-                        n.ends_with(".parquet") || n.ends_with(".arrow") || is_marker(&n)
-                    })
-                })
-                .collect();
-            // Markers first.
-            names.sort_by_key(|p| !is_marker(&p.to_string_lossy()));
-            for p in names {
-                remove_if_exists(&p)?;
-            }
-            let _ = fs::remove_dir(&d);
-        }
+        remove_ours_in(&dir.join(sub))?;
     }
+    Ok(())
+}
+
+/// Removes the files landshark writes in the subdirectory `d` (data files
+/// and markers, markers first, whatever their index), then `d` if that
+/// leaves it empty. Only for a run that holds DIR alone.
+fn remove_ours_in(d: &Path) -> Result<(), SweepError> {
+    if !d.is_dir() {
+        return Ok(());
+    }
+    let mut names: Vec<PathBuf> = fs::read_dir(d)
+        .map_err(|e| SweepError::io(d, e))?
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            let n = p.file_name().map(|n| n.to_string_lossy().into_owned());
+            n.is_some_and(|n| n.ends_with(".parquet") || n.ends_with(".arrow") || is_marker(&n))
+        })
+        .collect();
+    names.sort_by_key(|p| !is_marker(&p.to_string_lossy()));
+    for p in names {
+        remove_if_exists(&p)?;
+    }
+    let _ = fs::remove_dir(d);
     Ok(())
 }
 
@@ -372,11 +377,12 @@ pub(crate) fn open_dir(
         } else {
             Restorable::No
         };
-        if let (Restorable::Chunks(saved), false) = (found, resume) {
+        if let (Restorable::Chunks { saved, damaged }, false) = (found, resume) {
             // Saved chunks are taken up only by --resume; without it the
             // run refuses them, and leaves the spec file as it was.
             return Err(SweepError::Interrupted {
                 saved,
+                untrusted: damaged,
                 total: Grid::split(spec, 1).chunks(),
                 shard: None,
                 chunks_dir: dir.join(CHUNKS_DIR),
@@ -483,9 +489,10 @@ pub(crate) struct Opened {
 /// alone): the results, when their marker is there (they verify as
 /// `results_state` verifies them, with this spec's file in place of the
 /// one on disk), and any shard files beside them by their footers; else,
-/// when no shard file is there, the saved chunks
-/// (every chunk with a marker, at least one). Everything is verified here,
-/// before the spec file is written again.
+/// when no shard file is there, the saved chunks: at least one verifies,
+/// and none is intact and of another spec (a damaged one is recomputed by
+/// `--resume`, as it would be anyway). Everything is verified here, before
+/// the spec file is written again.
 fn restorable(dir: &Path, spec: &SweepSpec) -> Result<Restorable, SweepError> {
     let carries_spec = |p: &Path| {
         landshark_store::read_footer(p)
@@ -520,20 +527,22 @@ fn restorable(dir: &Path, spec: &SweepSpec) -> Result<Restorable, SweepError> {
         State::Missing => {}
     }
     let grid = Grid::split(spec, 1);
-    let mut saved = 0;
+    let (mut saved, mut damaged) = (0, 0);
     for k in grid.shard_chunks(0) {
-        if !chunk_marker(dir, k).exists()
-            && !legacy_chunk_markers(dir, k).iter().any(|m| m.exists())
-        {
-            continue;
+        match chunk_state(dir, spec, &grid, k)? {
+            State::Complete { .. } => saved += 1,
+            State::Missing => {}
+            // Intact, and of another spec: not this spec's directory.
+            State::Corrupt { reason, .. } if is_other_spec_reason(&reason) => {
+                return Ok(Restorable::No)
+            }
+            // Damaged (or an older version's): of no spec anyone can tell,
+            // and recomputed by --resume like any damaged chunk.
+            State::Corrupt { .. } => damaged += 1,
         }
-        if !chunk_state(dir, spec, &grid, k)?.is_complete() {
-            return Ok(Restorable::No);
-        }
-        saved += 1;
     }
     Ok(if saved > 0 {
-        Restorable::Chunks(saved)
+        Restorable::Chunks { saved, damaged }
     } else {
         Restorable::No
     })
@@ -547,8 +556,9 @@ enum Restorable {
     No,
     /// The results (and any shard files beside them).
     Results,
-    /// This many saved chunks, and nothing else.
-    Chunks(usize),
+    /// This many saved chunks that verify (and `damaged` that do not, of
+    /// no spec anyone can tell), and nothing else.
+    Chunks { saved: usize, damaged: usize },
 }
 
 /// The spec file's text: the canonical spec under a header.
@@ -685,7 +695,8 @@ pub fn run(
     if !opts.resume && !opts.force {
         if !done.is_empty() || !corrupt.is_empty() {
             return Err(SweepError::Interrupted {
-                saved: done.len() + corrupt.len(),
+                saved: done.len(),
+                untrusted: corrupt.len(),
                 total: range.len(),
                 shard,
                 chunks_dir: dir.join(CHUNKS_DIR),
@@ -795,7 +806,11 @@ pub fn run(
     progress.stage(stage::MARKER_WRITTEN);
     remove_chunks(dir, range.clone(), progress)?;
     if whole {
-        let _ = fs::remove_dir(dir.join(CHUNKS_DIR));
+        // Also what no chunk of this run names: markers and files of
+        // chunks past this split's end (an older run's, or put there by
+        // hand), which would keep the directory. Best effort: the results
+        // are complete, and a stray that is not a regular file stays.
+        let _ = remove_ours_in(&dir.join(CHUNKS_DIR));
     }
     outcome.computed_chunks = computed;
     outcome.reused_chunks = range.len() - computed;

@@ -96,15 +96,24 @@ pub enum SweepError {
     /// Chunks of an interrupted run are saved (and neither `resume` nor
     /// `force` is set, so they are kept).
     #[error(
-        "{saved} of {total} chunks of this sweep{} are already saved in {} from an interrupted run",
+        "{saved} of {total} chunks of this sweep{} are already saved in {} from an interrupted run{}",
         shard.map_or(String::new(), |s| format!(" (shard {s})")),
-        chunks_dir.display()
+        chunks_dir.display(),
+        match untrusted {
+            0 => String::new(),
+            n => format!(
+                ", and {n} more cannot be trusted (damaged, an older version's or another spec's: \
+                 `landshark status` names them; --resume computes them again)"
+            ),
+        }
     )]
     Interrupted {
         /// Where the chunks are.
         chunks_dir: PathBuf,
-        /// Chunks saved.
+        /// Chunks saved that verify.
         saved: usize,
+        /// Saved chunks that do not verify.
+        untrusted: usize,
         /// Chunks of the run.
         total: usize,
         /// The shard, unless the run is the whole sweep.

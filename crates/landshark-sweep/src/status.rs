@@ -36,13 +36,26 @@ pub enum ShardState {
         /// Chunks of the shard.
         chunks: usize,
         /// Saved chunks that fail verification (`--resume` computes them
-        /// again): how many, and the first one's path and reason.
-        damaged: Option<(usize, Distrust)>,
+        /// again), when there are any.
+        damaged: Option<DamagedChunks>,
     },
     /// Nothing of it is saved.
     Missing,
     /// Files are there but cannot be trusted (the reason says why).
     Invalid(Distrust),
+}
+
+/// Saved chunks of a shard that fail verification.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DamagedChunks {
+    /// How many.
+    pub count: usize,
+    /// The first one's file and what is wrong with it.
+    pub first: String,
+    /// How many of them are intact but of another spec than DIR's
+    /// sweep.toml (which may then have changed under them), whichever
+    /// comes first.
+    pub of_another_spec: usize,
 }
 
 /// Why files cannot be trusted.
@@ -356,7 +369,7 @@ fn chunk_progress(dir: &Path, spec: &SweepSpec, grid: &Grid, shard: Shard) -> Sh
     let range = grid.shard_chunks(shard.index);
     let chunks = range.len();
     let mut saved_chunks = 0;
-    let mut damaged: Option<(usize, Distrust)> = None;
+    let mut damaged: Option<DamagedChunks> = None;
     for k in range {
         let distrust = match chunk_state(dir, spec, grid, k) {
             Ok(State::Complete { .. }) => {
@@ -367,7 +380,13 @@ fn chunk_progress(dir: &Path, spec: &SweepSpec, grid: &Grid, shard: Shard) -> Sh
             Ok(State::Corrupt { path, reason }) => Distrust::of(&path, &reason),
             Err(e) => Distrust::unreadable(&e),
         };
-        damaged.get_or_insert((0, distrust)).0 += 1;
+        let d = damaged.get_or_insert_with(|| DamagedChunks {
+            count: 0,
+            first: distrust.reason,
+            of_another_spec: 0,
+        });
+        d.count += 1;
+        d.of_another_spec += usize::from(distrust.of_another_spec);
     }
     if saved_chunks == 0 && damaged.is_none() {
         ShardState::Missing

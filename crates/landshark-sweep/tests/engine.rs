@@ -535,8 +535,8 @@ fn a_symlinked_chunk_file_is_refused_before_any_work() {
 /// `chunk-NNNNNN.b3` (BLAKE3; 64 hex digits too): such a chunk is not
 /// trusted, so a run without `--resume` refuses to discard it, `--resume`
 /// computes it again, and its marker goes with the chunks directory at the
-/// end. (The old marker's digests are SHA-256 in both cases: it is never
-/// read, only seen.)
+/// end, as does a stray one past the last chunk. (The old marker's digests
+/// are SHA-256 in both cases: it is never read, only seen.)
 #[test]
 fn a_chunk_with_an_older_versions_marker_is_recomputed_and_removed() {
     for ext in ["sha256", "b3"] {
@@ -565,6 +565,8 @@ fn an_older_marker_is_recomputed_and_removed(ext: &str) {
         .collect();
     fs::write(&sha, text).unwrap();
     fs::remove_file(&current).unwrap();
+    // And a stray one past the last chunk, which no chunk of the run names.
+    fs::copy(&sha, chunks.join(format!("chunk-000099.{ext}"))).unwrap();
     let e = run(&s, &opts(cut.path(), Shard::WHOLE), &NoProgress).unwrap_err();
     assert!(matches!(e, SweepError::Interrupted { .. }), "{ext}: {e}");
     let mut o = opts(cut.path(), Shard::WHOLE);
@@ -734,25 +736,33 @@ fn a_changed_spec_file_is_restored_by_the_spec_the_outputs_came_from() {
     let other = SweepSpec::parse(&SPEC.replace("cycles = 1.5", "cycles = 3.5")).unwrap();
     let e = run(&other, &opts(full.path(), Shard::WHOLE), &NoProgress).unwrap_err();
     assert!(matches!(e, SweepError::OtherSpec { .. }), "{e}");
-    // Unfinished: status counts the saved chunks as another spec's, and
-    // says so; a run of their spec restores the file and reuses them.
+    // Unfinished, and the first chunk damaged besides: status counts the
+    // others as another spec's whichever comes first, and says so; a run
+    // of their spec restores the file, reuses them and computes the
+    // damaged one again.
     edit(cut.path());
+    let damaged = cut.path().join(CHUNKS_DIR).join("cells-000000.arrow");
+    flip_a_bit(&damaged);
     let st = dir_status(cut.path(), None).unwrap();
-    match &st.shards[0].1 {
+    let saved = match &st.shards[0].1 {
         ShardState::InProgress {
             saved_chunks: 0,
-            damaged: Some((n, first)),
+            damaged: Some(d),
             ..
-        } => assert!(*n > 0 && first.of_another_spec, "{first:?}"),
+        } => {
+            assert!(d.first.contains("cells-000000.arrow"), "{d:?}");
+            assert!(d.count > 1 && d.of_another_spec == d.count - 1, "{d:?}");
+            d.count
+        }
         other => panic!("{other:?}"),
-    }
+    };
     let mut o = opts(cut.path(), Shard::WHOLE);
     o.resume = true;
     let out = run(&s, &o, &NoProgress).unwrap();
-    assert!(
-        out.restored_spec_file.is_some() && out.computed_chunks == 0,
-        "{out:?}"
-    );
+    assert!(out.restored_spec_file.is_some(), "{out:?}");
+    assert_eq!(out.computed_chunks, 1, "{out:?}");
+    assert_eq!(out.reused_chunks, saved - 1, "{out:?}");
+    assert_eq!(out.recomputed_corrupt, [damaged], "{out:?}");
     assert_eq!(bytes(cut.path(), CELLS_FILE), cells);
 }
 
@@ -977,12 +987,13 @@ fn status_names_a_damaged_saved_chunk() {
     match &dir_status(&cut, None).unwrap().shards[0].1 {
         ShardState::InProgress {
             saved_chunks,
-            damaged: Some((1, first)),
+            damaged: Some(d),
             ..
         } => {
             assert_eq!(*saved_chunks, before - 1);
-            assert!(first.reason.contains("cells-000001.arrow"), "{first:?}");
-            assert!(!first.of_another_spec, "{first:?}");
+            assert_eq!(d.count, 1, "{d:?}");
+            assert!(d.first.contains("cells-000001.arrow"), "{d:?}");
+            assert_eq!(d.of_another_spec, 0, "{d:?}");
         }
         other => panic!("{other:?}"),
     }

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
 use landshark_sweep::status::{
-    dir_status, shard_counts, DirStatus, Distrust, FinalState, ShardState,
+    dir_status, shard_counts, DamagedChunks, DirStatus, FinalState, ShardState,
 };
 use landshark_sweep::{Grid, SweepSpec};
 use serde_json::json;
@@ -180,8 +180,12 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 "who": r.who,
             })).collect::<Vec<_>>(),
             "damaged_chunks": damaged_chunks(&st),
+            "damaged_chunks_of_another_spec": st.shards.iter().map(|(_, s)| match s {
+                ShardState::InProgress { damaged: Some(d), .. } => d.of_another_spec,
+                _ => 0,
+            }).sum::<usize>(),
             "first_damaged_chunk": st.shards.iter().find_map(|(_, s)| match s {
-                ShardState::InProgress { damaged: Some((_, first)), .. } => Some(&first.reason),
+                ShardState::InProgress { damaged: Some(d), .. } => Some(&d.first),
                 _ => None,
             }),
             "failed_cells": st.failed_cells,
@@ -216,22 +220,26 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
 /// Saved chunks that fail verification: how many, the first, and what
 /// `--resume` does with them; chunks of another spec than DIR/sweep.toml
 /// say that it may have changed under them.
-fn print_damaged(damaged: Option<&(usize, Distrust)>, dir: &str, sharded: bool) {
-    let Some((n, first)) = damaged else {
+fn print_damaged(damaged: Option<&DamagedChunks>, dir: &str, sharded: bool) {
+    let Some(d) = damaged else {
         return;
     };
     println!(
-        "  {n} saved chunk(s) cannot be trusted (first: {}); `--resume` computes them again",
-        first.reason
+        "  {} saved chunk(s) cannot be trusted (first: {}); `--resume` computes them again",
+        d.count, d.first
     );
-    if first.of_another_spec {
+    if d.of_another_spec > 0 {
+        println!(
+            "  {} of them are intact but were made from another spec than {dir}/sweep.toml",
+            d.of_another_spec
+        );
         if sharded {
             print_spec_copy_hint(dir, "they were saved");
         } else {
             println!(
                 "  (if {dir}/sweep.toml changed since they were saved, run the spec they were made from instead: \
-                 `landshark sweep SPEC --out {} --resume` writes it again and keeps them when every saved \
-                 chunk verifies against it)",
+                 `landshark sweep SPEC --out {} --resume` writes it again, keeps the chunks that verify \
+                 against it and computes the others again)",
                 super::slurm::shell_quote(dir)
             );
         }
@@ -263,9 +271,8 @@ fn damaged_chunks(st: &DirStatus) -> usize {
         .iter()
         .map(|(_, s)| match s {
             ShardState::InProgress {
-                damaged: Some((n, _)),
-                ..
-            } => *n,
+                damaged: Some(d), ..
+            } => d.count,
             _ => 0,
         })
         .sum()

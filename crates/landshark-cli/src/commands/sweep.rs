@@ -360,7 +360,7 @@ fn report(
     }
     for p in &outcome.recomputed_corrupt {
         eprintln!(
-            "note: {} failed verification against its marker; its chunk was computed again",
+            "note: {} could not be trusted (damaged, an older version's or another spec's); its chunk was computed again",
             p.display()
         );
     }
