@@ -66,8 +66,15 @@ impl std::error::Error for AllFailed {}
 /// that replaces it, which depends on what the file is.
 fn recompute_advice(path: &std::path::Path) -> Cow<'static, str> {
     use crate::commands::sweep_again;
+    use landshark_sweep::engine::has_verified_chunks;
     use landshark_sweep::layout::{role, Role};
     let advice = match role(path) {
+        Role::Shard { dir, shard } if has_verified_chunks(&dir, shard) => format!(
+            "; nothing was written from it. `{}` rebuilds the shard from its saved chunks \
+             (`{}` computes it all again)",
+            sweep_again(&dir, &format!("--shard {shard} --resume")),
+            sweep_again(&dir, &format!("--shard {shard} --force"))
+        ),
         Role::Shard { dir, shard } => format!(
             "; nothing was written from it. Compute the shard again: `{}`",
             sweep_again(&dir, &format!("--shard {shard} --force"))
@@ -85,6 +92,14 @@ fn recompute_advice(path: &std::path::Path) -> Cow<'static, str> {
                  them, run the spec they were made from (`landshark sweep SPEC --out {}` writes it \
                  again); to replace them with this file's: `{}`",
                 crate::commands::slurm::shell_quote(&dir.display().to_string()),
+                sweep_again(&dir, "--force")
+            )
+        }
+        Role::Results { dir } if has_verified_chunks(&dir, landshark_sweep::Shard::WHOLE) => {
+            format!(
+                "; nothing was written from it. `{}` rebuilds the results from the saved chunks \
+             (`{}` computes the sweep all again)",
+                sweep_again(&dir, "--resume"),
                 sweep_again(&dir, "--force")
             )
         }

@@ -145,6 +145,10 @@ pub struct Outcome {
     pub restored_spec_file: Option<PathBuf>,
     /// For a merge: how many shards were joined.
     pub merged_shards: Option<usize>,
+    /// Outputs of this run that were there and failed verification, and
+    /// that `--resume` replaced with outputs rebuilt from the saved chunks
+    /// (which verified): the file that failed.
+    pub rebuilt: Option<PathBuf>,
 }
 
 /// Footer metadata of the final `cells`/`map` files.
@@ -548,6 +552,22 @@ fn restorable(dir: &Path, spec: &SweepSpec) -> Result<Restorable, SweepError> {
     })
 }
 
+/// True when `dir` holds a saved chunk of `shard` that verifies against
+/// the spec in `DIR/sweep.toml`: then `--resume` rebuilds that shard's (or
+/// the whole run's) damaged outputs from the saved chunks rather than
+/// refusing them. False when the spec file cannot be read.
+pub fn has_verified_chunks(dir: &Path, shard: Shard) -> bool {
+    let Ok(Some(spec)) = crate::layout::dir_spec(dir) else {
+        return false;
+    };
+    let grid = Grid::split(&spec, shard.count);
+    if shard.index >= grid.shards() {
+        return false;
+    }
+    grid.shard_chunks(shard.index)
+        .any(|k| chunk_state(dir, &spec, &grid, k).is_ok_and(|s| s.is_complete()))
+}
+
 /// What [`restorable`] found: outputs that all verify against the spec,
 /// and which.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -631,6 +651,7 @@ pub fn run(
         cleaned_temporaries: cleaned,
         restored_spec_file: restored,
         merged_shards: None,
+        rebuilt: None,
     };
     // The outputs of this run, if they are already there. `--force`
     // discards them whatever their state, so it only asks whether their
@@ -668,6 +689,20 @@ pub fn run(
                 outcome.reused_chunks = range.len();
                 outcome.failed_cells = failed_cells;
                 return Ok(outcome);
+            }
+            // Damaged (not another spec's) beside saved chunks that verify:
+            // derived data, which --resume rebuilds from them. The marker
+            // goes first, so nothing damaged is ever marked complete; the
+            // outputs are rewritten below.
+            State::Corrupt { path, reason }
+                if opts.resume
+                    && !is_other_spec_reason(&reason)
+                    && range.clone().any(|k| {
+                        chunk_state(dir, spec, &grid, k).is_ok_and(|s| s.is_complete())
+                    }) =>
+            {
+                remove_if_exists(&marker)?;
+                outcome.rebuilt = Some(path);
             }
             State::Corrupt { path, reason } => return Err(SweepError::Corrupt { path, reason }),
             State::Missing => {}

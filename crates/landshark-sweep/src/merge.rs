@@ -186,5 +186,6 @@ pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepE
         cleaned_temporaries: cleaned,
         restored_spec_file: None,
         merged_shards: Some(count),
+        rebuilt: None,
     })
 }

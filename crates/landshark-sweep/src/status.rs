@@ -101,8 +101,9 @@ pub enum FinalState {
     /// interrupted (`--resume` finishes it).
     Unfinished(String),
     /// Present but not the results of this spec, or damaged (the reason
-    /// says why; `--force` computes them again).
-    Mismatch(String),
+    /// says why; `--force` computes them again, and `--resume` rebuilds
+    /// damaged ones from saved chunks, when there are any).
+    Mismatch(Distrust),
     /// `DIR/sweep.toml` is not the spec file the results' marker records:
     /// it changed after they were made (the reason says how). Running the
     /// spec they were made from writes it again and keeps them
@@ -346,10 +347,8 @@ pub fn read_final(dir: &Path, spec: &SweepSpec, grid: &Grid) -> FinalState {
         Ok(State::Corrupt { path, reason }) if path == dir.join(SPEC_FILE) => {
             FinalState::SpecChanged(format!("{}: {reason}", path.display()))
         }
-        Ok(State::Corrupt { path, reason }) => {
-            FinalState::Mismatch(format!("{}: {reason}", path.display()))
-        }
-        Err(e) => FinalState::Mismatch(e.to_string()),
+        Ok(State::Corrupt { path, reason }) => FinalState::Mismatch(Distrust::of(&path, &reason)),
+        Err(e) => FinalState::Mismatch(Distrust::unreadable(&e)),
     }
 }
 
@@ -380,7 +379,7 @@ fn chunk_progress(dir: &Path, spec: &SweepSpec, grid: &Grid, shard: Shard) -> Sh
             Ok(State::Corrupt { path, reason }) => Distrust::of(&path, &reason),
             Err(e) => Distrust::unreadable(&e),
         };
-        let d = damaged.get_or_insert_with(|| DamagedChunks {
+        let d = damaged.get_or_insert(DamagedChunks {
             count: 0,
             first: distrust.reason,
             of_another_spec: 0,

@@ -531,6 +531,48 @@ fn a_symlinked_chunk_file_is_refused_before_any_work() {
     assert!(!cut.path().join(COMPLETE_FILE).exists());
 }
 
+/// Results damaged after their marker was written, while the chunks are
+/// still saved: a run without --resume refuses them (exit 3 in the CLI);
+/// --resume rebuilds them from the chunks, which verify, and says so; and
+/// with no chunk that verifies, --resume refuses them too.
+#[test]
+fn damaged_results_beside_saved_chunks_are_rebuilt_by_resume() {
+    let (full, cut, s) = full_and_stopped_at(stage::MARKER_WRITTEN);
+    let damaged = cut.path().join(CELLS_FILE);
+    flip_a_bit(&damaged);
+    let e = run(&s, &opts(cut.path(), Shard::WHOLE), &NoProgress).unwrap_err();
+    assert!(matches!(e, SweepError::Corrupt { .. }), "{e}");
+    assert!(landshark_sweep::engine::has_verified_chunks(
+        cut.path(),
+        Shard::WHOLE
+    ));
+    let mut o = opts(cut.path(), Shard::WHOLE);
+    o.resume = true;
+    let out = run(&s, &o, &NoProgress).unwrap();
+    assert_eq!(out.rebuilt, Some(damaged.clone()), "{out:?}");
+    assert_eq!(out.computed_chunks, 0, "{out:?}");
+    for f in [CELLS_FILE, MAP_FILE, COMPLETE_FILE] {
+        assert_eq!(bytes(full.path(), f), bytes(cut.path(), f), "{f}");
+    }
+    // No saved chunk verifies: nothing to rebuild from, refused.
+    let (_full, cut, s) = full_and_stopped_at(stage::MARKER_WRITTEN);
+    flip_a_bit(&cut.path().join(CELLS_FILE));
+    for entry in fs::read_dir(cut.path().join(CHUNKS_DIR)).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().is_some_and(|x| x == "arrow") {
+            flip_a_bit(&p);
+        }
+    }
+    assert!(!landshark_sweep::engine::has_verified_chunks(
+        cut.path(),
+        Shard::WHOLE
+    ));
+    let mut o = opts(cut.path(), Shard::WHOLE);
+    o.resume = true;
+    let e = run(&s, &o, &NoProgress).unwrap_err();
+    assert!(matches!(e, SweepError::Corrupt { .. }), "{e}");
+}
+
 /// Older versions wrote `chunk-NNNNNN.sha256` (SHA-256 digests), then
 /// `chunk-NNNNNN.b3` (BLAKE3; 64 hex digits too): such a chunk is not
 /// trusted, so a run without `--resume` refuses to discard it, `--resume`

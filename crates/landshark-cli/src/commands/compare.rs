@@ -107,9 +107,9 @@ fn map_of(path: &Path) -> anyhow::Result<PathBuf> {
                 )
             }
         ))),
-        FinalState::Mismatch(reason) => Err(SweepError::Corrupt {
+        FinalState::Mismatch(d) => Err(SweepError::Corrupt {
             path: path.to_path_buf(),
-            reason: format!("its results cannot be trusted: {reason}"),
+            reason: format!("its results cannot be trusted: {}", d.reason),
         }
         .into()),
         FinalState::SpecChanged(reason) => Err(input(format!(

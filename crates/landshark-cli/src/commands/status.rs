@@ -153,9 +153,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             FinalState::Unfinished(r) => {
                 json!({"present": true, "matches_spec": false, "unfinished": true, "reason": r})
             }
-            FinalState::Mismatch(r) => {
-                json!({"present": true, "matches_spec": false, "unfinished": false, "reason": r})
-            }
+            FinalState::Mismatch(d) => json!({
+                "present": true, "matches_spec": false, "unfinished": false,
+                "of_another_spec": d.of_another_spec, "reason": d.reason
+            }),
             FinalState::SpecChanged(r) => json!({
                 "present": true, "matches_spec": false, "unfinished": false,
                 "spec_file_changed": true, "reason": r
@@ -386,8 +387,8 @@ fn print_text(
             println!("  final files: {dir}/cells.parquet and map.parquet, match the spec");
         }
         FinalState::Unfinished(r) => println!("  final files: unfinished: {r}"),
-        FinalState::Mismatch(r) => {
-            println!("  final files: present but cannot be trusted: {r}");
+        FinalState::Mismatch(d) => {
+            println!("  final files: present but cannot be trusted: {}", d.reason);
         }
         FinalState::SpecChanged(r) => {
             println!("  final files: present, but the spec file changed after they were made: {r}");
@@ -423,7 +424,22 @@ fn print_text(
         // One run makes everything: say which way to run it.
         let running = matches!(st.shards.first(), Some((_, ShardState::InProgress { .. })));
         match &st.finals {
-            FinalState::Mismatch(_) => println!("compute it again: `{}`", again("--force")),
+            FinalState::Mismatch(d) => match st.shards.first() {
+                // Damaged, with saved chunks of this spec beside them:
+                // --resume rebuilds them from those and keeps the chunks.
+                Some((
+                    _,
+                    ShardState::InProgress {
+                        saved_chunks: 1..,
+                        ..
+                    },
+                )) if !d.of_another_spec => println!(
+                    "rebuild them from the saved chunks: `{}` (`{}` would compute every chunk again)",
+                    again("--resume"),
+                    again("--force")
+                ),
+                _ => println!("compute it again: `{}`", again("--force")),
+            },
             FinalState::SpecChanged(_) => println!(
                 "to keep the results, run the spec they were made from: `landshark sweep SPEC --out {}` \
                  writes {}/sweep.toml again when they verify against it (their footer key landshark.spec \

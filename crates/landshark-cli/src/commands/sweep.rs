@@ -358,6 +358,12 @@ fn report(
             p.display()
         );
     }
+    if let Some(p) = &outcome.rebuilt {
+        eprintln!(
+            "note: {} failed verification against its marker; the outputs were rebuilt from the saved chunks",
+            p.display()
+        );
+    }
     for p in &outcome.recomputed_corrupt {
         eprintln!(
             "note: {} could not be trusted (damaged, an older version's or another spec's); its chunk was computed again",
