@@ -543,3 +543,27 @@ fn slurm_refuses_before_writing_and_sees_shards_of_another_split() {
     let o = landshark(&["slurm", &spec, "--tasks", "2", "--out", d, "--dry-run"]);
     assert!(o.status.success(), "{}", text(&o));
 }
+
+/// Complete results under a spec file changed afterwards: status says the
+/// spec file changed (exit 3) and lists nothing as missing, so that a
+/// wrapper that resubmits what is missing submits nothing.
+#[test]
+fn complete_results_under_a_changed_spec_file_are_not_missing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(tmp.path(), "s.toml", SPEC);
+    let dir = tmp.path().join("out");
+    let d = dir.to_str().unwrap();
+    let o = landshark(&["sweep", &spec, "--out", d, "--threads", "1", "--quiet"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let file = dir.join("sweep.toml");
+    let edited = std::fs::read_to_string(&file)
+        .unwrap()
+        .replace("cycles = 1", "cycles = 2");
+    std::fs::write(&file, edited).unwrap();
+    let o = landshark(&["status", d, "--json"]);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+    let v = json(&o);
+    assert_eq!(v["final_files"]["spec_file_changed"], true, "{v}");
+    assert_eq!(v["missing"], serde_json::json!([]), "{v}");
+    assert!(v["missing_array"].is_null(), "{v}");
+}

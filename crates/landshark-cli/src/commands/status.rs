@@ -144,6 +144,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         .into_iter()
         .filter(|i| !queued.contains_key(i) && !running.contains(i))
         .filter(|_| !whole)
+        // Complete results under a changed spec file: nothing is to be
+        // computed, the spec file to be put back (a submission of the
+        // changed file would be refused, or with --force replace them).
+        .filter(|_| !matches!(st.finals, FinalState::SpecChanged(_)))
         .collect();
     let dir = args.dir.display().to_string();
     if args.json {
