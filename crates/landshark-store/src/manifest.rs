@@ -84,7 +84,7 @@ pub fn read_manifest(path: &Path) -> Result<Option<Vec<Entry>>, StoreError> {
             })?;
         if name.contains('/') || name.contains('\\') || name == ".." {
             return Err(bad(format!(
-                "line {} names a file outside its directory",
+                "line {} names a path ({name}), not a file beside the manifest",
                 i + 1
             )));
         }

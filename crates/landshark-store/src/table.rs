@@ -685,15 +685,27 @@ enum OpenedTable {
 }
 
 impl OpenedTable {
-    /// Opens `path`; a file too short to tell goes to the Parquet reader,
-    /// which refuses it.
+    /// Opens `path`; a file too short to hold either magic is refused as
+    /// such (no table, Parquet or Arrow IPC, is that short).
     fn new(path: &Path) -> Result<Self, StoreError> {
         use std::io::{Read, Seek};
         let mut file = File::open(path).map_err(|e| StoreError::io(path, e))?;
         let mut magic = [0u8; IPC_MAGIC.len()];
         let scratch = match file.read_exact(&mut magic) {
             Ok(()) => &magic == IPC_MAGIC,
-            Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => false,
+            Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
+                let len = file.metadata().map_or(0, |m| m.len());
+                let (path, message) = (
+                    path.to_path_buf(),
+                    format!("{len} bytes: too short for any table, empty or cut short"),
+                );
+                // Named by what the file is meant to be.
+                return Err(if path.extension().is_some_and(|x| x == "arrow") {
+                    StoreError::Ipc { path, message }
+                } else {
+                    StoreError::Parquet { path, message }
+                });
+            }
             Err(e) => return Err(StoreError::io(path, e)),
         };
         file.rewind().map_err(|e| StoreError::io(path, e))?;

@@ -278,7 +278,13 @@ fn verify_set(
     for (path, want) in files {
         let (md, rows) = match read_footer(path) {
             Ok(f) => f,
-            Err(e) => return Ok(corrupt(path, e.to_string())),
+            Err(e) => {
+                // The error names the file, which the state names too.
+                let text = e.to_string();
+                let prefix = format!("{}: ", path.display());
+                let reason = text.strip_prefix(&prefix).unwrap_or(&text);
+                return Ok(corrupt(path, reason));
+            }
         };
         let table = md.get(TABLE_KEY).map_or("nothing", String::as_str);
         if table != want.table {
