@@ -360,6 +360,23 @@ pub(crate) fn open_dir(
         source,
     })?;
     let locks = lock(dir, shard)?;
+    // Something else where the chunks or the shards go is in the way, and
+    // is named (exit 2), not an I/O failure halfway through the run. A link
+    // to a directory (scratch on another disk) is a directory.
+    for (sub, what) in [(CHUNKS_DIR, "saved chunks"), (SHARDS_DIR, "shard files")] {
+        let p = dir.join(sub);
+        if let Ok(m) = fs::metadata(&p) {
+            if !m.is_dir() {
+                return Err(SweepError::OutDir {
+                    dir: p,
+                    source: std::io::Error::other(format!(
+                        "a {} is there, where landshark keeps its {what}; move it away",
+                        if m.is_file() { "file" } else { "special file" }
+                    )),
+                });
+            }
+        }
+    }
     let cleaned = clean_temporaries(dir)?;
     let spec_file = dir.join(SPEC_FILE);
     let mut restored = None;

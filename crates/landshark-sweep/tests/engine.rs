@@ -1040,3 +1040,19 @@ fn status_names_a_damaged_saved_chunk() {
         other => panic!("{other:?}"),
     }
 }
+
+/// A file where the chunks (or the shard files) go is named before any
+/// work (the CLI's exit 2, as for an --out it cannot create), not met as
+/// an I/O failure halfway.
+#[test]
+fn a_file_where_the_chunks_go_is_refused_by_name() {
+    let s = spec();
+    for sub in [CHUNKS_DIR, "shards"] {
+        let dir = tempfile::tempdir().unwrap();
+        fs::write(dir.path().join(sub), b"not a directory").unwrap();
+        let e = run(&s, &opts(dir.path(), Shard::WHOLE), &NoProgress).unwrap_err();
+        assert!(matches!(e, SweepError::OutDir { .. }), "{sub}: {e}");
+        assert!(e.to_string().contains(sub), "{e}");
+        assert!(!dir.path().join(CELLS_FILE).exists());
+    }
+}
