@@ -59,7 +59,7 @@ pub struct Args {
     quiet: bool,
     /// Worker threads for the cells (default: all cores). Results do not depend on it.
     ///
-    /// One more thread saves the finished chunks beside them (about 3 % of a run's CPU time),
+    /// One more thread saves the finished chunks beside them (2-3 % of a run's CPU time),
     /// and the final assembly adds one that reads the chunks and one that draws the plots.
     #[arg(long)]
     threads: Option<usize>,
