@@ -66,10 +66,10 @@ impl std::error::Error for AllFailed {}
 /// that replaces it, which depends on what the file is.
 fn recompute_advice(path: &std::path::Path) -> Cow<'static, str> {
     use crate::commands::sweep_again;
-    use landshark_sweep::engine::has_verified_chunks;
+    use landshark_sweep::engine::rebuildable_in;
     use landshark_sweep::layout::{role, Role};
     let advice = match role(path) {
-        Role::Shard { dir, shard } if has_verified_chunks(&dir, shard) => format!(
+        Role::Shard { dir, shard } if rebuildable_in(&dir, shard) => format!(
             "; nothing was written from it. `{}` rebuilds the shard from its saved chunks \
              (`{}` computes it all again)",
             sweep_again(&dir, &format!("--shard {shard} --resume")),
@@ -95,7 +95,7 @@ fn recompute_advice(path: &std::path::Path) -> Cow<'static, str> {
                 sweep_again(&dir, "--force")
             )
         }
-        Role::Results { dir } if has_verified_chunks(&dir, landshark_sweep::Shard::WHOLE) => {
+        Role::Results { dir } if rebuildable_in(&dir, landshark_sweep::Shard::WHOLE) => {
             format!(
                 "; nothing was written from it. `{}` rebuilds the results from the saved chunks \
              (`{}` computes the sweep all again)",

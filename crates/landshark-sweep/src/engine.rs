@@ -203,11 +203,7 @@ fn remove_if_exists(path: &Path) -> Result<(), SweepError> {
         Ok(m) if !m.file_type().is_file() => {
             Err(SweepError::Store(landshark_store::StoreError::NotRegular {
                 path: path.to_path_buf(),
-                kind: if m.file_type().is_dir() {
-                    "directory"
-                } else {
-                    "special file"
-                },
+                kind: crate::layout::not_regular(path).unwrap_or("special file"),
             }))
         }
         Ok(_) => fs::remove_file(path).map_err(|e| SweepError::io(path, e)),
@@ -359,10 +355,10 @@ pub(crate) fn open_dir(
         dir: dir.to_path_buf(),
         source,
     })?;
-    let locks = lock(dir, shard)?;
-    // Something else where the chunks or the shards go is in the way, and
-    // is named (exit 2), not an I/O failure halfway through the run. A link
-    // to a directory (scratch on another disk) is a directory.
+    // Something else where the chunks or the shards go (and a shard run's
+    // lock, in DIR/shards) is in the way, and is named (exit 2), not an
+    // I/O failure halfway through the run. A link to a directory (scratch
+    // on another disk) is a directory.
     for (sub, what) in [(CHUNKS_DIR, "saved chunks"), (SHARDS_DIR, "shard files")] {
         let p = dir.join(sub);
         if let Ok(m) = fs::metadata(&p) {
@@ -376,6 +372,13 @@ pub(crate) fn open_dir(
                 });
             }
         }
+    }
+    let locks = lock(dir, shard)?;
+    // Files of this run in the way that landshark does not remove (links,
+    // directories): refused before anything is changed, not met halfway
+    // through removing what stands beside them.
+    if let Some(spec) = spec {
+        refuse_irregular(dir, spec, shard.unwrap_or(Shard::WHOLE))?;
     }
     let cleaned = clean_temporaries(dir)?;
     let spec_file = dir.join(SPEC_FILE);
@@ -569,20 +572,94 @@ fn restorable(dir: &Path, spec: &SweepSpec) -> Result<Restorable, SweepError> {
     })
 }
 
-/// True when `dir` holds a saved chunk of `shard` that verifies against
-/// the spec in `DIR/sweep.toml`: then `--resume` rebuilds that shard's (or
-/// the whole run's) damaged outputs from the saved chunks rather than
-/// refusing them. False when the spec file cannot be read.
-pub fn has_verified_chunks(dir: &Path, shard: Shard) -> bool {
-    let Ok(Some(spec)) = crate::layout::dir_spec(dir) else {
-        return false;
+/// The files a run of `shard` may remove or replace (its chunks, in every
+/// format of every version, its outputs and their marker, and for a whole
+/// run the plots): the first that is there and not a regular file, as an
+/// error that names it.
+fn refuse_irregular(dir: &Path, spec: &SweepSpec, shard: Shard) -> Result<(), SweepError> {
+    let grid = Grid::split(spec, shard.count);
+    if shard.index >= grid.shards() {
+        return Ok(());
+    }
+    let mut paths: Vec<PathBuf> = if shard.is_whole() {
+        [COMPLETE_FILE, CELLS_FILE, MAP_FILE]
+            .iter()
+            .chain(PLOT_FILES.iter())
+            .map(|f| dir.join(f))
+            .collect()
+    } else {
+        let (c, m) = shard_paths(dir, shard);
+        vec![shard_marker(dir, shard), c, m]
     };
-    let grid = Grid::split(&spec, shard.count);
+    for k in grid.shard_chunks(shard.index) {
+        paths.push(chunk_marker(dir, k));
+        paths.extend(legacy_chunk_markers(dir, k));
+        for table in ["cells", "map"] {
+            paths.push(chunk_path(dir, table, k));
+            paths.push(legacy_chunk_path(dir, table, k));
+        }
+    }
+    match paths
+        .into_iter()
+        .find_map(|p| crate::layout::not_regular(&p).map(|kind| (p, kind)))
+    {
+        Some((path, kind)) => Err(SweepError::Store(landshark_store::StoreError::NotRegular {
+            path,
+            kind,
+        })),
+        None => Ok(()),
+    }
+}
+
+/// True when `--resume` rebuilds the outputs of `shard` in `dir` (the
+/// results, for [`Shard::WHOLE`]) from saved chunks rather than refusing
+/// them: they fail verification for damage alone (not by a spec file their
+/// marker does not record, nor by footers of another spec), they and their
+/// marker are regular files (or gone), and a saved chunk of `shard`
+/// verifies against `spec`. The run, `status` and the advice of a refusal
+/// all ask this, so that what they advise is what a run does.
+pub fn rebuildable(dir: &Path, spec: &SweepSpec, shard: Shard) -> bool {
+    let grid = Grid::split(spec, shard.count);
     if shard.index >= grid.shards() {
         return false;
     }
-    grid.shard_chunks(shard.index)
-        .any(|k| chunk_state(dir, &spec, &grid, k).is_ok_and(|s| s.is_complete()))
+    let (state, (cells, map), marker) = if shard.is_whole() {
+        (
+            results_state(dir, spec, &grid),
+            (dir.join(CELLS_FILE), dir.join(MAP_FILE)),
+            dir.join(COMPLETE_FILE),
+        )
+    } else {
+        (
+            shard_state(dir, spec, shard),
+            shard_paths(dir, shard),
+            shard_marker(dir, shard),
+        )
+    };
+    let damaged_only = matches!(
+        &state,
+        Ok(State::Corrupt { path, reason })
+            if !is_other_spec_reason(reason) && *path != dir.join(SPEC_FILE)
+    );
+    // A file whose footer still reads says whose it is.
+    let ours = |p: &Path| match landshark_store::read_footer(p) {
+        Ok((kv, _)) => kv.get(HASH_KEY).is_some_and(|h| *h == spec.hash()),
+        Err(_) => true,
+    };
+    damaged_only
+        && [&cells, &map, &marker]
+            .iter()
+            .all(|p| crate::layout::not_regular(p).is_none())
+        && [&cells, &map].iter().all(|p| !p.exists() || ours(p))
+        && grid
+            .shard_chunks(shard.index)
+            .any(|k| chunk_state(dir, spec, &grid, k).is_ok_and(|s| s.is_complete()))
+}
+
+/// [`rebuildable`] with the spec in `DIR/sweep.toml` (false when it
+/// cannot be read): for advice given without the run's spec at hand.
+pub fn rebuildable_in(dir: &Path, shard: Shard) -> bool {
+    matches!(crate::layout::dir_spec(dir), Ok(Some(spec)) if rebuildable(dir, &spec, shard))
 }
 
 /// What [`restorable`] found: outputs that all verify against the spec,
@@ -708,16 +785,11 @@ pub fn run(
                 return Ok(outcome);
             }
             // Damaged (not another spec's) beside saved chunks that verify:
-            // derived data, which --resume rebuilds from them. The marker
+            // derived data, which --resume rebuilds from them
+            // ([`rebuildable`], which status and the advice ask too). The marker
             // goes first, so nothing damaged is ever marked complete; the
             // outputs are rewritten below.
-            State::Corrupt { path, reason }
-                if opts.resume
-                    && !is_other_spec_reason(&reason)
-                    && range.clone().any(|k| {
-                        chunk_state(dir, spec, &grid, k).is_ok_and(|s| s.is_complete())
-                    }) =>
-            {
+            State::Corrupt { path, .. } if opts.resume && rebuildable(dir, spec, opts.shard) => {
                 remove_if_exists(&marker)?;
                 outcome.rebuilt = Some(path);
             }
@@ -730,15 +802,29 @@ pub fn run(
     // Saved chunks of an interrupted run.
     let mut done = Vec::new();
     let mut corrupt = Vec::new();
+    let mut foreign = 0;
     for (k, state) in range
         .clone()
         .zip(chunk_states(dir, spec, &grid, range.clone()))
     {
         match state? {
             State::Complete { .. } => done.push(k),
-            State::Corrupt { path, .. } => corrupt.push((k, path)),
+            State::Corrupt { path, reason } => {
+                foreign += usize::from(is_other_spec_reason(&reason));
+                corrupt.push((k, path));
+            }
             State::Missing => {}
         }
+    }
+    // Intact chunks of another spec are another spec's work, as its
+    // results would be: --resume does not throw them away as damaged ones;
+    // only --force does (a whole run of their spec restores the spec file
+    // and takes them up: `open_dir`).
+    if opts.resume && !opts.force && foreign > 0 {
+        return Err(SweepError::OtherSpec {
+            dir: dir.clone(),
+            spec_file: dir.join(SPEC_FILE),
+        });
     }
     let unfinished = [&cells_out, &map_out]
         .into_iter()

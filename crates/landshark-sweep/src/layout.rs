@@ -323,7 +323,7 @@ fn verify_set(
 }
 
 /// What `p` is when it is there and not a regular file (not followed).
-fn not_regular(p: &Path) -> Option<&'static str> {
+pub(crate) fn not_regular(p: &Path) -> Option<&'static str> {
     let t = std::fs::symlink_metadata(p).ok()?.file_type();
     if t.is_file() {
         None

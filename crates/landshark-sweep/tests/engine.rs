@@ -529,6 +529,29 @@ fn a_symlinked_chunk_file_is_refused_before_any_work() {
         .is_symlink());
     assert!(!cut.path().join(CELLS_FILE).exists());
     assert!(!cut.path().join(COMPLETE_FILE).exists());
+    // A linked data file: refused before anything is removed, its marker
+    // included, with --force too.
+    fs::remove_file(&marker).unwrap();
+    fs::rename(chunks.join("m1"), &marker).unwrap();
+    let data = chunks.join("cells-000002.arrow");
+    fs::rename(&data, chunks.join("d2")).unwrap();
+    std::os::unix::fs::symlink("d2", &data).unwrap();
+    let names = || {
+        let mut v: Vec<_> = fs::read_dir(&chunks)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        v.sort();
+        v
+    };
+    let before = names();
+    for force in [false, true] {
+        let mut o = opts(cut.path(), Shard::WHOLE);
+        (o.resume, o.force) = (!force, force);
+        let e = run(&s, &o, &NoProgress).unwrap_err();
+        assert!(e.to_string().contains("cells-000002.arrow"), "{e}");
+        assert_eq!(names(), before, "force {force}: nothing removed");
+    }
 }
 
 /// Results damaged after their marker was written, while the chunks are
@@ -542,8 +565,9 @@ fn damaged_results_beside_saved_chunks_are_rebuilt_by_resume() {
     flip_a_bit(&damaged);
     let e = run(&s, &opts(cut.path(), Shard::WHOLE), &NoProgress).unwrap_err();
     assert!(matches!(e, SweepError::Corrupt { .. }), "{e}");
-    assert!(landshark_sweep::engine::has_verified_chunks(
+    assert!(landshark_sweep::engine::rebuildable(
         cut.path(),
+        &s,
         Shard::WHOLE
     ));
     let mut o = opts(cut.path(), Shard::WHOLE);
@@ -563,14 +587,80 @@ fn damaged_results_beside_saved_chunks_are_rebuilt_by_resume() {
             flip_a_bit(&p);
         }
     }
-    assert!(!landshark_sweep::engine::has_verified_chunks(
+    assert!(!landshark_sweep::engine::rebuildable(
         cut.path(),
+        &s,
         Shard::WHOLE
     ));
     let mut o = opts(cut.path(), Shard::WHOLE);
     o.resume = true;
     let e = run(&s, &o, &NoProgress).unwrap_err();
     assert!(matches!(e, SweepError::Corrupt { .. }), "{e}");
+}
+
+/// Results of another spec, with their own marker, beside this spec's
+/// saved chunks: --resume does not take them for damaged results to
+/// rebuild (whichever way they fail: the spec file their marker records,
+/// or a marker gone to garbage), and leaves them as they are.
+#[test]
+fn another_specs_results_are_never_rebuilt_by_resume() {
+    let s = spec();
+    let other = SweepSpec::parse(&SPEC.replace("cycles = 1.5", "cycles = 2.5")).unwrap();
+    let theirs = tempfile::tempdir().unwrap();
+    run(&other, &opts(theirs.path(), Shard::WHOLE), &NoProgress).unwrap();
+    for garbage_marker in [false, true] {
+        let (_full, cut, _) = full_and_stopped_at(stage::CHUNKS_SAVED);
+        for f in [CELLS_FILE, MAP_FILE, COMPLETE_FILE] {
+            fs::copy(theirs.path().join(f), cut.path().join(f)).unwrap();
+        }
+        if garbage_marker {
+            fs::write(cut.path().join(COMPLETE_FILE), "garbage\n").unwrap();
+        }
+        assert!(!landshark_sweep::engine::rebuildable(
+            cut.path(),
+            &s,
+            Shard::WHOLE
+        ));
+        let mut o = opts(cut.path(), Shard::WHOLE);
+        o.resume = true;
+        assert!(run(&s, &o, &NoProgress).is_err());
+        assert_eq!(
+            bytes(cut.path(), CELLS_FILE),
+            bytes(theirs.path(), CELLS_FILE),
+            "garbage marker {garbage_marker}: their results replaced"
+        );
+    }
+}
+
+/// Intact chunks of another spec than the one run (DIR/sweep.toml edited
+/// to the run's spec after they were saved) are not thrown away by
+/// --resume as damaged ones: refused, and left; --force discards them.
+#[test]
+fn resume_refuses_another_specs_intact_chunks() {
+    let other = SweepSpec::parse(&SPEC.replace("cycles = 1.5", "cycles = 2.5")).unwrap();
+    let (_full, cut, _s) = full_and_stopped_at(stage::CHUNKS_SAVED);
+    let theirs = tempfile::tempdir().unwrap();
+    run(&other, &opts(theirs.path(), Shard::WHOLE), &NoProgress).unwrap();
+    fs::copy(
+        theirs.path().join("sweep.toml"),
+        cut.path().join("sweep.toml"),
+    )
+    .unwrap();
+    let chunks = cut.path().join(CHUNKS_DIR);
+    let count = || fs::read_dir(&chunks).unwrap().count();
+    let before = count();
+    let mut o = opts(cut.path(), Shard::WHOLE);
+    o.resume = true;
+    let e = run(&other, &o, &NoProgress).unwrap_err();
+    assert!(matches!(e, SweepError::OtherSpec { .. }), "{e}");
+    assert_eq!(count(), before, "chunks removed");
+    o.resume = false;
+    o.force = true;
+    run(&other, &o, &NoProgress).unwrap();
+    assert_eq!(
+        bytes(cut.path(), CELLS_FILE),
+        bytes(theirs.path(), CELLS_FILE)
+    );
 }
 
 /// Older versions wrote `chunk-NNNNNN.sha256` (SHA-256 digests), then

@@ -229,8 +229,14 @@ fn print_damaged(damaged: Option<&DamagedChunks>, dir: &str, sharded: bool) {
     let Some(d) = damaged else {
         return;
     };
+    // A resume recomputes damaged chunks but refuses another spec's.
+    let resume = if d.of_another_spec == 0 {
+        "; `--resume` computes them again"
+    } else {
+        ""
+    };
     println!(
-        "  {} saved chunk(s) cannot be trusted (first: {}); `--resume` computes them again",
+        "  {} saved chunk(s) cannot be trusted (first: {}){resume}",
         d.count, d.first
     );
     if d.of_another_spec > 0 {
@@ -244,8 +250,9 @@ fn print_damaged(damaged: Option<&DamagedChunks>, dir: &str, sharded: bool) {
             println!(
                 "  (if {dir}/sweep.toml changed since they were saved, run the spec they were made from instead: \
                  `landshark sweep SPEC --out {} --resume` writes it again, keeps the chunks that verify \
-                 against it and computes the others again)",
-                super::slurm::shell_quote(dir)
+                 against it and computes the others again; `{}` discards them)",
+                super::slurm::shell_quote(dir),
+                super::sweep_again(Path::new(dir), "--force")
             );
         }
     }
@@ -366,7 +373,10 @@ fn print_text(
         },
     )) = st.shards.first()
     {
-        if !st.running.is_empty() {
+        let foreign = damaged.as_ref().is_some_and(|d| d.of_another_spec > 0);
+        if !st.running.is_empty() || foreign {
+            // A resume refuses another spec's chunks: the advice on them
+            // follows.
             println!("  in progress: {saved_chunks} of {chunks} chunks saved");
         } else {
             println!(
@@ -428,22 +438,18 @@ fn print_text(
         // One run makes everything: say which way to run it.
         let running = matches!(st.shards.first(), Some((_, ShardState::InProgress { .. })));
         match &st.finals {
-            FinalState::Mismatch(d) => match st.shards.first() {
-                // Damaged, with saved chunks of this spec beside them:
-                // --resume rebuilds them from those and keeps the chunks.
-                Some((
-                    _,
-                    ShardState::InProgress {
-                        saved_chunks: 1..,
-                        ..
-                    },
-                )) if !d.of_another_spec => println!(
+            // Damaged, with saved chunks of this spec beside them: --resume
+            // rebuilds them from those and keeps the chunks.
+            FinalState::Mismatch(_)
+                if landshark_sweep::engine::rebuildable_in(Path::new(dir), landshark_sweep::Shard::WHOLE) =>
+            {
+                println!(
                     "rebuild them from the saved chunks: `{}` (`{}` would compute every chunk again)",
                     again("--resume"),
                     again("--force")
-                ),
-                _ => println!("compute it again: `{}`", again("--force")),
-            },
+                );
+            }
+            FinalState::Mismatch(_) => println!("compute it again: `{}`", again("--force")),
             FinalState::SpecChanged(_) => println!(
                 "to keep the results, run the spec they were made from: `landshark sweep SPEC --out {}` \
                  writes {}/sweep.toml again when they verify against it (their footer key landshark.spec \
@@ -503,10 +509,22 @@ fn print_text(
                 print_spec_copy_hint(dir, "the shards were made");
             }
             for i in invalid {
-                println!(
-                    "  shard {i} is invalid: compute it again with `{}`",
-                    again(&format!("--shard {i}/{} --force", st.count))
-                );
+                let shard = landshark_sweep::Shard {
+                    index: i,
+                    count: st.count,
+                };
+                if landshark_sweep::engine::rebuildable_in(Path::new(dir), shard) {
+                    println!(
+                        "  shard {i} is invalid: rebuild it from its saved chunks with `{}` (`{}` computes it all again)",
+                        again(&format!("--shard {i}/{} --resume", st.count)),
+                        again(&format!("--shard {i}/{} --force", st.count))
+                    );
+                } else {
+                    println!(
+                        "  shard {i} is invalid: compute it again with `{}`",
+                        again(&format!("--shard {i}/{} --force", st.count))
+                    );
+                }
             }
         }
     }
