@@ -354,7 +354,7 @@ fn report(
     super::note_removed_temporaries(&outcome.cleaned_temporaries);
     if let Some(p) = &outcome.restored_spec_file {
         eprintln!(
-            "note: {} was missing or not this spec, yet every output there verifies against this spec: it is this spec again",
+            "note: {} was missing or not this spec, yet the outputs there verify against this spec (any damaged chunk is computed again): it is this spec again",
             p.display()
         );
     }
