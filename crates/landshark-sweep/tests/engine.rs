@@ -181,9 +181,7 @@ fn resume_finishes_an_interrupted_run_without_recomputing() {
         matches!(e, SweepError::Interrupted { saved: 2, .. }) && e.is_input_error(),
         "{e}"
     );
-    let mut o = opts(cut.path(), Shard::WHOLE);
-    o.resume = true;
-    let out = run(&s, &o, &NoProgress).unwrap();
+    let out = run(&s, &resume_opts(cut.path()), &NoProgress).unwrap();
     assert_eq!(out.reused_chunks, 2);
     assert_eq!(
         bytes(full.path(), CELLS_FILE),
@@ -191,7 +189,7 @@ fn resume_finishes_an_interrupted_run_without_recomputing() {
     );
     assert_eq!(bytes(full.path(), MAP_FILE), bytes(cut.path(), MAP_FILE));
     // Resuming a finished sweep reports it and changes nothing.
-    let again = run(&s, &o, &NoProgress).unwrap();
+    let again = run(&s, &resume_opts(cut.path()), &NoProgress).unwrap();
     assert!(again.already_complete);
     assert_eq!(
         bytes(full.path(), CELLS_FILE),
@@ -421,9 +419,7 @@ fn a_corrupt_saved_chunk_is_recomputed_on_resume() {
     let inv = landshark_sweep::inspect(cut.path(), &s).unwrap();
     assert_eq!(inv.chunks_corrupt.len(), 1, "{inv:?}");
     assert_eq!(inv.chunks_corrupt[0].0, 1);
-    let mut o = opts(cut.path(), Shard::WHOLE);
-    o.resume = true;
-    let out = run(&s, &o, &NoProgress).unwrap();
+    let out = run(&s, &resume_opts(cut.path()), &NoProgress).unwrap();
     assert_eq!(out.recomputed_corrupt, vec![chunk]);
     assert_eq!(out.computed_chunks, 1);
     assert_eq!(
@@ -451,13 +447,22 @@ fn what_a_machine_crash_can_leave_of_unsynced_chunks_is_recomputed() {
     // Chunk 3: its marker replaced by zeros of the same length.
     let len = fs::metadata(file("chunk-000003.xxh128")).unwrap().len();
     fs::write(file("chunk-000003.xxh128"), vec![0u8; len as usize]).unwrap();
-    let mut o = opts(cut.path(), Shard::WHOLE);
-    o.resume = true;
-    let out = run(&s, &o, &NoProgress).unwrap();
+    let out = run(&s, &resume_opts(cut.path()), &NoProgress).unwrap();
     assert_eq!(out.computed_chunks, 4, "{out:?}");
     assert_eq!(out.recomputed_corrupt.len(), 4, "{out:?}");
-    for f in [CELLS_FILE, MAP_FILE, COMPLETE_FILE] {
-        assert_eq!(bytes(full.path(), f), bytes(cut.path(), f), "{f}");
+    same_results(full.path(), cut.path());
+}
+
+/// Asserts that chunk `k` of `dir` is untrusted, by `path`, for a reason
+/// that says `why`.
+fn untrusted_chunk(dir: &Path, s: &SweepSpec, k: usize, path: &Path, why: &str) {
+    let grid = landshark_sweep::Grid::new(s);
+    match landshark_sweep::layout::chunk_state(dir, s, &grid, k).unwrap() {
+        landshark_sweep::State::Corrupt { path: p, reason } => {
+            assert_eq!(p, path);
+            assert!(reason.contains(why), "{reason}");
+        }
+        other => panic!("{other:?}"),
     }
 }
 
@@ -483,21 +488,10 @@ fn a_chunk_file_holding_the_other_table_is_recomputed() {
         line(&cells) + &line(&map),
     )
     .unwrap();
-    let grid = landshark_sweep::Grid::new(&s);
-    match landshark_sweep::layout::chunk_state(cut.path(), &s, &grid, 1).unwrap() {
-        landshark_sweep::State::Corrupt { path, reason } => {
-            assert_eq!(path, map);
-            assert!(reason.contains("cells table"), "{reason}");
-        }
-        other => panic!("{other:?}"),
-    }
-    let mut o = opts(cut.path(), Shard::WHOLE);
-    o.resume = true;
-    let out = run(&s, &o, &NoProgress).unwrap();
+    untrusted_chunk(cut.path(), &s, 1, &map, "cells table");
+    let out = run(&s, &resume_opts(cut.path()), &NoProgress).unwrap();
     assert_eq!(out.recomputed_corrupt, [map], "{out:?}");
-    for f in [CELLS_FILE, MAP_FILE, COMPLETE_FILE] {
-        assert_eq!(bytes(full.path(), f), bytes(cut.path(), f), "{f}");
-    }
+    same_results(full.path(), cut.path());
 }
 
 /// A chunk file or marker that is a symbolic link is not trusted (its
@@ -511,14 +505,7 @@ fn a_symlinked_chunk_file_is_refused_before_any_work() {
     let marker = chunks.join("chunk-000001.xxh128");
     fs::rename(&marker, chunks.join("m1")).unwrap();
     std::os::unix::fs::symlink("m1", &marker).unwrap();
-    let grid = landshark_sweep::Grid::new(&s);
-    match landshark_sweep::layout::chunk_state(cut.path(), &s, &grid, 1).unwrap() {
-        landshark_sweep::State::Corrupt { path, reason } => {
-            assert_eq!(path, marker);
-            assert!(reason.contains("symbolic link"), "{reason}");
-        }
-        other => panic!("{other:?}"),
-    }
+    untrusted_chunk(cut.path(), &s, 1, &marker, "symbolic link");
     let mut o = opts(cut.path(), Shard::WHOLE);
     o.resume = true;
     let e = run(&s, &o, &NoProgress).unwrap_err();
@@ -570,14 +557,10 @@ fn damaged_results_beside_saved_chunks_are_rebuilt_by_resume() {
         &s,
         Shard::WHOLE
     ));
-    let mut o = opts(cut.path(), Shard::WHOLE);
-    o.resume = true;
-    let out = run(&s, &o, &NoProgress).unwrap();
+    let out = run(&s, &resume_opts(cut.path()), &NoProgress).unwrap();
     assert_eq!(out.rebuilt, Some(damaged.clone()), "{out:?}");
     assert_eq!(out.computed_chunks, 0, "{out:?}");
-    for f in [CELLS_FILE, MAP_FILE, COMPLETE_FILE] {
-        assert_eq!(bytes(full.path(), f), bytes(cut.path(), f), "{f}");
-    }
+    same_results(full.path(), cut.path());
     // No saved chunk verifies: nothing to rebuild from, refused.
     let (_full, cut, s) = full_and_stopped_at(stage::MARKER_WRITTEN);
     flip_a_bit(&cut.path().join(CELLS_FILE));
@@ -592,9 +575,7 @@ fn damaged_results_beside_saved_chunks_are_rebuilt_by_resume() {
         &s,
         Shard::WHOLE
     ));
-    let mut o = opts(cut.path(), Shard::WHOLE);
-    o.resume = true;
-    let e = run(&s, &o, &NoProgress).unwrap_err();
+    let e = run(&s, &resume_opts(cut.path()), &NoProgress).unwrap_err();
     assert!(matches!(e, SweepError::Corrupt { .. }), "{e}");
 }
 
@@ -621,9 +602,7 @@ fn another_specs_results_are_never_rebuilt_by_resume() {
             &s,
             Shard::WHOLE
         ));
-        let mut o = opts(cut.path(), Shard::WHOLE);
-        o.resume = true;
-        assert!(run(&s, &o, &NoProgress).is_err());
+        assert!(run(&s, &resume_opts(cut.path()), &NoProgress).is_err());
         assert_eq!(
             bytes(cut.path(), CELLS_FILE),
             bytes(theirs.path(), CELLS_FILE),
@@ -701,14 +680,10 @@ fn an_older_marker_is_recomputed_and_removed(ext: &str) {
     fs::copy(&sha, chunks.join(format!("chunk-000099.{ext}"))).unwrap();
     let e = run(&s, &opts(cut.path(), Shard::WHOLE), &NoProgress).unwrap_err();
     assert!(matches!(e, SweepError::Interrupted { .. }), "{ext}: {e}");
-    let mut o = opts(cut.path(), Shard::WHOLE);
-    o.resume = true;
-    let out = run(&s, &o, &NoProgress).unwrap();
+    let out = run(&s, &resume_opts(cut.path()), &NoProgress).unwrap();
     assert_eq!(out.computed_chunks, 1, "{ext}: {out:?}");
     assert_eq!(out.recomputed_corrupt, [sha], "{ext}: {out:?}");
-    for f in [CELLS_FILE, MAP_FILE, COMPLETE_FILE] {
-        assert_eq!(bytes(full.path(), f), bytes(cut.path(), f), "{f}");
-    }
+    same_results(full.path(), cut.path());
     assert!(
         !chunks.exists(),
         "the chunks and the old marker are removed"
@@ -735,13 +710,9 @@ fn a_chunk_saved_as_parquet_by_an_older_version_is_recomputed_and_removed() {
         .unwrap()
         .replace(".arrow", ".parquet");
     fs::write(&marker, text).unwrap();
-    let mut o = opts(cut.path(), Shard::WHOLE);
-    o.resume = true;
-    let out = run(&s, &o, &NoProgress).unwrap();
+    let out = run(&s, &resume_opts(cut.path()), &NoProgress).unwrap();
     assert_eq!(out.computed_chunks, 1, "{out:?}");
-    for f in [CELLS_FILE, MAP_FILE, COMPLETE_FILE] {
-        assert_eq!(bytes(full.path(), f), bytes(cut.path(), f), "{f}");
-    }
+    same_results(full.path(), cut.path());
     assert!(!chunks.exists(), "the old chunk files are left behind");
 }
 
@@ -826,13 +797,9 @@ fn results_without_their_marker_are_an_unfinished_run() {
         matches!(e, SweepError::Unfinished { .. }) && e.is_input_error(),
         "{e}"
     );
-    let mut o = opts(dir.path(), Shard::WHOLE);
-    o.resume = true;
-    let out = run(&s, &o, &NoProgress).unwrap();
+    let out = run(&s, &resume_opts(dir.path()), &NoProgress).unwrap();
     assert!(!out.already_complete && out.computed_chunks > 0);
-    for f in [CELLS_FILE, MAP_FILE, COMPLETE_FILE] {
-        assert_eq!(bytes(full.path(), f), bytes(dir.path(), f), "{f}");
-    }
+    same_results(full.path(), dir.path());
 }
 
 /// `DIR/sweep.toml` changed after the outputs were made (an edit, a
@@ -888,9 +855,7 @@ fn a_changed_spec_file_is_restored_by_the_spec_the_outputs_came_from() {
         }
         other => panic!("{other:?}"),
     };
-    let mut o = opts(cut.path(), Shard::WHOLE);
-    o.resume = true;
-    let out = run(&s, &o, &NoProgress).unwrap();
+    let out = run(&s, &resume_opts(cut.path()), &NoProgress).unwrap();
     assert!(out.restored_spec_file.is_some(), "{out:?}");
     assert_eq!(out.computed_chunks, 1, "{out:?}");
     assert_eq!(out.reused_chunks, saved - 1, "{out:?}");
@@ -1016,9 +981,7 @@ fn outputs_without_a_spec_file_are_taken_only_when_they_verify() {
         fs::read_to_string(cut.path().join("sweep.toml")).unwrap(),
         other_file
     );
-    let mut o = opts(cut.path(), Shard::WHOLE);
-    o.resume = true;
-    let out = run(&s, &o, &NoProgress).unwrap();
+    let out = run(&s, &resume_opts(cut.path()), &NoProgress).unwrap();
     assert!(
         out.restored_spec_file.is_some() && out.computed_chunks == 0,
         "{out:?}"
@@ -1086,9 +1049,7 @@ fn shard_runs_and_merges_leave_another_specs_results_alone() {
     let mut o = opts(cut.path(), Shard { index: 0, count: 2 });
     o.resume = true;
     assert!(run(&s, &o, &NoProgress).is_err());
-    let mut o = opts(cut.path(), Shard::WHOLE);
-    o.resume = true;
-    let out = run(&s, &o, &NoProgress).unwrap();
+    let out = run(&s, &resume_opts(cut.path()), &NoProgress).unwrap();
     assert!(out.restored_spec_file.is_some(), "{out:?}");
     assert_eq!(bytes(cut.path(), CELLS_FILE), cells);
 }

@@ -16,6 +16,21 @@ pub fn opts(dir: &Path, shard: Shard) -> RunOptions {
     }
 }
 
+/// The same results (cells, map and their marker) in `a` and in `b`.
+pub fn same_results(a: &Path, b: &Path) {
+    for f in ["cells.parquet", "map.parquet", "complete.sha256"] {
+        assert_eq!(bytes(a, f), bytes(b, f), "{f}");
+    }
+}
+
+/// The options of a `--resume` run of the whole sweep into `dir`.
+pub fn resume_opts(dir: &Path) -> RunOptions {
+    RunOptions {
+        resume: true,
+        ..opts(dir, Shard::WHOLE)
+    }
+}
+
 /// The bytes of `dir/name`.
 pub fn bytes(dir: &Path, name: &str) -> Vec<u8> {
     std::fs::read(dir.join(name)).unwrap()
