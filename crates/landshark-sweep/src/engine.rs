@@ -482,20 +482,28 @@ pub(crate) fn open_dir(
     })
 }
 
-/// True when `dir`'s results marker is there and records another spec
-/// file than `spec`'s: the results there were made from another spec (or
-/// under a spec file since changed). A shard run, slurm or merge would
-/// replace them at the merge; only a whole run verifies them itself.
+/// True when `dir`'s results are another spec's: their marker records
+/// another spec file than `spec`'s (they were made from another spec, or
+/// under a spec file since changed), or, whatever the marker (gone,
+/// garbage), a results file's footer names another spec. A shard run,
+/// slurm or merge would replace them at the merge; only a whole run
+/// verifies them itself.
 pub fn results_of_another_spec(dir: &Path, spec: &SweepSpec) -> bool {
     let ours = spec_file_digest(spec);
-    landshark_store::manifest::read_manifest(&dir.join(COMPLETE_FILE)).is_ok_and(|m| {
-        m.is_some_and(|entries| {
-            entries
-                .iter()
-                .find(|e| e.name == SPEC_FILE)
-                .is_some_and(|e| e.digest != ours)
-        })
-    })
+    let by_marker =
+        landshark_store::manifest::read_manifest(&dir.join(COMPLETE_FILE)).is_ok_and(|m| {
+            m.is_some_and(|entries| {
+                entries
+                    .iter()
+                    .find(|e| e.name == SPEC_FILE)
+                    .is_some_and(|e| e.digest != ours)
+            })
+        });
+    let by_footer = [CELLS_FILE, MAP_FILE].iter().any(|f| {
+        landshark_store::read_footer(&dir.join(f))
+            .is_ok_and(|(kv, _)| kv.get(HASH_KEY).is_some_and(|h| *h != spec.hash()))
+    });
+    by_marker || by_footer
 }
 
 /// What [`open_dir`] found and holds.

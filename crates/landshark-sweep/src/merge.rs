@@ -142,9 +142,9 @@ pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepE
     // Results of another spec than the shards' are not replaced by a merge.
     if crate::engine::results_of_another_spec(dir, &spec) {
         return Err(SweepError::Merge(format!(
-            "{} holds complete results of another spec than the shards' ({} records another {SPEC_FILE}); \
-             merging would replace them: merge in another directory (copy {} there), or remove {} and \
-             the results first",
+            "{} holds results of another spec than the shards' ({} records another {SPEC_FILE}, or their \
+             footers name another spec); merging would replace them: merge in another directory (copy {} \
+             there), or remove {} and the results first",
             dir.display(),
             marker.display(),
             dir.join(SHARDS_DIR).display(),

@@ -1107,3 +1107,38 @@ fn a_file_where_the_chunks_go_is_refused_by_name() {
         assert!(!dir.path().join(CELLS_FILE).exists());
     }
 }
+
+/// Another spec's results beside this spec's complete shards are not
+/// replaced by a merge, whatever their marker: gone or garbage, their
+/// footers still say whose they are.
+#[test]
+fn merge_leaves_another_specs_results_whatever_their_marker() {
+    let s = spec();
+    let other = SweepSpec::parse(&SPEC.replace("cycles = 1.5", "cycles = 2.5")).unwrap();
+    let theirs = tempfile::tempdir().unwrap();
+    run(&other, &opts(theirs.path(), Shard::WHOLE), &NoProgress).unwrap();
+    for marker in [None, Some("garbage\n")] {
+        let dir = tempfile::tempdir().unwrap();
+        for index in 0..2 {
+            run(
+                &s,
+                &opts(dir.path(), Shard { index, count: 2 }),
+                &NoProgress,
+            )
+            .unwrap();
+        }
+        for f in [CELLS_FILE, MAP_FILE] {
+            fs::copy(theirs.path().join(f), dir.path().join(f)).unwrap();
+        }
+        if let Some(text) = marker {
+            fs::write(dir.path().join(COMPLETE_FILE), text).unwrap();
+        }
+        let e = merge(dir.path()).unwrap_err();
+        assert!(matches!(e, SweepError::Merge(_)), "{marker:?}: {e}");
+        assert_eq!(
+            bytes(dir.path(), CELLS_FILE),
+            bytes(theirs.path(), CELLS_FILE),
+            "{marker:?}: their results replaced"
+        );
+    }
+}
