@@ -567,3 +567,31 @@ fn complete_results_under_a_changed_spec_file_are_not_missing() {
     assert_eq!(v["missing"], serde_json::json!([]), "{v}");
     assert!(v["missing_array"].is_null(), "{v}");
 }
+
+/// A file where a sweep's chunks go is named by status (exit 2), not
+/// reported as damaged chunks that `--resume` would compute again (a run
+/// refuses the file too).
+#[test]
+fn status_names_a_file_where_the_chunks_go() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write(tmp.path(), "s.toml", SPEC);
+    let dir = tmp.path().join("out");
+    let d = dir.to_str().unwrap();
+    let o = landshark(&["sweep", &spec, "--out", d, "--threads", "1", "--quiet"]);
+    assert!(o.status.success(), "{}", text(&o));
+    std::fs::write(dir.join("chunks"), "x").unwrap();
+    for extra in [None, Some("--json")] {
+        let mut args = vec!["status", d];
+        args.extend(extra);
+        let o = landshark(&args);
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+        assert!(
+            text(&o).contains("chunks is not a directory"),
+            "{}",
+            text(&o)
+        );
+        assert!(o.stdout.is_empty(), "{}", text(&o));
+    }
+    let o = landshark(&["sweep", &spec, "--out", d, "--threads", "1", "--quiet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}

@@ -38,8 +38,9 @@ pub const NOT_COMPLETE: u8 = crate::exit::status::NOT_COMPLETE;
 /// damaged (the results, a shard, or a chunk, which `--resume` computes
 /// again; the command is printed) or DIR/sweep.toml changed after the
 /// results were made (how to restore it is printed), 2 when DIR holds no
-/// sweep or its sweep.toml cannot be read (then, as for every command,
-/// the error goes to stderr and nothing to stdout, even with --json).
+/// sweep, its sweep.toml cannot be read or a file stands where its chunks
+/// or shards go (then, as for every command, the error goes to stderr and
+/// nothing to stdout, even with --json).
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
@@ -105,6 +106,20 @@ pub fn read(dir: &Path) -> anyhow::Result<(DirStatus, Option<RecordedPlan>)> {
         dir,
         "give the --out DIR of a `landshark sweep` or `landshark slurm` run",
     )?;
+    // A file where the chunks or the shards go hides them: named (a run
+    // refuses it too), not reported as damaged chunks to --resume.
+    for (sub, what) in [
+        (landshark_sweep::engine::CHUNKS_DIR, "saved chunks"),
+        (landshark_sweep::engine::SHARDS_DIR, "shard files"),
+    ] {
+        let p = dir.join(sub);
+        if std::fs::metadata(&p).is_ok_and(|m| !m.is_dir()) {
+            return Err(input(format!(
+                "{} is not a directory, where landshark keeps its {what}; move it away",
+                p.display()
+            )));
+        }
+    }
     let plan = RecordedPlan::read(dir)?;
     let status = dir_status(dir, plan.as_ref().map(|p| p.tasks))?;
     Ok((status, plan))
