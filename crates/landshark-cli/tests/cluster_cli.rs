@@ -544,17 +544,32 @@ fn slurm_refuses_before_writing_and_sees_shards_of_another_split() {
     assert!(o.status.success(), "{}", text(&o));
 }
 
+/// SPEC written into `tmp` and swept whole into `tmp/out`: the spec's path
+/// and the output directory.
+fn complete_sweep(tmp: &Path) -> (String, std::path::PathBuf) {
+    let spec = write(tmp, "s.toml", SPEC);
+    let dir = tmp.join("out");
+    let o = landshark(&[
+        "sweep",
+        &spec,
+        "--out",
+        dir.to_str().unwrap(),
+        "--threads",
+        "1",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    (spec, dir)
+}
+
 /// Complete results under a spec file changed afterwards: status says the
 /// spec file changed (exit 3) and lists nothing as missing, so that a
 /// wrapper that resubmits what is missing submits nothing.
 #[test]
 fn complete_results_under_a_changed_spec_file_are_not_missing() {
     let tmp = tempfile::tempdir().unwrap();
-    let spec = write(tmp.path(), "s.toml", SPEC);
-    let dir = tmp.path().join("out");
+    let (_, dir) = complete_sweep(tmp.path());
     let d = dir.to_str().unwrap();
-    let o = landshark(&["sweep", &spec, "--out", d, "--threads", "1", "--quiet"]);
-    assert!(o.status.success(), "{}", text(&o));
     let file = dir.join("sweep.toml");
     let edited = std::fs::read_to_string(&file)
         .unwrap()
@@ -574,11 +589,8 @@ fn complete_results_under_a_changed_spec_file_are_not_missing() {
 #[test]
 fn status_names_a_file_where_the_chunks_go() {
     let tmp = tempfile::tempdir().unwrap();
-    let spec = write(tmp.path(), "s.toml", SPEC);
-    let dir = tmp.path().join("out");
+    let (spec, dir) = complete_sweep(tmp.path());
     let d = dir.to_str().unwrap();
-    let o = landshark(&["sweep", &spec, "--out", d, "--threads", "1", "--quiet"]);
-    assert!(o.status.success(), "{}", text(&o));
     std::fs::write(dir.join("chunks"), "x").unwrap();
     for extra in [None, Some("--json")] {
         let mut args = vec!["status", d];
