@@ -357,21 +357,14 @@ pub(crate) fn open_dir(
     })?;
     // Something else where the chunks or the shards go (and a shard run's
     // lock, in DIR/shards) is in the way, and is named (exit 2), not an
-    // I/O failure halfway through the run. A link to a directory (scratch
-    // on another disk) is a directory.
-    for (sub, what) in [(CHUNKS_DIR, "saved chunks"), (SHARDS_DIR, "shard files")] {
-        let p = dir.join(sub);
-        if let Ok(m) = fs::metadata(&p) {
-            if !m.is_dir() {
-                return Err(SweepError::OutDir {
-                    dir: p,
-                    source: std::io::Error::other(format!(
-                        "a {} is there, where landshark keeps its {what}; move it away",
-                        if m.is_file() { "file" } else { "special file" }
-                    )),
-                });
-            }
-        }
+    // I/O failure halfway through the run.
+    if let Some((p, kind, what)) = crate::layout::subdir_in_the_way(dir) {
+        return Err(SweepError::OutDir {
+            dir: p,
+            source: std::io::Error::other(format!(
+                "a {kind} is there, where landshark keeps its {what}; move it away"
+            )),
+        });
     }
     let locks = lock(dir, shard)?;
     // Files of this run in the way that landshark does not remove (links,
@@ -631,22 +624,34 @@ pub fn rebuildable(dir: &Path, spec: &SweepSpec, shard: Shard) -> bool {
     if shard.index >= grid.shards() {
         return false;
     }
-    let (state, (cells, map), marker) = if shard.is_whole() {
+    let state = if shard.is_whole() {
+        results_state(dir, spec, &grid)
+    } else {
+        shard_state(dir, spec, shard)
+    };
+    state.is_ok_and(|state| rebuildable_from(dir, spec, shard, &grid, &state))
+}
+
+/// [`rebuildable`], given the state of the outputs (as the run has it
+/// already: verifying them again would hash them twice) and the split.
+fn rebuildable_from(
+    dir: &Path,
+    spec: &SweepSpec,
+    shard: Shard,
+    grid: &Grid,
+    state: &State,
+) -> bool {
+    let ((cells, map), marker) = if shard.is_whole() {
         (
-            results_state(dir, spec, &grid),
             (dir.join(CELLS_FILE), dir.join(MAP_FILE)),
             dir.join(COMPLETE_FILE),
         )
     } else {
-        (
-            shard_state(dir, spec, shard),
-            shard_paths(dir, shard),
-            shard_marker(dir, shard),
-        )
+        (shard_paths(dir, shard), shard_marker(dir, shard))
     };
     let damaged_only = matches!(
-        &state,
-        Ok(State::Corrupt { path, reason })
+        state,
+        State::Corrupt { path, reason }
             if !is_other_spec_reason(reason) && *path != dir.join(SPEC_FILE)
     );
     // A file whose footer still reads says whose it is.
@@ -661,7 +666,7 @@ pub fn rebuildable(dir: &Path, spec: &SweepSpec, shard: Shard) -> bool {
         && [&cells, &map].iter().all(|p| !p.exists() || ours(p))
         && grid
             .shard_chunks(shard.index)
-            .any(|k| chunk_state(dir, spec, &grid, k).is_ok_and(|s| s.is_complete()))
+            .any(|k| chunk_state(dir, spec, grid, k).is_ok_and(|s| s.is_complete()))
 }
 
 /// [`rebuildable`] with the spec in `DIR/sweep.toml` (false when it
@@ -778,6 +783,7 @@ pub fn run(
         } else {
             shard_state(dir, spec, opts.shard)?
         };
+        let rebuild = opts.resume && rebuildable_from(dir, spec, opts.shard, &grid, &state);
         match state {
             State::Complete { failed_cells } => {
                 // Finished, possibly interrupted while removing its chunks.
@@ -797,7 +803,7 @@ pub fn run(
             // ([`rebuildable`], which status and the advice ask too). The marker
             // goes first, so nothing damaged is ever marked complete; the
             // outputs are rewritten below.
-            State::Corrupt { path, .. } if opts.resume && rebuildable(dir, spec, opts.shard) => {
+            State::Corrupt { path, .. } if rebuild => {
                 remove_if_exists(&marker)?;
                 outcome.rebuilt = Some(path);
             }

@@ -322,6 +322,20 @@ fn verify_set(
     })
 }
 
+/// Something that is not a directory where `dir`'s chunks or shard files
+/// go: its path, what it is (`file` or `special file`), and what landshark
+/// keeps there, for a message. A link to a directory (scratch on another
+/// disk) is a directory.
+pub fn subdir_in_the_way(dir: &Path) -> Option<(PathBuf, &'static str, &'static str)> {
+    [(CHUNKS_DIR, "saved chunks"), (SHARDS_DIR, "shard files")]
+        .into_iter()
+        .find_map(|(sub, what)| {
+            let p = dir.join(sub);
+            let m = std::fs::metadata(&p).ok().filter(|m| !m.is_dir())?;
+            Some((p, if m.is_file() { "file" } else { "special file" }, what))
+        })
+}
+
 /// What `p` is when it is there and not a regular file (not followed).
 pub(crate) fn not_regular(p: &Path) -> Option<&'static str> {
     let t = std::fs::symlink_metadata(p).ok()?.file_type();

@@ -108,17 +108,11 @@ pub fn read(dir: &Path) -> anyhow::Result<(DirStatus, Option<RecordedPlan>)> {
     )?;
     // A file where the chunks or the shards go hides them: named (a run
     // refuses it too), not reported as damaged chunks to --resume.
-    for (sub, what) in [
-        (landshark_sweep::engine::CHUNKS_DIR, "saved chunks"),
-        (landshark_sweep::engine::SHARDS_DIR, "shard files"),
-    ] {
-        let p = dir.join(sub);
-        if std::fs::metadata(&p).is_ok_and(|m| !m.is_dir()) {
-            return Err(input(format!(
-                "{} is not a directory, where landshark keeps its {what}; move it away",
-                p.display()
-            )));
-        }
+    if let Some((p, _, what)) = landshark_sweep::layout::subdir_in_the_way(dir) {
+        return Err(input(format!(
+            "{} is not a directory, where landshark keeps its {what}; move it away",
+            p.display()
+        )));
     }
     let plan = RecordedPlan::read(dir)?;
     let status = dir_status(dir, plan.as_ref().map(|p| p.tasks))?;
@@ -456,7 +450,11 @@ fn print_text(
             // Damaged, with saved chunks of this spec beside them: --resume
             // rebuilds them from those and keeps the chunks.
             FinalState::Mismatch(_)
-                if landshark_sweep::engine::rebuildable_in(Path::new(dir), landshark_sweep::Shard::WHOLE) =>
+                if landshark_sweep::engine::rebuildable(
+                    Path::new(dir),
+                    &st.spec,
+                    landshark_sweep::Shard::WHOLE,
+                ) =>
             {
                 println!(
                     "rebuild them from the saved chunks: `{}` (`{}` would compute every chunk again)",
@@ -528,7 +526,7 @@ fn print_text(
                     index: i,
                     count: st.count,
                 };
-                if landshark_sweep::engine::rebuildable_in(Path::new(dir), shard) {
+                if landshark_sweep::engine::rebuildable(Path::new(dir), &st.spec, shard) {
                     println!(
                         "  shard {i} is invalid: rebuild it from its saved chunks with `{}` (`{}` computes it all again)",
                         again(&format!("--shard {i}/{} --resume", st.count)),
