@@ -33,6 +33,18 @@ fn spec() -> SweepSpec {
     SweepSpec::parse(SPEC).unwrap()
 }
 
+/// Another spec of the same grid: longer gaits.
+fn other_spec() -> SweepSpec {
+    SweepSpec::parse(&SPEC.replace("cycles = 1.5", "cycles = 2.5")).unwrap()
+}
+
+/// Every shard of a split of `s` into `count`, run into `dir`.
+fn run_shards(s: &SweepSpec, dir: &Path, count: usize) {
+    for index in 0..count {
+        run(s, &opts(dir, Shard { index, count }), &NoProgress).unwrap();
+    }
+}
+
 #[test]
 fn same_spec_same_bytes_whatever_the_thread_count() {
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
@@ -586,7 +598,7 @@ fn damaged_results_beside_saved_chunks_are_rebuilt_by_resume() {
 #[test]
 fn another_specs_results_are_never_rebuilt_by_resume() {
     let s = spec();
-    let other = SweepSpec::parse(&SPEC.replace("cycles = 1.5", "cycles = 2.5")).unwrap();
+    let other = other_spec();
     let theirs = tempfile::tempdir().unwrap();
     run(&other, &opts(theirs.path(), Shard::WHOLE), &NoProgress).unwrap();
     for garbage_marker in [false, true] {
@@ -616,7 +628,7 @@ fn another_specs_results_are_never_rebuilt_by_resume() {
 /// --resume as damaged ones: refused, and left; --force discards them.
 #[test]
 fn resume_refuses_another_specs_intact_chunks() {
-    let other = SweepSpec::parse(&SPEC.replace("cycles = 1.5", "cycles = 2.5")).unwrap();
+    let other = other_spec();
     let (_full, cut, _s) = full_and_stopped_at(stage::CHUNKS_SAVED);
     let theirs = tempfile::tempdir().unwrap();
     run(&other, &opts(theirs.path(), Shard::WHOLE), &NoProgress).unwrap();
@@ -870,7 +882,7 @@ fn a_changed_spec_file_is_restored_by_the_spec_the_outputs_came_from() {
 #[test]
 fn a_restore_needs_every_output_to_verify_and_a_whole_run() {
     let s = spec();
-    let other = SweepSpec::parse(&SPEC.replace("cycles = 1.5", "cycles = 2.5")).unwrap();
+    let other = other_spec();
     let refused = |dir: &Path, shard: Shard, resume: bool| {
         let before = fs::read(dir.join("sweep.toml")).ok();
         let mut o = opts(dir, shard);
@@ -956,7 +968,7 @@ fn a_restore_needs_every_output_to_verify_and_a_whole_run() {
 #[test]
 fn outputs_without_a_spec_file_are_taken_only_when_they_verify() {
     let s = spec();
-    let other = SweepSpec::parse(&SPEC.replace("cycles = 1.5", "cycles = 2.5")).unwrap();
+    let other = other_spec();
     // Another spec's complete results, their spec file gone.
     let theirs = tempfile::tempdir().unwrap();
     run(&other, &opts(theirs.path(), Shard::WHOLE), &NoProgress).unwrap();
@@ -1015,18 +1027,11 @@ fn outputs_without_a_spec_file_are_taken_only_when_they_verify() {
 #[test]
 fn shard_runs_and_merges_leave_another_specs_results_alone() {
     let s = spec();
-    let other = SweepSpec::parse(&SPEC.replace("cycles = 1.5", "cycles = 2.5")).unwrap();
+    let other = other_spec();
     let (full, cut, _) = full_and_stopped_at(stage::CHUNKS_SAVED);
     let cells = bytes(full.path(), CELLS_FILE);
     let theirs = tempfile::tempdir().unwrap();
-    for index in 0..2 {
-        run(
-            &other,
-            &opts(theirs.path(), Shard { index, count: 2 }),
-            &NoProgress,
-        )
-        .unwrap();
-    }
+    run_shards(&other, theirs.path(), 2);
     // Their spec file over these results: a shard run of it is refused.
     fs::copy(
         theirs.path().join("sweep.toml"),
@@ -1114,19 +1119,12 @@ fn a_file_where_the_chunks_go_is_refused_by_name() {
 #[test]
 fn merge_leaves_another_specs_results_whatever_their_marker() {
     let s = spec();
-    let other = SweepSpec::parse(&SPEC.replace("cycles = 1.5", "cycles = 2.5")).unwrap();
+    let other = other_spec();
     let theirs = tempfile::tempdir().unwrap();
     run(&other, &opts(theirs.path(), Shard::WHOLE), &NoProgress).unwrap();
     for marker in [None, Some("garbage\n")] {
         let dir = tempfile::tempdir().unwrap();
-        for index in 0..2 {
-            run(
-                &s,
-                &opts(dir.path(), Shard { index, count: 2 }),
-                &NoProgress,
-            )
-            .unwrap();
-        }
+        run_shards(&s, dir.path(), 2);
         for f in [CELLS_FILE, MAP_FILE] {
             fs::copy(theirs.path().join(f), dir.path().join(f)).unwrap();
         }
