@@ -387,9 +387,7 @@ fn an_interruption_at_every_stage_of_the_assembly_resumes_to_the_same_bytes() {
     run(&s, &opts(full.path(), Shard::WHOLE), &NoProgress).unwrap();
     for (i, at) in stage::ALL.iter().enumerate() {
         let cut = tempfile::tempdir().unwrap();
-        let stopped =
-            std::panic::catch_unwind(|| run(&s, &opts(cut.path(), Shard::WHOLE), &StopAt(at)));
-        assert!(stopped.is_err(), "{at}");
+        stop_at(&s, cut.path(), at);
         let marked = cut.path().join(COMPLETE_FILE).exists();
         assert_eq!(marked, i >= 4, "{at}: the marker is written at its stage");
         let inv = landshark_sweep::inspect(cut.path(), &s).unwrap();
@@ -417,10 +415,15 @@ fn full_and_stopped_at(at: &'static str) -> (tempfile::TempDir, tempfile::TempDi
     let (full, cut) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let s = spec();
     run(&s, &opts(full.path(), Shard::WHOLE), &NoProgress).unwrap();
-    let stopped =
-        std::panic::catch_unwind(|| run(&s, &opts(cut.path(), Shard::WHOLE), &StopAt(at)));
-    assert!(stopped.is_err(), "{at}");
+    stop_at(&s, cut.path(), at);
     (full, cut, s)
+}
+
+/// A whole run of `s` into `dir`, stopped at stage `at` (the test hook
+/// panics there).
+fn stop_at(s: &SweepSpec, dir: &Path, at: &'static str) {
+    let stopped = std::panic::catch_unwind(|| run(s, &opts(dir, Shard::WHOLE), &StopAt(at)));
+    assert!(stopped.is_err(), "{at}");
 }
 
 #[test]
@@ -927,14 +930,7 @@ fn a_restore_needs_every_output_to_verify_and_a_whole_run() {
     refused(mixed.path(), Shard::WHOLE, false);
     // Chunks of two specs: one of another spec among this one's.
     let their_cut = tempfile::tempdir().unwrap();
-    let stopped = std::panic::catch_unwind(|| {
-        run(
-            &other,
-            &opts(their_cut.path(), Shard::WHOLE),
-            &StopAt(stage::CHUNKS_SAVED),
-        )
-    });
-    assert!(stopped.is_err());
+    stop_at(&other, their_cut.path(), stage::CHUNKS_SAVED);
     for name in [
         "cells-000001.arrow",
         "map-000001.arrow",
@@ -1068,10 +1064,7 @@ fn status_names_a_damaged_saved_chunk() {
     let parent = tempfile::tempdir().unwrap();
     let cut = parent.path().join("it was made from another spec");
     let s = spec();
-    let stopped = std::panic::catch_unwind(|| {
-        run(&s, &opts(&cut, Shard::WHOLE), &StopAt(stage::CHUNKS_SAVED))
-    });
-    assert!(stopped.is_err());
+    stop_at(&s, &cut, stage::CHUNKS_SAVED);
     let chunk = cut.join(CHUNKS_DIR).join("cells-000001.arrow");
     let before = match dir_status(&cut, None).unwrap().shards[0].1.clone() {
         ShardState::InProgress {
