@@ -223,8 +223,9 @@ fn a_job_array_run_by_its_scripts_gives_the_single_machine_bytes() {
     let v = json(&o);
     assert_eq!(v["complete"], true);
     assert_eq!(v["final_files"]["matches_spec"], true);
-    // Nothing to resubmit on a complete sweep, and it stays complete.
-    let o = landshark(&[
+    // Nothing to resubmit on a complete sweep, and it stays complete; said
+    // so also where there is no sbatch to submit with.
+    let o = command(&[
         "slurm",
         &spec,
         "--tasks",
@@ -232,7 +233,10 @@ fn a_job_array_run_by_its_scripts_gives_the_single_machine_bytes() {
         "--out",
         d,
         "--resubmit-missing",
-    ]);
+    ])
+    .env("PATH", "/nonexistent")
+    .output()
+    .unwrap();
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(
         text(&o).contains("complete") && text(&o).contains("nothing to resubmit"),

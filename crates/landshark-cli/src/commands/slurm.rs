@@ -502,6 +502,17 @@ fn sbatch(args: &[String]) -> anyhow::Result<String> {
     Ok(id)
 }
 
+/// Refuses, with the way out, when there is no `sbatch` to submit with.
+pub(super) fn require_sbatch() -> anyhow::Result<()> {
+    if on_path("sbatch") {
+        return Ok(());
+    }
+    Err(input(
+        "sbatch is not on PATH: run `landshark slurm` on a Slurm login node (or load its module), \
+         or pass --dry-run to write the scripts only",
+    ))
+}
+
 pub fn on_path(program: &str) -> bool {
     std::env::var_os("PATH").is_some_and(|paths| {
         std::env::split_paths(&paths).any(|d| {
@@ -610,12 +621,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )));
     }
     // Before anything is written into DIR: a refused submission leaves it
-    // as it was.
-    if !args.dry_run && !on_path("sbatch") {
-        return Err(input(
-            "sbatch is not on PATH: run `landshark slurm` on a Slurm login node (or load its module), \
-             or pass --dry-run to write the scripts only",
-        ));
+    // as it was. A resubmission asks later, once it knows there is
+    // something to submit (a complete sweep says so, wherever it is asked).
+    if !args.dry_run && !args.resubmit_missing {
+        require_sbatch()?;
     }
     if let Some(n) = landshark_sweep::status::other_splits(&dir, args.tasks).first() {
         // Shards made by `sweep --shard` have no plan.json to tell.

@@ -615,6 +615,9 @@ pub fn resubmit_missing(
         .filter(|_| !queued.is_empty())
         .cloned()
         .collect();
+    if !dry_run {
+        super::slurm::require_sbatch()?;
+    }
     if dry_run {
         println!(
             "dry run: would resubmit shards {list} of {}:\n  sbatch --parsable {}",
