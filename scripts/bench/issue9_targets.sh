@@ -15,12 +15,13 @@
 #     bytes;
 #   * what bounds that ratio: fig2 on one thread pinned to one core
 #     (taskset, when there is one), the CPU time of a 1-thread run per
-#     second of its wall time (its writer thread runs on the other core:
-#     two threads cannot beat 2 / that figure), and from `--timings` the
+#     second of its wall time (1.00 when `--threads 1` keeps to one core,
+#     as it has since the nineteenth pass; two threads cannot beat 2 / that
+#     figure), and from `--timings` the
 #     chunk phase and the serial start and end of each run;
 #   * the machine's own ceiling: fig2's cells on 1 and on 2 threads with
 #     nothing else (landshark-sweep's cell_scaling example: no chunks, no
-#     files, no writer thread), in the same rounds.
+#     files), in the same rounds.
 #
 #   bash scripts/bench/issue9_targets.sh [--rounds N] [--out DIR]
 #
@@ -120,7 +121,7 @@ for r in $(seq 1 "$rounds"); do
   awk -v a="$(tail -n 1 "$out/pure1")" -v b="$(tail -n 1 "$out/pure2")" \
     'BEGIN {printf "%.3f\n", a / b}' >>"$out/pure_pair"
   for t in $order; do
-    # c1: one thread pinned to one core, writer and all.
+    # c1: one thread pinned to one core, background syncs and all.
     case "$t" in
       c1) run=(taskset -c 0 "$bin" sweep sweeps/fig2.toml --out "$out/fig2-c1" --threads 1) ;;
       *) run=("$bin" sweep sweeps/fig2.toml --out "$out/fig2-t$t" --threads "$t") ;;

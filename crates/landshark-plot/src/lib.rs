@@ -73,15 +73,12 @@ impl Rendered {
 pub(crate) fn render_both(fig: &(impl Figure + Sync)) -> Result<Rendered, PlotError> {
     register_fonts();
     // The two renderings are independent: on two threads, a sweep's last
-    // serial step is about half as long.
-    std::thread::scope(|scope| {
-        let png = scope.spawn(|| render_png(fig));
-        let svg = render_svg(fig);
-        let png = png.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
-        Ok(Rendered {
-            png: png?,
-            svg: svg?,
-        })
+    // serial step is about half as long. On rayon's pool, so that a pool of
+    // one thread (`--threads 1`) renders them one after the other.
+    let (png, svg) = rayon::join(|| render_png(fig), || render_svg(fig));
+    Ok(Rendered {
+        png: png?,
+        svg: svg?,
     })
 }
 

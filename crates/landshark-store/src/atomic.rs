@@ -300,7 +300,7 @@ pub enum Durability {
     /// empty or stale. Only for scratch files that are verified against a
     /// digest before they are read again (a sweep's chunks and their
     /// markers), where such a loss costs a recomputation. The syncs cost
-    /// the writer thread waits on the disk, and a synced file also costs
+    /// the saving thread waits on the disk, and a synced file also costs
     /// more to remove (docs/BENCHMARKS.md, seventh pass).
     Scratch,
 }

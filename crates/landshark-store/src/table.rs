@@ -856,13 +856,17 @@ const ITEMS_IN_FLIGHT: usize = 4;
 /// batch (typed to `schema`) and each row-group end to `f`. An input whose
 /// columns differ from `fields` is refused by name. The inputs are decoded
 /// on a thread of their own while `f` runs (an assembly's encoder), so the
-/// two take turns on two cores instead of one.
+/// two take turns on two cores instead of one; on the calling thread alone
+/// when the rayon pool has one thread (`--threads 1` asks for one core).
 fn for_each_input_batch(
     inputs: &[std::path::PathBuf],
     fields: &[Field],
     schema: &SchemaRef,
     f: &mut dyn FnMut(Input) -> Result<(), StoreError>,
 ) -> Result<(), StoreError> {
+    if rayon::current_num_threads() < 2 {
+        return decode_inputs(inputs, fields, schema, f);
+    }
     std::thread::scope(|scope| {
         let (tx, rx) = std::sync::mpsc::sync_channel(ITEMS_IN_FLIGHT);
         let reader = scope.spawn(move || {

@@ -6,10 +6,10 @@
 //! (exclusive for a whole sweep or a merge, shared plus the shard's own
 //! lock for `--shard I/N`, so that the jobs of an array share a directory).
 //!
-//! Memory is bounded by a few chunks (at most four of about `chunk_cells`
+//! Memory is bounded by a few chunks (at most two of about `chunk_cells`
 //! cells, 2048 by default) whatever the size of the grid. A run killed at
-//! any instant loses at most the chunks not yet saved (two computing, one
-//! waiting for the writer, one being written): saved chunks are on disk with
+//! any instant loses at most the chunks not yet saved (two, each computing
+//! or being written by the thread that computed it): saved chunks are on disk with
 //! their markers, and `resume` skips those that verify and recomputes those
 //! that do not. The final assembly writes `cells.parquet`, `map.parquet`,
 //! then the marker, then removes the chunks: an interruption before the
@@ -880,36 +880,20 @@ pub fn run(
     write_spec_file(dir, spec)?;
     let reused: usize = done.iter().map(|&k| cells_in(k)).sum();
     progress.start(total as u64, reused as u64);
-    // Chunks are computed on the rayon pool while a writer thread saves
-    // the finished ones, so that writing does not leave cores idle.
+    // Each chunk is saved by the pool thread that computed it: `--threads
+    // N` keeps N threads busy and no more (a writer thread of its own
+    // took a second core on one thread, and a third thread's turns on two:
+    // docs/BENCHMARKS.md, nineteenth pass).
     let todo: Vec<usize> = range.clone().filter(|k| !done.contains(k)).collect();
-    let computed = std::thread::scope(|scope| -> Result<usize, SweepError> {
-        // The channel holds one chunk: with `CHUNKS_IN_FLIGHT` computing and
-        // one being written, at most `CHUNKS_IN_FLIGHT + 2` are in memory.
-        let (tx, rx) = std::sync::mpsc::sync_channel::<ComputedChunk>(1);
-        let writer = scope.spawn(|| -> Result<(), SweepError> {
-            // The footers every chunk shares (the spec's text, its hash and
-            // the column descriptions), formatted once per run rather than
-            // twice per chunk (0.19 M instructions a chunk).
-            let footers = ChunkFooters {
-                cells: final_metadata(spec, &grid, "cells"),
-                map: final_metadata(spec, &grid, "map"),
-            };
-            for chunk in rx {
-                save_chunk(spec, &footers, &grid, dir, chunk)?;
-            }
-            Ok(())
-        });
-        let computing = compute_chunks(spec, &grid, &todo, progress, tx);
-        // The writer's error explains a computation that stopped because
-        // the writer was gone, so it wins.
-        let written = match writer.join() {
-            Ok(r) => r,
-            Err(p) => std::panic::resume_unwind(p),
-        };
-        written?;
-        computing
-    })?;
+    // The footers every chunk shares (the spec's text, its hash and the
+    // column descriptions), formatted once per run rather than twice per
+    // chunk (0.19 M instructions a chunk).
+    let footers = ChunkFooters {
+        cells: final_metadata(spec, &grid, "cells"),
+        map: final_metadata(spec, &grid, "map"),
+    };
+    let save = |chunk: ComputedChunk| save_chunk(spec, &footers, &grid, dir, chunk);
+    let computed = compute_chunks(spec, &grid, &todo, progress, &save)?;
     progress.finish();
     progress.stage(stage::CHUNKS_SAVED);
     // Verify every chunk (also those just written) right before reading it.
@@ -1105,21 +1089,21 @@ struct ComputedChunk {
 const CHUNKS_IN_FLIGHT: usize = 2;
 
 /// Computes the chunks `todo` on the pool, `CHUNKS_IN_FLIGHT` at a time,
-/// and hands each to `tx` as it finishes (in any order: a chunk's files
-/// depend only on the chunk). Returns how many were handed over; stops
-/// early when the receiver is gone (its owner reports why) or a chunk
-/// fails, and then reports the failure of the lowest-numbered chunk, so
-/// that the error does not depend on timing.
+/// and hands each to `save` as it finishes, on the thread that finished it
+/// (in any order: a chunk's files depend only on the chunk). Returns how
+/// many were saved; stops early when a chunk fails to compute or to save,
+/// and then reports the failure of the lowest-numbered chunk, so that the
+/// error does not depend on timing.
 fn compute_chunks(
     spec: &SweepSpec,
     grid: &Grid,
     todo: &[usize],
     progress: &dyn Progress,
-    tx: std::sync::mpsc::SyncSender<ComputedChunk>,
+    save: &(dyn Fn(ComputedChunk) -> Result<(), SweepError> + Sync),
 ) -> Result<usize, SweepError> {
     use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
     let next = AtomicUsize::new(0);
-    let handed = AtomicUsize::new(0);
+    let saved = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);
     let failure = std::sync::Mutex::new(None::<(usize, SweepError)>);
     // A few loops, each taking the next chunk until none is left. They
@@ -1128,18 +1112,16 @@ fn compute_chunks(
     // threads (`ThreadPool::install`).
     rayon::scope(|s| {
         for _ in 0..CHUNKS_IN_FLIGHT {
-            let tx = tx.clone();
-            let (next, handed, stop, failure) = (&next, &handed, &stop, &failure);
+            let (next, saved, stop, failure) = (&next, &saved, &stop, &failure);
             s.spawn(move |_| {
                 while !stop.load(Ordering::Relaxed) {
                     let Some(&k) = todo.get(next.fetch_add(1, Ordering::Relaxed)) else {
                         break;
                     };
-                    match compute_chunk(spec, grid, k, progress).map(|c| tx.send(c).is_ok()) {
-                        Ok(true) => {
-                            handed.fetch_add(1, Ordering::Relaxed);
+                    match compute_chunk(spec, grid, k, progress).and_then(save) {
+                        Ok(()) => {
+                            saved.fetch_add(1, Ordering::Relaxed);
                         }
-                        Ok(false) => stop.store(true, Ordering::Relaxed),
                         Err(e) => {
                             stop.store(true, Ordering::Relaxed);
                             let mut f = failure
@@ -1159,7 +1141,7 @@ fn compute_chunks(
         .unwrap_or_else(std::sync::PoisonError::into_inner)
     {
         Some((_, e)) => Err(e),
-        None => Ok(handed.into_inner()),
+        None => Ok(saved.into_inner()),
     }
 }
 

@@ -57,10 +57,12 @@ pub struct Args {
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
-    /// Worker threads for the cells (default: all cores). Results do not depend on it.
+    /// Threads to work on (default: all cores). Results do not depend on it.
     ///
-    /// One more thread saves the finished chunks beside them (2-3 % of a run's CPU time),
-    /// and the final assembly adds one that reads the chunks and one that draws the plots.
+    /// Each thread computes cells and saves the chunks it finished. With 2 or more, the final
+    /// assembly adds a thread that reads the chunks and one that draws the plots beside it;
+    /// with 1, everything runs on that one thread (and a sync of the results waits on the
+    /// disk in the background, using no CPU to speak of).
     #[arg(long)]
     threads: Option<usize>,
     /// Print on stderr, at the end, when each step of the run ended (the
@@ -511,7 +513,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             landshark_sweep::layout::shard_marker(&dir, shard)
         },
         timings: timings.as_ref(),
-        early: shard.is_whole().then_some(&early),
+        // One thread means one core: the map is then drawn after the join.
+        early: (shard.is_whole() && rayon::current_num_threads() > 1).then_some(&early),
     };
     let outcome = landshark_sweep::run(&spec, &opts, &progress)?;
     progress.mark(FINISHED);
