@@ -14,8 +14,8 @@ use crate::exit::input;
 /// Exit status of `compare` when the maps differ.
 pub const DIFFER: u8 = crate::exit::status::DIFFER;
 
-/// Compare a sweep's map with a stored one, point by point: a regression test of the region
-/// boundaries, e.g. in CI.
+/// Compare a sweep's map with a stored one, point by point: a regression test of the
+/// region boundaries, e.g. in CI.
 ///
 /// NEW and GOLDEN are each a sweep's output directory (its map.parquet is verified against the
 /// directory's completion marker first) or a map file: a map.parquet (keep a copy of one as the
