@@ -45,10 +45,11 @@ pub const DEFAULT_SAMPLES_PER_CYCLE: u32 = 128;
 /// Default number of cells per chunk: enough to keep every core busy
 /// between writes, few enough that a chunk's results stay small.
 pub const DEFAULT_CHUNK_CELLS: u32 = 2048;
-/// Most cells per chunk. A run holds up to four chunks of results at once
-/// (two computing, one queued, one being written), about 3 KB of memory
-/// per cell of `chunk_cells` (fig2's peak RSS: 33 MiB at 2048, 52 MiB at
-/// 8100), so this bounds that part of a run's memory near 0.8 GB.
+/// Most cells per chunk. A run holds up to two chunks of results at once
+/// (each computing or being saved), about 2-3 KB of memory per cell of
+/// `chunk_cells` (fig2's peak RSS on 2 threads: 34 MiB at 2048, 53-55 MiB
+/// at 8100, 94-95 MiB at 32400), so this bounds that part of a run's
+/// memory near 0.8 GB.
 pub const MAX_CHUNK_CELLS: u32 = 262_144;
 /// Default cap on integrator steps per cell.
 pub const DEFAULT_MAX_STEPS: u64 = 1_000_000;
@@ -585,7 +586,7 @@ impl SweepSpec {
             return Err(invalid(
                 "chunk_cells",
                 format!(
-                    "{chunk_cells} is outside [1, {MAX_CHUNK_CELLS}]: a run holds up to four chunks \
+                    "{chunk_cells} is outside [1, {MAX_CHUNK_CELLS}]: a run holds up to two chunks \
                      in memory, about 3 KB per cell of chunk_cells; the default is {DEFAULT_CHUNK_CELLS}"
                 ),
             ));
