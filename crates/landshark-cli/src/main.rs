@@ -86,6 +86,12 @@ fn main() -> ExitCode {
 }
 
 fn dispatch(cli: Cli) -> ExitCode {
+    let threads_given = matches!(&cli.command, Command::Sweep(a) if a.threads_given());
+    if !threads_given {
+        if let Err(e) = commands::sweep::check_thread_env() {
+            return exit::report(&e);
+        }
+    }
     let result = match cli.command {
         Command::Simulate(a) => commands::simulate::run(a),
         Command::Regions(a) => commands::regions::run(a),

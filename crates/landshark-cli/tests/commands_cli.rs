@@ -341,3 +341,37 @@ fn help_teaches() {
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("--resume") && text.contains("--shard") && text.contains("map.parquet"));
 }
+
+/// A `RAYON_NUM_THREADS` beyond `--threads`'s bound is refused as that
+/// flag would be (rayon would start them all), by every command; 0 and
+/// text rayon takes for "every core"; `--threads` overrides the variable.
+#[test]
+fn too_many_threads_in_the_environment_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (spec, out) = small_sweep(tmp.path());
+    let many = [("RAYON_NUM_THREADS", "10000")];
+    let o = out.to_str().unwrap();
+    for args in [
+        vec!["plan", &spec, "--calibrate", "0"],
+        vec!["sweep", &spec, "--out", o, "-q"],
+        vec!["merge", o],
+    ] {
+        let r = landshark_env(&args, &many);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {}", text(&r));
+        assert!(
+            stderr(&r).contains("RAYON_NUM_THREADS=10000: give 1 to 1024"),
+            "{args:?}: {}",
+            text(&r)
+        );
+    }
+    assert!(!out.exists());
+    let r = landshark_env(&["sweep", &spec, "--out", o, "-q", "--threads", "1"], &many);
+    assert!(r.status.success(), "{}", text(&r));
+    for fine in ["0", "abc"] {
+        let r = landshark_env(
+            &["plan", &spec, "--calibrate", "0"],
+            &[("RAYON_NUM_THREADS", fine)],
+        );
+        assert!(r.status.success(), "{fine}: {}", text(&r));
+    }
+}

@@ -57,7 +57,7 @@ pub struct Args {
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
-    /// Threads to work on (default: all cores). Results do not depend on it.
+    /// Threads to work on (default: RAYON_NUM_THREADS, else all cores). Results do not depend on it.
     ///
     /// Each thread computes cells and saves the chunks it finished. With 2 or more, the final
     /// assembly adds a thread that reads the chunks and one that draws the plots beside it;
@@ -86,6 +86,30 @@ pub struct MergeArgs {
 
 /// Most worker threads accepted by --threads.
 pub(crate) const MAX_THREADS: usize = 1024;
+
+impl Args {
+    /// Whether `--threads` was given (it overrides `RAYON_NUM_THREADS`).
+    pub(crate) fn threads_given(&self) -> bool {
+        self.threads.is_some()
+    }
+}
+
+/// Refuses a `RAYON_NUM_THREADS` beyond [`MAX_THREADS`], as `--threads`
+/// is refused: rayon would start that many threads (10 000 of them took
+/// minutes before a small sweep's first cell). Rayon itself takes 0 and
+/// what it cannot parse for "every core", so those pass.
+pub(crate) fn check_thread_env() -> anyhow::Result<()> {
+    let Ok(text) = std::env::var("RAYON_NUM_THREADS") else {
+        return Ok(());
+    };
+    match text.trim().parse::<usize>() {
+        Ok(n) if n > MAX_THREADS => Err(input(format!(
+            "RAYON_NUM_THREADS={n}: give 1 to {MAX_THREADS}, or unset it to use every core \
+             (`landshark sweep --threads N` overrides it)"
+        ))),
+        _ => Ok(()),
+    }
+}
 
 /// The four robots of the paper's Table 1, marked on every map.
 fn table1_annotations() -> Vec<MapAnnotation> {
