@@ -237,7 +237,7 @@ fn a_job_array_run_by_its_scripts_gives_the_single_machine_bytes() {
     .env("PATH", "/nonexistent")
     .output()
     .unwrap();
-    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(o.status.success(), "{}", text(&o));
     assert!(
         text(&o).contains("complete") && text(&o).contains("nothing to resubmit"),
         "{}",
@@ -610,4 +610,61 @@ fn status_names_a_file_where_the_chunks_go() {
     }
     let o = landshark(&["sweep", &spec, "--out", d, "--threads", "1", "--quiet"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}
+
+/// `--resubmit-missing` writes into DIR only when it submits: a sweep
+/// computed on one machine (no plan) is complete, not "submit it first";
+/// a refusal and a dry run leave DIR as it was, and the dry run shows the
+/// merge job too.
+#[test]
+fn resubmit_missing_writes_only_when_it_submits() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (spec, dir) = complete_sweep(tmp.path());
+    let resubmit = |d: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "slurm",
+            &spec,
+            "--tasks",
+            "4",
+            "--out",
+            d.to_str().unwrap(),
+            "--resubmit-missing",
+        ];
+        args.extend(extra);
+        command(&args).env("PATH", "/nonexistent").output().unwrap()
+    };
+    for extra in [&[][..], &["--dry-run"]] {
+        let o = resubmit(&dir, extra);
+        assert!(o.status.success(), "{}", text(&o));
+        assert!(text(&o).contains("nothing to resubmit"), "{}", text(&o));
+        assert!(!dir.join("slurm").exists(), "{extra:?}");
+    }
+    // No plan and nothing done: refused, and nothing made.
+    let fresh = tmp.path().join("fresh");
+    let o = resubmit(&fresh, &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("no recorded Slurm plan"), "{}", text(&o));
+    assert!(!fresh.exists());
+    // A plan, one shard done: the dry run lists the rest and their merge,
+    // and changes nothing.
+    let planned = tmp.path().join("planned");
+    let p = planned.to_str().unwrap();
+    let o = landshark(&["slurm", &spec, "--tasks", "4", "--out", p, "--dry-run"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = landshark(&["sweep", &spec, "--out", p, "--shard", "0/4", "-q"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let before = std::fs::read_dir(planned.join("slurm")).unwrap().count();
+    let o = resubmit(&planned, &["--dry-run"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let t = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        t.contains("--array=1-3")
+            && t.contains("--dependency=afterok:$ARRAY")
+            && t.contains("merge.sbatch"),
+        "{t}"
+    );
+    assert_eq!(
+        std::fs::read_dir(planned.join("slurm")).unwrap().count(),
+        before
+    );
 }

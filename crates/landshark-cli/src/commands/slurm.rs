@@ -73,6 +73,9 @@ pub struct Args {
     #[arg(long)]
     dry_run: bool,
     /// Submit only the tasks whose shards are missing, and a new merge job.
+    ///
+    /// Nothing to resubmit (the sweep is complete, or the missing tasks are still queued or
+    /// running) is said and exits 0; DIR is written to only when something is submitted.
     #[arg(long)]
     resubmit_missing: bool,
 }
@@ -342,7 +345,15 @@ impl RecordedPlan {
         let path = Self::path(dir);
         let text = match std::fs::read_to_string(&path) {
             Ok(t) => t,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            // No plan where DIR, or DIR/slurm, is missing or not a directory.
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory
+                ) =>
+            {
+                return Ok(None)
+            }
             Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
         };
         let bad = || {
@@ -527,7 +538,7 @@ pub fn on_path(program: &str) -> bool {
 }
 
 /// Creates DIR/slurm/logs, turning "cannot" into the fix.
-fn prepare_dir(layout: &Layout) -> anyhow::Result<()> {
+pub(super) fn prepare_dir(layout: &Layout) -> anyhow::Result<()> {
     std::fs::create_dir_all(layout.logs()).map_err(|e| {
         input(format!(
             "cannot create {}: {e}; give --out a directory you can write, on a filesystem the compute nodes share",
@@ -641,7 +652,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     // Before anything is written into DIR.
     check_spec_in_dir(&dir, &spec)?;
-    prepare_dir(&layout)?;
+    // A resubmission writes into DIR only when it submits.
+    if !args.resubmit_missing {
+        prepare_dir(&layout)?;
+    }
     let recorded = RecordedPlan::read(&dir)?;
     if let Some(r) = &recorded {
         if r.tasks != args.tasks && super::status::has_shards(&dir) {

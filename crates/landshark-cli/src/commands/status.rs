@@ -554,6 +554,18 @@ pub fn resubmit_missing(
     dry_run: bool,
 ) -> anyhow::Result<()> {
     let dir = &layout.dir;
+    // A complete sweep has nothing to resubmit, whoever computed it (an
+    // array, or one machine without a plan): said, and not an error, so
+    // that a wrapper that resubmits until the sweep is done stops there.
+    // `slurm` has checked that DIR's spec file is this spec.
+    if dir_status(dir, plan.as_ref().map(|p| p.tasks)).is_ok_and(|st| st.complete()) {
+        println!(
+            "nothing to resubmit: the sweep in {} is complete (cells.parquet and map.parquet match the spec). \
+             To compute it again, use another --out DIR",
+            dir.display()
+        );
+        return Ok(());
+    }
     let Some(mut plan) = plan else {
         return Err(input(format!(
             "--resubmit-missing: {} has no recorded Slurm plan ({}); submit the sweep first with `landshark slurm SPEC --tasks {tasks} --out {}`",
@@ -570,13 +582,6 @@ pub fn resubmit_missing(
         )));
     }
     let st = dir_status(dir, Some(plan.tasks))?;
-    if st.complete() {
-        return Err(input(format!(
-            "--resubmit-missing: the sweep in {} is complete (cells.parquet and map.parquet match the spec); nothing to resubmit. \
-             To compute it again, use another --out DIR",
-            dir.display()
-        )));
-    }
     let queued = queued_tasks(Some(&plan));
     let missing: Vec<usize> = st
         .incomplete()
@@ -595,11 +600,12 @@ pub fn resubmit_missing(
         )));
     }
     if missing.is_empty() {
-        return Err(input(format!(
-            "--resubmit-missing: no shard is missing; tasks {} are still queued or running in Slurm. Wait for them (`landshark status {}`)",
+        println!(
+            "nothing to resubmit: no shard is missing; tasks {} are still queued or running in Slurm. Wait for them (`landshark status {}`)",
             array_list(&queued.keys().copied().collect::<Vec<_>>()),
             dir.display()
-        )));
+        );
+        return Ok(());
     }
     let list = array_list(&missing);
     let mut array_args = vec![
@@ -615,21 +621,31 @@ pub fn resubmit_missing(
         .filter(|_| !queued.is_empty())
         .cloned()
         .collect();
-    if !dry_run {
-        super::slurm::require_sbatch()?;
-    }
     if dry_run {
-        println!(
-            "dry run: would resubmit shards {list} of {}:\n  sbatch --parsable {}",
-            plan.tasks,
-            array_args
-                .iter()
+        let quoted = |args: &[String]| {
+            args.iter()
                 .map(|a| shell_quote(a))
                 .collect::<Vec<_>>()
                 .join(" ")
+        };
+        println!(
+            "dry run: would resubmit shards {list} of {}:\n  ARRAY=$(sbatch --parsable {})",
+            plan.tasks,
+            quoted(&array_args)
         );
+        if plan.tasks > 1 {
+            let after: String = still.iter().map(|j| format!(",afterany:{j}")).collect();
+            let merge = layout.slurm_dir().join(super::slurm::MERGE_SCRIPT);
+            println!(
+                "  sbatch --parsable --dependency=afterok:$ARRAY{after} {}",
+                shell_quote(&merge.to_string_lossy())
+            );
+        }
         return Ok(());
     }
+    // Only now, with something to submit, is DIR written to.
+    super::slurm::require_sbatch()?;
+    super::slurm::prepare_dir(layout)?;
     let (array_id, merge_id) = submit(layout, &array_args, &still, plan.tasks > 1)?;
     plan.array_jobs.push(array_id.clone());
     plan.merge_jobs.extend(merge_id.clone());
