@@ -217,6 +217,12 @@ pub fn report(e: &anyhow::Error) -> ExitCode {
 /// changes as a run goes on ([`set_interrupt_note`]).
 static INTERRUPT_NOTE: std::sync::Mutex<String> = std::sync::Mutex::new(String::new());
 
+/// A note that replaces [`INTERRUPT_NOTE`] once its file exists: a marker
+/// is in place (renamed) a little before the run can say so, while its
+/// directory is synced.
+static INTERRUPT_NOTE_ONCE: std::sync::Mutex<Option<(std::path::PathBuf, String)>> =
+    std::sync::Mutex::new(None);
+
 /// Removes this process's temporaries and exits on SIGINT, SIGTERM or
 /// SIGHUP; `note` is printed first.
 pub fn on_interrupt(note: String) {
@@ -227,7 +233,15 @@ pub fn on_interrupt(note: String) {
 /// What a signal does: the temporaries removed, the note, status 130.
 fn interrupted() -> ! {
     landshark_store::atomic::remove_live_temporaries();
-    let note = INTERRUPT_NOTE.lock().map(|n| n.clone()).unwrap_or_default();
+    let once = INTERRUPT_NOTE_ONCE
+        .lock()
+        .ok()
+        .and_then(|o| o.clone())
+        .filter(|(file, _)| file.exists());
+    let note = match once {
+        Some((_, note)) => note,
+        None => INTERRUPT_NOTE.lock().map(|n| n.clone()).unwrap_or_default(),
+    };
     if !note.is_empty() {
         eprintln!("\n{note}");
     }
@@ -238,6 +252,13 @@ fn interrupted() -> ! {
 pub fn set_interrupt_note(note: String) {
     if let Ok(mut n) = INTERRUPT_NOTE.lock() {
         *n = note;
+    }
+}
+
+/// What an interruption prints instead once `file` exists.
+pub fn set_interrupt_note_once(file: std::path::PathBuf, note: String) {
+    if let Ok(mut n) = INTERRUPT_NOTE_ONCE.lock() {
+        *n = Some((file, note));
     }
 }
 

@@ -870,31 +870,42 @@ fn case12_a_full_disk_is_a_write_error_and_leaves_nothing() {
 
 /// Case 5, the note: what an interrupted run prints follows the run. Before
 /// the marker, its chunks are saved and `--resume` finishes; after it, the
-/// results are complete and only the pictures are missing.
+/// results are complete and only the pictures are missing. On one thread
+/// too, where the map is drawn only after the join.
 #[test]
 fn case5_the_interruption_note_says_what_is_left_at_each_stage() {
     let tmp = tempfile::tempdir().unwrap();
     let spec = write(tmp.path(), "s.toml", SWEEP);
     let whole = reference(tmp.path(), &spec);
-    for (at, says, then) in [
-        ("chunks-saved", "--resume", vec!["--resume"]),
-        ("cells-written", "--resume", vec!["--resume"]),
-        ("marker-written", "draw map.png", vec![]),
-        ("chunks-removing", "draw map.png", vec![]),
-    ] {
-        let cut = tmp.path().join(format!("note-{at}"));
-        let o = landshark_env(
-            &["sweep", &spec, "--out", cut.to_str().unwrap(), "-q"],
-            &[("LANDSHARK_TEST_STOP_AT", &format!("interrupt:{at}"))],
-        );
-        assert_eq!(o.status.code(), Some(130), "{at}: {}", stderr(&o));
-        assert!(stderr(&o).contains(says), "{at}: {}", stderr(&o));
-        assert!(temporaries(&cut).is_empty(), "{at}");
-        let o = sweep(&spec, &cut, &then);
-        assert!(o.status.success(), "{at}: {}", stderr(&o));
-        same_results(&whole, &cut);
-        for f in ["map.png", "map.svg"] {
-            assert!(cut.join(f).exists(), "{at}: {f}");
+    for threads in ["1", "2"] {
+        for (at, says, then) in [
+            ("chunks-saved", "--resume", vec!["--resume"]),
+            ("cells-written", "--resume", vec!["--resume"]),
+            ("marker-written", "draw map.png", vec![]),
+            ("chunks-removing", "draw map.png", vec![]),
+        ] {
+            let cut = tmp.path().join(format!("note-{at}-{threads}"));
+            let o = landshark_env(
+                &[
+                    "sweep",
+                    &spec,
+                    "--out",
+                    cut.to_str().unwrap(),
+                    "-q",
+                    "--threads",
+                    threads,
+                ],
+                &[("LANDSHARK_TEST_STOP_AT", &format!("interrupt:{at}"))],
+            );
+            assert_eq!(o.status.code(), Some(130), "{at}: {}", stderr(&o));
+            assert!(stderr(&o).contains(says), "{at}: {}", stderr(&o));
+            assert!(temporaries(&cut).is_empty(), "{at}");
+            let o = sweep(&spec, &cut, &then);
+            assert!(o.status.success(), "{at}: {}", stderr(&o));
+            same_results(&whole, &cut);
+            for f in ["map.png", "map.svg"] {
+                assert!(cut.join(f).exists(), "{at}: {f}");
+            }
         }
     }
 }

@@ -12,7 +12,9 @@ use landshark_sweep::{Outcome, Progress, RunOptions, Shard, SweepSpec};
 
 use super::progress::{Bar, Timings, FINISHED, PLOTTED, SET_UP};
 use super::read_spec;
-use crate::exit::{input, on_interrupt, set_interrupt_note, test_stop, AllFailed};
+use crate::exit::{
+    input, on_interrupt, set_interrupt_note, set_interrupt_note_once, test_stop, AllFailed,
+};
 
 /// Sweep a grid of (M2/M1, L2/L1, gait) and map the sign of rho_dot.
 ///
@@ -264,9 +266,11 @@ impl EarlyDrawing {
         }
     }
 
-    /// Starts drawing when the run reaches `stage::MAP_WRITTEN`.
+    /// Starts drawing when the run reaches `stage::MAP_WRITTEN`, when it
+    /// has more than one thread (one thread means one core: the map is
+    /// then drawn after the join).
     fn at_stage(&self, name: &str) {
-        if name == stage::MAP_WRITTEN {
+        if name == stage::MAP_WRITTEN && rayon::current_num_threads() > 1 {
             let map = self.map.clone();
             let handle = std::thread::spawn(move || draw(&map, true));
             *self
@@ -308,6 +312,22 @@ impl RunProgress<'_> {
             t.mark(step);
         }
     }
+
+    /// What an interruption says once the marker is written: only the
+    /// removal of the chunks and the drawing are left.
+    fn complete_note(&self) -> String {
+        if self.early.is_some() {
+            format!(
+                "interrupted after the results were complete ({} written); run the same command again to draw map.png and map.svg",
+                self.marker.display()
+            )
+        } else {
+            format!(
+                "interrupted after the shard was complete ({} written); nothing is lost",
+                self.marker.display()
+            )
+        }
+    }
 }
 
 impl Progress for RunProgress<'_> {
@@ -326,19 +346,12 @@ impl Progress for RunProgress<'_> {
         if let Some(e) = self.early {
             e.at_stage(name);
         }
+        if name == stage::CELLS_WRITTEN {
+            // The marker is next: from the moment it is in place.
+            set_interrupt_note_once(self.marker.clone(), self.complete_note());
+        }
         if name == stage::MARKER_WRITTEN {
-            // Only the removal of the chunks and the drawing are left.
-            set_interrupt_note(if self.early.is_some() {
-                format!(
-                    "interrupted after the results were complete ({} written); run the same command again to draw map.png and map.svg",
-                    self.marker.display()
-                )
-            } else {
-                format!(
-                    "interrupted after the shard was complete ({} written); nothing is lost",
-                    self.marker.display()
-                )
-            });
+            set_interrupt_note(self.complete_note());
         }
         // Last: the bar's test hook may end the process here.
         self.bar.stage(name);
@@ -537,8 +550,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             landshark_sweep::layout::shard_marker(&dir, shard)
         },
         timings: timings.as_ref(),
-        // One thread means one core: the map is then drawn after the join.
-        early: (shard.is_whole() && rayon::current_num_threads() > 1).then_some(&early),
+        early: shard.is_whole().then_some(&early),
     };
     let outcome = landshark_sweep::run(&spec, &opts, &progress)?;
     progress.mark(FINISHED);
