@@ -86,6 +86,19 @@ pub enum StoreError {
     },
 }
 
+/// A writer's error as its reader needs it: Parquet and Arrow wrap the
+/// I/O error of a full disk as "External: ..." and "Io error: ...", which
+/// name their own error types, not the problem.
+fn without_library_prefixes(mut message: &str) -> &str {
+    while let Some(rest) = ["External: ", "Io error: "]
+        .iter()
+        .find_map(|p| message.strip_prefix(p))
+    {
+        message = rest;
+    }
+    message
+}
+
 impl StoreError {
     pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
         StoreError::Io {
@@ -97,7 +110,7 @@ impl StoreError {
     pub(crate) fn write(path: &Path, e: impl std::fmt::Display) -> Self {
         StoreError::Write {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            message: without_library_prefixes(&e.to_string()).to_string(),
         }
     }
 
@@ -119,6 +132,32 @@ impl StoreError {
         StoreError::Schema {
             path: path.to_path_buf(),
             message: message.into(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_full_disk_is_named_without_the_writers_error_types() {
+        let full = || std::io::Error::other("No space left on device (os error 28)");
+        let parquet = parquet::errors::ParquetError::External(Box::new(full()));
+        let arrow = arrow_schema::ArrowError::IoError(full().to_string(), full());
+        for e in [
+            StoreError::write(Path::new("a.parquet"), parquet),
+            StoreError::write(Path::new("a.arrow"), arrow),
+        ] {
+            let text = e.to_string();
+            assert!(
+                text.contains(": No space left on device (os error 28) (nothing was replaced)"),
+                "{text}"
+            );
+            assert!(
+                !text.contains("External") && !text.contains("Io error"),
+                "{text}"
+            );
         }
     }
 }
