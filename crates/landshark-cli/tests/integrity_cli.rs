@@ -343,6 +343,24 @@ fn case4b_status_names_a_missing_plot_and_how_to_draw_it() {
     let o = landshark(&["status", dir.to_str().unwrap(), "--json"]);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["plots_missing"], serde_json::json!([]));
+    // A directory where a plot goes, which no run replaces: status says
+    // to remove it first, as the run that refuses it does.
+    fs::remove_file(dir.join("map.svg")).unwrap();
+    fs::create_dir(dir.join("map.svg")).unwrap();
+    let o = landshark(&["status", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(
+        text.contains(
+            "plots: map.svg is not a regular file (a directory or a link); remove it, then"
+        ),
+        "{text}"
+    );
+    let o = landshark(&args);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    fs::remove_dir(dir.join("map.svg")).unwrap();
+    let o = landshark(&args);
+    assert!(o.status.success(), "{command}: {}", stderr(&o));
 }
 
 #[test]

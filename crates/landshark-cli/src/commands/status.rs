@@ -419,7 +419,25 @@ fn print_text(
     }
     if st.complete() {
         let missing = missing_plots(Path::new(dir));
-        if !missing.is_empty() {
+        // A directory or link where a plot goes is refused by a run, which
+        // never replaces one: it has to go first.
+        let in_the_way: Vec<&str> = missing
+            .iter()
+            .copied()
+            .filter(|p| Path::new(dir).join(p).symlink_metadata().is_ok())
+            .collect();
+        if !in_the_way.is_empty() {
+            let (is, it) = if in_the_way.len() == 1 {
+                ("is not a regular file", "it")
+            } else {
+                ("are not regular files", "them")
+            };
+            println!(
+                "  plots: {} {is} (a directory or a link); remove {it}, then `{}` draws the plots again",
+                in_the_way.join(" and "),
+                super::sweep_again(Path::new(dir), "")
+            );
+        } else if !missing.is_empty() {
             // Drawn from map.parquet after the results are complete: a
             // run interrupted then leaves them out, and a run again draws
             // them (the results are verified, not computed again).
