@@ -58,6 +58,15 @@ pub const CHUNKS_KEY: &str = "landshark.chunks";
 /// Footer key: how many of the file's cells failed.
 pub const FAILED_KEY: &str = "landshark.failed_cells";
 
+/// Whether an error opening a file says it is not there: no such file, or
+/// no such directory (a file stands where a directory of its path goes).
+pub fn absent(e: &std::io::Error) -> bool {
+    matches!(
+        e.kind(),
+        std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory
+    )
+}
+
 /// The text of `dir`'s spec file ([`SPEC_FILE`]), `None` when there is
 /// none. Read only up to [`landshark_spec::MAX_SPEC_BYTES`]; a larger file,
 /// or one that is not UTF-8, is refused by name.
@@ -71,16 +80,8 @@ pub fn dir_spec_text(dir: &Path) -> Result<Option<String>, SweepError> {
     // Only a regular file (or a link to one): a FIFO would block the
     // reader, a device has no end.
     match std::fs::metadata(&path) {
-        // No such file, or no such directory (a file on the path): the
-        // caller's checks of DIR itself say what is wrong with it.
-        Err(e)
-            if matches!(
-                e.kind(),
-                std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory
-            ) =>
-        {
-            return Ok(None)
-        }
+        // The caller's checks of DIR itself say what is wrong with it.
+        Err(e) if absent(&e) => return Ok(None),
         Err(e) => return Err(SweepError::io(&path, e)),
         Ok(m) if m.is_dir() => return Err(bad("it is a directory, not a spec file".into())),
         Ok(m) if !m.is_file() => {

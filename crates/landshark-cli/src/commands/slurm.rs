@@ -346,14 +346,7 @@ impl RecordedPlan {
         let text = match std::fs::read_to_string(&path) {
             Ok(t) => t,
             // No plan where DIR, or DIR/slurm, is missing or not a directory.
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    std::io::ErrorKind::NotFound | std::io::ErrorKind::NotADirectory
-                ) =>
-            {
-                return Ok(None)
-            }
+            Err(e) if landshark_sweep::layout::absent(&e) => return Ok(None),
             Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
         };
         let bad = || {
