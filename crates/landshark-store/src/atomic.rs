@@ -50,6 +50,21 @@ pub fn remove_live_temporaries() -> usize {
     remove_live_temporaries_where(|_| true)
 }
 
+/// [`remove_live_temporaries`] for a process about to exit: the set stays
+/// locked afterwards, so that no thread can start a temporary between this
+/// removal and the exit (a 1-thread sweep interrupted as it began
+/// `cells.parquet` kept that file's temporary, once in three tries). A
+/// thread that tries then waits until the process is gone.
+pub fn remove_live_temporaries_before_exit() -> usize {
+    let mut set = live();
+    let removed = std::mem::take(&mut *set)
+        .iter()
+        .filter(|p| fs::remove_file(p).is_ok())
+        .count();
+    std::mem::forget(set);
+    removed
+}
+
 /// [`remove_live_temporaries`] for the temporaries that `select` picks.
 pub fn remove_live_temporaries_where(select: impl Fn(&Path) -> bool) -> usize {
     let mut set = live();
