@@ -359,6 +359,15 @@ fn case4b_status_names_a_missing_plot_and_how_to_draw_it() {
     let o = landshark(&args);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     fs::remove_dir(dir.join("map.svg")).unwrap();
+    // A link, even to a regular file, is in the way too.
+    #[cfg(unix)]
+    {
+        std::os::unix::fs::symlink(dir.join("map.png"), dir.join("map.svg")).unwrap();
+        let o = landshark(&["status", dir.to_str().unwrap()]);
+        let text = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert!(text.contains("map.svg is not a regular file"), "{text}");
+        fs::remove_file(dir.join("map.svg")).unwrap();
+    }
     let o = landshark(&args);
     assert!(o.status.success(), "{command}: {}", stderr(&o));
 }

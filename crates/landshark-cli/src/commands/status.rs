@@ -278,11 +278,12 @@ fn print_spec_copy_hint(dir: &str, when: &str) {
     );
 }
 
-/// The plots of complete results that are not there.
+/// The plots of complete results that are not there as regular files (a
+/// link, even to a file, is one that a run refuses to replace).
 fn missing_plots(dir: &Path) -> Vec<&'static str> {
     landshark_sweep::engine::PLOT_FILES
         .into_iter()
-        .filter(|p| !dir.join(p).is_file())
+        .filter(|p| !dir.join(p).symlink_metadata().is_ok_and(|m| m.is_file()))
         .collect()
 }
 
@@ -585,6 +586,16 @@ pub fn resubmit_missing(
         return Ok(());
     }
     let Some(mut plan) = plan else {
+        let not_a_dir = match std::fs::metadata(dir) {
+            Ok(m) => !m.is_dir(),
+            Err(e) => e.kind() == std::io::ErrorKind::NotADirectory,
+        };
+        if not_a_dir {
+            return Err(input(format!(
+                "--resubmit-missing: {} is not a directory (or lies under a file); give the --out DIR the sweep was submitted with",
+                dir.display()
+            )));
+        }
         return Err(input(format!(
             "--resubmit-missing: {} has no recorded Slurm plan ({}); submit the sweep first with `landshark slurm SPEC --tasks {tasks} --out {}`",
             dir.display(),
@@ -597,6 +608,14 @@ pub fn resubmit_missing(
             "--resubmit-missing: the plan in {} was made for another spec; give the spec in {}/sweep.toml",
             RecordedPlan::path(dir).display(),
             dir.display()
+        )));
+    }
+    if plan.tasks != tasks {
+        return Err(input(format!(
+            "--resubmit-missing: the plan in {} is a {}-task array; give --tasks {} to finish it (or use another --out DIR for a {tasks}-task one)",
+            RecordedPlan::path(dir).display(),
+            plan.tasks,
+            plan.tasks
         )));
     }
     let st = dir_status(dir, Some(plan.tasks))?;
@@ -619,7 +638,7 @@ pub fn resubmit_missing(
     }
     if missing.is_empty() {
         println!(
-            "nothing to resubmit: no shard is missing; tasks {} are still queued or running in Slurm. Wait for them (`landshark status {}`)",
+            "nothing to resubmit: the tasks of the missing shards ({}) are still queued or running in Slurm. Wait for them (`landshark status {}`)",
             array_list(&queued.keys().copied().collect::<Vec<_>>()),
             dir.display()
         );
