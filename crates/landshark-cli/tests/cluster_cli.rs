@@ -638,6 +638,29 @@ fn resubmit_missing_writes_only_when_it_submits() {
         assert!(o.status.success(), "{}", text(&o));
         assert!(text(&o).contains("nothing to resubmit"), "{}", text(&o));
         assert!(!dir.join("slurm").exists(), "{extra:?}");
+        // Nor does a new array on complete results: its tasks would
+        // compute their shards again.
+        let mut args = vec![
+            "slurm",
+            &spec,
+            "--tasks",
+            "4",
+            "--out",
+            dir.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let o = landshark(&args);
+        assert!(o.status.success(), "{}", text(&o));
+        assert!(text(&o).contains("nothing to submit"), "{}", text(&o));
+        assert!(!dir.join("slurm").exists(), "{extra:?}");
+    }
+    // Under a file: not a plan to make first.
+    let file = tmp.path().join("afile");
+    std::fs::write(&file, "x").unwrap();
+    for d in [file.clone(), file.join("sub")] {
+        let o = resubmit(&d, &[]);
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+        assert!(text(&o).contains("is not a directory"), "{}", text(&o));
     }
     // No plan and nothing done: refused, and nothing made.
     let fresh = tmp.path().join("fresh");
@@ -651,6 +674,12 @@ fn resubmit_missing_writes_only_when_it_submits() {
     let p = planned.to_str().unwrap();
     let o = landshark(&["slurm", &spec, "--tasks", "4", "--out", p, "--dry-run"]);
     assert!(o.status.success(), "{}", text(&o));
+    // The plan's count, not another, also before any shard is done.
+    let mut args = vec!["slurm", &spec, "--tasks", "3", "--out", p];
+    args.extend(["--resubmit-missing", "--dry-run"]);
+    let o = landshark(&args);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("give --tasks 4"), "{}", text(&o));
     let o = landshark(&["sweep", &spec, "--out", p, "--shard", "0/4", "-q"]);
     assert!(o.status.success(), "{}", text(&o));
     let before = std::fs::read_dir(planned.join("slurm")).unwrap().count();

@@ -624,12 +624,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             dir.display()
         )));
     }
-    // Before anything is written into DIR: a refused submission leaves it
-    // as it was. A resubmission asks later, once it knows there is
-    // something to submit (a complete sweep says so, wherever it is asked).
-    if !args.dry_run && !args.resubmit_missing {
-        require_sbatch()?;
-    }
     if let Some(n) = landshark_sweep::status::other_splits(&dir, args.tasks).first() {
         // Shards made by `sweep --shard` have no plan.json to tell.
         return Err(input(format!(
@@ -647,6 +641,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     check_spec_in_dir(&dir, &spec)?;
     // A resubmission writes into DIR only when it submits.
     if !args.resubmit_missing {
+        // Complete results need no array (its tasks would compute their
+        // shards again): said, as `sweep` says it, and nothing written.
+        if landshark_sweep::status::dir_status(&dir, None).is_ok_and(|st| st.complete()) {
+            println!(
+                "nothing to submit: the sweep in {} is complete (cells.parquet and map.parquet match the spec). \
+                 To compute it again, use another --out DIR",
+                dir.display()
+            );
+            return Ok(());
+        }
+        // Before anything is written into DIR: a refused submission leaves
+        // it as it was. (A resubmission asks once it knows there is
+        // something to submit.)
+        if !args.dry_run {
+            require_sbatch()?;
+        }
         prepare_dir(&layout)?;
     }
     let recorded = RecordedPlan::read(&dir)?;
