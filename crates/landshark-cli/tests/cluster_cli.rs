@@ -620,19 +620,14 @@ fn status_names_a_file_where_the_chunks_go() {
 fn resubmit_missing_writes_only_when_it_submits() {
     let tmp = tempfile::tempdir().unwrap();
     let (spec, dir) = complete_sweep(tmp.path());
-    let resubmit = |d: &Path, extra: &[&str]| {
-        let mut args = vec![
-            "slurm",
-            &spec,
-            "--tasks",
-            "4",
-            "--out",
-            d.to_str().unwrap(),
-            "--resubmit-missing",
-        ];
+    // `slurm SPEC --tasks 4 --out D` and `extra`, where sbatch is not.
+    let slurm = |d: &Path, extra: &[&str]| {
+        let mut args = vec!["slurm", &spec, "--tasks", "4", "--out", d.to_str().unwrap()];
         args.extend(extra);
         command(&args).env("PATH", "/nonexistent").output().unwrap()
     };
+    let resubmit =
+        |d: &Path, extra: &[&str]| slurm(d, &[&["--resubmit-missing"][..], extra].concat());
     for extra in [&[][..], &["--dry-run"]] {
         let o = resubmit(&dir, extra);
         assert!(o.status.success(), "{}", text(&o));
@@ -640,16 +635,7 @@ fn resubmit_missing_writes_only_when_it_submits() {
         assert!(!dir.join("slurm").exists(), "{extra:?}");
         // Nor does a new array on complete results: its tasks would
         // compute their shards again.
-        let mut args = vec![
-            "slurm",
-            &spec,
-            "--tasks",
-            "4",
-            "--out",
-            dir.to_str().unwrap(),
-        ];
-        args.extend(extra);
-        let o = landshark(&args);
+        let o = slurm(&dir, extra);
         assert!(o.status.success(), "{}", text(&o));
         assert!(text(&o).contains("nothing to submit"), "{}", text(&o));
         assert!(!dir.join("slurm").exists(), "{extra:?}");
