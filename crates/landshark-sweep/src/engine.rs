@@ -286,7 +286,7 @@ fn clear_outputs(dir: &Path, spec: SpecFile) -> Result<(), SweepError> {
 /// Removes the files landshark writes in the subdirectory `d` (data files
 /// and markers, markers first, whatever their index), then `d` if that
 /// leaves it empty. Only for a run that holds DIR alone.
-fn remove_ours_in(d: &Path) -> Result<(), SweepError> {
+pub(crate) fn remove_ours_in(d: &Path) -> Result<(), SweepError> {
     if !d.is_dir() {
         return Ok(());
     }

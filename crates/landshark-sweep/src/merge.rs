@@ -170,9 +170,11 @@ pub fn merge_with(dir: &Path, progress: &dyn Progress) -> Result<Outcome, SweepE
     )?;
     write_marker(&marker, &digests, Some(&spec), Durability::Synced)?;
     progress.stage(crate::engine::stage::MARKER_WRITTEN);
-    // Shard runs leave an empty chunks/ behind (they may not remove it
-    // while other shards run); no shard runs now.
-    let _ = fs::remove_dir(dir.join(CHUNKS_DIR));
+    // Shard runs leave chunks/ behind (they may not remove it while other
+    // shards run), empty or, for a shard stopped after its marker, with
+    // its chunks: nothing the complete results need, and no shard runs
+    // now. Best effort, as after a whole run.
+    let _ = crate::engine::remove_ours_in(&dir.join(CHUNKS_DIR));
     Ok(Outcome {
         cells: cells_out,
         map: map_out,

@@ -1133,3 +1133,32 @@ fn merge_leaves_another_specs_results_whatever_their_marker() {
         );
     }
 }
+
+/// A shard stopped after its marker keeps its chunks (its next run would
+/// remove them); the merge, which holds the directory alone and needs
+/// none of them, removes them.
+#[test]
+fn merge_removes_the_chunks_a_stopped_shard_left() {
+    let (whole, dir) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let s = spec();
+    run(&s, &opts(whole.path(), Shard::WHOLE), &NoProgress).unwrap();
+    let first = Shard { index: 0, count: 2 };
+    let stopped = std::panic::catch_unwind(|| {
+        run(&s, &opts(dir.path(), first), &StopAt(stage::MARKER_WRITTEN))
+    });
+    assert!(stopped.is_err());
+    assert!(fs::read_dir(dir.path().join(CHUNKS_DIR)).unwrap().count() > 0);
+    run(
+        &s,
+        &opts(dir.path(), Shard { index: 1, count: 2 }),
+        &NoProgress,
+    )
+    .unwrap();
+    merge(dir.path()).unwrap();
+    assert!(!dir.path().join(CHUNKS_DIR).exists());
+    assert_eq!(
+        bytes(whole.path(), CELLS_FILE),
+        bytes(dir.path(), CELLS_FILE)
+    );
+    assert_eq!(bytes(whole.path(), MAP_FILE), bytes(dir.path(), MAP_FILE));
+}
