@@ -232,7 +232,7 @@ pub fn on_interrupt(note: String) {
 
 /// What a signal does: the temporaries removed, the note, status 130.
 fn interrupted() -> ! {
-    landshark_store::atomic::remove_live_temporaries_before_exit();
+    landshark_store::atomic::remove_live_temporaries();
     let once = INTERRUPT_NOTE_ONCE
         .lock()
         .ok()
@@ -298,7 +298,7 @@ pub fn quiet_on_closed_pipe() {
 /// them, so those already reported are complete; this process's
 /// temporaries are removed.
 pub fn closed_pipe() -> ExitCode {
-    landshark_store::atomic::remove_live_temporaries_before_exit();
+    landshark_store::atomic::remove_live_temporaries();
     ExitCode::from(status::CLOSED_PIPE)
 }
 

@@ -43,31 +43,29 @@ fn live() -> std::sync::MutexGuard<'static, BTreeSet<PathBuf>> {
         .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
-/// Removes every temporary file this process is writing. Meant for signal
-/// handlers, just before the process exits: nothing half-written stays.
-/// Returns how many were removed.
+/// Removes every temporary file this process is writing. Only for signal
+/// handlers and other exits, just before the process ends: nothing
+/// half-written stays. The set stays locked afterwards, so that no thread
+/// can start a temporary between this removal and the exit (a 1-thread
+/// sweep interrupted as it began `cells.parquet` kept that file's
+/// temporary, once in three tries); a thread that tries waits until the
+/// process is gone. Returns how many were removed.
 pub fn remove_live_temporaries() -> usize {
-    remove_live_temporaries_where(|_| true)
-}
-
-/// [`remove_live_temporaries`] for a process about to exit: the set stays
-/// locked afterwards, so that no thread can start a temporary between this
-/// removal and the exit (a 1-thread sweep interrupted as it began
-/// `cells.parquet` kept that file's temporary, once in three tries). A
-/// thread that tries then waits until the process is gone.
-pub fn remove_live_temporaries_before_exit() -> usize {
     let mut set = live();
-    let removed = std::mem::take(&mut *set)
-        .iter()
-        .filter(|p| fs::remove_file(p).is_ok())
-        .count();
+    let removed = remove_from(&mut set, |_| true);
     std::mem::forget(set);
     removed
 }
 
 /// [`remove_live_temporaries`] for the temporaries that `select` picks.
+/// The set stays usable.
 pub fn remove_live_temporaries_where(select: impl Fn(&Path) -> bool) -> usize {
-    let mut set = live();
+    remove_from(&mut live(), select)
+}
+
+/// Removes the temporaries of `set` that `select` picks, from the set and
+/// from the disk; how many files were removed.
+fn remove_from(set: &mut BTreeSet<PathBuf>, select: impl Fn(&Path) -> bool) -> usize {
     let chosen: Vec<PathBuf> = set.iter().filter(|p| select(p)).cloned().collect();
     chosen
         .iter()
