@@ -644,11 +644,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         // Complete results need no array (its tasks would compute their
         // shards again): said, as `sweep` says it, and nothing written.
         if landshark_sweep::status::dir_status(&dir, None).is_ok_and(|st| st.complete()) {
-            println!(
-                "nothing to submit: the sweep in {} is complete (cells.parquet and map.parquet match the spec). \
-                 To compute it again, use another --out DIR",
-                dir.display()
-            );
+            super::status::say_complete(&dir, "submit");
             return Ok(());
         }
         // Before anything is written into DIR: a refused submission leaves
@@ -733,19 +729,25 @@ pub fn submit(
     also_after: &[String],
     merge: bool,
 ) -> anyhow::Result<(String, Option<String>)> {
-    // `run` has checked that sbatch is on PATH, before writing anything.
+    // The caller has checked that sbatch is on PATH, before writing anything.
     let array_id = sbatch(array_args)?;
     if !merge {
         return Ok((array_id, None));
     }
-    let mut dep = format!("afterok:{array_id}");
-    for j in also_after {
-        dep.push_str(&format!(",afterany:{j}"));
-    }
+    let dep = merge_dependency(&array_id, also_after);
     let merge = layout.slurm_dir().join(MERGE_SCRIPT);
     let merge_id = sbatch(&[format!("--dependency={dep}"), merge.to_string_lossy().into_owned()])
         .with_context(|| format!("the array job {array_id} was submitted, but its merge job was not; cancel it with `scancel {array_id}` or merge by hand with `landshark merge {}` when it is done", layout.dir.display()))?;
     Ok((array_id, Some(merge_id)))
+}
+
+/// The merge job's dependency: the array `array` succeeded, and the jobs
+/// `also_after` (of an earlier array still running) ended.
+pub(super) fn merge_dependency(array: &str, also_after: &[String]) -> String {
+    std::iter::once(format!("afterok:{array}"))
+        .chain(also_after.iter().map(|j| format!("afterany:{j}")))
+        .collect::<Vec<_>>()
+        .join(",")
 }
 
 pub fn print_submitted(layout: &Layout, array_id: &str, merge_id: Option<&str>, tasks: &str) {

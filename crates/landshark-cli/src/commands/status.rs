@@ -563,6 +563,15 @@ fn print_text(
     println!("not complete");
 }
 
+/// What `slurm` says instead of submitting anything for complete results.
+pub(super) fn say_complete(dir: &Path, nothing_to: &str) {
+    println!(
+        "nothing to {nothing_to}: the sweep in {} is complete (cells.parquet and map.parquet match the spec). \
+         To compute it again, use another --out DIR",
+        dir.display()
+    );
+}
+
 /// `landshark slurm SPEC --tasks N --resubmit-missing`.
 pub fn resubmit_missing(
     spec: &SweepSpec,
@@ -577,12 +586,9 @@ pub fn resubmit_missing(
     // array, or one machine without a plan): said, and not an error, so
     // that a wrapper that resubmits until the sweep is done stops there.
     // `slurm` has checked that DIR's spec file is this spec.
-    if dir_status(dir, plan.as_ref().map(|p| p.tasks)).is_ok_and(|st| st.complete()) {
-        println!(
-            "nothing to resubmit: the sweep in {} is complete (cells.parquet and map.parquet match the spec). \
-             To compute it again, use another --out DIR",
-            dir.display()
-        );
+    let st = dir_status(dir, plan.as_ref().map(|p| p.tasks));
+    if st.as_ref().is_ok_and(DirStatus::complete) {
+        say_complete(dir, "resubmit");
         return Ok(());
     }
     let Some(mut plan) = plan else {
@@ -618,7 +624,7 @@ pub fn resubmit_missing(
             plan.tasks
         )));
     }
-    let st = dir_status(dir, Some(plan.tasks))?;
+    let st = st?;
     let queued = queued_tasks(Some(&plan));
     let missing: Vec<usize> = st
         .incomplete()
@@ -671,10 +677,10 @@ pub fn resubmit_missing(
             quoted(&array_args)
         );
         if plan.tasks > 1 {
-            let after: String = still.iter().map(|j| format!(",afterany:{j}")).collect();
             let merge = layout.slurm_dir().join(super::slurm::MERGE_SCRIPT);
             println!(
-                "  sbatch --parsable --dependency=afterok:$ARRAY{after} {}",
+                "  sbatch --parsable --dependency={} {}",
+                super::slurm::merge_dependency("$ARRAY", &still),
                 shell_quote(&merge.to_string_lossy())
             );
         }
